@@ -1,0 +1,38 @@
+"""Exceptions of the `sim` package: one root, each refining the built-in it specialises."""
+
+from __future__ import annotations
+
+__all__ = ["SimError", "InvalidParameter", "OutOfReach", "NotConverged"]
+
+
+class SimError(ValueError):
+    """The simulation was asked something it cannot do with the given input."""
+
+
+class InvalidParameter(SimError):
+    """A parameter is missing, unknown, of the wrong shape, or outside its allowed range."""
+
+    def __init__(self, field: str, message: str):
+        self.field = field
+        super().__init__(f"{field}: {message}")
+
+
+class OutOfReach(SimError):
+    """A pose lies outside the workspace: at least one leg cannot reach its platform joint."""
+
+    def __init__(self, legs, *, index=None, time=None):
+        self.legs = tuple(int(leg) for leg in legs)
+        self.index = index
+        self.time = time
+        where = ""
+        if time is not None:
+            where = f" at t = {time:.6g} s"
+        elif index is not None:
+            where = f" at pose index {index}"
+        names = ", ".join(str(leg) for leg in self.legs)
+        plural = "s" if len(self.legs) > 1 else ""
+        super().__init__(f"pose out of reach{where}: leg{plural} {names} cannot reach the platform joint")
+
+
+class NotConverged(SimError):
+    """An iterative solve (forward kinematics) did not converge."""
