@@ -28,15 +28,23 @@ def main(argv=None) -> int:
     parser.add_argument("--noise-std", type=float, default=1e-3, help="sensor noise std [rad]")
     args = parser.parse_args(argv)
     print(f"{args.trajectory}, noise σ = {args.noise_std:g} rad, {args.engine} engine")
-    print(f"{'controller':<12} {'J (Eq. 12)':>12} {'e_MS [deg²]':>12} {'peak τ [N·m]':>13} {'RMS τ [N·m]':>12} {'time [s]':>9}")
+    header = ("controller", "J (Eq. 12)", "e_MS [deg²]", "peak τ [N·m]", "RMS τ [N·m]", "time [s]")
+    print(f"{header[0]:<12}" + "".join(f" {name:>13}" for name in header[1:]))
     for controller, gains in EXAMPLE_GAINS.items():
-        scenario = Scenario(controller=controller, trajectory=args.trajectory, noise_std=args.noise_std,
-                            engine=args.engine)
+        scenario = Scenario(
+            controller=controller, trajectory=args.trajectory, noise_std=args.noise_std, engine=args.engine
+        )
         start = time.perf_counter()
         result = evaluate(scenario, {name: np.full(6, value) for name, value in gains.items()})
         elapsed = time.perf_counter() - start
-        print(f"{controller:<12} {result.cost[0]:>12.5g} {result.e_ms[0]:>12.4g} {result.torque_peak[0].max():>13.1f}"
-              f" {result.torque_rms[0].max():>12.1f} {elapsed:>9.2f}")
+        figures = (
+            f"{result.cost[0]:.5g}",
+            f"{result.e_ms[0]:.4g}",
+            f"{result.torque_peak[0].max():.1f}",
+            f"{result.torque_rms[0].max():.1f}",
+            f"{elapsed:.2f}",
+        )
+        print(f"{controller:<12}" + "".join(f" {figure:>13}" for figure in figures))
     return 0
 
 

@@ -183,9 +183,7 @@ def _twist_equations(robot: Robot, X, Xd, *, check=True) -> _TwistEquations:
 def _cross_matrix(r):
     zero = np.zeros(r.shape[:-1])
     x, y, z = r[..., 0], r[..., 1], r[..., 2]
-    return np.stack(
-        [np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)], axis=-2
-    )
+    return np.stack([np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)], axis=-2)
 
 
 def forward_dynamics(robot: Robot, X, Xd, tau) -> np.ndarray:
@@ -234,7 +232,10 @@ def kinetic_energy(robot: Robot, X, Xd) -> np.ndarray:
 
 
 def potential_energy(robot: Robot, X) -> np.ndarray:
-    """Gravitational potential energy of the platform and the lower links [J], zero at floor level. X: (..., 6) -> (...)."""
+    """Gravitational potential energy of the platform and the lower links [J], zero at floor level.
+
+    X: (..., 6) pose -> (...). The arms move in horizontal planes: their potential is constant.
+    """
     geo = leg_geometry(robot, X)
     X = np.asarray(X, dtype=float)
     link_centres_z = 0.5 * (geo.U[..., 2] + geo.S[..., 2])

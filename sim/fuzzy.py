@@ -51,7 +51,6 @@ def infer(E: np.ndarray, DE: np.ndarray) -> np.ndarray:
     i, ti = _locate(np.asarray(E, dtype=float))
     j, tj = _locate(np.asarray(DE, dtype=float))
     out = CENTRES[RULES]
-    return (
-        (1.0 - ti) * ((1.0 - tj) * out[j, i] + tj * out[j + 1, i])
-        + ti * ((1.0 - tj) * out[j, i + 1] + tj * out[j + 1, i + 1])
+    return (1.0 - ti) * ((1.0 - tj) * out[j, i] + tj * out[j + 1, i]) + ti * (
+        (1.0 - tj) * out[j, i + 1] + tj * out[j + 1, i + 1]
     )

@@ -11,9 +11,10 @@ import hashlib
 import json
 import math
 import tomllib
+from collections.abc import Mapping
 from functools import cached_property
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -102,7 +103,7 @@ class Robot:
         object.__setattr__(self, "platform_inertia", inertia)
 
     @classmethod
-    def default(cls) -> "Robot":
+    def default(cls) -> Robot:
         """The design page's robot: Table 2's geometry with the assumed masses, b = 0, τ_max = 2000 N·m."""
         return cls()
 
@@ -127,7 +128,7 @@ class Robot:
         return self.m_u * self.a_u**2 / 3.0 + self.J_m
 
     # ----------------------------------------------------------------- I/O
-    def replace(self, **changes) -> "Robot":
+    def replace(self, **changes) -> Robot:
         """A copy with the given fields changed (validated); unknown fields raise `InvalidParameter`."""
         return dataclasses.replace(self, **_checked_fields(changes))
 
@@ -140,14 +141,14 @@ class Robot:
         return out
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any], *, base: "Robot | None" = None) -> "Robot":
+    def from_dict(cls, data: Mapping[str, Any], *, base: Robot | None = None) -> Robot:
         """A robot from a mapping of fields; missing fields are taken from `base` (default robot)."""
         if not isinstance(data, Mapping):
             raise InvalidParameter("robot", f"must be a table of fields, got {type(data).__name__}")
         return (base or cls.default()).replace(**dict(data))
 
     @classmethod
-    def load(cls, path: str | Path) -> "Robot":
+    def load(cls, path: str | Path) -> Robot:
         """Read a robot from a TOML file (fields at the top level or under `[robot]`)."""
         with open(path, "rb") as f:
             try:

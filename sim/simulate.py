@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from functools import cached_property
-from typing import Any, Mapping, NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -96,14 +97,18 @@ class Scenario:
         elif isinstance(self.trajectory, str):
             _choice("trajectory", self.trajectory, TRAJECTORIES)
         else:
-            raise InvalidParameter("trajectory", f"must be a name or a Trajectory, got {type(self.trajectory).__name__}")
+            raise InvalidParameter(
+                "trajectory", f"must be a name or a Trajectory, got {type(self.trajectory).__name__}"
+            )
         if not isinstance(self.trajectory_params, Mapping):
             raise InvalidParameter("trajectory_params", "must be a mapping of parameter names to values")
         object.__setattr__(self, "trajectory_params", dict(self.trajectory_params))
         ts = _positive_number("sample_time", self.sample_time, upper=0.1)
         object.__setattr__(self, "sample_time", ts)
         if isinstance(self.trajectory, Trajectory) and not math.isclose(self.trajectory.sample_time, ts, rel_tol=1e-12):
-            raise InvalidParameter("sample_time", f"must equal the trajectory's sample time {self.trajectory.sample_time:g} s")
+            raise InvalidParameter(
+                "sample_time", f"must equal the trajectory's sample time {self.trajectory.sample_time:g} s"
+            )
         if self.duration is not None:
             duration = _positive_number("duration", self.duration)
             samples = round(duration / ts)
@@ -122,7 +127,7 @@ class Scenario:
         if self.model_robot is not None and not isinstance(self.model_robot, Robot):
             raise InvalidParameter("model_robot", "must be a sim.Robot or None")
 
-    def replace(self, **changes) -> "Scenario":
+    def replace(self, **changes) -> Scenario:
         """A copy with the given keywords changed (validated)."""
         return dataclasses.replace(self, **changes)
 
@@ -146,7 +151,7 @@ class Scenario:
         return path
 
     @cached_property
-    def prepared(self) -> "Prepared":
+    def prepared(self) -> Prepared:
         """The arrays every engine consumes: reference, joint reference, feedforward, noise."""
         path = self.reference
         K = path.t.shape[0]
@@ -259,7 +264,9 @@ def evaluate(scenario: Scenario, gains: Mapping[str, Any], *, series: bool = Fal
     else:
         from . import _compiled
 
-        sums, recorded = _compiled.run(prepared, scenario.controller, checked, fic_form=scenario.fic_form, series=series)
+        sums, recorded = _compiled.run(
+            prepared, scenario.controller, checked, fic_form=scenario.fic_form, series=series
+        )
     K = prepared.t.shape[0]
     out = summarise(sums, K)
     result_series = None

@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import scipy.linalg
@@ -109,7 +110,7 @@ class Trajectory:
         self.check_reach(robot)
         return np.unwrap(inverse_kinematics(robot, self.X), axis=0)
 
-    def head(self, duration: float) -> "Trajectory":
+    def head(self, duration: float) -> Trajectory:
         """The first K' = duration / T_s samples: the same path, only shorter (never sped up).
 
         `duration` [s] must be positive, at most `self.duration` and a whole number of samples.
@@ -121,9 +122,7 @@ class Trajectory:
         if duration > self.duration * (1.0 + _WHOLE_SAMPLES_RTOL):
             raise InvalidParameter(field, f"{duration!r} s exceeds the path's duration {self.duration!r} s")
         K = _whole_samples(duration, self.sample_time, field)
-        return Trajectory(
-            self.name, self.params, self.sample_time, self.t[:K], self.X[:K], self.Xd[:K], self.Xdd[:K]
-        )
+        return Trajectory(self.name, self.params, self.sample_time, self.t[:K], self.X[:K], self.Xd[:K], self.Xdd[:K])
 
 
 # --------------------------------------------------------------------------------- parameters

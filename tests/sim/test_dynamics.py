@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import sim
-from sim.kinematics import wrap_angle
+from sim.kinematics import leg_geometry, wrap_angle
 from sim.simulate import rk4_step
 from tests.conftest import random_poses
 
@@ -60,7 +60,9 @@ def test_kinetic_energy_is_conserved_without_gravity_or_torque(robot):
     X = sim.HOME[None].copy()
     Xd = np.array([[0.03, -0.02, 0.01, np.deg2rad(1.0), np.deg2rad(-2.0), np.deg2rad(3.0)]])
     E0 = sim.kinetic_energy(plant, X, Xd)[0]
-    energies = np.array([sim.kinetic_energy(plant, x, xd)[0] for x, xd in _integrate(plant, X, Xd, np.zeros((1, 6)), 1000)])
+    energies = np.array(
+        [sim.kinetic_energy(plant, x, xd)[0] for x, xd in _integrate(plant, X, Xd, np.zeros((1, 6)), 1000)]
+    )
     drift = np.abs(energies - E0).max() / E0
     # reached: 1e-15 (RK4 at 1 ms on this slow motion is exact to rounding)
     assert drift < 1e-9
@@ -85,23 +87,21 @@ def test_work_energy_balance_under_gravity_and_constant_torque(robot):
 
 def test_gravity_torque_holds_the_platform(robot, rng):
     for X0 in (sim.HOME, random_poses(rng, 1)[0]):
-        X, Xd = X0[None].copy(), np.zeros((1, 6))
-        tau = sim.gravity_torque(robot, X)
-        for X, Xd in _integrate(robot, X, Xd, tau, 500):
-            pass
-        assert np.abs(X[0, :3] - X0[:3]).max() < 1e-9
+        start = X0[None].copy()
+        tau = sim.gravity_torque(robot, start)
+        *_, (X, _) = _integrate(robot, start, np.zeros((1, 6)), tau, 500)
+        assert np.abs(X[0] - X0).max() < 1e-9  # m and rad, after 0.5 s
 
 
 def test_without_torque_the_platform_falls_out_of_reach(robot):
-    X, Xd = sim.HOME[None].copy(), np.zeros((1, 6))
-    for step, (X, Xd) in enumerate(_integrate(robot, X, Xd, np.zeros((1, 6)), 600)):
-        if not np.all(np.isfinite(X)):
+    fall_time = None
+    states = _integrate(robot, sim.HOME[None].copy(), np.zeros((1, 6)), np.zeros((1, 6)), 600)
+    for step, (X, _) in enumerate(states, start=1):
+        reachable = np.all(np.isfinite(X)) and np.all(leg_geometry(robot, X, check=False).margin >= 0.0)
+        if not reachable:
+            fall_time = step * 1e-3
             break
-        try:
-            sim.inverse_kinematics(robot, X)
-        except sim.OutOfReach:
-            break
-    assert 0.1 < (step + 1) * 1e-3 < 0.5  # the design page says about 0.25 s
+    assert fall_time is not None and 0.1 < fall_time < 0.5  # the design page says about 0.25 s
 
 
 def test_dynamics_shapes(robot):

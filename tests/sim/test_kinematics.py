@@ -33,7 +33,10 @@ def test_jacobian_matches_central_differences(robot, rng):
     J = sim.jacobian(robot, X)
     h = 1e-6
     numeric = np.stack(
-        [(sim.inverse_kinematics(robot, X + h * e) - sim.inverse_kinematics(robot, X - h * e)) / (2 * h) for e in np.eye(6)],
+        [
+            (sim.inverse_kinematics(robot, X + h * e) - sim.inverse_kinematics(robot, X - h * e)) / (2 * h)
+            for e in np.eye(6)
+        ],
         axis=-1,
     )
     relative = np.linalg.norm(J - numeric, axis=(-2, -1)) / np.linalg.norm(J, axis=(-2, -1))

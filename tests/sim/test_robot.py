@@ -46,8 +46,19 @@ def test_toml_round_trip(tmp_path, robot):
 
 @pytest.mark.parametrize(
     "field, value",
-    [("a_u", -0.1), ("a_l", 0.0), ("m_p", -1.0), ("m_l", 0.0), ("h", [1.0] * 5), ("h", [1, 1, 1, 1, 1, -1]),
-     ("b", -1.0), ("tau_max", 0.0), ("platform_inertia", [1.0, 1.0, 5.0]), ("s_1", math.nan), ("m_u", "heavy")],
+    [
+        ("a_u", -0.1),
+        ("a_l", 0.0),
+        ("m_p", -1.0),
+        ("m_l", 0.0),
+        ("h", [1.0] * 5),
+        ("h", [1, 1, 1, 1, 1, -1]),
+        ("b", -1.0),
+        ("tau_max", 0.0),
+        ("platform_inertia", [1.0, 1.0, 5.0]),
+        ("s_1", math.nan),
+        ("m_u", "heavy"),
+    ],
 )
 def test_invalid_fields_name_the_field(robot, field, value):
     with pytest.raises(sim.InvalidParameter, match=field):

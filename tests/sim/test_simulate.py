@@ -37,8 +37,9 @@ def test_each_controller_tracks_the_spiral(controller):
 
 def test_incremental_fic_settles_with_friction():
     gains = per_joint(INCREMENTAL_FIC)
-    damped = sim.evaluate(numpy_scenario(controller="fic", fic_form="incremental",
-                                         robot=sim.Robot.default().replace(b=100.0)), gains)
+    damped = sim.evaluate(
+        numpy_scenario(controller="fic", fic_form="incremental", robot=sim.Robot.default().replace(b=100.0)), gains
+    )
     undamped = sim.evaluate(numpy_scenario(controller="fic", fic_form="incremental"), gains)
     assert not damped.diverged[0] and damped.e_ms[0] < 0.2
     assert undamped.diverged[0] or undamped.e_ms[0] > 2.0 * damped.e_ms[0]
@@ -118,10 +119,19 @@ def test_bad_durations(duration):
 
 @pytest.mark.parametrize(
     "keywords, field",
-    [({"controller": "lqr"}, "controller"), ({"engine": "gpu"}, "engine"), ({"feedforward": "none"}, "feedforward"),
-     ({"fic_form": "pi"}, "fic_form"), ({"integrator": "euler"}, "integrator"), ({"trajectory": "circle"}, "trajectory"),
-     ({"noise_std": -1e-3}, "noise_std"), ({"noise_std": math.inf}, "noise_std"), ({"seed": -1}, "seed"),
-     ({"sample_time": 0.0}, "sample_time"), ({"robot": "default"}, "robot")],
+    [
+        ({"controller": "lqr"}, "controller"),
+        ({"engine": "gpu"}, "engine"),
+        ({"feedforward": "none"}, "feedforward"),
+        ({"fic_form": "pi"}, "fic_form"),
+        ({"integrator": "euler"}, "integrator"),
+        ({"trajectory": "circle"}, "trajectory"),
+        ({"noise_std": -1e-3}, "noise_std"),
+        ({"noise_std": math.inf}, "noise_std"),
+        ({"seed": -1}, "seed"),
+        ({"sample_time": 0.0}, "sample_time"),
+        ({"robot": "default"}, "robot"),
+    ],
 )
 def test_bad_scenarios_name_the_field(keywords, field):
     with pytest.raises(sim.InvalidParameter, match=field):
@@ -141,11 +151,13 @@ def test_out_of_reach_trajectory_is_rejected_before_simulating():
 
 @pytest.mark.parametrize(
     "gains, field",
-    [({"K_P": 1e5, "K_D": 1e3, "L_P": 3e5}, "L_D"),
-     ({"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3, "K_I": 1.0}, "K_I"),
-     ({"K_P": math.nan, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}, "K_P"),
-     ({"K_P": -1.0, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}, "K_P"),
-     ({"K_P": math.inf, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}, "K_P")],
+    [
+        ({"K_P": 1e5, "K_D": 1e3, "L_P": 3e5}, "L_D"),
+        ({"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3, "K_I": 1.0}, "K_I"),
+        ({"K_P": math.nan, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}, "K_P"),
+        ({"K_P": -1.0, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}, "K_P"),
+        ({"K_P": math.inf, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}, "K_P"),
+    ],
 )
 def test_bad_gains_name_the_gain(gains, field):
     with pytest.raises(sim.InvalidParameter, match=field):

@@ -83,8 +83,12 @@ def test_square_visits_corners_counter_clockwise_at_rest(paths):
         np.testing.assert_allclose(path.Xdd[k], 0.0, atol=1e-12)
     # mid-edge: half way along each edge, moving at the quintic's peak speed 1.875 e / T_seg
     speed = 1.875 * 0.2 / 0.5
-    for k, (x, y), velocity in [(250, (0, -0.1), (speed, 0)), (750, (0.1, 0), (0, speed)),
-                                (1250, (0, 0.1), (-speed, 0)), (1750, (-0.1, 0), (0, -speed))]:
+    for k, (x, y), velocity in [
+        (250, (0, -0.1), (speed, 0)),
+        (750, (0.1, 0), (0, speed)),
+        (1250, (0, 0.1), (-speed, 0)),
+        (1750, (-0.1, 0), (0, -speed)),
+    ]:
         np.testing.assert_allclose(path.X[k, :2], (x, y), atol=1e-15)
         np.testing.assert_allclose(path.Xd[k, :2], velocity, atol=1e-14)
     # the last sample is one step short of the closing corner: τ = 1 - 2e-3 of the quintic
@@ -261,7 +265,9 @@ def test_params_resolved_json_and_rebuild(paths):
         np.testing.assert_array_equal(rebuilt.Xdd, path.Xdd)
     assert paths["sine"].params == {
         "amplitude": [0.04, 0.06, 0.04, math.radians(5), math.radians(2), math.radians(2)],
-        "frequency": 3.0, "duration": 2.0, "center": [0.0, 0.0, 0.85, 0.0, 0.0, 0.0],
+        "frequency": 3.0,
+        "duration": 2.0,
+        "center": [0.0, 0.0, 0.85, 0.0, 0.0, 0.0],
     }
     assert set(paths["spiral"].params) == {"radius", "length", "turns", "duration", "center"}
     assert set(paths["square"].params) == {"edge", "segment_time", "center"}
