@@ -14,7 +14,7 @@ import numpy as np
 from . import ENGINES, TRAJECTORIES, Scenario, evaluate
 
 EXAMPLE_GAINS = {
-    "pid": {"K_P": 1e5, "K_I": 1e5, "K_D": 1e3},
+    "pid": {"K_P": 1e5, "K_I": 1e5, "K_D": 3e2},
     "fic": {"S_e": 10.0, "S_d": 0.01, "S_u": 1e4},
     "observer_pd": {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3},
     "model_based": {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3},

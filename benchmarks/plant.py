@@ -1,0 +1,137 @@
+"""Throughput of the closed-loop engines on the GA's workload: prints a table, asserts nothing.
+
+Workload: the default spiral (2 s at 1 kHz, RK4, σ = 1e-3 rad sensor noise) with the model-based
+controller (gravity feedforward). Two gain sets per N:
+- `GA draw`: log-uniform draws from the default model_based box (log10 K_P [4.5, 5.8],
+  K_D [2, 3.5], L_P [5, 6.5], L_D [2.5, 3.45]) with a fixed seed: some individuals diverge and
+  stop early, as in a real first generation;
+- `stable`: every individual K_P = 1e5, K_D = 1e3, L_P = 3e5, L_D = 1e3 (none diverges).
+Individual-steps are counted nominally, N × K, whether or not an individual diverged.
+
+The numpy engine simulates shorter heads of the same spiral (see the `duration` column) to keep
+the run short; its rate per sample does not depend on the duration. It runs on one thread, so
+the thread count does not apply to it.
+
+Run: `python benchmarks/plant.py` from the repository root (about a minute).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import sim  # noqa: E402
+from sim.simulate import check_gains  # noqa: E402
+
+SIZES = (1, 10, 100, 1000)
+NUMPY_DURATION = {1: 0.5, 10: 0.5, 100: 0.5, 1000: 0.1}  # [s] heads of the spiral for the slow engine
+GA_BOUNDS = {"K_P": (4.5, 5.8), "K_D": (2.0, 3.5), "L_P": (5.0, 6.5), "L_D": (2.5, 3.45)}
+STABLE = {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}
+SEED = 2026
+ROUNDS = 3
+
+
+def ga_draw(n: int) -> dict:
+    """(n, 6) gains per name, log-uniform in the default box, one value per individual for all joints."""
+    rng = np.random.default_rng(SEED)
+    return {name: np.repeat(10.0 ** rng.uniform(lo, hi, (n, 1)), 6, axis=1) for name, (lo, hi) in GA_BOUNDS.items()}
+
+
+def stable(n: int) -> dict:
+    return {name: np.full((n, 6), value) for name, value in STABLE.items()}
+
+
+def best_time(scenario: sim.Scenario, gains: dict, repeats: int) -> tuple[float, sim.Result]:
+    best, result = np.inf, None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = sim.evaluate(scenario, gains)
+        best = min(best, time.perf_counter() - start)
+    return best, result
+
+
+def main() -> None:
+    spiral = sim.Scenario(controller="model_based", trajectory="spiral", engine="compiled")
+    K = spiral.prepared.t.shape[0]
+    threads_available = numba.config.NUMBA_NUM_THREADS
+    start = time.perf_counter()
+    sim.evaluate(spiral.replace(duration=0.01), stable(1))
+    first_call = time.perf_counter() - start
+    print(
+        f"spiral {K * spiral.sample_time:g} s at {1 / spiral.sample_time:g} Hz, RK4, model_based (gravity), "
+        f"noise σ = {spiral.noise_std:g} rad; numba {numba.__version__}, {threads_available} threads available, "
+        f"threading layer {numba.threading_layer()}"
+    )
+    print(f"compiled engine, first call in this process (compile or load from the numba cache): {first_call:.2f} s")
+    print()
+
+    # The compiled rows are timed in ROUNDS interleaved sweeps and the best of each is kept: on a
+    # shared machine a neighbour's burst then spoils one sweep, not a whole row.
+    configurations = [
+        (label, make, threads, n)
+        for label, make in (("GA draw", ga_draw), ("stable", stable))
+        for threads in sorted({1, min(2, threads_available)})
+        for n in SIZES
+    ]
+    best = {}
+    for _ in range(ROUNDS):
+        for label, make, threads, n in configurations:
+            numba.set_num_threads(threads)
+            wall, result = best_time(spiral, check_gains("model_based", make(n)), 3 if n <= 100 else 1)
+            key = (label, threads, n)
+            best[key] = (min(wall, best.get(key, (np.inf,))[0]), int(result.diverged.sum()))
+    numba.set_num_threads(threads_available)
+
+    rows, generation = [], {}
+    duration = K * spiral.sample_time
+    for label, _, threads, n in configurations:
+        wall, diverged = best[(label, threads, n)]
+        rows.append(("compiled", threads, label, n, duration, wall, n * K / wall, diverged))
+        if n == 100:
+            generation[("compiled", threads, label)] = wall
+    for label, make in (("GA draw", ga_draw), ("stable", stable)):
+        for n in SIZES:
+            head = NUMPY_DURATION[n]
+            scenario = spiral.replace(engine="numpy", duration=head)
+            k = round(head / spiral.sample_time)
+            wall, result = best_time(scenario, check_gains("model_based", make(n)), 1)
+            rows.append(("numpy", "-", label, n, head, wall, n * k / wall, int(result.diverged.sum())))
+            if n == 100:
+                generation[("numpy", "-", label)] = wall * K / k
+
+    header = ("engine", "threads", "gains", "N", "duration [s]", "wall [s]", "individual-steps/s", "diverged")
+    print("{:<9} {:>7} {:<8} {:>5} {:>12} {:>9} {:>19} {:>8}".format(*header))
+    for engine, threads, label, n, duration, wall, rate, diverged in rows:
+        print(f"{engine:<9} {threads!s:>7} {label:<8} {n:>5} {duration:>12g} {wall:>9.4f} {rate:>19,.0f} {diverged:>8}")
+    print(
+        "numpy rows: shorter heads of the same spiral (the duration column; its rate per sample does not depend on"
+        " it, but fewer individuals diverge within a short head); the numpy engine runs on one thread, so the"
+        " thread count does not apply to it."
+    )
+    print()
+
+    print("one GA generation (N = 100, the whole 2 s spiral):")
+    for (engine, threads, label), wall in generation.items():
+        note = " (extrapolated from the shorter head)" if engine == "numpy" else ""
+        print(f"  {engine:<9} threads {threads!s:>2}  {label:<8} {wall:8.3f} s{note}")
+    print()
+
+    rate = {(engine, threads, label, n): r for engine, threads, label, n, _, _, r, _ in rows}
+    for label in ("GA draw", "stable"):
+        speedup = rate[("numpy", "-", label, 100)] / rate[("numpy", "-", label, 1)]
+        print(f"numpy engine, speed-up per individual at N = 100 over N = 1 ({label}): {speedup:.1f}x (target: 40x)")
+    two = min(2, threads_available)
+    print(
+        f"compiled engine, N = 100, {two} threads (stable): {rate[('compiled', two, 'stable', 100)]:,.0f} "
+        "individual-steps/s (target: 1,000,000)"
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,260 @@
+"""The compiled (numba) engine against the numpy reference: costs, divergence, series, determinism.
+
+The numpy engine is slow (about 2 ms per sample for a handful of individuals), so most comparisons
+run 0.3 s of each path; the full-length spiral runs are marked slow.
+"""
+
+import dataclasses
+import re
+from pathlib import Path
+
+import numba
+import numpy as np
+import pytest
+
+import sim
+from sim import _compiled
+from sim._compiled import _kernel, generate
+from sim.simulate import check_gains, run_numpy
+from tests.conftest import random_poses
+
+DAMPED = sim.Robot.default().replace(b=100.0)
+
+# Each case: controller, scenario keywords, gains that track every default path stably (checked on
+# the full paths: no divergence; the pid at K_D = 1e3 saturates on noise now and then, which is
+# harmless: the loop still contracts).
+CASES = {
+    "pid": ("pid", {}, {"K_P": 1e5, "K_I": 1e5, "K_D": 1e3}),
+    "fic_positional": ("fic", {}, {"S_e": 10.0, "S_d": 0.01, "S_u": 1e4}),
+    "fic_incremental": ("fic", {"fic_form": "incremental", "robot": DAMPED}, {"S_e": 0.34, "S_d": 0.14, "S_u": 430.0}),
+    "observer_pd": ("observer_pd", {}, {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}),
+    "model_based_gravity": ("model_based", {}, {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}),
+    "model_based_full": ("model_based", {"feedforward": "full"}, {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}),
+}
+TRAJECTORIES = ("spiral", "sine", "square", "random")
+OBSERVER_GAINS = ("K_P", "K_D", "L_P", "L_D")
+RTOL = 1e-9
+
+
+def batch(gains, scales=(1.0,)):
+    """(N, 6) gains: the given set times each scale (per individual, the same for all joints)."""
+    return {name: np.outer(np.asarray(scales, dtype=float), np.full(6, value)) for name, value in gains.items()}
+
+
+def both(scenario, gains, **keywords):
+    reference = sim.evaluate(scenario.replace(engine="numpy"), gains, **keywords)
+    compiled = sim.evaluate(scenario.replace(engine="compiled"), gains, **keywords)
+    return reference, compiled
+
+
+def assert_results_agree(reference, compiled, rtol=RTOL):
+    assert compiled.engine == "compiled"
+    np.testing.assert_array_equal(compiled.diverged, reference.diverged)
+    np.testing.assert_array_equal(compiled.diverged_at, reference.diverged_at)
+    for name in ("cost", "e_ms", "torque_peak", "torque_rms"):
+        np.testing.assert_allclose(getattr(compiled, name), getattr(reference, name), rtol=rtol, atol=0.0, err_msg=name)
+
+
+def observer_batch(rows):
+    rows = np.asarray(rows, dtype=float)
+    return {name: np.repeat(rows[:, i : i + 1], 6, axis=1) for i, name in enumerate(OBSERVER_GAINS)}
+
+
+def default_box_draws(n, seed):
+    """Log-uniform draws from the default model_based search box: a GA's first generation."""
+    lo, hi = np.array([4.5, 2.0, 5.0, 2.5]), np.array([5.8, 3.5, 6.5, 3.45])
+    return observer_batch(10.0 ** (lo + (hi - lo) * np.random.default_rng(seed).random((n, 4))))
+
+
+FIGURES = ("cost", "e_ms", "diverged_at", "torque_peak", "torque_rms")
+
+
+def same_bits(a, b):
+    return all(np.array_equal(getattr(a, name), getattr(b, name)) for name in FIGURES)
+
+
+# ----------------------------------------------------------------------------- generated code
+def test_generator_reproduces_the_kernel():
+    assert generate.render() == Path(_kernel.__file__).read_text()
+
+
+def test_compiled_is_the_default_engine():
+    assert sim.Scenario().engine == "compiled"
+
+
+# ----------------------------------------------------------------------------- one stage vs numpy
+def test_one_stage_matches_the_numpy_dynamics(rng):
+    """_trig, _prepare and _finish on a block of random states give forward_dynamics and the IK."""
+    robot = sim.Robot.default().replace(
+        b=3.0, m_p=80.0, platform_inertia=((12.0, 0.5, -0.3), (0.5, 14.0, 0.2), (-0.3, 0.2, 25.0))
+    )
+    lanes = _kernel.LANES
+    X = random_poses(rng, lanes)
+    Xd = rng.normal(0.0, 0.3, (lanes, 6))
+    tau = rng.normal(0.0, 500.0, (lanes, 6))
+    ws = np.zeros(_kernel.WS_SIZE)
+    block = ws.reshape(_kernel.WS_ROWS, lanes)  # a view: row q holds quantity q of every lane
+    block[_kernel.W_XS : _kernel.W_XS + 6] = X.T
+    block[_kernel.W_VS : _kernel.W_VS + 6] = Xd.T
+    block[_kernel.W_TAU : _kernel.W_TAU + 6] = tau.T
+    _kernel._trig(ws)
+    _kernel._prepare(ws, _compiled.robot_parameters(robot))
+    _kernel._finish(ws)
+    expected = sim.forward_dynamics(robot, X, Xd, tau)
+    got = block[_kernel.W_ACC : _kernel.W_ACC + 6].T
+    np.testing.assert_allclose(got, expected, rtol=1e-11, atol=1e-11 * np.abs(expected).max())
+    psi = np.arctan2(block[_kernel.W_SPS : _kernel.W_SPS + 6], block[_kernel.W_CPS : _kernel.W_CPS + 6]).T
+    np.testing.assert_allclose(psi, sim.inverse_kinematics(robot, X), rtol=0.0, atol=1e-13)
+
+
+# ----------------------------------------------------------------------------- costs vs numpy
+@pytest.mark.parametrize("trajectory", TRAJECTORIES)
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_costs_agree_with_numpy(case, trajectory):
+    controller, keywords, gains = CASES[case]
+    scenario = sim.Scenario(controller=controller, trajectory=trajectory, duration=0.3, **keywords)
+    reference, compiled = both(scenario, batch(gains, (1.0, 0.7)))
+    assert not reference.diverged.any()
+    assert_results_agree(reference, compiled)
+
+
+def test_costs_agree_for_other_robots():
+    """No torque limit, friction, a payload the feedforward does not know, an off-diagonal inertia."""
+    plant = sim.Robot.default().replace(
+        tau_max=np.inf, b=20.0, m_p=130.0, platform_inertia=((18.0, 0.4, 0.0), (0.4, 17.0, -0.2), (0.0, -0.2, 33.0))
+    )
+    gains = batch(CASES["model_based_full"][2], (1.0, 1.5))
+    scenario = sim.Scenario(duration=0.3, feedforward="full", robot=plant, model_robot=sim.Robot.default())
+    reference, compiled = both(scenario, gains)
+    assert np.max(reference.torque_peak) > 2000.0  # the limit is really off
+    assert_results_agree(reference, compiled)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_costs_agree_with_numpy_on_the_whole_spiral(case):
+    controller, keywords, gains = CASES[case]
+    reference, compiled = both(sim.Scenario(controller=controller, **keywords), batch(gains))
+    assert not reference.diverged.any()
+    assert_results_agree(reference, compiled)
+
+
+def test_divergence_agrees_with_numpy():
+    """Stable and diverging individuals in one batch: the same verdicts, steps and costs."""
+    stable = [(1e5, 1e3, 3e5, 1e3), (3e5, 1e3, 3e5, 1.5e3), (6e4, 3e2, 2e5, 8e2)]
+    # observer stable iff T_s L_P < L_D < (2 + T_s² L_P / 2) / T_s: with L_P = 3e5, 300 < L_D < 2150
+    unstable = [(1e5, 1e3, 3e5, 250.0), (1e5, 1e3, 3e5, 2300.0), (1e5, 1e3, 3e5, 4000.0), (1e5, 1e3, 3e6, 1e3)]
+    scenario = sim.Scenario(duration=0.5)
+    reference, compiled = both(scenario, observer_batch(stable + unstable))
+    np.testing.assert_array_equal(reference.diverged, [False] * len(stable) + [True] * len(unstable))
+    assert_results_agree(reference, compiled)
+    assert np.all(np.isinf(compiled.e_ms[len(stable) :]))
+
+
+def test_divergence_steps_agree_on_a_first_generation():
+    """Draws from the default box diverge at many different samples; every verdict and step agrees."""
+    reference, compiled = both(sim.Scenario(duration=0.5), default_box_draws(24, seed=7))
+    assert 3 <= reference.diverged.sum() <= 21
+    np.testing.assert_array_equal(compiled.diverged, reference.diverged)
+    np.testing.assert_array_equal(compiled.diverged_at, reference.diverged_at)
+    np.testing.assert_array_equal(compiled.cost[reference.diverged], reference.cost[reference.diverged])
+
+
+def test_series_agree_with_numpy():
+    gains = observer_batch([(1e5, 1e3, 3e5, 1e3), (1e5, 1e3, 3e5, 4000.0), (2e5, 5e2, 4e5, 1.2e3)])
+    reference, compiled = both(sim.Scenario(duration=0.5), gains, series=True)
+    assert reference.diverged.tolist() == [False, True, False]
+    for name, scale in (("X", 1.0), ("psi", 1.0), ("tau", 2000.0)):
+        expected, got = reference.series[name], compiled.series[name]
+        assert got.shape == expected.shape == (500, 3, 6)
+        np.testing.assert_array_equal(np.isnan(got), np.isnan(expected))
+        np.testing.assert_allclose(got, expected, rtol=0.0, atol=1e-9 * scale, err_msg=name)
+    k = reference.diverged_at[1]
+    assert np.all(np.isnan(compiled.series.X[k:, 1])) and np.all(np.isfinite(compiled.series.X[:k, 1]))
+    np.testing.assert_array_equal(compiled.series.t, reference.series.t)
+    np.testing.assert_array_equal(compiled.series.psi_ref, reference.series.psi_ref)
+
+
+def test_recorded_torque_matches_the_sums():
+    gains = observer_batch([(1e5, 1e3, 3e5, 1e3), (1e5, 1e3, 3e5, 4000.0)])
+    result = sim.evaluate(sim.Scenario(duration=0.5), gains, series=True)
+    assert result.diverged.tolist() == [False, True]
+    tau = result.series.tau
+    np.testing.assert_array_equal(np.nanmax(np.abs(tau), axis=0), result.torque_peak)
+    samples = result.diverged_at[:, None]
+    np.testing.assert_allclose(np.sqrt(np.nansum(tau * tau, axis=0) / samples), result.torque_rms, rtol=1e-12)
+
+
+# ----------------------------------------------------------------------------- determinism
+@pytest.fixture
+def restore_threads():
+    threads = numba.get_num_threads()
+    yield
+    numba.set_num_threads(threads)
+
+
+def test_same_bits_on_one_and_two_threads(restore_threads):
+    scenario, gains = sim.Scenario(duration=0.3), default_box_draws(100, seed=3)
+    results = []
+    for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+        numba.set_num_threads(threads)
+        results.append(sim.evaluate(scenario, gains))
+    assert same_bits(*results)
+    assert results[0].diverged.any() and not results[0].diverged.all()
+
+
+def test_batch_invariance_and_blocks():
+    """Individual k gets the same bits alone, in a batch of 100, and in a batch cut anywhere."""
+    scenario, gains = sim.Scenario(duration=0.3), default_box_draws(100, seed=3)
+    whole = sim.evaluate(scenario, gains)
+    lanes = _kernel.LANES
+    for k in (0, lanes - 1, lanes, 37, 99):
+        alone = sim.evaluate(scenario, {name: value[k] for name, value in gains.items()})
+        assert same_bits(alone, _rows(whole, slice(k, k + 1))), k
+    for start, stop in ((3, 16), (1, 100), (95, 100)):  # partial blocks, shifted block boundaries
+        part = sim.evaluate(scenario, {name: value[start:stop] for name, value in gains.items()})
+        assert same_bits(part, _rows(whole, slice(start, stop))), (start, stop)
+
+
+def _rows(result, index):
+    """The figures of some individuals of a result."""
+    return dataclasses.replace(result, **{name: getattr(result, name)[index] for name in FIGURES + ("diverged",)})
+
+
+def test_each_controller_is_batch_invariant():
+    for case, (controller, keywords, gains) in CASES.items():
+        scenario = sim.Scenario(controller=controller, trajectory="sine", duration=0.2, **keywords)
+        many = sim.evaluate(scenario, batch(gains, np.linspace(0.5, 2.0, 11)))
+        one = sim.evaluate(scenario, batch(gains, (np.linspace(0.5, 2.0, 11)[6],)))
+        assert same_bits(one, _rows(many, slice(6, 7))), case
+
+
+def test_fully_diverged_block_stops_and_reports_the_penalty():
+    gains = observer_batch([(1e5, 1e3, 3e5, 4000.0)] * 3)
+    result = sim.evaluate(sim.Scenario(duration=0.5), gains)
+    assert result.diverged.all() and np.all(result.diverged_at == result.diverged_at[0])
+    np.testing.assert_array_equal(result.cost, sim.divergence_penalty(500, result.diverged_at))
+
+
+def test_run_matches_run_numpy_types():
+    scenario = sim.Scenario(duration=0.05)
+    gains = check_gains("model_based", observer_batch([(1e5, 1e3, 3e5, 1e3)] * 2))
+    expected, _ = run_numpy(scenario.prepared, "model_based", gains)
+    got, recorded = _compiled.run(scenario.prepared, "model_based", gains)
+    assert recorded is None
+    assert type(got) is type(expected)
+    for a, b in zip(got, expected, strict=True):
+        assert a.dtype == b.dtype and a.shape == b.shape
+
+
+# ----------------------------------------------------------------------------- vectorisation
+@pytest.mark.slow
+def test_the_stage_pass_is_vectorised():
+    """_prepare compiles to packed double arithmetic only (no scalar mulsd/addsd, no FMA contraction)."""
+    fresh = numba.njit(error_model="numpy")(_kernel._prepare.py_func)  # uncached, so the asm is inspectable
+    fresh(np.zeros(_kernel.WS_SIZE), _compiled.robot_parameters(sim.Robot.default()))
+    asm = fresh.inspect_asm(fresh.signatures[0])
+    packed = re.findall(r"\bv?mulpd\b", asm)
+    scalar = re.findall(r"\bv?mulsd\b", asm)
+    assert len(packed) > 300 and not scalar
+    assert not re.search(r"\bvfn?m(add|sub)\w*", asm)  # no contraction: numpy does not fuse either
