@@ -1,0 +1,1 @@
+"""The hexarot-tune application layer: the command line (and, later, the HTTP service)."""

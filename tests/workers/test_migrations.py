@@ -1,0 +1,113 @@
+"""Migrations: up, down and up again on both backends; the result is exactly the models' schema."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+from alembic.autogenerate import compare_metadata
+from alembic.runtime.migration import MigrationContext
+from sqlalchemy import inspect, text
+
+import workers
+from workers import migrate
+from workers.errors import SchemaOutdated, StoreError
+from workers.models import Base
+from workers.store import Store
+
+from .conftest import REPO, TINY
+
+TABLES = {"jobs", "generations", "checkpoints", "alembic_version"}
+
+
+def _tables(store) -> set[str]:
+    return set(inspect(store.engine).get_table_names())
+
+
+def _schema_diff(store) -> list:
+    with store.engine.connect() as connection:
+        context = MigrationContext.configure(connection, opts={"compare_type": True, "compare_server_default": True})
+        return compare_metadata(context, Base.metadata)
+
+
+def test_upgrade_downgrade_upgrade(store_url):
+    store = Store(store_url)
+    assert migrate.current_revision(store) is None and _tables(store) == set()
+    migrate.upgrade(store)
+    assert migrate.current_revision(store) == migrate.head_revision()
+    assert _tables(store) == TABLES
+    assert _schema_diff(store) == []  # the migrations build exactly the models
+    workers.submit(TINY, store=store)
+
+    migrate.downgrade(store, "base")
+    assert migrate.current_revision(store) is None
+    assert _tables(store) <= {"alembic_version"}
+
+    migrate.upgrade(store)
+    assert _tables(store) == TABLES and _schema_diff(store) == []
+    store.dispose()
+    again = Store(store_url)
+    assert workers.get(workers.submit(TINY, store=again), store=again).id == 1  # an empty store again
+    again.dispose()
+
+
+def test_upgrading_twice_changes_nothing(store_url):
+    store = Store(store_url)
+    store.upgrade()
+    store.upgrade()
+    assert migrate.current_revision(store) == migrate.head_revision()
+    store.dispose()
+
+
+def test_workers_starting_together_apply_the_migrations_once(store_url, tmp_path):
+    """Several `hexarot-tune db upgrade` at once on an empty database (as workers starting together)."""
+    env = {**os.environ, "HEXAROT_DATABASE_URL": store_url, "PYTHONPATH": str(REPO)}
+    processes = [
+        subprocess.Popen(
+            [sys.executable, "-m", "app.cli", "db", "upgrade"],
+            cwd=REPO,
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+        )
+        for _ in range(3)
+    ]
+    outputs = [p.communicate(timeout=120)[0].decode() for p in processes]
+    assert [p.returncode for p in processes] == [0, 0, 0], outputs
+    assert all("is at revision 0001" in out for out in outputs)
+    store = Store(store_url)
+    assert migrate.current_revision(store) == migrate.head_revision() and _schema_diff(store) == []
+    store.dispose()
+
+
+def test_the_migrations_ship_with_the_package():
+    import migrations
+
+    folder = migrations.__path__[0]
+    assert os.path.isfile(os.path.join(folder, "env.py"))
+    assert os.path.isfile(os.path.join(folder, "script.py.mako"))
+    assert migrate.head_revision() == "0001"
+
+
+@pytest.mark.parametrize("revision", ["head"])
+def test_offline_sql_renders(revision, sqlite_url, capsys):
+    from alembic import command
+
+    config = migrate.alembic_config(Store(sqlite_url))
+    config.set_main_option("sqlalchemy.url", sqlite_url)
+    command.upgrade(config, revision, sql=True)
+    assert "CREATE TABLE jobs" in capsys.readouterr().out
+
+
+def test_a_store_migrated_by_newer_code_is_refused_clearly(sqlite_url):
+    store = Store(sqlite_url)
+    store.upgrade()
+    with store.write() as session:
+        session.execute(text("UPDATE alembic_version SET version_num = '9999'"))
+    with pytest.raises(SchemaOutdated, match="newer hexarot-tune"):
+        store.check_schema()
+    with pytest.raises(StoreError, match="9999"):
+        store.upgrade()
+    store.dispose()

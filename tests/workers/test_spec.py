@@ -1,0 +1,136 @@
+"""The job spec: defaults, the public JSON shape, completion of bounds, hashing."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import sim
+from workers import spec as spec_module
+from workers.errors import InvalidSpec
+from workers.spec import DEFAULT_BOUNDS, LAYOUTS, JobSpec, canonical_json, default_bounds, spec_hash
+from workers.validation import parse_spec
+
+# the issue's example, verbatim: the REST API takes this shape as is
+ISSUE_EXAMPLE = """
+{"spec_version": 1, "controller": "model_based", "layout": "shared",
+ "bounds": {"K_P": [4.5, 5.8], "K_D": [2, 3.5], "L_P": [5, 6.5], "L_D": [2.5, 3.45]},
+ "scenario": {"trajectory": "spiral", "trajectory_params": {}, "duration": 2.0, "sample_time": 0.001,
+              "noise_std": 0.001, "seed": 0, "feedforward": "gravity", "fic_form": "positional",
+              "engine": "compiled", "robot": {}, "model_robot": null},
+ "ga": {"population": 100, "generations": 20, "crossover_prob": 0.8, "seed": 1},
+ "priority": 0}
+"""
+
+
+def _keys(data, prefix=""):
+    out = set()
+    for key, value in data.items():
+        out.add(prefix + key)
+        if isinstance(value, dict) and key not in ("bounds", "trajectory_params", "robot"):
+            out |= _keys(value, prefix + key + ".")
+    return out
+
+
+def test_the_json_shape_has_exactly_the_issue_names():
+    example = json.loads(ISSUE_EXAMPLE)
+    dumped = JobSpec().model_dump(mode="json")
+    assert _keys(dumped) == _keys(example)
+
+
+def test_the_issue_example_parses_and_round_trips():
+    spec = JobSpec.model_validate_json(ISSUE_EXAMPLE)
+    again = JobSpec.model_validate_json(canonical_json(spec))
+    assert again == spec
+    assert spec.ga.seed == 1 and spec.scenario.duration == 2.0
+
+
+def test_an_empty_spec_is_the_default_job():
+    spec = parse_spec({})
+    assert spec == parse_spec(None) == JobSpec()
+    assert spec.spec_version == spec_module.SPEC_VERSION == 1
+    assert spec.controller == "model_based" and spec.layout == "shared"
+    assert spec.scenario.trajectory == "spiral" and spec.scenario.noise_std == 1e-3
+    assert spec.scenario.engine == "compiled" and spec.scenario.seed == 0
+    assert (spec.ga.population, spec.ga.generations, spec.ga.crossover_prob) == (100, 20, 0.8)
+    assert spec.ga.seed is None  # drawn at submission
+    assert spec.bounds == {"K_P": (4.5, 5.8), "K_D": (2.0, 3.5), "L_P": (5.0, 6.5), "L_D": (2.5, 3.45)}
+
+
+@pytest.mark.parametrize(
+    ("controller", "fic_form", "expected"),
+    [
+        ("pid", "positional", {"K_P": (3.0, 6.5), "K_I": (0.0, 8.0), "K_D": (1.0, 4.1)}),
+        ("observer_pd", "positional", {"K_P": (4.5, 5.8), "K_D": (2.0, 3.5), "L_P": (5.0, 6.5), "L_D": (2.5, 3.45)}),
+        ("fic", "positional", {"S_e": (0.0, 4.0), "S_d": (-3.0, 1.0), "S_u": (2.0, 5.0)}),
+        ("fic", "incremental", {"S_e": (-1.0, 4.0), "S_d": (-4.0, 1.0), "S_u": (-2.0, 3.0)}),
+    ],
+)
+def test_default_bounds_follow_the_design_page(controller, fic_form, expected):
+    spec = JobSpec.model_validate({"controller": controller, "scenario": {"fic_form": fic_form}})
+    assert spec.bounds == expected
+    assert list(spec.bounds) == list(sim.gain_names(controller))  # canonical order
+
+
+def test_every_controller_has_defaults_for_exactly_its_gains():
+    for controller in sim.CONTROLLERS:
+        forms = sim.FIC_FORMS if controller == "fic" else ("positional",)
+        for form in forms:
+            assert tuple(default_bounds(controller, form)) == sim.gain_names(controller)
+    assert len(DEFAULT_BOUNDS) == 5
+
+
+def test_the_spec_literals_match_sim():
+    fields = spec_module.ScenarioSpec.model_fields
+    assert set(fields["trajectory"].annotation.__args__) == set(sim.TRAJECTORIES)
+    assert set(fields["engine"].annotation.__args__) == set(sim.ENGINES)
+    assert set(fields["feedforward"].annotation.__args__) == set(sim.FEEDFORWARD)
+    assert set(fields["fic_form"].annotation.__args__) == set(sim.FIC_FORMS)
+    assert set(JobSpec.model_fields["controller"].annotation.__args__) == set(sim.CONTROLLERS)
+    assert set(JobSpec.model_fields["layout"].annotation.__args__) == set(LAYOUTS)
+
+
+def test_partial_bounds_are_completed_with_defaults_in_canonical_order():
+    spec = JobSpec.model_validate({"bounds": {"L_D": [2.6, 3.0], "K_P": [5, 5.5]}})
+    assert list(spec.bounds) == ["K_P", "K_D", "L_P", "L_D"]
+    assert spec.bounds["K_P"] == (5.0, 5.5) and spec.bounds["L_D"] == (2.6, 3.0)
+    assert spec.bounds["K_D"] == (2.0, 3.5)
+
+
+def test_the_hash_is_over_canonical_json():
+    a = JobSpec.model_validate({"ga": {"seed": 5}, "bounds": {"K_D": [2, 3.5]}})
+    b = JobSpec.model_validate({"bounds": {"K_D": [2.0, 3.5]}, "ga": {"seed": 5}})
+    assert canonical_json(a) == canonical_json(b) and spec_hash(a) == spec_hash(b)
+    assert spec_hash(a) != spec_hash(JobSpec.model_validate({"ga": {"seed": 6}}))
+    assert len(spec_hash(a)) == 64
+
+
+def test_specs_are_immutable():
+    spec = JobSpec()
+    with pytest.raises(ValueError):
+        spec.controller = "pid"
+
+
+@pytest.mark.parametrize(
+    ("data", "field"),
+    [
+        ({"spec_version": 2}, "spec_version"),
+        ({"controler": "pid"}, "controler"),  # a typo is an error, not the default job
+        ({"scenario": {"noise": 0.1}}, "scenario.noise"),
+        ({"layout": "mirror"}, "layout"),
+        ({"scenario": {"robot": {"m_p": "heavy"}}}, "scenario.robot.m_p"),
+        ({"scenario": {"trajectory_params": {"radius": True}}}, "scenario.trajectory_params.radius"),
+    ],
+)
+def test_structural_errors_name_the_field(data, field):
+    with pytest.raises(InvalidSpec) as caught:
+        parse_spec(data)
+    assert field in [f for f, _ in caught.value.errors]
+    assert field in str(caught.value)
+
+
+def test_json_text_is_accepted():
+    assert parse_spec('{"controller": "pid"}').controller == "pid"
+    with pytest.raises(InvalidSpec, match="invalid job spec"):
+        parse_spec("{not json")

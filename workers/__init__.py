@@ -1,0 +1,123 @@
+"""The GA tuning workers and the job store; knows nothing of HTTP.
+
+Data flows one way: a spec (`JobSpec`, validated by `validate_spec`) → a stored job
+(`workers.store`) → a claimed job (`workers.queue`) → generations (`workers.tuning`, one batched
+`sim.evaluate` per generation) → history rows and a result, read back with `get` and `history`.
+
+Library API (what the HTTP service calls): `submit(spec) -> job id`, `get(job_id)`,
+`history(job_id)`, `cancel(job_id)`, each with a keyword-only `store=` or `session=`. Workers:
+`hexarot-tune worker` (`workers.process.serve`) or `Worker(store).run()` in-process.
+
+Gains are per joint, in SI units (name -> six values, joints 1…6); bounds are log10 of the SI
+gain. Errors are `WorkersError` subclasses, each also the built-in it refines.
+
+Names are imported on first use, so `import workers.settings` stays light (no numpy, pymoo, sim).
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+__all__ = [
+    # the library API
+    "submit",
+    "get",
+    "history",
+    "cancel",
+    # specs
+    "JobSpec",
+    "ScenarioSpec",
+    "GASpec",
+    "validate_spec",
+    "spec_hash",
+    "default_bounds",
+    # records
+    "Job",
+    "JobStatus",
+    "HistoryRow",
+    "TuningResult",
+    # the engine and the store
+    "Tuner",
+    "run",
+    "Store",
+    "get_store",
+    "upgrade",
+    "Worker",
+    "Settings",
+    "get_settings",
+    # errors
+    "WorkersError",
+    "InvalidSpec",
+    "JobNotFound",
+    "StoreError",
+    "SchemaOutdated",
+    "LeaseLost",
+    "IncompatibleCheckpoint",
+]
+
+_HOMES = {
+    "submit": "api",
+    "get": "api",
+    "history": "api",
+    "cancel": "api",
+    "JobSpec": "spec",
+    "ScenarioSpec": "spec",
+    "GASpec": "spec",
+    "spec_hash": "spec",
+    "default_bounds": "spec",
+    "validate_spec": "validation",
+    "Job": "records",
+    "JobStatus": "records",
+    "HistoryRow": "records",
+    "TuningResult": "records",
+    "Tuner": "tuning",
+    "run": "tuning",
+    "Store": "store",
+    "get_store": "store",
+    "upgrade": "migrate",
+    "Worker": "worker",
+    "Settings": "settings",
+    "get_settings": "settings",
+    "WorkersError": "errors",
+    "InvalidSpec": "errors",
+    "JobNotFound": "errors",
+    "StoreError": "errors",
+    "SchemaOutdated": "errors",
+    "LeaseLost": "errors",
+    "IncompatibleCheckpoint": "errors",
+}
+
+
+def __getattr__(name: str):
+    home = _HOMES.get(name)
+    if home is None:
+        raise AttributeError(f"module 'workers' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{home}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+
+
+if TYPE_CHECKING:
+    from .api import cancel, get, history, submit
+    from .errors import (
+        IncompatibleCheckpoint,
+        InvalidSpec,
+        JobNotFound,
+        LeaseLost,
+        SchemaOutdated,
+        StoreError,
+        WorkersError,
+    )
+    from .migrate import upgrade
+    from .records import HistoryRow, Job, JobStatus, TuningResult
+    from .settings import Settings, get_settings
+    from .spec import GASpec, JobSpec, ScenarioSpec, default_bounds, spec_hash
+    from .store import Store, get_store
+    from .tuning import Tuner, run
+    from .validation import validate_spec
+    from .worker import Worker

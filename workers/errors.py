@@ -1,0 +1,75 @@
+"""Exceptions of the `workers` package: one root, each refining the built-in it specialises.
+
+Callers may catch `WorkersError` for anything this package raises on purpose, or the built-in
+(`ValueError`, `LookupError`, `RuntimeError`) when they do not care where it came from.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+__all__ = [
+    "WorkersError",
+    "InvalidSpec",
+    "JobNotFound",
+    "StoreError",
+    "SchemaOutdated",
+    "LeaseLost",
+    "IncompatibleCheckpoint",
+]
+
+
+class WorkersError(Exception):
+    """The tuning workers or the job store could not do what was asked."""
+
+    def __init__(self, message: str | None = None):
+        super().__init__(message or self.__doc__)
+
+
+class InvalidSpec(WorkersError, ValueError):
+    """The job spec is invalid; nothing was stored.
+
+    `errors` lists (field, message) pairs; a field is a dotted path into the spec's JSON
+    (`bounds.K_P`, `scenario.trajectory_params.radius`, `ga.population`).
+    """
+
+    def __init__(self, errors: Iterable[tuple[str, str]]):
+        self.errors: tuple[tuple[str, str], ...] = tuple((str(field), str(message)) for field, message in errors)
+        text = "; ".join(f"{field}: {message}" if field else message for field, message in self.errors)
+        super().__init__(f"invalid job spec: {text}")
+
+    @classmethod
+    def from_pydantic(cls, error) -> InvalidSpec:
+        """Convert a `pydantic.ValidationError` into field paths and messages."""
+        pairs = []
+        for item in error.errors(include_url=False):
+            loc = list(item["loc"])
+            if "key" in item.get("ctx", {}):  # an error about one key of a mapping field
+                loc.append(item["ctx"]["key"])
+            field = ".".join(str(part) for part in loc)
+            pairs.append((field, item["msg"]))
+        return cls(pairs)
+
+
+class JobNotFound(WorkersError, LookupError):
+    """No job with this id is in the store."""
+
+    def __init__(self, job_id: int):
+        self.job_id = job_id
+        super().__init__(f"no job with id {job_id!r} in the store")
+
+
+class StoreError(WorkersError, RuntimeError):
+    """The job store failed; the message says what it was doing."""
+
+
+class SchemaOutdated(StoreError):
+    """The job store's schema is missing or older than this code: run `hexarot-tune db upgrade`."""
+
+
+class LeaseLost(WorkersError, RuntimeError):
+    """This worker no longer holds the job's lease (it expired and another worker may run the job)."""
+
+
+class IncompatibleCheckpoint(WorkersError, RuntimeError):
+    """The job's checkpoint was written by other software versions and cannot be resumed bit for bit."""

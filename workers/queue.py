@@ -1,0 +1,255 @@
+"""The queue: claim a job, renew its lease, and write its progress, every write fenced.
+
+Claim. One statement takes the oldest queued job of highest priority, or a running job whose
+lease expired (its worker died), marks it running, counts the attempt and sets the lease:
+`UPDATE jobs … WHERE id = (SELECT id … ORDER BY priority DESC, created_at, id LIMIT 1 FOR UPDATE
+SKIP LOCKED) AND <still claimable> RETURNING …`. On PostgreSQL the row lock with SKIP LOCKED lets
+concurrent workers take different jobs; SQLite ignores the locking clause, and the statement
+runs in the `BEGIN IMMEDIATE` transaction of `Store.write()`, which holds the database's write
+lock, so the compare-and-set cannot interleave with another claim.
+
+Fence. A claim's `attempt` is the job's attempt counter at claim time. Every later write of the
+job (lease renewal, a generation with its checkpoint, the final state, a release) is an UPDATE
+conditioned on `attempts = attempt AND status = 'running'`; a worker whose lease expired and
+whose job another worker claimed (attempts went up) matches no row and gets `LeaseLost`, in the
+same transaction that would have written, so nothing of it is written.
+
+All functions take a write session (`Store.write()`) first and the rest by keyword; `now` is
+aware UTC (tests pass their own clock).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from datetime import datetime, timedelta
+
+from sqlalchemy import and_, func, insert, literal, or_, select, update
+from sqlalchemy.orm import Session, aliased
+
+from .errors import LeaseLost
+from .models import CheckpointRow, GenerationRow, JobRow, UTCDateTime
+from .records import HistoryRow, JobStatus, TuningResult
+from .spec import JobSpec
+from .store import utcnow
+
+__all__ = [
+    "Claim",
+    "claim_next",
+    "renew",
+    "record_provenance",
+    "record_generation",
+    "load_checkpoint",
+    "finish",
+    "release",
+]
+
+_RUNNING = JobStatus.RUNNING.value
+_QUEUED = JobStatus.QUEUED.value
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Claim:
+    """A worker's hold on a job: `attempt` fences its writes; the lease runs to `lease_expires_at`."""
+
+    job_id: int
+    attempt: int
+    owner: str
+    spec: JobSpec
+    lease_expires_at: datetime
+
+
+def _claimable(table, now: datetime):
+    expired = and_(table.status == _RUNNING, table.lease_expires_at < now)
+    return or_(table.status == _QUEUED, expired)
+
+
+def _expired_ids(now: datetime, condition):
+    """Ids of running jobs whose lease expired and that meet `condition(table)`; rows locked by
+    another transaction are skipped, so reaping never waits (nor deadlocks) on PostgreSQL."""
+    inner = aliased(JobRow)
+    return (
+        select(inner.id)
+        .where(inner.status == _RUNNING, inner.lease_expires_at < now, condition(inner))
+        .with_for_update(skip_locked=True)
+        .scalar_subquery()
+    )
+
+
+def _reap(session: Session, *, now: datetime, max_attempts: int) -> None:
+    """Finish the expired jobs that must not run again: cancel requested, or out of attempts."""
+    done = {"finished_at": now, "lease_owner": None, "lease_expires_at": None}
+    session.execute(
+        update(JobRow)
+        .where(JobRow.id.in_(_expired_ids(now, lambda t: t.cancel_requested.is_(True))))
+        .values(status=JobStatus.CANCELLED.value, **done)
+        .execution_options(synchronize_session=False)
+    )
+    # releases at a clean shutdown do not count against the bound: only claims whose lease ran out
+    session.execute(
+        update(JobRow)
+        .where(JobRow.id.in_(_expired_ids(now, lambda t: (t.attempts - t.releases) >= max_attempts)))
+        .values(
+            status=JobStatus.FAILED.value,
+            error=(
+                f"gave up after {max_attempts} attempts: each time, the lease expired before the job finished "
+                "(its worker died or lost the store); HEXAROT_MAX_ATTEMPTS sets the bound"
+            ),
+            **done,
+        )
+        .execution_options(synchronize_session=False)
+    )
+
+
+def claim_next(
+    session: Session, *, owner: str, lease_seconds: float, max_attempts: int, now: datetime | None = None
+) -> Claim | None:
+    """Claim the next job for `owner`, or None if none is ready. See the module docstring."""
+    now = now or utcnow()
+    _reap(session, now=now, max_attempts=max_attempts)
+    inner = aliased(JobRow)
+    candidate = (
+        select(inner.id)
+        .where(_claimable(inner, now))
+        .order_by(inner.priority.desc(), inner.created_at, inner.id)
+        .limit(1)
+        .with_for_update(skip_locked=True)
+        .scalar_subquery()
+    )
+    expires = now + timedelta(seconds=lease_seconds)
+    row = session.execute(
+        update(JobRow)
+        .where(JobRow.id == candidate, _claimable(JobRow, now))
+        .values(
+            status=_RUNNING,
+            attempts=JobRow.attempts + 1,
+            lease_owner=owner,
+            lease_expires_at=expires,
+            started_at=func.coalesce(JobRow.started_at, literal(now, UTCDateTime())),
+        )
+        .returning(JobRow.id, JobRow.attempts, JobRow.spec)
+        .execution_options(synchronize_session=False)
+    ).first()
+    if row is None:
+        return None
+    return Claim(
+        job_id=row.id,
+        attempt=row.attempts,
+        owner=owner,
+        spec=JobSpec.model_validate(row.spec),
+        lease_expires_at=expires,
+    )
+
+
+def _fence(session: Session, claim: Claim, *, values: dict) -> bool:
+    """UPDATE the claimed job with `values` if the claim still holds; returns its cancel flag.
+
+    Raises `LeaseLost` if another claim took the job or it is no longer running.
+    """
+    row = session.execute(
+        update(JobRow)
+        .where(JobRow.id == claim.job_id, JobRow.attempts == claim.attempt, JobRow.status == _RUNNING)
+        .values(**values)
+        .returning(JobRow.cancel_requested)
+        .execution_options(synchronize_session=False)
+    ).first()
+    if row is None:
+        raise LeaseLost(f"job {claim.job_id}: attempt {claim.attempt} no longer holds the lease")
+    return bool(row.cancel_requested)
+
+
+def renew(session: Session, claim: Claim, *, lease_seconds: float, now: datetime | None = None) -> bool:
+    """Extend the lease; returns whether a cancel was requested. Raises `LeaseLost`."""
+    now = now or utcnow()
+    return _fence(session, claim, values={"lease_expires_at": now + timedelta(seconds=lease_seconds)})
+
+
+def record_provenance(session: Session, claim: Claim, *, provenance: dict) -> None:
+    """Set the job's provenance if it has none yet (the first attempt's). Raises `LeaseLost`."""
+    _fence(session, claim, values={"lease_owner": claim.owner})
+    session.execute(
+        update(JobRow)
+        .where(JobRow.id == claim.job_id, JobRow.provenance.is_(None))
+        .values(provenance=provenance)
+        .execution_options(synchronize_session=False)
+    )
+
+
+def record_generation(
+    session: Session,
+    claim: Claim,
+    *,
+    row: HistoryRow,
+    state: bytes,
+    lease_seconds: float,
+    now: datetime | None = None,
+) -> bool:
+    """Write a generation's row and the checkpoint after it, renewing the lease, in the caller's
+    transaction. Returns whether a cancel was requested. Raises `LeaseLost` (nothing is written).
+
+    The (job, generation) key makes a second write of the same generation an integrity error.
+    """
+    now = now or utcnow()
+    cancel = _fence(session, claim, values={"lease_expires_at": now + timedelta(seconds=lease_seconds)})
+    # Core statements, not the ORM unit of work: this runs once a generation, on the GA's clock
+    session.execute(
+        insert(GenerationRow).values(job_id=claim.job_id, attempt=claim.attempt, created_at=now, **row.model_dump())
+    )
+    checkpoint = {"generation": row.generation, "attempt": claim.attempt, "state": state, "created_at": now}
+    replaced = session.execute(
+        update(CheckpointRow)
+        .where(CheckpointRow.job_id == claim.job_id)
+        .values(**checkpoint)
+        .execution_options(synchronize_session=False)
+    )
+    if replaced.rowcount == 0:
+        session.execute(insert(CheckpointRow).values(job_id=claim.job_id, **checkpoint))
+    return cancel
+
+
+def load_checkpoint(session: Session, job_id: int) -> tuple[int, bytes] | None:
+    """(generation, state) of the job's checkpoint, or None before its first generation."""
+    row = session.get(CheckpointRow, job_id, populate_existing=True)
+    return None if row is None else (row.generation, row.state)
+
+
+def finish(
+    session: Session,
+    claim: Claim,
+    *,
+    status: JobStatus,
+    result: TuningResult | None = None,
+    error: str | None = None,
+    now: datetime | None = None,
+) -> None:
+    """End the job as succeeded (with its result), failed (with the error) or cancelled. Raises `LeaseLost`."""
+    if not status.finished:
+        raise ValueError(f"finish needs a final state, got {status}")
+    now = now or utcnow()
+    _fence(
+        session,
+        claim,
+        values={
+            "status": status.value,
+            "finished_at": now,
+            "lease_owner": None,
+            "lease_expires_at": None,
+            "result": None if result is None else result.model_dump(mode="json"),
+            "error": error,
+        },
+    )
+
+
+def release(session: Session, claim: Claim) -> JobStatus:
+    """Hand the job back to the queue at a clean shutdown; the next claim resumes it. A job whose
+    cancel was requested is cancelled instead. Returns the job's new state. Raises `LeaseLost`."""
+    # the first fenced write locks the row (PostgreSQL) or holds the write lock (SQLite), so no
+    # cancel request can slip in between reading the flag and handing the job back
+    if _fence(session, claim, values={"lease_owner": claim.owner}):
+        finish(session, claim, status=JobStatus.CANCELLED)
+        return JobStatus.CANCELLED
+    _fence(
+        session,
+        claim,
+        values={"status": _QUEUED, "lease_owner": None, "lease_expires_at": None, "releases": JobRow.releases + 1},
+    )
+    return JobStatus.QUEUED

@@ -1,0 +1,97 @@
+"""What the store hands out: job states, history rows, results and job records.
+
+These are the public shapes the HTTP service turns into responses; the SQLAlchemy tables of
+`workers.models` never leave the store. Gains are per joint, in SI units: each gain name maps to
+its six values, joints 1…6 in order. Floats are exact: JSON's shortest float repr round-trips
+float64, so a stored cost equals the simulated one bit for bit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+from datetime import datetime
+
+from pydantic import BaseModel, ConfigDict
+
+from .spec import JobSpec
+
+__all__ = ["JobStatus", "HistoryRow", "TuningResult", "Job"]
+
+
+class JobStatus(enum.StrEnum):
+    """The states of a job; queued → running → succeeded | failed | cancelled."""
+
+    QUEUED = "queued"  # waiting for a worker (new, released at shutdown, or cancelled before it ran)
+    RUNNING = "running"  # claimed by a worker holding its lease (or a worker that died, until the lease expires)
+    SUCCEEDED = "succeeded"  # all generations ran; the result is stored
+    FAILED = "failed"  # an exception in the job, or too many lost leases; the error says which
+    CANCELLED = "cancelled"  # cancelled by request, at a generation boundary if it was running
+
+    @property
+    def finished(self) -> bool:
+        return self in (JobStatus.SUCCEEDED, JobStatus.FAILED, JobStatus.CANCELLED)
+
+
+class _Record(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class HistoryRow(_Record):
+    """One generation of a job's GA (generation 1 is the initial population).
+
+    evaluations: individuals simulated so far; best_cost: best J so far (elitism: never rises);
+    mean_cost, median_cost: over this generation's simulated individuals that did not diverge
+    (null if all diverged); n_diverged: how many of them diverged; best_gains: the best gains so
+    far, name -> six per-joint SI values; elapsed_s [s]: compute time of the job so far, summed
+    over its attempts (the only field that differs between two runs of one spec).
+    """
+
+    generation: int
+    evaluations: int
+    best_cost: float
+    mean_cost: float | None
+    median_cost: float | None
+    n_diverged: int
+    best_gains: dict[str, list[float]]
+    elapsed_s: float
+
+
+class TuningResult(_Record):
+    """A finished job's best individual: cost J (Eq. 12) [SI]; e_ms (Eq. 13) [deg²], null if it
+    diverged; gains: name -> six per-joint SI values; torque_peak, torque_rms: (6,) [N·m];
+    at_bound: variables that ended within 1 % of the box width of a bound; engine; spec_hash."""
+
+    cost: float
+    e_ms: float | None
+    diverged: bool
+    gains: dict[str, list[float]]
+    torque_peak: list[float]
+    torque_rms: list[float]
+    at_bound: list[str]
+    engine: str
+    spec_hash: str
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Job:
+    """A job as stored. Times are UTC. `attempts` counts claims (a resumed job has more than one);
+    `generations` is the number of generations recorded so far; `provenance` (package, numpy,
+    pymoo and Python versions, robot digests) is set when a worker first starts the job."""
+
+    id: int
+    status: JobStatus
+    spec: JobSpec
+    spec_hash: str
+    priority: int
+    attempts: int
+    cancel_requested: bool
+    generations: int
+    created_at: datetime
+    started_at: datetime | None
+    finished_at: datetime | None
+    lease_owner: str | None
+    lease_expires_at: datetime | None
+    error: str | None
+    result: TuningResult | None
+    provenance: dict | None

@@ -1,0 +1,60 @@
+"""Settings of the workers and the job store, read from `HEXAROT_*` environment variables.
+
+The HTTP service subclasses `Settings` and adds its own; the workers never import it. Nothing is
+read at import time: `get_settings()` builds the settings on first use and caches them, and tests
+clear the cache (`get_settings.cache_clear()`) after changing the environment.
+"""
+
+from __future__ import annotations
+
+import os
+from functools import lru_cache
+from pathlib import Path
+
+from pydantic import Field, model_validator
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+__all__ = ["Settings", "get_settings", "default_database_path", "default_database_url"]
+
+
+def default_database_path() -> Path:
+    """`$XDG_DATA_HOME/hexarot-tune/jobs.db`, or `~/.local/share/hexarot-tune/jobs.db`."""
+    base = os.environ.get("XDG_DATA_HOME") or str(Path.home() / ".local" / "share")
+    return Path(base) / "hexarot-tune" / "jobs.db"
+
+
+def default_database_url() -> str:
+    """The SQLite file of `default_database_path()` as an SQLAlchemy URL."""
+    return f"sqlite:///{default_database_path()}"
+
+
+class Settings(BaseSettings):
+    """Store URL and queue timing. Environment: `HEXAROT_DATABASE_URL`, `HEXAROT_LEASE_SECONDS`, …"""
+
+    model_config = SettingsConfigDict(env_prefix="HEXAROT_", extra="ignore")
+
+    database_url: str = Field(
+        default_factory=default_database_url,
+        description="SQLAlchemy URL: sqlite:///path.db or postgresql+psycopg://user@host:port/db",
+    )
+    lease_seconds: float = Field(30.0, gt=0.0, le=86400.0, description="[s] a claimed job's lease")
+    heartbeat_seconds: float = Field(5.0, gt=0.0, description="[s] period of lease renewal while a job runs")
+    max_attempts: int = Field(3, ge=1, le=100, description="claims of a job whose lease expired before it fails")
+    poll_seconds: float = Field(1.0, gt=0.0, le=60.0, description="[s] idle worker's wait between claims")
+    sqlite_busy_timeout_seconds: float = Field(30.0, gt=0.0, description="[s] SQLite busy timeout")
+    log_level: str = Field("INFO", description="the worker process's logging level")
+
+    @model_validator(mode="after")
+    def _heartbeat_within_lease(self):
+        if self.heartbeat_seconds >= self.lease_seconds:
+            raise ValueError(
+                f"heartbeat_seconds ({self.heartbeat_seconds:g}) must be shorter than lease_seconds "
+                f"({self.lease_seconds:g}), or a running job's lease expires between renewals"
+            )
+        return self
+
+
+@lru_cache(maxsize=1)
+def get_settings() -> Settings:
+    """The process's settings, read from the environment once."""
+    return Settings()

@@ -1,0 +1,196 @@
+"""The job spec: what a tuning job asks for, as a versioned pydantic model.
+
+Its JSON shape is a public contract (the REST API takes it as is). Every field is optional and an
+empty spec `{}` is the default job: the model-based controller on the spiral with σ = 1e-3 rad,
+one shared value per gain, the design page's bounds, population 100 for 20 generations.
+
+Bounds are log10 of the SI gain. A spec's bounds are completed at validation: a gain of the
+controller left out gets its default bounds, so a `JobSpec` always names every gain it tunes, in
+the controller's canonical order. `ga.seed` may be left out; `workers.validate_spec` draws one at
+submission, before the spec is hashed, so a stored spec always reproduces its run.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from typing import Annotated, Any, Literal
+
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+from pydantic_core import PydanticCustomError
+
+__all__ = [
+    "SPEC_VERSION",
+    "LAYOUTS",
+    "LOG10_RANGE",
+    "MAX_DURATION",
+    "DEFAULT_BOUNDS",
+    "default_bounds",
+    "JobSpec",
+    "ScenarioSpec",
+    "GASpec",
+    "canonical_json",
+    "spec_hash",
+]
+
+SPEC_VERSION = 1
+"""The version of the spec's JSON shape this code reads and writes."""
+
+LAYOUTS = ("shared", "paper", "per_joint")
+"""shared: one value per gain for all six joints; paper: [a, b, c, c, b, a]; per_joint: six values."""
+
+LOG10_RANGE = (-6.0, 12.0)
+"""Sane range of a bound, log10 of the SI gain: outside it a gain is a typo, not a search box."""
+
+MAX_DURATION = 60.0
+"""[s] longest simulated path a job may ask for (so a typo cannot ask for a day of compute)."""
+
+_SEED_MAX = 2**32 - 1
+
+# The design page's default boxes (log10 SI), found on the spiral with σ = 1e-3 rad. The FIC's two
+# forms differ: the incremental form is a fuzzy PI and needs other scale gains than the positional PD.
+DEFAULT_BOUNDS: dict[tuple[str, str], dict[str, tuple[float, float]]] = {
+    ("pid", ""): {"K_P": (3.0, 6.5), "K_I": (0.0, 8.0), "K_D": (1.0, 4.1)},
+    ("observer_pd", ""): {"K_P": (4.5, 5.8), "K_D": (2.0, 3.5), "L_P": (5.0, 6.5), "L_D": (2.5, 3.45)},
+    ("model_based", ""): {"K_P": (4.5, 5.8), "K_D": (2.0, 3.5), "L_P": (5.0, 6.5), "L_D": (2.5, 3.45)},
+    ("fic", "positional"): {"S_e": (0.0, 4.0), "S_d": (-3.0, 1.0), "S_u": (2.0, 5.0)},
+    ("fic", "incremental"): {"S_e": (-1.0, 4.0), "S_d": (-4.0, 1.0), "S_u": (-2.0, 3.0)},
+}
+
+
+def default_bounds(controller: str, fic_form: str = "positional") -> dict[str, tuple[float, float]]:
+    """The default (lo, hi) log10 bounds of each gain of `controller`, in canonical gain order."""
+    return dict(DEFAULT_BOUNDS[(controller, fic_form if controller == "fic" else "")])
+
+
+def _gain_names(controller: str) -> tuple[str, ...]:
+    return tuple(default_bounds(controller))
+
+
+def _ordered(bound: tuple[float, float]) -> tuple[float, float]:
+    lo, hi = bound
+    if not lo < hi:
+        raise PydanticCustomError(
+            "bound_order", "the lower bound must be below the upper bound, got [{lo}, {hi}]", {"lo": lo, "hi": hi}
+        )
+    return bound
+
+
+def _json_value(value: Any) -> Any:
+    """A finite number, a list of them (a 6-vector) or a list of such lists (a 3×3 matrix)."""
+
+    def number(v):
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+    ok = number(value) or (
+        isinstance(value, list)
+        and (all(number(v) for v in value) or all(isinstance(v, list) and all(number(w) for w in v) for v in value))
+    )
+    if not ok:
+        raise PydanticCustomError(
+            "json_number",
+            "must be a finite number, a list of numbers or a list of lists of numbers, got {value}",
+            {"value": value},
+        )
+    return value
+
+
+Log10 = Annotated[float, Field(ge=LOG10_RANGE[0], le=LOG10_RANGE[1], allow_inf_nan=False)]
+Bound = Annotated[tuple[Log10, Log10], AfterValidator(_ordered)]
+# a trajectory parameter or a robot field: a number, a 6-vector or a 3×3 matrix, as JSON gives them
+Value = Annotated[Any, AfterValidator(_json_value)]
+
+
+class _Model(BaseModel):
+    # unknown keys are errors, not silently dropped: a typo must not run the default job
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ScenarioSpec(_Model):
+    """The closed loop every individual is simulated on (see `sim.Scenario`).
+
+    trajectory: a path kind; trajectory_params: its parameters (SI, angles in rad; the random
+    path's own seed is here); duration [s]: simulate only the path's first `duration` seconds
+    (null: the whole path); sample_time [s]; noise_std [rad]; seed: the sensor noise's seed;
+    feedforward and fic_form: options of the model-based and FIC controllers; engine: "compiled"
+    (numba) or "numpy"; robot: overrides of the default robot's fields; model_robot: what the
+    feedforward believes, as overrides of the default robot (null: the plant itself).
+    """
+
+    trajectory: Literal["spiral", "sine", "square", "random"] = "spiral"
+    trajectory_params: dict[str, Value] = Field(default_factory=dict)
+    duration: float | None = Field(None, gt=0.0, le=MAX_DURATION, allow_inf_nan=False)
+    sample_time: float = Field(1e-3, ge=1e-4, le=0.1, allow_inf_nan=False)
+    noise_std: float = Field(1e-3, ge=0.0, le=0.1, allow_inf_nan=False)
+    seed: int = Field(0, ge=0, le=_SEED_MAX)
+    feedforward: Literal["gravity", "full"] = "gravity"
+    fic_form: Literal["positional", "incremental"] = "positional"
+    engine: Literal["compiled", "numpy"] = "compiled"
+    robot: dict[str, Value] = Field(default_factory=dict)
+    model_robot: dict[str, Value] | None = None
+
+
+class GASpec(_Model):
+    """GA settings: population size, generations (the initial population is generation 1),
+    SBX crossover probability, and the seed of the GA's generator (null: drawn at submission)."""
+
+    population: int = Field(100, ge=4, le=1000)
+    generations: int = Field(20, ge=1, le=200)
+    crossover_prob: float = Field(0.8, ge=0.0, le=1.0, allow_inf_nan=False)
+    seed: int | None = Field(None, ge=0, le=_SEED_MAX)
+
+
+class JobSpec(_Model):
+    """A tuning job. bounds: gain name -> [lo, hi], log10 of the SI gain, lo < hi, within LOG10_RANGE."""
+
+    spec_version: Literal[1] = SPEC_VERSION
+    controller: Literal["pid", "fic", "observer_pd", "model_based"] = "model_based"
+    layout: Literal["shared", "paper", "per_joint"] = "shared"
+    bounds: dict[str, Bound] = Field(default_factory=dict)
+    scenario: ScenarioSpec = Field(default_factory=ScenarioSpec)
+    ga: GASpec = Field(default_factory=GASpec)
+    priority: int = Field(0, ge=-1000, le=1000, description="higher runs first; ties run oldest first")
+
+    @field_validator("bounds")
+    @classmethod
+    def _known_gains(cls, bounds: dict, info: ValidationInfo) -> dict:
+        controller = info.data.get("controller")  # absent when the controller itself was invalid
+        if controller is not None:
+            names = _gain_names(controller)
+            unknown = [name for name in bounds if name not in names]
+            if unknown:
+                # `key` lets InvalidSpec name the field bounds.<gain>; pydantic puts the error on `bounds`
+                raise PydanticCustomError(
+                    "unknown_gain",
+                    "not a gain of the {controller} controller, which takes {names}",
+                    {"key": unknown[0], "controller": controller, "names": ", ".join(names)},
+                )
+        return bounds
+
+    @model_validator(mode="after")
+    def _complete_bounds(self) -> JobSpec:
+        # left-out gains take their default box; the order is the controller's canonical one, so
+        # equal jobs dump to equal JSON. The model is frozen: set the validated field directly.
+        completed = default_bounds(self.controller, self.scenario.fic_form)
+        for name in completed:
+            if name in self.bounds:
+                completed[name] = self.bounds[name]
+        object.__setattr__(self, "bounds", completed)
+        return self
+
+    @property
+    def gain_names(self) -> tuple[str, ...]:
+        """The gains this job tunes, in canonical order."""
+        return tuple(self.bounds)
+
+
+def canonical_json(spec: JobSpec) -> str:
+    """The spec as compact JSON with sorted keys: equal specs give equal text."""
+    data: Any = spec.model_dump(mode="json")
+    return json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def spec_hash(spec: JobSpec) -> str:
+    """SHA-256 (hex) of `canonical_json(spec)`; take it after `ga.seed` is set."""
+    return hashlib.sha256(canonical_json(spec).encode()).hexdigest()

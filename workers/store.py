@@ -1,0 +1,265 @@
+"""The job store: one SQLAlchemy engine per URL, its sessions, and the persistence of jobs.
+
+SQLite (the embedded default) gets WAL mode, a busy timeout and foreign keys on every connection.
+Its write transactions start with `BEGIN IMMEDIATE`: a deferred transaction that upgrades to a
+write fails at once with "database is locked" instead of waiting out the busy timeout, so every
+`Store.write()` takes the write lock up front. PostgreSQL (`postgresql+psycopg://…`) needs
+nothing special here; the queue's claim uses `FOR UPDATE SKIP LOCKED` there (`workers.queue`).
+
+Thread safety: a `Store` may be shared by threads (the engine pools connections); a `Session`
+from `read()` or `write()` belongs to the thread that opened it. Persistence functions take the
+session as their first argument and everything else by keyword, so the HTTP service can run them
+in its own sessions. Driver errors are re-raised as `StoreError`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import json
+from collections.abc import Iterator
+from datetime import UTC, datetime
+from pathlib import Path
+
+from sqlalchemy import Engine, create_engine, event, func, select, update
+from sqlalchemy.engine import make_url
+from sqlalchemy.exc import DBAPIError
+from sqlalchemy.orm import Session, sessionmaker
+
+from .errors import JobNotFound, StoreError
+from .models import GenerationRow, JobRow
+from .records import HistoryRow, Job, JobStatus, TuningResult
+from .settings import Settings, get_settings
+from .spec import JobSpec, spec_hash
+
+__all__ = [
+    "Store",
+    "get_store",
+    "make_engine",
+    "utcnow",
+    "insert_job",
+    "load_job",
+    "load_history",
+    "request_cancel",
+]
+
+_IMMEDIATE = "hexarot_begin_immediate"
+
+
+def utcnow() -> datetime:
+    """The current time, aware UTC (the store's clock is the workers' clock; keep hosts in sync)."""
+    return datetime.now(UTC)
+
+
+def _configure_sqlite(engine: Engine, busy_timeout_seconds: float) -> None:
+    busy_ms = int(busy_timeout_seconds * 1000)
+
+    @event.listens_for(engine, "connect")
+    def _on_connect(dbapi_connection, _record):
+        # SQLAlchemy emits BEGIN itself (below), so the driver must not open transactions of its own
+        dbapi_connection.isolation_level = None
+        cursor = dbapi_connection.cursor()
+        cursor.execute(f"PRAGMA busy_timeout = {busy_ms}")
+        cursor.execute("PRAGMA foreign_keys = ON")
+        # WAL persists in the file; switching needs a lock, so only the first connection asks for it
+        if cursor.execute("PRAGMA journal_mode").fetchone()[0].lower() != "wal":
+            cursor.execute("PRAGMA journal_mode = WAL")
+        # In WAL mode, NORMAL syncs at checkpoints, not at every commit: a commit survives a killed
+        # process, and a power cut can lose only whole recent transactions. Each generation and its
+        # checkpoint commit together, so a lost commit is a generation to recompute, never a torn state.
+        cursor.execute("PRAGMA synchronous = NORMAL")
+        cursor.close()
+
+    @event.listens_for(engine, "begin")
+    def _on_begin(connection):
+        immediate = connection.get_execution_options().get(_IMMEDIATE, False)
+        connection.exec_driver_sql("BEGIN IMMEDIATE" if immediate else "BEGIN")
+
+
+def make_engine(url: str, *, busy_timeout_seconds: float = 30.0) -> Engine:
+    """An engine for `url` with the store's connection settings (see the module docstring)."""
+    parsed = make_url(url)
+    serializer = functools.partial(json.dumps, allow_nan=False)  # NaN is not JSON: fail loudly
+    if parsed.get_backend_name() == "sqlite":
+        database = parsed.database
+        if not database or database == ":memory:" or database.startswith("file:"):
+            raise StoreError(f"the job store needs an SQLite file shared by its processes, got {url!r}")
+        Path(database).expanduser().parent.mkdir(parents=True, exist_ok=True)
+        engine = create_engine(parsed, json_serializer=serializer, connect_args={"timeout": busy_timeout_seconds})
+        _configure_sqlite(engine, busy_timeout_seconds)
+        return engine
+    return create_engine(parsed, json_serializer=serializer, pool_pre_ping=True)
+
+
+class Store:
+    """The job store behind one SQLAlchemy URL: sessions for reading and for writing."""
+
+    def __init__(self, url: str, *, busy_timeout_seconds: float = 30.0):
+        self.url = url
+        self.engine = make_engine(url, busy_timeout_seconds=busy_timeout_seconds)
+        self.backend = self.engine.dialect.name
+        write_engine = self.engine.execution_options(**{_IMMEDIATE: True}) if self.backend == "sqlite" else self.engine
+        self._read_sessions = sessionmaker(bind=self.engine, expire_on_commit=False)
+        self._write_sessions = sessionmaker(bind=write_engine, expire_on_commit=False)
+        self.write_engine = write_engine
+        self._schema_checked = False
+
+    @classmethod
+    def from_settings(cls, settings: Settings | None = None) -> Store:
+        settings = settings or get_settings()
+        return cls(settings.database_url, busy_timeout_seconds=settings.sqlite_busy_timeout_seconds)
+
+    @property
+    def display_url(self) -> str:
+        """The URL with any password hidden, for messages and logs."""
+        return make_url(self.url).render_as_string(hide_password=True)
+
+    def __repr__(self) -> str:
+        return f"Store({self.display_url!r})"
+
+    @contextlib.contextmanager
+    def read(self) -> Iterator[Session]:
+        """A session for reads; its transaction is rolled back at the end."""
+        try:
+            with self._read_sessions() as session:
+                yield session
+        except DBAPIError as exc:
+            raise StoreError(f"reading the job store {self.display_url} failed: {exc.orig}") from exc
+
+    @contextlib.contextmanager
+    def write(self) -> Iterator[Session]:
+        """A session in one write transaction (BEGIN IMMEDIATE on SQLite), committed at the end."""
+        try:
+            with self._write_sessions.begin() as session:
+                yield session
+        except DBAPIError as exc:
+            raise StoreError(f"writing to the job store {self.display_url} failed: {exc.orig}") from exc
+
+    def upgrade(self, revision: str = "head") -> None:
+        """Apply the migrations up to `revision` (what `hexarot-tune db upgrade` does)."""
+        from . import migrate
+
+        try:
+            migrate.upgrade(self, revision)
+        except DBAPIError as exc:
+            raise StoreError(f"migrating the job store {self.display_url} failed: {exc.orig}") from exc
+        self._schema_checked = False
+
+    def check_schema(self) -> None:
+        """Raise `SchemaOutdated` with the upgrade command unless the schema is at head (checked once)."""
+        if not self._schema_checked:
+            from . import migrate
+
+            try:
+                migrate.check_schema(self)
+            except DBAPIError as exc:
+                raise StoreError(f"reading the job store {self.display_url} failed: {exc.orig}") from exc
+            self._schema_checked = True
+
+    def dispose(self) -> None:
+        """Close the pooled connections (at exit, or before a process forks)."""
+        self.engine.dispose()
+
+
+@functools.lru_cache(maxsize=8)
+def _store_for(url: str, busy_timeout_seconds: float) -> Store:
+    return Store(url, busy_timeout_seconds=busy_timeout_seconds)
+
+
+def get_store(settings: Settings | None = None) -> Store:
+    """The process's store for the settings' URL (default: `get_settings()`), built once per URL."""
+    settings = settings or get_settings()
+    return _store_for(settings.database_url, settings.sqlite_busy_timeout_seconds)
+
+
+# ----------------------------------------------------------------------------- persistence
+def insert_job(session: Session, *, spec: JobSpec, now: datetime | None = None) -> int:
+    """Store a validated spec (ga.seed set) as a queued job; returns its id."""
+    if spec.ga.seed is None:
+        raise ValueError("insert_job needs a validated spec with ga.seed set (workers.validate_spec)")
+    row = JobRow(
+        spec=spec.model_dump(mode="json"),
+        spec_hash=spec_hash(spec),
+        status=JobStatus.QUEUED.value,
+        priority=spec.priority,
+        attempts=0,
+        releases=0,
+        cancel_requested=False,
+        created_at=now or utcnow(),
+    )
+    session.add(row)
+    session.flush()
+    return row.id
+
+
+def _job(row: JobRow, generations: int) -> Job:
+    return Job(
+        id=row.id,
+        status=JobStatus(row.status),
+        spec=JobSpec.model_validate(row.spec),
+        spec_hash=row.spec_hash,
+        priority=row.priority,
+        attempts=row.attempts,
+        cancel_requested=row.cancel_requested,
+        generations=generations,
+        created_at=row.created_at,
+        started_at=row.started_at,
+        finished_at=row.finished_at,
+        lease_owner=row.lease_owner,
+        lease_expires_at=row.lease_expires_at,
+        error=row.error,
+        result=None if row.result is None else TuningResult.model_validate(row.result),
+        provenance=row.provenance,
+    )
+
+
+def load_job(session: Session, job_id: int) -> Job:
+    """The job `job_id`; raises `JobNotFound`."""
+    row = session.get(JobRow, job_id, populate_existing=True)
+    if row is None:
+        raise JobNotFound(job_id)
+    count = session.scalar(select(func.count()).select_from(GenerationRow).where(GenerationRow.job_id == job_id))
+    return _job(row, int(count or 0))
+
+
+def load_history(session: Session, job_id: int) -> list[HistoryRow]:
+    """The job's history rows, generation 1 first; raises `JobNotFound`."""
+    if session.get(JobRow, job_id) is None:
+        raise JobNotFound(job_id)
+    rows = session.scalars(
+        select(GenerationRow).where(GenerationRow.job_id == job_id).order_by(GenerationRow.generation)
+    ).all()
+    return [
+        HistoryRow(
+            generation=r.generation,
+            evaluations=r.evaluations,
+            best_cost=r.best_cost,
+            mean_cost=r.mean_cost,
+            median_cost=r.median_cost,
+            n_diverged=r.n_diverged,
+            best_gains=r.best_gains,
+            elapsed_s=r.elapsed_s,
+        )
+        for r in rows
+    ]
+
+
+def request_cancel(session: Session, job_id: int, *, now: datetime | None = None) -> Job:
+    """Cancel a job: a queued one at once, a running one at its next generation boundary (its
+    worker sees the request); a finished job is left as it is. Returns the job as it now stands."""
+    now = now or utcnow()
+    # conditional updates, not read-then-write: a worker may claim the job between the two
+    queued = session.execute(
+        update(JobRow)
+        .where(JobRow.id == job_id, JobRow.status == JobStatus.QUEUED.value)
+        .values(status=JobStatus.CANCELLED.value, cancel_requested=True, finished_at=now)
+        .execution_options(synchronize_session=False)
+    )
+    if queued.rowcount == 0:
+        session.execute(
+            update(JobRow)
+            .where(JobRow.id == job_id, JobRow.status == JobStatus.RUNNING.value)
+            .values(cancel_requested=True)
+            .execution_options(synchronize_session=False)
+        )
+    return load_job(session, job_id)

@@ -1,0 +1,133 @@
+"""The submission boundary: a spec is parsed, checked against the plant and completed here, once.
+
+`validate_spec` is what `workers.submit` calls before anything is stored; the inside (the GA, the
+worker) trusts a spec that passed it. Besides the pydantic checks of `workers.spec`, it builds the
+`sim.Scenario` the job will run and touches its reference path, so an unknown trajectory
+parameter, a bad robot override or a path out of reach is rejected with the field that caused it.
+"""
+
+from __future__ import annotations
+
+import math
+import secrets
+from collections.abc import Mapping
+from typing import Any
+
+import pydantic
+
+import sim
+
+from .errors import InvalidSpec
+from .spec import MAX_DURATION, JobSpec
+
+__all__ = ["MAX_SAMPLES", "validate_spec", "parse_spec", "build_scenario"]
+
+MAX_SAMPLES = 100_000_000
+"""Most simulated samples a job may ask for, population × generations × samples per run: 25 times
+the default job (100 × 20 × 2,000), so a typo cannot ask for a day of compute."""
+
+
+def parse_spec(spec: JobSpec | Mapping[str, Any] | str | bytes | None) -> JobSpec:
+    """A `JobSpec` from a spec, a mapping of its JSON fields or JSON text (None: the default job).
+
+    Raises `InvalidSpec` naming each offending field.
+    """
+    if isinstance(spec, JobSpec):
+        return spec
+    try:
+        if spec is None:
+            return JobSpec()
+        if isinstance(spec, (str, bytes)):
+            return JobSpec.model_validate_json(spec)
+        if isinstance(spec, Mapping):
+            return JobSpec.model_validate(dict(spec))
+    except pydantic.ValidationError as exc:
+        raise InvalidSpec.from_pydantic(exc) from exc
+    raise InvalidSpec([("", f"a job spec must be a JobSpec, a mapping or JSON text, got {type(spec).__name__}")])
+
+
+def _robot(overrides: Mapping[str, Any], field: str) -> sim.Robot:
+    try:
+        return sim.Robot.from_dict(overrides)
+    except sim.InvalidParameter as exc:
+        name = exc.field.removeprefix("robot.")  # sim names unknown fields robot.<name>, bad values <name>
+        raise InvalidSpec([(f"{field}.{name}", str(exc).split(": ", 1)[-1])]) from exc
+
+
+def build_scenario(spec: JobSpec) -> sim.Scenario:
+    """The `sim.Scenario` of a spec. Raises `InvalidSpec` (with the spec's field) for what sim rejects.
+
+    The reference path is not built here (it is lazy in `sim.Scenario`); `validate_spec` builds it.
+    """
+    s = spec.scenario
+    robot = _robot(s.robot, "scenario.robot")
+    model_robot = None if s.model_robot is None else _robot(s.model_robot, "scenario.model_robot")
+    try:
+        return sim.Scenario(
+            controller=spec.controller,
+            trajectory=s.trajectory,
+            trajectory_params=s.trajectory_params,
+            duration=s.duration,
+            noise_std=s.noise_std,
+            seed=s.seed,
+            sample_time=s.sample_time,
+            engine=s.engine,
+            feedforward=s.feedforward,
+            fic_form=s.fic_form,
+            robot=robot,
+            model_robot=model_robot,
+        )
+    except sim.InvalidParameter as exc:
+        raise InvalidSpec([(f"scenario.{exc.field}", str(exc).split(": ", 1)[-1])]) from exc
+
+
+def _check_path_length(spec: JobSpec) -> None:
+    """Refuse a path longer than MAX_DURATION before sim samples it (which would take the memory)."""
+    params = spec.scenario.trajectory_params
+    lengths = {"duration": 1.0, "segment_time": 4.0}  # the square path lasts 4 segments
+    for name, factor in lengths.items():
+        value = params.get(name)
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
+            if value * factor > MAX_DURATION:
+                raise InvalidSpec(
+                    [
+                        (
+                            f"scenario.trajectory_params.{name}",
+                            f"makes a path of {value * factor:g} s; at most {MAX_DURATION:g} s",
+                        )
+                    ]
+                )
+
+
+def validate_spec(spec: JobSpec | Mapping[str, Any] | str | bytes | None = None) -> JobSpec:
+    """Check a spec for submission and return the spec to store: complete, with `ga.seed` set.
+
+    Raises `InvalidSpec` naming the field for: pydantic errors (types, ranges, unknown keys, bounds
+    with lo >= hi, non-finite or outside LOG10_RANGE, a gain the controller does not take, GA sizes
+    out of range); what sim rejects (trajectory parameters, robot overrides, a duration that is not
+    a whole number of samples or longer than the path); a path out of reach; a job larger than
+    MAX_SAMPLES simulated samples.
+    """
+    spec = parse_spec(spec)
+    _check_path_length(spec)
+    scenario = build_scenario(spec)
+    try:
+        samples = scenario.reference.t.shape[0]
+    except sim.OutOfReach as exc:
+        raise InvalidSpec([("scenario.trajectory", f"{spec.scenario.trajectory} path: {exc}")]) from exc
+    except sim.InvalidParameter as exc:
+        raise InvalidSpec([(f"scenario.{exc.field}", str(exc).split(": ", 1)[-1])]) from exc
+    work = spec.ga.population * spec.ga.generations * samples
+    if work > MAX_SAMPLES:
+        raise InvalidSpec(
+            [
+                (
+                    "ga",
+                    f"population × generations × samples = {spec.ga.population} × {spec.ga.generations} × {samples} "
+                    f"= {work:.3g} simulated samples, more than the limit {MAX_SAMPLES:.3g}",
+                )
+            ]
+        )
+    if spec.ga.seed is None:
+        spec = spec.model_copy(update={"ga": spec.ga.model_copy(update={"seed": secrets.randbelow(2**32)})})
+    return spec
