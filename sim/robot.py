@@ -181,5 +181,5 @@ def _checked_fields(changes: Mapping[str, Any]) -> dict:
     names = {field.name for field in dataclasses.fields(Robot)}
     unknown = sorted(set(changes) - names)
     if unknown:
-        raise InvalidParameter(f"robot.{unknown[0]}", f"unknown field; known fields are {sorted(names)}")
+        raise InvalidParameter(unknown[0], f"unknown robot field; known fields are {', '.join(sorted(names))}")
     return dict(changes)

@@ -50,8 +50,7 @@ def _robot(overrides: Mapping[str, Any], field: str) -> sim.Robot:
     try:
         return sim.Robot.from_dict(overrides)
     except sim.InvalidParameter as exc:
-        name = exc.field.removeprefix("robot.")  # sim names unknown fields robot.<name>, bad values <name>
-        raise InvalidSpec([(f"{field}.{name}", str(exc).split(": ", 1)[-1])]) from exc
+        raise InvalidSpec([(f"{field}.{exc.field}", str(exc).split(": ", 1)[-1])]) from exc
 
 
 def build_scenario(spec: JobSpec) -> sim.Scenario:

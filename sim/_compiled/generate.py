@@ -688,7 +688,8 @@ def _block(ws, start, n, p, table, controller, dt, gains, X_ref, Xd_ref, psi_ref
             torque_sq[g, a] = ws[(W_TSQ + a) * LANES + j]
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
+# nogil: a worker renews its lease from another thread while a generation runs
+@njit(parallel=True, nogil=True, cache=True, error_model="numpy")
 def run_blocks(p, table, controller, dt, gains, X_ref, Xd_ref, psi_ref, noise, feedforward,
                record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq):
     """The closed loop of N individuals, blocks of LANES in parallel (one task per block).

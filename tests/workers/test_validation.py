@@ -41,7 +41,7 @@ BAD_SPECS = [
         id="model-robot-out-of-reach",
     ),
     pytest.param({"scenario": {"trajectory_params": {"radios": 0.1}}}, "scenario.trajectory_params.radios", "unknown"),
-    pytest.param({"scenario": {"robot": {"mass": 3}}}, "scenario.robot.mass", "unknown field"),
+    pytest.param({"scenario": {"robot": {"mass": 3}}}, "scenario.robot.mass", "unknown robot field"),
     pytest.param({"scenario": {"robot": {"m_p": -1}}}, "scenario.robot.m_p", "positive"),
     pytest.param({"scenario": {"duration": 2.5}}, "scenario.duration", "exceeds"),
     pytest.param({"scenario": {"duration": 0.0005}}, "scenario.duration", "whole number of samples"),
