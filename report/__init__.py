@@ -27,7 +27,7 @@ from .campaign import (
     run_campaign,
 )
 from .figures import write_figures
-from .tables import tables, to_markdown, write_all
+from .tables import to_markdown, write_all
 
 __all__ = [
     "MAIN_VARIANTS",
