@@ -275,7 +275,9 @@ def _tune(backend: TuningBackend, jobs: list[tuple[Variant, dict]], log) -> list
     start = time.perf_counter()
 
     def done(index):
-        log(f"  tuned {jobs[index][0].label:<28} ({time.perf_counter() - start:6.1f} s)")
+        variant, spec = jobs[index]
+        condition = f"σ = {spec['scenario']['noise_std']:g} rad, b = {spec['scenario']['robot'].get('b', 0.0):g}"
+        log(f"  tuned {variant.label:<28} {condition:<24} ({time.perf_counter() - start:6.1f} s)")
 
     finished = backend.tune([spec for _, spec in jobs], on_done=done)
     return [

@@ -191,10 +191,10 @@ def _robustness(result: CampaignResult) -> Table:
     )
 
 
-def ranking(e_ms: dict[str, float]) -> tuple[list[str], bool]:
-    """Controllers from best to worst e_MS, and whether the paper's ranking holds (PID worst, model-based best)."""
+def ranking(e_ms: dict[str, float]) -> tuple[list[str], bool, bool]:
+    """Controllers from best to worst e_MS, and the paper's two claims: model-based best, PID worst."""
     order = sorted(e_ms, key=lambda k: e_ms[k])
-    return order, order[0] == "model_based" and order[-1] == "pid"
+    return order, order[0] == "model_based", order[-1] == "pid"
 
 
 def _sweep(result: CampaignResult) -> Table | None:
@@ -208,9 +208,9 @@ def _sweep(result: CampaignResult) -> Table | None:
             for key in keys:
                 runs = result.select(job=jobs[key].result["spec_hash"], condition="sweep", path=path)
                 means[key] = mean_std([e.e_ms for e in runs if e.seed is not None])[0]
-            order, holds = ranking(means)
+            order, best, worst = ranking(means)
             ratio = means["pid"] / means["model_based"] if means["model_based"] else math.nan
-            rows.append((noise_std, friction, path, *[means[k] for k in keys], " < ".join(order), holds, ratio))
+            rows.append((noise_std, friction, path, *[means[k] for k in keys], " < ".join(order), best, worst, ratio))
     return Table(
         "sweep",
         "Sweep: each condition tunes all four controllers anew; e_MS [deg²], mean over the noise seeds",
