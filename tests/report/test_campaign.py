@@ -151,8 +151,10 @@ def test_ranking_reads_the_papers_claim():
     assert ranking({"pid": 5.0, "fic": 3.0, "observer_pd": 2.0, "model_based": 1.0}) == (
         ["model_based", "observer_pd", "fic", "pid"],
         True,
+        True,
     )
-    assert ranking({"pid": 1.0, "fic": 3.0, "observer_pd": 2.0, "model_based": 1.5})[1] is False
+    assert ranking({"pid": 1.0, "fic": 3.0, "observer_pd": 2.0, "model_based": 1.5})[1:] == (False, False)
+    assert ranking({"pid": 2.0, "fic": 3.0, "observer_pd": 1.5, "model_based": 1.0})[1:] == (True, False)
 
 
 def test_the_record_is_plain_json(produced):
