@@ -5,7 +5,9 @@ Data flows one way: a spec (`JobSpec`, validated by `validate_spec`) → a store
 `sim.evaluate` per generation) → history rows and a result, read back with `get` and `history`.
 
 Library API (what the HTTP service calls): `submit(spec) -> job id`, `get(job_id)`,
-`history(job_id)`, `cancel(job_id)`, each with a keyword-only `store=` or `session=`. Workers:
+`history(job_id)`, `cancel(job_id)`, and for the service `submit_once(spec, key=...)`,
+`list_jobs(status=, limit=, offset=)`, `delete(job_id)`, `list_workers()`; each with a keyword-only
+`store=` or `session=`. Workers:
 `hexarot-tune worker` (`workers.process.serve`) or `Worker(store).run()` in-process.
 
 Gains are per joint, in SI units (name -> six values, joints 1…6); bounds are log10 of the SI
@@ -22,9 +24,13 @@ from typing import TYPE_CHECKING
 __all__ = [
     # the library API
     "submit",
+    "submit_once",
     "get",
+    "list_jobs",
     "history",
     "cancel",
+    "delete",
+    "list_workers",
     # specs
     "JobSpec",
     "ScenarioSpec",
@@ -37,6 +43,7 @@ __all__ = [
     "JobStatus",
     "HistoryRow",
     "TuningResult",
+    "WorkerSeen",
     # the engine and the store
     "Tuner",
     "run",
@@ -50,6 +57,8 @@ __all__ = [
     "WorkersError",
     "InvalidSpec",
     "JobNotFound",
+    "JobNotFinished",
+    "IdempotencyConflict",
     "StoreError",
     "SchemaOutdated",
     "LeaseLost",
@@ -61,6 +70,10 @@ _HOMES = {
     "get": "api",
     "history": "api",
     "cancel": "api",
+    "submit_once": "api",
+    "list_jobs": "api",
+    "delete": "api",
+    "list_workers": "api",
     "JobSpec": "spec",
     "ScenarioSpec": "spec",
     "GASpec": "spec",
@@ -71,6 +84,7 @@ _HOMES = {
     "JobStatus": "records",
     "HistoryRow": "records",
     "TuningResult": "records",
+    "WorkerSeen": "records",
     "Tuner": "tuning",
     "run": "tuning",
     "Store": "store",
@@ -82,6 +96,8 @@ _HOMES = {
     "WorkersError": "errors",
     "InvalidSpec": "errors",
     "JobNotFound": "errors",
+    "JobNotFinished": "errors",
+    "IdempotencyConflict": "errors",
     "StoreError": "errors",
     "SchemaOutdated": "errors",
     "LeaseLost": "errors",
@@ -103,10 +119,12 @@ def __dir__():
 
 
 if TYPE_CHECKING:
-    from .api import cancel, get, history, submit
+    from .api import cancel, delete, get, history, list_jobs, list_workers, submit, submit_once
     from .errors import (
+        IdempotencyConflict,
         IncompatibleCheckpoint,
         InvalidSpec,
+        JobNotFinished,
         JobNotFound,
         LeaseLost,
         SchemaOutdated,
@@ -114,7 +132,7 @@ if TYPE_CHECKING:
         WorkersError,
     )
     from .migrate import upgrade
-    from .records import HistoryRow, Job, JobStatus, TuningResult
+    from .records import HistoryRow, Job, JobStatus, TuningResult, WorkerSeen
     from .settings import Settings, get_settings
     from .spec import GASpec, JobSpec, ScenarioSpec, default_bounds, spec_hash
     from .store import Store, get_store

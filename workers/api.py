@@ -1,4 +1,5 @@
-"""The library API the HTTP service (and anyone in Python) calls: submit, get, history, cancel.
+"""The library API the HTTP service (and anyone in Python) calls: submit, get, history, cancel;
+for the service also submit_once (idempotent submission), list_jobs, delete and list_workers.
 
 Each function takes the store by keyword (default: `get_store()`, from `HEXAROT_DATABASE_URL`),
 or a `session` the caller opened and will commit (writes need `Store.write()`'s kind on SQLite).
@@ -7,17 +8,32 @@ or a `session` the caller opened and will commit (writes need `Store.write()`'s 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 from collections.abc import Iterator, Mapping
 from typing import Any
 
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
-from .records import HistoryRow, Job
-from .spec import JobSpec
-from .store import Store, get_store, insert_job, load_history, load_job, request_cancel
-from .validation import validate_spec
+from .errors import IdempotencyConflict
+from .records import HistoryRow, Job, JobStatus, WorkerSeen
+from .registry import load_workers
+from .spec import JobSpec, canonical_json
+from .store import (
+    Store,
+    delete_job,
+    find_idempotency_key,
+    get_store,
+    insert_idempotency_key,
+    insert_job,
+    load_history,
+    load_job,
+    load_jobs,
+    request_cancel,
+)
+from .validation import parse_spec, validate_spec
 
-__all__ = ["submit", "get", "history", "cancel"]
+__all__ = ["submit", "submit_once", "get", "list_jobs", "history", "cancel", "delete", "list_workers"]
 
 
 @contextlib.contextmanager
@@ -44,10 +60,60 @@ def submit(
         return insert_job(s, spec=checked)
 
 
+def submit_once(
+    spec: JobSpec | Mapping[str, Any] | str | bytes | None = None,
+    *,
+    key: str,
+    store: Store | None = None,
+    session: Session | None = None,
+) -> tuple[int, bool]:
+    """Submit a spec under an idempotency key: (job id, True) the first time; (the same job id,
+    False) for a repeat with an equal spec. Raises `IdempotencyConflict` if the key was used with
+    another spec, `InvalidSpec` as `submit` does.
+
+    Specs are compared as parsed, before a seed is drawn: `{}` and the empty body are equal, and a
+    repeat of a spec without `ga.seed` finds the job (and the seed) of the first submission.
+    """
+    parsed = parse_spec(spec)
+    digest = hashlib.sha256(canonical_json(parsed).encode()).hexdigest()
+    checked = validate_spec(parsed)
+    with _session(store, session, write=True) as s:
+        found = find_idempotency_key(s, key)
+        if found is None:
+            try:
+                with s.begin_nested():  # a savepoint: a lost race undoes the job with the key
+                    job_id = insert_job(s, spec=checked)
+                    insert_idempotency_key(s, key=key, request_hash=digest, job_id=job_id)
+                return job_id, True
+            except IntegrityError:
+                # PostgreSQL: another process stored this key since the lookup and committed first
+                # (SQLite's write transactions are serial, so there the lookup cannot be stale)
+                found = find_idempotency_key(s, key)
+                if found is None:
+                    raise
+        job_id, stored = found
+        if stored != digest:
+            raise IdempotencyConflict(key, job_id)
+        return job_id, False
+
+
 def get(job_id: int, *, store: Store | None = None, session: Session | None = None) -> Job:
     """The job as stored now. Raises `JobNotFound`."""
     with _session(store, session, write=False) as s:
         return load_job(s, job_id)
+
+
+def list_jobs(
+    *,
+    status: JobStatus | None = None,
+    limit: int = 50,
+    offset: int = 0,
+    store: Store | None = None,
+    session: Session | None = None,
+) -> tuple[list[Job], int]:
+    """A page of jobs, newest first (only those in `status`, if given), and the total that match."""
+    with _session(store, session, write=False) as s:
+        return load_jobs(s, status=status, limit=limit, offset=offset)
 
 
 def history(job_id: int, *, store: Store | None = None, session: Session | None = None) -> list[HistoryRow]:
@@ -61,3 +127,16 @@ def cancel(job_id: int, *, store: Store | None = None, session: Session | None =
     A finished job is returned unchanged. Raises `JobNotFound`."""
     with _session(store, session, write=True) as s:
         return request_cancel(s, job_id)
+
+
+def delete(job_id: int, *, store: Store | None = None, session: Session | None = None) -> None:
+    """Delete a finished job with its history. Raises `JobNotFound`, or `JobNotFinished` for a
+    queued or running job (cancel it first)."""
+    with _session(store, session, write=True) as s:
+        delete_job(s, job_id)
+
+
+def list_workers(*, store: Store | None = None, session: Session | None = None) -> list[WorkerSeen]:
+    """The worker processes seen (see `workers.registry`), the most recently started first."""
+    with _session(store, session, write=False) as s:
+        return load_workers(s)

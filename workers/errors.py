@@ -12,6 +12,8 @@ __all__ = [
     "WorkersError",
     "InvalidSpec",
     "JobNotFound",
+    "JobNotFinished",
+    "IdempotencyConflict",
     "StoreError",
     "SchemaOutdated",
     "LeaseLost",
@@ -57,6 +59,22 @@ class JobNotFound(WorkersError, LookupError):
     def __init__(self, job_id: int):
         self.job_id = job_id
         super().__init__(f"no job with id {job_id!r} in the store")
+
+
+class JobNotFinished(WorkersError, ValueError):
+    """The job is queued or running: only a finished job can be deleted (cancel it first)."""
+
+    def __init__(self, job):
+        self.job = job
+        super().__init__(f"job {job.id} is {job.status}: only a finished job can be deleted; cancel it first")
+
+
+class IdempotencyConflict(WorkersError, ValueError):
+    """This idempotency key was used before with another spec."""
+
+    def __init__(self, key: str, job_id: int):
+        self.key, self.job_id = key, job_id
+        super().__init__(f"the idempotency key {key!r} was used for job {job_id} with another spec")
 
 
 class StoreError(WorkersError, RuntimeError):

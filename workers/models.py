@@ -5,6 +5,9 @@
   generation can never be written twice; `attempt` says which claim wrote it.
 - checkpoints: the GA state after a job's last finished generation, written in the same
   transaction as that generation's row.
+- idempotency_keys: a client's key for a submission, the hash of what it submitted and the job it
+  made (revision 0002), so a repeated request finds its job across service restarts and processes.
+- workers: one row per live worker process, touched at every claim and heartbeat (revision 0002).
 Times are stored as naive UTC (the same on SQLite and PostgreSQL) and read back as aware UTC.
 """
 
@@ -31,7 +34,7 @@ from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 from .records import JobStatus
 
-__all__ = ["Base", "JobRow", "GenerationRow", "CheckpointRow", "UTCDateTime"]
+__all__ = ["Base", "JobRow", "GenerationRow", "CheckpointRow", "IdempotencyKeyRow", "WorkerRow", "UTCDateTime"]
 
 # named constraints, so that migrations can name them on every backend
 NAMING = {
@@ -116,3 +119,23 @@ class CheckpointRow(Base):
     attempt: Mapped[int] = mapped_column(Integer, nullable=False)
     state: Mapped[bytes] = mapped_column(LargeBinary, nullable=False)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), nullable=False)
+
+
+class IdempotencyKeyRow(Base):
+    __tablename__ = "idempotency_keys"
+
+    key: Mapped[str] = mapped_column(String(255), primary_key=True)
+    request_hash: Mapped[str] = mapped_column(String(64), nullable=False)  # of the spec as submitted, before its seed
+    # deleting a job forgets its key: a repeat of the request then makes a new job
+    job_id: Mapped[int] = mapped_column(ForeignKey("jobs.id", ondelete="CASCADE"), nullable=False, index=True)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), nullable=False)
+
+
+class WorkerRow(Base):
+    __tablename__ = "workers"
+
+    name: Mapped[str] = mapped_column(String(255), primary_key=True)  # `workers.worker.worker_name()`
+    started_at: Mapped[datetime] = mapped_column(UTCDateTime(), nullable=False)
+    last_heartbeat_at: Mapped[datetime] = mapped_column(UTCDateTime(), nullable=False)
+    # the job it holds; a job is deleted only when finished, and then no worker should point at it
+    job_id: Mapped[int | None] = mapped_column(ForeignKey("jobs.id", ondelete="SET NULL"))

@@ -16,7 +16,7 @@ from pydantic import BaseModel, ConfigDict
 
 from .spec import JobSpec
 
-__all__ = ["JobStatus", "HistoryRow", "TuningResult", "Job"]
+__all__ = ["JobStatus", "HistoryRow", "TuningResult", "Job", "WorkerSeen"]
 
 
 class JobStatus(enum.StrEnum):
@@ -76,8 +76,10 @@ class TuningResult(_Record):
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Job:
     """A job as stored. Times are UTC. `attempts` counts claims (a resumed job has more than one);
-    `generations` is the number of generations recorded so far; `provenance` (package, numpy,
-    pymoo and Python versions, robot digests) is set when a worker first starts the job."""
+    `generations` is the number of generations recorded so far and `latest` the last of their
+    history rows (None before the first: its best cost and gains are the job's progress);
+    `provenance` (package, numpy, pymoo and Python versions, robot digests) is set when a worker
+    first starts the job."""
 
     id: int
     status: JobStatus
@@ -95,3 +97,16 @@ class Job:
     error: str | None
     result: TuningResult | None
     provenance: dict | None
+    latest: HistoryRow | None = None
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class WorkerSeen:
+    """A worker process as the store last saw it (UTC): `last_heartbeat_at` is its latest claim
+    attempt or lease renewal, `job_id` the job it held then (None: idle). A worker that stops
+    cleanly removes its row; one that was killed keeps it, its heartbeat growing old."""
+
+    name: str
+    started_at: datetime
+    last_heartbeat_at: datetime
+    job_id: int | None

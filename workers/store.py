@@ -21,13 +21,13 @@ from collections.abc import Iterator
 from datetime import UTC, datetime
 from pathlib import Path
 
-from sqlalchemy import Engine, create_engine, event, func, select, update
+from sqlalchemy import Engine, create_engine, delete, event, func, insert, select, update
 from sqlalchemy.engine import make_url
 from sqlalchemy.exc import DBAPIError
-from sqlalchemy.orm import Session, sessionmaker
+from sqlalchemy.orm import Session, aliased, sessionmaker
 
-from .errors import JobNotFound, StoreError
-from .models import GenerationRow, JobRow
+from .errors import JobNotFinished, JobNotFound, StoreError
+from .models import GenerationRow, IdempotencyKeyRow, JobRow
 from .records import HistoryRow, Job, JobStatus, TuningResult
 from .settings import Settings, get_settings
 from .spec import JobSpec, spec_hash
@@ -39,8 +39,12 @@ __all__ = [
     "utcnow",
     "insert_job",
     "load_job",
+    "load_jobs",
     "load_history",
     "request_cancel",
+    "delete_job",
+    "find_idempotency_key",
+    "insert_idempotency_key",
 ]
 
 _IMMEDIATE = "hexarot_begin_immediate"
@@ -192,7 +196,32 @@ def insert_job(session: Session, *, spec: JobSpec, now: datetime | None = None) 
     return row.id
 
 
-def _job(row: JobRow, generations: int) -> Job:
+def _history_row(r: GenerationRow) -> HistoryRow:
+    return HistoryRow(
+        generation=r.generation,
+        evaluations=r.evaluations,
+        best_cost=r.best_cost,
+        mean_cost=r.mean_cost,
+        median_cost=r.median_cost,
+        n_diverged=r.n_diverged,
+        best_gains=r.best_gains,
+        elapsed_s=r.elapsed_s,
+    )
+
+
+def _latest_rows(session: Session, job_ids: list[int]) -> dict[int, HistoryRow]:
+    """The last history row of each of `job_ids` that has one, in one query."""
+    if not job_ids:
+        return {}
+    newer = aliased(GenerationRow)
+    last = select(func.max(newer.generation)).where(newer.job_id == GenerationRow.job_id).scalar_subquery()
+    rows = session.scalars(
+        select(GenerationRow).where(GenerationRow.job_id.in_(job_ids), GenerationRow.generation == last)
+    ).all()
+    return {r.job_id: _history_row(r) for r in rows}
+
+
+def _job(row: JobRow, latest: HistoryRow | None) -> Job:
     return Job(
         id=row.id,
         status=JobStatus(row.status),
@@ -201,7 +230,9 @@ def _job(row: JobRow, generations: int) -> Job:
         priority=row.priority,
         attempts=row.attempts,
         cancel_requested=row.cancel_requested,
-        generations=generations,
+        # generations are written in order, once each (their key is (job, generation)): the
+        # last one's number is their count
+        generations=0 if latest is None else latest.generation,
         created_at=row.created_at,
         started_at=row.started_at,
         finished_at=row.finished_at,
@@ -210,6 +241,7 @@ def _job(row: JobRow, generations: int) -> Job:
         error=row.error,
         result=None if row.result is None else TuningResult.model_validate(row.result),
         provenance=row.provenance,
+        latest=latest,
     )
 
 
@@ -218,8 +250,27 @@ def load_job(session: Session, job_id: int) -> Job:
     row = session.get(JobRow, job_id, populate_existing=True)
     if row is None:
         raise JobNotFound(job_id)
-    count = session.scalar(select(func.count()).select_from(GenerationRow).where(GenerationRow.job_id == job_id))
-    return _job(row, int(count or 0))
+    return _job(row, _latest_rows(session, [job_id]).get(job_id))
+
+
+def load_jobs(
+    session: Session, *, status: JobStatus | None = None, limit: int = 50, offset: int = 0
+) -> tuple[list[Job], int]:
+    """A page of jobs, newest first (optionally only those in `status`), and how many match in all."""
+    if limit < 0 or offset < 0:
+        raise ValueError(f"limit and offset must be >= 0, got {limit} and {offset}")
+    where = [] if status is None else [JobRow.status == JobStatus(status).value]
+    total = session.scalar(select(func.count()).select_from(JobRow).where(*where))
+    rows = session.scalars(
+        select(JobRow)
+        .where(*where)
+        .order_by(JobRow.created_at.desc(), JobRow.id.desc())
+        .limit(limit)
+        .offset(offset)
+        .execution_options(populate_existing=True)
+    ).all()
+    latest = _latest_rows(session, [row.id for row in rows])
+    return [_job(row, latest.get(row.id)) for row in rows], int(total or 0)
 
 
 def load_history(session: Session, job_id: int) -> list[HistoryRow]:
@@ -229,19 +280,7 @@ def load_history(session: Session, job_id: int) -> list[HistoryRow]:
     rows = session.scalars(
         select(GenerationRow).where(GenerationRow.job_id == job_id).order_by(GenerationRow.generation)
     ).all()
-    return [
-        HistoryRow(
-            generation=r.generation,
-            evaluations=r.evaluations,
-            best_cost=r.best_cost,
-            mean_cost=r.mean_cost,
-            median_cost=r.median_cost,
-            n_diverged=r.n_diverged,
-            best_gains=r.best_gains,
-            elapsed_s=r.elapsed_s,
-        )
-        for r in rows
-    ]
+    return [_history_row(r) for r in rows]
 
 
 def request_cancel(session: Session, job_id: int, *, now: datetime | None = None) -> Job:
@@ -263,3 +302,34 @@ def request_cancel(session: Session, job_id: int, *, now: datetime | None = None
             .execution_options(synchronize_session=False)
         )
     return load_job(session, job_id)
+
+
+def delete_job(session: Session, job_id: int) -> None:
+    """Delete a finished job with its history, checkpoint and idempotency key.
+
+    Raises `JobNotFound`, or `JobNotFinished` for a queued or running job (cancel it first).
+    """
+    finished = [status.value for status in JobStatus if status.finished]
+    # one conditional statement, not read-then-delete: a worker may claim a queued job meanwhile
+    deleted = session.execute(
+        delete(JobRow)
+        .where(JobRow.id == job_id, JobRow.status.in_(finished))
+        .execution_options(synchronize_session=False)
+    )
+    if deleted.rowcount == 0:
+        raise JobNotFinished(load_job(session, job_id))  # load_job raises JobNotFound if there is none
+
+
+def find_idempotency_key(session: Session, key: str) -> tuple[int, str] | None:
+    """(job id, request hash) stored under an idempotency key, or None."""
+    row = session.get(IdempotencyKeyRow, key, populate_existing=True)
+    return None if row is None else (row.job_id, row.request_hash)
+
+
+def insert_idempotency_key(
+    session: Session, *, key: str, request_hash: str, job_id: int, now: datetime | None = None
+) -> None:
+    """Store `key` for the job it made; a key stored already is an integrity error at flush."""
+    session.execute(
+        insert(IdempotencyKeyRow).values(key=key, request_hash=request_hash, job_id=job_id, created_at=now or utcnow())
+    )

@@ -20,7 +20,7 @@ import sim
 from .errors import InvalidSpec
 from .spec import MAX_DURATION, JobSpec
 
-__all__ = ["MAX_SAMPLES", "validate_spec", "parse_spec", "build_scenario"]
+__all__ = ["MAX_SAMPLES", "validate_spec", "parse_spec", "build_scenario", "check_scenario"]
 
 MAX_SAMPLES = 100_000_000
 """Most simulated samples a job may ask for, population × generations × samples per run: 25 times
@@ -98,6 +98,21 @@ def _check_path_length(spec: JobSpec) -> None:
                 )
 
 
+def check_scenario(spec: JobSpec) -> sim.Scenario:
+    """The spec's `sim.Scenario` with its reference path built and checked: what `validate_spec`
+    checks of the scenario (path length, what sim rejects, reach), for callers that simulate it
+    (the service's POST /evaluate). Raises `InvalidSpec` naming the field."""
+    _check_path_length(spec)
+    scenario = build_scenario(spec)
+    try:
+        scenario.reference  # noqa: B018 - built here, so its errors are the spec's
+    except sim.OutOfReach as exc:
+        raise InvalidSpec([("scenario.trajectory", f"{spec.scenario.trajectory} path: {exc}")]) from exc
+    except sim.InvalidParameter as exc:
+        raise InvalidSpec([(f"scenario.{exc.field}", str(exc).split(": ", 1)[-1])]) from exc
+    return scenario
+
+
 def validate_spec(spec: JobSpec | Mapping[str, Any] | str | bytes | None = None) -> JobSpec:
     """Check a spec for submission and return the spec to store: complete, with `ga.seed` set.
 
@@ -108,14 +123,7 @@ def validate_spec(spec: JobSpec | Mapping[str, Any] | str | bytes | None = None)
     MAX_SAMPLES simulated samples.
     """
     spec = parse_spec(spec)
-    _check_path_length(spec)
-    scenario = build_scenario(spec)
-    try:
-        samples = scenario.reference.t.shape[0]
-    except sim.OutOfReach as exc:
-        raise InvalidSpec([("scenario.trajectory", f"{spec.scenario.trajectory} path: {exc}")]) from exc
-    except sim.InvalidParameter as exc:
-        raise InvalidSpec([(f"scenario.{exc.field}", str(exc).split(": ", 1)[-1])]) from exc
+    samples = check_scenario(spec).reference.t.shape[0]
     work = spec.ga.population * spec.ga.generations * samples
     if work > MAX_SAMPLES:
         raise InvalidSpec(

@@ -5,6 +5,9 @@ write is fenced by the claim's attempt (`workers.queue`), so a worker that lost 
 without writing. At each generation boundary the worker checks, in this order: a lost lease, a cancel
 request, a stop request (SIGTERM: release the job to the queue and return). An exception
 inside a job marks it failed with the message and the worker goes on with the next job.
+
+The worker's row in the registry (`workers.registry`) is touched in the claim's and the lease
+renewals' transactions, and removed when `run` returns.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import threading
 from .errors import LeaseLost, StoreError
 from .queue import Claim, claim_next, finish, load_checkpoint, record_generation, record_provenance, release, renew
 from .records import JobStatus
+from .registry import remove_worker, touch_worker
 from .settings import Settings, get_settings
 from .store import Store
 from .tuning import Tuner, provenance
@@ -72,6 +76,7 @@ class Heartbeat:
                 with self.store.write() as session:
                     if renew(session, self.claim, lease_seconds=self.lease_seconds):
                         self.cancel_requested.set()
+                    touch_worker(session, name=self.claim.owner, job_id=self.claim.job_id)
             except LeaseLost:
                 self.lost.set()
                 return
@@ -100,8 +105,18 @@ class Worker:
 
         Returns the number of jobs this worker held (whatever their outcome).
         """
-        held = 0
         log.info("worker %s ready: claiming jobs from %s", self.name, self.store.display_url)
+        try:
+            return self._loop(once=once)
+        finally:
+            try:
+                with self.store.write() as session:
+                    remove_worker(session, name=self.name)
+            except StoreError as exc:  # the row then ages like a killed worker's
+                log.warning("could not remove worker %s from the registry: %s", self.name, exc)
+
+    def _loop(self, *, once: bool) -> int:
+        held = 0
         while not self.stop.is_set():
             try:
                 claim = self.claim()
@@ -119,14 +134,16 @@ class Worker:
         return held
 
     def claim(self) -> Claim | None:
-        """Claim the next ready job, or None."""
+        """Claim the next ready job, or None; either way the registry sees this worker alive."""
         with self.store.write() as session:
-            return claim_next(
+            claim = claim_next(
                 session,
                 owner=self.name,
                 lease_seconds=self.settings.lease_seconds,
                 max_attempts=self.settings.max_attempts,
             )
+            touch_worker(session, name=self.name, job_id=None if claim is None else claim.job_id)
+            return claim
 
     def run_claim(self, claim: Claim) -> Outcome:
         """Run a claimed job until it ends, is cancelled, the worker stops, or the lease is lost."""

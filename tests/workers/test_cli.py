@@ -35,8 +35,8 @@ def test_db_upgrade_creates_the_schema(sqlite_url, monkeypatch):
     get_settings.cache_clear()
     result = runner.invoke(app, ["db", "upgrade"])
     assert result.exit_code == 0, result.output
-    assert "is at revision 0001" in result.output
-    assert migrate.current_revision(Store(sqlite_url)) == "0001"
+    assert f"is at revision {migrate.head_revision()}" in result.output
+    assert migrate.current_revision(Store(sqlite_url)) == migrate.head_revision()
 
 
 def test_db_upgrade_reports_an_unreachable_store(monkeypatch):
@@ -63,7 +63,7 @@ def test_the_console_script_is_installed(sqlite_url):
         [str(script), "db", "upgrade"], env=env, cwd=REPO, capture_output=True, text=True, timeout=120
     )
     assert done.returncode == 0, done.stderr
-    assert "is at revision 0001" in done.stdout
+    assert f"is at revision {migrate.head_revision()}" in done.stdout
 
 
 def test_the_worker_reports_an_unreachable_store(monkeypatch):

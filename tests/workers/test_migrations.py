@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -19,7 +20,7 @@ from workers.store import Store
 
 from .conftest import REPO, TINY
 
-TABLES = {"jobs", "generations", "checkpoints", "alembic_version"}
+TABLES = {"jobs", "generations", "checkpoints", "idempotency_keys", "workers", "alembic_version"}
 
 
 def _tables(store) -> set[str]:
@@ -76,7 +77,7 @@ def test_workers_starting_together_apply_the_migrations_once(store_url, tmp_path
     ]
     outputs = [p.communicate(timeout=120)[0].decode() for p in processes]
     assert [p.returncode for p in processes] == [0, 0, 0], outputs
-    assert all("is at revision 0001" in out for out in outputs)
+    assert all(f"is at revision {migrate.head_revision()}" in out for out in outputs)
     store = Store(store_url)
     assert migrate.current_revision(store) == migrate.head_revision() and _schema_diff(store) == []
     store.dispose()
@@ -88,7 +89,30 @@ def test_the_migrations_ship_with_the_package():
     folder = migrations.__path__[0]
     assert os.path.isfile(os.path.join(folder, "env.py"))
     assert os.path.isfile(os.path.join(folder, "script.py.mako"))
-    assert migrate.head_revision() == "0001"
+    assert migrate.head_revision() == "0002"
+
+
+def test_upgrading_a_0001_store_keeps_its_jobs(store_url):
+    """A store made by the first release gains the service's tables and keeps its jobs and history."""
+    store = Store(store_url)
+    migrate.upgrade(store, "0001")
+    assert migrate.current_revision(store) == "0001" and "workers" not in _tables(store)
+    with store.write() as session:  # the 0001 schema: only the columns it had
+        session.execute(
+            text(
+                "INSERT INTO jobs (id, spec, spec_hash, status, priority, attempts, releases, cancel_requested, "
+                "created_at) VALUES (1, :spec, :hash, 'succeeded', 0, 1, 0, false, '2026-12-13 12:00:00')"
+            ),
+            {"spec": json.dumps(workers.validate_spec(TINY).model_dump(mode="json")), "hash": "x" * 64},
+        )
+    migrate.upgrade(store)
+    assert _tables(store) == TABLES and _schema_diff(store) == []
+    assert workers.get(1, store=store).status is workers.JobStatus.SUCCEEDED
+    migrate.downgrade(store, "0001")  # and back: the service's tables go, the jobs stay
+    assert "workers" not in _tables(store)
+    with store.read() as session:
+        assert session.execute(text("SELECT count(*) FROM jobs")).scalar() == 1
+    store.dispose()
 
 
 @pytest.mark.parametrize("revision", ["head"])

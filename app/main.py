@@ -1,0 +1,140 @@
+"""The HTTP service: `create_app()` builds the FastAPI app, `serve()` runs it under uvicorn.
+
+Routes (JSON bodies; gains per joint in SI units, name -> six values; bounds log10 of the SI gain):
+
+- `POST /jobs` — body: a job spec (`workers.spec.JobSpec`; no body or `{}`: the default job) →
+  201 with the job. Header `Idempotency-Key: <visible ASCII, ≤ 255>`: a repeat with an equal spec
+  → 200 with the same job; with another spec → 409. Keys live in the store (across restarts and
+  processes) until their job is deleted.
+- `GET /jobs?status=&limit=50&offset=0` → `{"data": [job, …], "count": total matching}`, newest first.
+- `GET /jobs/{id}` → the job: `{"id", "status", "spec", "progress": {"generation", "generations",
+  "best_cost", "best_gains"}, "result": {"cost", "e_ms", "diverged", "gains", "torque_peak",
+  "torque_rms", "at_bound", "engine", "spec_hash"} | null, "error", "created_at", "started_at",
+  "finished_at", "attempts", "links": {"self", "history", "events", "cancel"}}`.
+- `GET /jobs/{id}/history` → `{"data": [row, …], "count": n}`, rows `{"generation",
+  "evaluations", "best_cost", "mean_cost", "median_cost", "n_diverged", "best_gains", "elapsed_s"}`.
+- `POST /jobs/{id}/cancel` → the job (queued: cancelled now; running: at its next generation);
+  a finished job → 409.
+- `DELETE /jobs/{id}` → 204: a finished job and its history are gone; queued or running → 409
+  (cancel first: deleting never stops work).
+- `GET /jobs/{id}/events` → server-sent events: `event: generation` (`id:` the generation, data:
+  a history row) per finished generation (replayed if recorded already), then `event: final`
+  (data: the job) and the end; `event: error` (data: `{"detail"}`) ends it early if the store
+  fails. `Last-Event-ID: n` resumes after generation n.
+- `GET /workers` → `{"data": [{"name", "started_at", "last_heartbeat_at", "job_id", "alive"}], "count"}`.
+- `POST /evaluate?series=false` — body `{"controller", "scenario" (as in a job spec), "gains":
+  {"K_P": [6 values], …}}` → `{"cost", "e_ms" (null if diverged), "diverged", "torque_peak",
+  "torque_rms", "engine", "series"}`; with `series=true`, `series` holds `t`, `X`, `X_ref`, `psi`,
+  `psi_ref`, `tau` (T rows of 6). Bounded by HEXAROT_EVALUATE_MAX_SAMPLES (…_SERIES_SAMPLES).
+- `GET /healthz` → 200 `{"status": "ok", …}` when the store answers at this code's schema, else 503.
+- `GET /openapi.json`, `GET /docs`.
+
+Errors: 422 `{"detail": [{"loc": ["body", "ga", "population"], "msg", "type"}]}` (FastAPI's
+shape, for the workers' own checks too); 401, 404, 409, 503 `{"detail": "one line"}`. With
+`HEXAROT_API_TOKEN` set, every route but /healthz, /docs and /openapi.json needs `Authorization:
+Bearer <token>` (the API's description is the open-source code's; the docs page cannot send a
+header when a browser loads it, and its "Authorize" button then sends the token with each call).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.metadata
+import ipaddress
+import logging
+
+from fastapi import FastAPI
+from starlette.concurrency import run_in_threadpool
+
+from workers.store import Store
+
+from .errors import RefusedToListen, install_handlers
+from .routes import evaluate, health, jobs, workers
+from .settings import ApiSettings, get_settings
+
+__all__ = ["create_app", "serve", "check_listen", "RefusedToListen"]
+
+
+def _version() -> str:
+    try:
+        return importlib.metadata.version("hexarot-tune")
+    except importlib.metadata.PackageNotFoundError:  # a source tree that is not installed
+        return "0+unknown"
+
+
+def create_app(settings: ApiSettings | None = None, *, migrate: bool = True) -> FastAPI:
+    """The service for `settings` (default: `get_settings()`, from the environment).
+
+    The store is built here (no connection yet) and migrated when the app starts (its lifespan),
+    unless `migrate` is false; it is disposed when the app stops. A uvicorn factory:
+    `uvicorn --factory app.main:create_app`.
+    """
+    settings = settings or get_settings()
+    store = Store.from_settings(settings)
+
+    @contextlib.asynccontextmanager
+    async def lifespan(_app: FastAPI):
+        if migrate:
+            await run_in_threadpool(store.upgrade)
+        try:
+            yield
+        finally:
+            store.dispose()
+
+    app = FastAPI(
+        title="hexarot-tune",
+        version=_version(),
+        summary="Tune the controller gains of a hexarot parallel manipulator by genetic algorithm.",
+        lifespan=lifespan,
+    )
+    app.state.settings = settings
+    app.state.store = store
+    install_handlers(app)
+    for module in (jobs, workers, evaluate, health):
+        app.include_router(module.router)
+    return app
+
+
+def _is_loopback(host: str) -> bool:
+    if host.lower() == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    except ValueError:  # a host name: it may resolve to any interface, so it is not trusted
+        return False
+
+
+def check_listen(settings: ApiSettings) -> None:
+    """Raise `RefusedToListen` for a non-loopback host without a token, unless
+    `HEXAROT_ALLOW_NO_TOKEN` declares the network trusted."""
+    if settings.api_token is None and not settings.allow_no_token and not _is_loopback(settings.host):
+        raise RefusedToListen(
+            f"refusing to listen on {settings.host} without a token: set HEXAROT_API_TOKEN, "
+            "or HEXAROT_ALLOW_NO_TOKEN=1 if the network is trusted"
+        )
+
+
+def serve(settings: ApiSettings | None = None) -> None:
+    """Check the address (`check_listen`), migrate the store, then serve until SIGINT or SIGTERM.
+
+    Raises `RefusedToListen`, or `workers.errors.StoreError` if the store cannot be migrated; both
+    carry a one-line message for the command line.
+    """
+    import uvicorn  # the server only: tests and the client never load it
+
+    settings = settings or get_settings()
+    check_listen(settings)
+    # the service's own loggers (a store failure behind a 503 is logged by app.errors) beside uvicorn's
+    logging.basicConfig(level=settings.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    logging.getLogger("alembic").setLevel(logging.WARNING)  # its plugin chatter at every start
+    app = create_app(settings, migrate=False)
+    app.state.store.upgrade()  # here, not in the lifespan: a failure is then an error, not a traceback
+    uvicorn.run(
+        app,
+        host=settings.host,
+        port=settings.port,
+        log_level=settings.log_level.lower(),
+        lifespan="on",
+        # an event stream lasts as long as its job: do not wait for open streams at shutdown
+        timeout_graceful_shutdown=5,
+    )

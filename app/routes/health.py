@@ -1,0 +1,38 @@
+"""/healthz: is the store reachable and its schema this code's? The one route that needs no token."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Response, status
+from sqlalchemy.exc import SQLAlchemyError
+
+from workers import migrate
+from workers.errors import StoreError
+
+from ..deps import StoreDep
+from ..schemas import HealthPublic
+
+__all__ = ["router"]
+
+router = APIRouter(tags=["health"])
+
+
+@router.get(
+    "/healthz",
+    response_model=HealthPublic,
+    responses={503: {"model": HealthPublic, "description": "The store is unreachable or its schema is not current"}},
+    summary="Health of the service and its store",
+)
+def healthz(store: StoreDep, response: Response) -> HealthPublic:
+    """200 when the store answers and is at this code's schema revision, else 503 saying why."""
+    head = migrate.head_revision()
+    try:
+        revision = migrate.current_revision(store)
+    except (SQLAlchemyError, StoreError) as exc:
+        response.status_code = status.HTTP_503_SERVICE_UNAVAILABLE
+        detail = f"the job store does not answer: {type(exc).__name__}"  # not its address: no token here
+        return HealthPublic(status="unavailable", backend=store.backend, revision=None, head=head, detail=detail)
+    if revision != head:
+        response.status_code = status.HTTP_503_SERVICE_UNAVAILABLE
+        detail = f"the store is at schema revision {revision}, this code needs {head}: run `{migrate.UPGRADE_COMMAND}`"
+        return HealthPublic(status="unavailable", backend=store.backend, revision=revision, head=head, detail=detail)
+    return HealthPublic(status="ok", backend=store.backend, revision=revision, head=head)

@@ -1,0 +1,249 @@
+"""The service's request and response bodies (pydantic), apart from the store's tables.
+
+Families per resource, as the routes use them: `JobCreate` (the body of POST /jobs: the public job
+spec of `workers.spec`), `JobPublic` (a job), `JobsPublic` and `HistoryPublic` (lists: `data` and
+`count`, the total that matches); `WorkerPublic`/`WorkersPublic`; `EvaluateRequest`/`EvaluatePublic`;
+`HealthPublic`; `ErrorPublic` for every error but 422, whose body is FastAPI's
+`HTTPValidationError` (`{"detail": [{"loc", "msg", "type"}]}`) for the workers' own checks too.
+
+History rows and results are the workers' records (`workers.HistoryRow`, `workers.TuningResult`):
+they are already the public shapes, named as in the workers' issue, and hold no store detail.
+Gains are per joint in SI units (name -> six values, joints 1…6). No body holds NaN or infinity:
+a figure that has none (e_ms of a diverged run, a sample after divergence) is null.
+"""
+
+from __future__ import annotations
+
+import math
+from datetime import datetime
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+import sim
+from workers.records import HistoryRow, Job, JobStatus, TuningResult, WorkerSeen
+from workers.spec import LOG10_RANGE, JobSpec, ScenarioSpec
+
+__all__ = [
+    "JobCreate",
+    "JobLinks",
+    "JobProgress",
+    "JobPublic",
+    "JobsPublic",
+    "HistoryPublic",
+    "WorkerPublic",
+    "WorkersPublic",
+    "EvaluateRequest",
+    "EvaluateSeries",
+    "EvaluatePublic",
+    "HealthPublic",
+    "ErrorPublic",
+    "finite_or_none",
+]
+
+
+class _Public(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def finite_or_none(value: float) -> float | None:
+    """A float for JSON: itself if finite, else None (JSON has no NaN or infinity)."""
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+# ----------------------------------------------------------------------------- jobs
+class JobCreate(JobSpec):
+    """A job spec, the body of POST /jobs; every field is optional and `{}` (or no body) is the
+    default job. Bounds are log10 of the SI gain. See `workers.spec.JobSpec`."""
+
+
+class JobProgress(_Public):
+    """generation: generations recorded so far (0 before the first); generations: of the spec;
+    best_cost, best_gains: the best so far (null before the first generation)."""
+
+    generation: int
+    generations: int
+    best_cost: float | None
+    best_gains: dict[str, list[float]] | None
+
+
+class JobLinks(_Public):
+    """Paths of the job's resources."""
+
+    self: str
+    history: str
+    events: str
+    cancel: str
+
+
+class JobPublic(_Public):
+    """A job: its state, spec (as stored: complete, with its seed), progress and result."""
+
+    id: int
+    status: JobStatus
+    spec: JobSpec
+    progress: JobProgress
+    result: TuningResult | None
+    error: str | None
+    created_at: datetime
+    started_at: datetime | None
+    finished_at: datetime | None
+    attempts: int
+    links: JobLinks
+
+    @classmethod
+    def from_job(cls, job: Job) -> JobPublic:
+        latest = job.latest
+        base = f"/jobs/{job.id}"
+        return cls(
+            id=job.id,
+            status=job.status,
+            spec=job.spec,
+            progress=JobProgress(
+                generation=job.generations,
+                generations=job.spec.ga.generations,
+                best_cost=None if latest is None else latest.best_cost,
+                best_gains=None if latest is None else latest.best_gains,
+            ),
+            result=job.result,
+            error=job.error,
+            created_at=job.created_at,
+            started_at=job.started_at,
+            finished_at=job.finished_at,
+            attempts=job.attempts,
+            links=JobLinks(self=base, history=f"{base}/history", events=f"{base}/events", cancel=f"{base}/cancel"),
+        )
+
+
+class JobsPublic(_Public):
+    """A page of jobs, newest first; `count` is the total that match the filter."""
+
+    data: list[JobPublic]
+    count: int
+
+
+class HistoryPublic(_Public):
+    """Every recorded generation of a job, generation 1 first; `count` is their number."""
+
+    data: list[HistoryRow]
+    count: int
+
+
+# ----------------------------------------------------------------------------- workers
+class WorkerPublic(_Public):
+    """A worker process seen by the store. `alive` is false once its last heartbeat is older than
+    the lease plus one poll period (it was killed, or lost the store); `job_id`: the job it holds."""
+
+    name: str
+    started_at: datetime
+    last_heartbeat_at: datetime
+    job_id: int | None
+    alive: bool
+
+    @classmethod
+    def from_seen(cls, seen: WorkerSeen, *, alive: bool) -> WorkerPublic:
+        return cls(
+            name=seen.name,
+            started_at=seen.started_at,
+            last_heartbeat_at=seen.last_heartbeat_at,
+            job_id=seen.job_id,
+            alive=alive,
+        )
+
+
+class WorkersPublic(_Public):
+    """The workers seen, the most recently started first."""
+
+    data: list[WorkerPublic]
+    count: int
+
+
+# ----------------------------------------------------------------------------- evaluate
+# at most the largest gain a job's bounds may reach (LOG10_RANGE): beyond it a gain is a typo
+Gain = Annotated[float, Field(ge=0.0, le=10.0 ** LOG10_RANGE[1], allow_inf_nan=False)]
+
+
+class EvaluateRequest(_Public):
+    """Simulate one set of gains on a scenario (as in a job spec's `scenario`).
+
+    gains: every gain of the controller, each six per-joint SI values (joints 1…6).
+    """
+
+    controller: Literal["pid", "fic", "observer_pd", "model_based"] = "model_based"
+    scenario: ScenarioSpec = Field(default_factory=ScenarioSpec)
+    gains: dict[str, Annotated[list[Gain], Field(min_length=6, max_length=6)]]
+
+
+class EvaluateSeries(_Public):
+    """Time series of the run, T samples: t (T,) [s]; X, X_ref (T, 6) pose [m, rad]; psi, psi_ref
+    (T, 6) joint angles [rad]; tau (T, 6) applied torque [N·m]. Samples after a divergence are null."""
+
+    t: list[float]
+    X: list[list[float | None]]
+    X_ref: list[list[float]]
+    psi: list[list[float | None]]
+    psi_ref: list[list[float]]
+    tau: list[list[float | None]]
+
+    @classmethod
+    def from_series(cls, series: sim.Series) -> EvaluateSeries:
+        """The series of a run of one individual (N = 1: arrays (T, 1, 6))."""
+
+        def rows(array) -> list[list[float | None]]:
+            return [[finite_or_none(v) for v in row] for row in array[:, 0, :].tolist()]
+
+        return cls(
+            t=series.t.tolist(),
+            X=rows(series.X),
+            X_ref=series.X_ref[:, 0, :].tolist(),
+            psi=rows(series.psi),
+            psi_ref=series.psi_ref[:, 0, :].tolist(),
+            tau=rows(series.tau),
+        )
+
+
+class EvaluatePublic(_Public):
+    """cost: J (Eq. 12) [SI]; e_ms (Eq. 13) [deg²], null if the run diverged; torque_peak,
+    torque_rms: (6,) [N·m] (null where a diverging controller's torque was not a number);
+    engine: the engine that simulated; series: with `?series=true`."""
+
+    cost: float
+    e_ms: float | None
+    diverged: bool
+    torque_peak: list[float | None]
+    torque_rms: list[float | None]
+    engine: str
+    series: EvaluateSeries | None = None
+
+    @classmethod
+    def from_result(cls, result: sim.Result) -> EvaluatePublic:
+        """The figures of the one individual of `result` (N = 1)."""
+        return cls(
+            cost=float(result.cost[0]),
+            e_ms=finite_or_none(result.e_ms[0]),
+            diverged=bool(result.diverged[0]),
+            torque_peak=[finite_or_none(v) for v in result.torque_peak[0]],
+            torque_rms=[finite_or_none(v) for v in result.torque_rms[0]],
+            engine=result.engine,
+            series=None if result.series is None else EvaluateSeries.from_series(result.series),
+        )
+
+
+# ----------------------------------------------------------------------------- health and errors
+class HealthPublic(_Public):
+    """status: "ok", or "unavailable" (then `detail` says why); backend: the store's kind
+    ("sqlite", "postgresql"; never its address: /healthz needs no token); revision: the store's
+    schema revision (null if unknown); head: the revision this code needs."""
+
+    status: Literal["ok", "unavailable"]
+    backend: str
+    revision: str | None
+    head: str
+    detail: str | None = None
+
+
+class ErrorPublic(_Public):
+    """An error: one line saying what went wrong."""
+
+    detail: str
