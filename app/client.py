@@ -1,0 +1,259 @@
+"""A small client of the hexarot-tune REST service: httpx underneath, one exception per failure.
+
+Every method returns the decoded JSON of a 2xx answer. Anything else is a `ClientError` whose
+message is one line a person can act on: the service's `detail` for a 4xx (a 422's field paths
+and limits, a 404's unknown id, a 409's conflict), a hint for a 401, the URL and the reason when
+the service cannot be reached. The CLI prints that line and exits non-zero; it never shows a
+traceback for something the service said.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import httpx
+
+__all__ = ["DEFAULT_URL", "Client", "ClientError", "Unreachable", "ServiceError", "Event", "parse_sse"]
+
+DEFAULT_URL = "http://127.0.0.1:8000"
+"""Where `hexarot-tune serve` listens by default (HEXAROT_URL overrides it for the client)."""
+
+_TIMEOUT = httpx.Timeout(30.0, connect=5.0)
+# /evaluate simulates synchronously: a 60 s path at 0.1 ms with series takes minutes, not seconds
+_EVALUATE_TIMEOUT = httpx.Timeout(600.0, connect=5.0)
+
+
+class ClientError(RuntimeError):
+    """The service could not do what was asked; the message is one line that says why."""
+
+
+class Unreachable(ClientError, ConnectionError):
+    """The service did not answer at its URL (refused, timed out, or the connection broke)."""
+
+
+class ServiceError(ClientError):
+    """The service answered with an error status; `status_code` and `detail` are its answer."""
+
+    def __init__(self, message: str, *, status_code: int, detail: Any = None):
+        super().__init__(message)
+        self.status_code = status_code
+        self.detail = detail
+
+
+@dataclass(frozen=True)
+class Event:
+    """One server-sent event: its `event` name ("message" when the server named none) and its data, decoded."""
+
+    event: str
+    data: Any
+    id: str | None = None
+
+
+def _one_line(text: str, *, limit: int = 300) -> str:
+    text = " ".join(str(text).split())
+    return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def _field(loc: list) -> str:
+    # FastAPI prefixes the part of the request ("body", "query", "path"); the field is what follows
+    parts = [str(part) for part in loc]
+    if parts and parts[0] in ("body", "query", "path", "header"):
+        parts = parts[1:]
+    return ".".join(parts)
+
+
+def describe_detail(detail: Any) -> str:
+    """One line from a FastAPI `detail`: a string, a list of validation errors, or an object."""
+    if isinstance(detail, str):
+        return _one_line(detail)
+    if isinstance(detail, list):
+        items = []
+        for item in detail:
+            if isinstance(item, Mapping) and "msg" in item:
+                field = _field(list(item.get("loc") or []))
+                items.append(f"{field}: {item['msg']}" if field else str(item["msg"]))
+            else:
+                items.append(str(item))
+        return _one_line("; ".join(items))
+    if isinstance(detail, Mapping):
+        if "message" in detail:
+            return _one_line(str(detail["message"]))
+        return _one_line(json.dumps(detail, sort_keys=True))
+    return _one_line(str(detail))
+
+
+def _error_message(response: httpx.Response) -> ServiceError:
+    code = response.status_code
+    try:
+        body = response.json()
+    except ValueError:
+        body = None
+    if isinstance(body, Mapping) and "detail" in body:
+        detail = body["detail"]
+        text = describe_detail(detail)
+    else:
+        detail = body
+        text = _one_line(response.text) or response.reason_phrase
+    if code == 401:
+        text = f"{text}; pass --token or set HEXAROT_API_TOKEN"
+    elif code >= 500:
+        text = f"the service failed: {text}"
+    return ServiceError(f"{text} (HTTP {code})", status_code=code, detail=detail)
+
+
+def parse_sse(lines: Iterator[str]) -> Iterator[Event]:
+    """Events from the lines of a `text/event-stream` (comments and retry fields are skipped).
+
+    Data that is not JSON is passed on as text.
+    """
+    name, data, last_id = "message", [], None
+    for line in lines:
+        if line == "":
+            if data:
+                text = "\n".join(data)
+                try:
+                    value = json.loads(text)
+                except ValueError:
+                    value = text
+                yield Event(event=name, data=value, id=last_id)
+            name, data = "message", []
+            continue
+        if line.startswith(":"):
+            continue  # a keep-alive comment
+        field, _, value = line.partition(":")
+        value = value.removeprefix(" ")
+        if field == "event":
+            name = value
+        elif field == "data":
+            data.append(value)
+        elif field == "id":
+            last_id = value
+    if data:  # a stream cut after its last data line
+        text = "\n".join(data)
+        try:
+            yield Event(event=name, data=json.loads(text), id=last_id)
+        except ValueError:
+            yield Event(event=name, data=text, id=last_id)
+
+
+class Client:
+    """The REST API of one hexarot-tune service.
+
+    url: the service's base URL; token: the bearer token (HEXAROT_API_TOKEN on the server), or
+    None. `http` replaces the underlying `httpx.Client` (tests pass one bound to an in-process
+    app or a mock transport); the client then uses its base URL and headers as given.
+    """
+
+    def __init__(self, *, url: str = DEFAULT_URL, token: str | None = None, http: httpx.Client | None = None):
+        self.url = url.rstrip("/")
+        headers = {"Accept": "application/json"}
+        if token:
+            headers["Authorization"] = f"Bearer {token}"
+        if http is None:
+            http = httpx.Client(base_url=self.url, headers=headers, timeout=_TIMEOUT)
+        elif token:
+            http.headers["Authorization"] = f"Bearer {token}"
+        self.http = http
+
+    def __enter__(self) -> Client:
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+    def close(self) -> None:
+        self.http.close()
+
+    # ------------------------------------------------------------------ transport
+    def _unreachable(self, exc: httpx.HTTPError) -> Unreachable:
+        if isinstance(exc, httpx.ConnectError):
+            reason = _one_line(str(exc)) or "connection failed"
+            return Unreachable(
+                f"cannot reach the hexarot-tune service at {self.url} ({reason}); "
+                "start it with `hexarot-tune serve`, or point --url / HEXAROT_URL at it"
+            )
+        if isinstance(exc, httpx.TimeoutException):
+            return Unreachable(f"the hexarot-tune service at {self.url} did not answer in time ({type(exc).__name__})")
+        return Unreachable(f"talking to the hexarot-tune service at {self.url} failed: {_one_line(str(exc)) or exc!r}")
+
+    def request(self, method: str, path: str, **kwargs) -> Any:
+        """Send a request; the decoded JSON of a 2xx answer (None for an empty body), else `ClientError`."""
+        try:
+            response = self.http.request(method, path, **kwargs)
+        except httpx.HTTPError as exc:
+            raise self._unreachable(exc) from exc
+        if response.status_code >= 400:
+            raise _error_message(response)
+        if not response.content:
+            return None
+        try:
+            return response.json()
+        except ValueError as exc:
+            raise ClientError(
+                f"{self.url}{path} answered with something that is not JSON; is --url the hexarot-tune service?"
+            ) from exc
+
+    # ------------------------------------------------------------------ the API
+    def health(self) -> dict:
+        """GET /healthz: the store's reachability and schema."""
+        return self.request("GET", "/healthz")
+
+    def submit(self, spec: Mapping[str, Any], *, idempotency_key: str | None = None) -> dict:
+        """POST /jobs: queue a job; returns the job resource."""
+        headers = {"Idempotency-Key": idempotency_key} if idempotency_key else {}
+        return self.request("POST", "/jobs", json=dict(spec), headers=headers)
+
+    def jobs(self, *, status: str | None = None, limit: int = 20, offset: int = 0) -> dict:
+        """GET /jobs, newest first: `{"data": [job, …], "count": total}`."""
+        params: dict[str, Any] = {"limit": limit, "offset": offset}
+        if status:
+            params["status"] = status
+        return self.request("GET", "/jobs", params=params)
+
+    def job(self, job_id: int) -> dict:
+        """GET /jobs/{id}: the job resource."""
+        return self.request("GET", f"/jobs/{job_id}")
+
+    def history(self, job_id: int) -> list[dict]:
+        """GET /jobs/{id}/history: every generation's row so far, generation 1 first."""
+        return self.request("GET", f"/jobs/{job_id}/history")["data"]
+
+    def cancel(self, job_id: int) -> dict:
+        """POST /jobs/{id}/cancel: the job resource after the request."""
+        return self.request("POST", f"/jobs/{job_id}/cancel")
+
+    def delete(self, job_id: int) -> None:
+        """DELETE /jobs/{id}: a finished job and its history."""
+        self.request("DELETE", f"/jobs/{job_id}")
+
+    def workers(self) -> dict:
+        """GET /workers: `{"data": [worker, …], "count": n}`."""
+        return self.request("GET", "/workers")
+
+    def evaluate(
+        self, *, controller: str, scenario: Mapping[str, Any], gains: Mapping[str, Any], series: bool = False
+    ) -> dict:
+        """POST /evaluate: simulate one gain set (name -> six per-joint SI values) on a job spec's scenario."""
+        body = {"controller": controller, "scenario": dict(scenario), "gains": dict(gains)}
+        params = {"series": "true"} if series else {}
+        return self.request("POST", "/evaluate", json=body, params=params, timeout=_EVALUATE_TIMEOUT)
+
+    def events(self, job_id: int, *, read_timeout: float = 120.0) -> Iterator[Event]:
+        """GET /jobs/{id}/events: the job's server-sent events as they come.
+
+        Raises `ServiceError` for an error answer and `Unreachable` if the stream breaks or is
+        silent for `read_timeout` seconds (callers fall back to polling then).
+        """
+        timeout = httpx.Timeout(_TIMEOUT.connect, read=read_timeout, connect=_TIMEOUT.connect)
+        headers = {"Accept": "text/event-stream"}
+        try:
+            with self.http.stream("GET", f"/jobs/{job_id}/events", headers=headers, timeout=timeout) as response:
+                if response.status_code >= 400:
+                    response.read()
+                    raise _error_message(response)
+                yield from parse_sse(response.iter_lines())
+        except httpx.HTTPError as exc:
+            raise self._unreachable(exc) from exc

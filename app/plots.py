@@ -1,0 +1,117 @@
+"""The figures of `hexarot-tune plot`: convergence (the paper's Fig. 3) and the best gains' tracking.
+
+Built on matplotlib's object API with the Agg canvas (no pyplot, no display, no global state),
+so plotting works on a headless server and in tests. Arrays follow `sim`'s convention: time
+series (T, 6) per joint, SI inside; the figures show joint errors in degrees and the end
+effector's position error in millimetres.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Tracking", "tracking_errors", "report_figure", "save_report"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Tracking:
+    """Tracking errors of one gain set: t (T,) [s]; joint_deg (T, 6) ψ_ref - ψ [deg];
+    position_mm (T,) |p_ref - p| of the platform centroid [mm]. NaN after a divergence."""
+
+    t: np.ndarray
+    joint_deg: np.ndarray
+    position_mm: np.ndarray
+
+
+def _one_individual(values: Any, name: str) -> np.ndarray:
+    array = np.asarray(values, dtype=float)
+    if array.ndim == 3:  # (T, N, 6) as sim.Series holds it: the first (only) individual
+        array = array[:, 0, :]
+    if array.ndim != 2 or array.shape[1] != 6:
+        raise ValueError(f"series {name!r} must have shape (T, 6) or (T, N, 6), got {array.shape}")
+    return array
+
+
+def tracking_errors(series: Mapping[str, Any]) -> Tracking:
+    """`Tracking` from a time series with t (T,), X and X_ref (poses), psi and psi_ref (joint angles).
+
+    Takes `sim.Series` fields or the JSON of `POST /evaluate?series=true`, per joint (T, 6) or
+    for a batch (T, N, 6), of which the first individual is used.
+    """
+    get = series.__getitem__
+    t = np.asarray(get("t"), dtype=float)
+    X, X_ref = _one_individual(get("X"), "X"), _one_individual(get("X_ref"), "X_ref")
+    psi, psi_ref = _one_individual(get("psi"), "psi"), _one_individual(get("psi_ref"), "psi_ref")
+    joint_deg = np.degrees(psi_ref - psi)
+    position_mm = 1e3 * np.linalg.norm(X_ref[:, :3] - X[:, :3], axis=1)
+    return Tracking(t=t, joint_deg=joint_deg, position_mm=position_mm)
+
+
+def _convergence(ax, history: Sequence[Mapping[str, Any]]) -> None:
+    from matplotlib.ticker import MaxNLocator
+
+    generations = [row["generation"] for row in history]
+    best = [row["best_cost"] for row in history]
+    mean = [np.nan if row.get("mean_cost") is None else row["mean_cost"] for row in history]
+    ax.plot(generations, best, "o-", color="tab:blue", markersize=3, label="best J")
+    ax.plot(generations, mean, "s--", color="tab:orange", markersize=3, label="mean J (stable individuals)")
+    ax.set_yscale("log")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel("generation")
+    ax.set_ylabel("cost J (Eq. 12)")
+    ax.set_title("Convergence of the GA (cf. Fig. 3)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(loc="upper right")
+
+
+def _joint_errors(ax, tracking: Tracking) -> None:
+    for joint in range(6):
+        ax.plot(tracking.t, tracking.joint_deg[:, joint], linewidth=0.8, label=f"joint {joint + 1}")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("ψ_ref − ψ [deg]")
+    ax.set_title("Joint tracking errors of the best gains")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", ncol=3, fontsize="small")
+
+
+def _position_error(ax, tracking: Tracking) -> None:
+    ax.plot(tracking.t, tracking.position_mm, color="tab:green", linewidth=0.9)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("|p_ref − p| [mm]")
+    ax.set_title("End-effector position error of the best gains")
+    ax.grid(True, alpha=0.3)
+
+
+def report_figure(*, history: Sequence[Mapping[str, Any]], tracking: Tracking | None = None, title: str = ""):
+    """A `matplotlib.figure.Figure`: convergence (history rows), then, if given, the tracking errors."""
+    from matplotlib.figure import Figure
+
+    panels = 1 if tracking is None else 3
+    figure = Figure(figsize=(9.0, 3.4 * panels), layout="constrained")
+    axes = figure.subplots(panels, 1, squeeze=False)[:, 0]
+    _convergence(axes[0], history)
+    if tracking is not None:
+        _joint_errors(axes[1], tracking)
+        _position_error(axes[2], tracking)
+    if title:
+        figure.suptitle(title)
+    return figure
+
+
+def save_report(
+    path: Path | str, *, history: Sequence[Mapping[str, Any]], tracking: Tracking | None = None, title: str = ""
+) -> Path:
+    """Write `report_figure(...)` as a PNG at `path` (150 dpi); returns the path."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    figure = report_figure(history=history, tracking=tracking, title=title)
+    FigureCanvasAgg(figure)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=150, format="png")
+    return path

@@ -1,0 +1,191 @@
+"""Follow a job to its end: a live progress bar of generations with the best cost and an ETA.
+
+The job's server-sent events (`GET /jobs/{id}/events`: one per finished generation, then the
+final state) drive the display; if the stream is not offered or breaks, the job is polled
+instead (`GET /jobs/{id}`), so a restarted service or a proxy that buffers streams only makes
+the display coarser. On a terminal the display is a rich progress bar; elsewhere (a CI log, a
+pipe) it is one plain line per generation.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from typing import Any
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+from .client import Client, ServiceError, Unreachable
+
+__all__ = ["FINISHED", "watch", "eta_text"]
+
+FINISHED = ("succeeded", "failed", "cancelled")
+"""Job states after which nothing changes any more."""
+
+
+def eta_text(seconds: float | None) -> str:
+    """`12 s`, `3 min 20 s`, `1 h 05 min`, or `?` when unknown."""
+    if seconds is None or seconds != seconds or seconds < 0:
+        return "?"
+    seconds = round(seconds)
+    if seconds < 60:
+        return f"{seconds} s"
+    if seconds < 3600:
+        return f"{seconds // 60} min {seconds % 60:02d} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
+
+
+class _Display:
+    """Progress of one job: a rich bar on a terminal, else a line per new generation."""
+
+    def __init__(self, console: Console, *, job_id: int, generations: int):
+        self.console = console
+        self.job_id = job_id
+        self.generations = generations
+        self.generation = 0
+        self.status = "queued"
+        self._progress: Progress | None = None
+        self._task = None
+
+    def __enter__(self) -> _Display:
+        if self.console.is_terminal:
+            self._progress = Progress(
+                SpinnerColumn(),
+                TextColumn("{task.description}"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("best J {task.fields[best]}"),
+                TextColumn("ETA {task.fields[eta]}"),
+                TimeElapsedColumn(),
+                console=self.console,
+                transient=False,
+            )
+            self._progress.start()
+            self._task = self._progress.add_task(
+                self._description(), total=self.generations, best="–", eta="?", start=True
+            )
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        if self._progress is not None:
+            self._progress.stop()
+
+    def _description(self) -> str:
+        waiting = " (waiting for a worker)" if self.status == "queued" else ""
+        return f"job {self.job_id} {self.status}{waiting}"
+
+    def state(self, status: str) -> None:
+        if status == self.status:
+            return
+        self.status = status
+        if self._progress is not None:
+            self._progress.update(self._task, description=self._description())
+        elif status not in FINISHED:  # the caller reports the end, with the result or the error
+            self.console.print(f"job {self.job_id}: {status}", highlight=False)
+
+    def generation_done(self, *, generation: int, best_cost: float | None, eta: float | None, mean: float | None):
+        if generation <= self.generation:
+            return  # a replayed or repeated generation
+        self.generation = generation
+        best = "–" if best_cost is None else f"{best_cost:.6g}"
+        if self._progress is not None:
+            self._progress.update(self._task, completed=generation, best=best, eta=eta_text(eta))
+            return
+        mean_text = "" if mean is None else f", mean J {mean:.6g}"
+        self.console.print(
+            f"job {self.job_id}: generation {generation}/{self.generations}, best J {best}{mean_text}, "
+            f"ETA {eta_text(eta)}",
+            highlight=False,
+        )
+
+
+def _row_eta(row: Mapping[str, Any], generations: int) -> float | None:
+    # elapsed_s is the job's own compute time, summed over attempts: a truer rate than the wall
+    # clock here, which also counts the wait for a worker and any replayed events
+    generation, elapsed = row.get("generation"), row.get("elapsed_s")
+    if not generation or elapsed is None:
+        return None
+    return float(elapsed) / generation * (generations - generation)
+
+
+class _PollEta:
+    """ETA from the wall clock between polls (job resources carry no compute time)."""
+
+    def __init__(self):
+        self.first: tuple[float, int] | None = None
+
+    def __call__(self, generation: int, generations: int) -> float | None:
+        if generation >= generations:
+            return 0.0
+        now = time.monotonic()
+        if self.first is None or generation < self.first[1]:
+            self.first = (now, generation)
+            return None
+        t0, g0 = self.first
+        if generation == g0:
+            return None
+        return (now - t0) / (generation - g0) * (generations - generation)
+
+
+def _show_job(display: _Display, job: Mapping[str, Any], eta: _PollEta) -> None:
+    display.state(job["status"])
+    progress = job.get("progress") or {}
+    generation = progress.get("generation") or 0
+    if generation:
+        display.generation_done(
+            generation=generation,
+            best_cost=progress.get("best_cost"),
+            eta=eta(generation, display.generations),
+            mean=None,
+        )
+
+
+def _follow_events(client: Client, job_id: int, display: _Display) -> bool:
+    """Show the job's events until its final state (True) or the end of the stream (False)."""
+    for event in client.events(job_id):
+        data = event.data
+        if not isinstance(data, Mapping):
+            continue
+        if "status" in data:  # a job state (the final one ends the stream)
+            display.state(str(data["status"]))
+            if data["status"] in FINISHED:
+                return True
+            continue
+        if event.event == "generation" or ("generation" in data and "best_cost" in data):
+            display.state("running")
+            display.generation_done(
+                generation=int(data["generation"]),
+                best_cost=data.get("best_cost"),
+                eta=_row_eta(data, display.generations),
+                mean=data.get("mean_cost"),
+            )
+    return False
+
+
+def watch(client: Client, job_id: int, *, console: Console, poll_seconds: float = 1.0) -> dict:
+    """Follow job `job_id` until it is finished and return its final resource.
+
+    Raises `ClientError` for an unknown job or a service that cannot be reached while polling.
+    """
+    job = client.job(job_id)
+    generations = int(job["spec"]["ga"]["generations"])
+    poll_eta = _PollEta()
+    with _Display(console, job_id=job_id, generations=generations) as display:
+        _show_job(display, job, poll_eta)
+        use_events = job["status"] not in FINISHED
+        while job["status"] not in FINISHED:
+            if use_events:
+                try:
+                    _follow_events(client, job_id, display)
+                except ServiceError as exc:
+                    if exc.status_code not in (404, 405, 406, 501):
+                        raise
+                    use_events = False  # no event stream here: poll
+                except Unreachable:
+                    use_events = False  # the stream broke; polling says whether the service is gone
+            job = client.job(job_id)
+            _show_job(display, job, poll_eta)
+            if job["status"] not in FINISHED:
+                time.sleep(poll_seconds)  # also between reconnects, so a stream that ends at once cannot spin
+    return job

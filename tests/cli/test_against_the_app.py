@@ -1,0 +1,78 @@
+"""The CLI against the real service in this process (FastAPI's TestClient as its transport).
+
+Faster than `tests/e2e` and close to it: the service's real answers (schemas, 404/409/422
+details, the event stream, POST /evaluate with series), jobs run by an in-process worker.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from fastapi.testclient import TestClient
+
+import app.cli as cli
+from app.client import Client
+from app.main import create_app
+from app.settings import ApiSettings
+from workers.settings import Settings
+from workers.worker import Worker
+
+# the TestClient warns that it ignores per-request timeouts; the client sets them for a real network
+pytestmark = pytest.mark.filterwarnings("ignore:You should not use the .timeout. argument")
+
+QUEUE = {"lease_seconds": 5.0, "heartbeat_seconds": 0.5, "poll_seconds": 0.05}
+
+
+@pytest.fixture
+def service(monkeypatch, tmp_path):
+    """The app on a fresh SQLite store; the CLI's commands talk to it. Yields a job runner."""
+    url = f"sqlite:///{tmp_path / 'jobs.db'}"
+    with TestClient(create_app(ApiSettings(database_url=url, events_poll_seconds=0.05, **QUEUE))) as http:
+        monkeypatch.setattr(cli, "_client", lambda _url, token: Client(url=str(http.base_url), token=token, http=http))
+        # the TestClient must outlive each command's `with client:` block: closing it is the fixture's job
+        monkeypatch.setattr(Client, "close", lambda self: None)
+
+        def run_jobs() -> int:
+            store = http.app.state.store
+            return Worker(store, settings=Settings(database_url=url, **QUEUE), name="cli-test").run(once=True)
+
+        yield run_jobs
+
+
+def test_submit_run_verify_plot(service, run_cli, tmp_path):
+    submitted = run_cli("submit", "--population", "8", "--generations", "3", "--duration", "0.3", "--seed", "2", "-q")
+    assert submitted.exit_code == 0, submitted.output
+    job_id = submitted.stdout.strip()
+    assert service() == 1
+    watched = run_cli("watch", job_id)  # the job has finished: the stream replays it and ends
+    assert watched.exit_code == 0, watched.output
+    assert "generation 3/3" in watched.stderr
+    job = json.loads(run_cli("status", job_id, "--json").stdout)
+    assert job["status"] == "succeeded"
+    for where in ([], ["--local"]):
+        verified = run_cli("verify", job_id, *where)
+        assert verified.exit_code == 0, verified.output
+        assert repr(job["result"]["cost"]) in verified.stdout
+    path = tmp_path / "job.png"
+    plotted = run_cli("plot", job_id, "-o", str(path))  # the tracking from POST /evaluate?series=true
+    assert plotted.exit_code == 0, plotted.output
+    assert path.stat().st_size > 20_000
+
+
+def test_the_services_errors_are_one_line(service, run_cli):
+    for args, expected in [
+        (["status", "42"], "(HTTP 404)"),
+        (["submit", "--population", "2"], "error: ga.population: "),
+        (["submit", "--controller", "lqr"], "error: controller: "),
+        (["list", "--status", "lost"], "error: status: "),
+    ]:
+        result = run_cli(*args)
+        assert result.exit_code == 1, args
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and expected in lines[0], (args, result.stderr)
+    submitted = run_cli("submit", "--population", "8", "--generations", "2", "--duration", "0.1", "-q")
+    job_id = submitted.stdout.strip()
+    assert run_cli("cancel", job_id).stdout.strip() == f"job {job_id} cancelled"
+    again = run_cli("cancel", job_id)
+    assert again.exit_code == 1 and "(HTTP 409)" in again.stderr

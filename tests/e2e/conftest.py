@@ -1,0 +1,112 @@
+"""Real processes: `hexarot-tune serve` and `hexarot-tune worker` on a fresh SQLite file and a free
+port, driven by the CLI as a user runs it (each command a subprocess of its own).
+
+The processes share this process's numba cache (`NUMBA_CACHE_DIR`, which CI warms; warmed here
+too), so none of them compiles the kernel. Their logs are printed when a test fails.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+
+# quick queue timings: an idle worker polls every 0.1 s, so a submitted job starts at once
+FAST_QUEUE = {"HEXAROT_POLL_SECONDS": "0.1", "HEXAROT_LEASE_SECONDS": "5", "HEXAROT_HEARTBEAT_SECONDS": "0.5"}
+
+
+def free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+@dataclass
+class Service:
+    """The running service: its URL, environment and processes; `cli(*args)` runs one command."""
+
+    url: str
+    env: dict
+    workdir: Path
+    processes: list
+
+    def cli(self, *args: str, timeout: float = 180.0, url: str | None = None) -> subprocess.CompletedProcess:
+        env = dict(self.env, HEXAROT_URL=url or self.url)
+        return subprocess.run(
+            [sys.executable, "-m", "app.cli", *args],
+            cwd=self.workdir,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+        )
+
+    def logs(self) -> str:
+        return "\n".join(f"--- {path.name}\n{path.read_text(errors='replace')[-4000:]}" for path in self.log_paths)
+
+    @property
+    def log_paths(self) -> list[Path]:
+        return sorted(self.workdir.glob("*.log"))
+
+
+@pytest.fixture(scope="session")
+def service(tmp_path_factory):
+    """The service and one worker on a fresh SQLite file, for the whole session."""
+    import sim._compiled
+
+    sim._compiled.warm_up()  # fill the shared cache before the processes load it
+    workdir = tmp_path_factory.mktemp("e2e")
+    port = free_port()
+    env = {key: value for key, value in os.environ.items() if not key.startswith("HEXAROT_")}
+    env.update(FAST_QUEUE)
+    env["HEXAROT_DATABASE_URL"] = f"sqlite:///{workdir / 'jobs.db'}"
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    subprocess.run([sys.executable, "-m", "app.cli", "db", "upgrade"], cwd=workdir, env=env, check=True, timeout=120)
+    processes = []
+    for name, args in [("serve", ["serve", "--port", str(port)]), ("worker", ["worker"])]:
+        log = open(workdir / f"{name}.log", "wb")  # noqa: SIM115 - closed with the process below
+        process = subprocess.Popen(
+            [sys.executable, "-m", "app.cli", *args],
+            cwd=workdir,
+            env=env,
+            stdin=subprocess.DEVNULL,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+        )
+        processes.append((process, log))
+    running = Service(url=f"http://127.0.0.1:{port}", env=env, workdir=workdir, processes=processes)
+    up = running.cli("health", "--wait", "60", timeout=90)
+    if up.returncode != 0:
+        _stop(processes)
+        pytest.fail(f"the service did not come up: {up.stderr}\n{running.logs()}")
+    yield running
+    _stop(processes)
+
+
+def _stop(processes) -> None:
+    for process, _ in processes:
+        if process.poll() is None:
+            process.send_signal(signal.SIGTERM)  # the worker finishes its generation and exits
+    for process, log in processes:
+        try:
+            process.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+        log.close()
+
+
+@pytest.hookimpl(tryfirst=True, hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    report = outcome.get_result()
+    if report.when == "call" and report.failed and "service" in getattr(item, "funcargs", {}):
+        report.sections.append(("service and worker logs", item.funcargs["service"].logs()))
