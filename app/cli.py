@@ -569,6 +569,56 @@ def plot(
     typer.echo(f"wrote {path}")
 
 
+@app.command()
+@_reports_errors
+def compare(
+    url: Url = DEFAULT_URL,
+    token: Token = None,
+    local: Annotated[bool, typer.Option("--local", help="Tune in this process instead of on the service.")] = False,
+    sweep: Annotated[
+        bool, typer.Option("--sweep", help="Also tune under σ ∈ {1e-4, 1e-3, 1e-2} rad × b ∈ {0, 100} N·m·s/rad.")
+    ] = False,
+    out: Annotated[Path, typer.Option("--out", "-o", help="Directory of the report.")] = Path("out/compare"),
+    population: Annotated[int, typer.Option(min=2, help="GA population per job.")] = 100,
+    generations: Annotated[int, typer.Option(min=1, help="GA generations per job.")] = 20,
+    seed: Annotated[int, typer.Option(min=0, help="The GA's seed of every job.")] = 1,
+    noise_std: Annotated[float, typer.Option(min=0.0, help="[rad] sensor noise when tuning and evaluating.")] = 1e-3,
+    noise_seeds: Annotated[int, typer.Option(min=1, help="Noise realisations per evaluation.")] = 10,
+    duration: Annotated[
+        float | None, typer.Option(help="[s] simulate only every path's first seconds (quick runs).")
+    ] = None,
+) -> None:
+    """Reproduce the paper's comparison: tune every controller, evaluate it on every path, write a report.
+
+    Tunes pid, fic (positional and incremental, with and without friction), observer_pd and
+    model_based on the spiral, then re-simulates each job's stored best gains on the spiral, square,
+    sine and random paths with and without noise and on plants the feedforward does not know, and
+    writes tables (CSV, Markdown), figures (PNG), report.md and campaign.json into --out. Without
+    --local the jobs run on the service, side by side on its workers.
+    """
+    import shlex
+
+    import report
+
+    from .compare import run_compare
+
+    campaign = report.Campaign(
+        population=population,
+        generations=generations,
+        seed=seed,
+        noise_std=noise_std,
+        noise_seeds=noise_seeds,
+        duration=duration,
+    )
+    command = shlex.join(["hexarot-tune", *sys.argv[1:]]) if sys.argv[1:2] == ["compare"] else "hexarot-tune compare"
+    log = _stderr().print
+    if local:
+        run_compare(out=out, local=True, sweep=sweep, campaign=campaign, command=command, log=log)
+        return
+    with _client(url, token) as client:
+        run_compare(out=out, local=False, sweep=sweep, campaign=campaign, client=client, command=command, log=log)
+
+
 def main() -> None:
     """Console-script entry point. An unexpected failure is one line too (HEXAROT_DEBUG=1 shows the traceback)."""
     try:
