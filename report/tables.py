@@ -27,6 +27,11 @@ class Table:
     rows: list[tuple]
     note: str = ""
 
+    def __post_init__(self):
+        for row in self.rows:
+            if len(row) != len(self.headers):
+                raise ValueError(f"table {self.name}: a row has {len(row)} values for {len(self.headers)} columns")
+
 
 def _fmt(value) -> str:
     if isinstance(value, bool) or value is None:
@@ -218,13 +223,15 @@ def _sweep(result: CampaignResult) -> Table | None:
             "σ [rad]",
             "b [N·m·s/rad]",
             "path",
-            *[f"{k}" for k in keys],
+            *keys,
             "ranking (best first)",
-            "paper's ranking holds",
+            "model-based best",
+            "PID worst",
             "PID / model-based",
         ),
         rows,
-        "The paper's ranking: PID worst, model-based best.",
+        "The paper's ranking: model-based best, PID worst; its spiral ratio PID / model-based is 55 / 4 ≈ 14 "
+        "(abstract) or 55 / 7 ≈ 8 (body).",
     )
 
 
