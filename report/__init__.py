@@ -53,6 +53,9 @@ def _finite_or_none(value):
 def record(result: CampaignResult, *, command: str = "") -> dict:
     """The campaign as JSON fields: its settings, every job (spec, history, result), every evaluation."""
     campaign = dataclasses.asdict(result.campaign)
+    jobs = {}  # by spec hash: the sweep's nominal condition reuses the campaign's own jobs
+    for job in [*result.tuned.values(), *(j for at in result.sweep.values() for j in at.values())]:
+        jobs.setdefault(job.result["spec_hash"], job)
     return {
         "command": command,
         "campaign": campaign,
@@ -65,7 +68,7 @@ def record(result: CampaignResult, *, command: str = "") -> dict:
                 "history": job.history,
                 "result": job.result,
             }
-            for job in [*result.tuned.values(), *(j for jobs in result.sweep.values() for j in jobs.values())]
+            for job in jobs.values()
         ],
         "evaluations": [{k: _finite_or_none(v) for k, v in dataclasses.asdict(e).items()} for e in result.evaluations],
     }

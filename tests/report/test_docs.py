@@ -1,0 +1,44 @@
+"""docs/results.md shows the tables exactly as `hexarot-tune compare --sweep` wrote them, and the
+committed record behind them reproduces."""
+
+from pathlib import Path
+
+import pytest
+
+import report
+from report.campaign import Tuned, Variant, evaluate_tuned
+
+RESULTS = Path(__file__).resolve().parents[2] / "docs" / "results"
+
+
+@pytest.mark.parametrize("name", ["tuning", "e_ms", "sine_peak_error", "robustness", "sweep"])
+def test_results_page_quotes_the_generated_tables(name):
+    assert (RESULTS / f"{name}.md").read_text() in (RESULTS.parent / "results.md").read_text()
+
+
+def test_figures_of_the_results_page_exist():
+    text = (RESULTS.parent / "results.md").read_text()
+    for name in report.figures.FIGURES:
+        assert f"(results/{name})" in text and (RESULTS / name).stat().st_size > 10_000
+
+
+def test_the_committed_record_reproduces():
+    record = report.load_record(RESULTS / "campaign.json")
+    assert record["command"] == "hexarot-tune compare --local --sweep --out docs/results"
+    jobs = {
+        job["result"]["spec_hash"]: Tuned(
+            variant=Variant(**job["variant"]), spec=job["spec"], history=job["history"], result=job["result"]
+        )
+        for job in record["jobs"]
+    }
+    for evaluation in record["evaluations"][::97]:
+        fresh = evaluate_tuned(
+            jobs[evaluation["job"]],
+            path=evaluation["path"],
+            noise_std=evaluation["noise_std"],
+            seed=evaluation["seed"],
+            duration=record["campaign"]["duration"],
+            plant_change=evaluation["plant_change"],
+        )
+        # to 1e-9, not bit for bit: another machine's libm may round sin/atan2 differently
+        assert fresh.cost[0] == pytest.approx(evaluation["cost"], rel=1e-9)
