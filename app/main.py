@@ -31,9 +31,9 @@ Routes (JSON bodies; gains per joint in SI units, name -> six values; bounds log
 
 Errors: 422 `{"detail": [{"loc": ["body", "ga", "population"], "msg", "type"}]}` (FastAPI's
 shape, for the workers' own checks too); 401, 404, 409, 503 `{"detail": "one line"}`. With
-`HEXAROT_API_TOKEN` set, every route but /healthz, /docs and /openapi.json needs `Authorization:
-Bearer <token>` (the API's description is the open-source code's; the docs page cannot send a
-header when a browser loads it, and its "Authorize" button then sends the token with each call).
+`HEXAROT_API_TOKEN` set, every route but /healthz needs `Authorization: Bearer <token>`, the API's
+description and its docs page included (a browser cannot send that header, so with a token the docs
+page is for clients that can, e.g. behind a proxy that adds it; `curl -H` fetches the document).
 """
 
 from __future__ import annotations
@@ -43,11 +43,14 @@ import importlib.metadata
 import ipaddress
 import logging
 
-from fastapi import FastAPI
+from fastapi import Depends, FastAPI
+from fastapi.openapi.docs import get_swagger_ui_html
+from fastapi.responses import HTMLResponse, JSONResponse
 from starlette.concurrency import run_in_threadpool
 
 from workers.store import Store
 
+from .deps import require_token
 from .errors import RefusedToListen, install_handlers
 from .routes import evaluate, health, jobs, workers
 from .settings import ApiSettings, get_settings
@@ -86,7 +89,20 @@ def create_app(settings: ApiSettings | None = None, *, migrate: bool = True) -> 
         version=_version(),
         summary="Tune the controller gains of a hexarot parallel manipulator by genetic algorithm.",
         lifespan=lifespan,
+        # served below behind the token, like every route but /healthz
+        openapi_url=None,
+        docs_url=None,
+        redoc_url=None,
     )
+
+    @app.get("/openapi.json", include_in_schema=False, dependencies=[Depends(require_token)])
+    def openapi_document() -> JSONResponse:
+        return JSONResponse(app.openapi())
+
+    @app.get("/docs", include_in_schema=False, dependencies=[Depends(require_token)])
+    def docs_page() -> HTMLResponse:
+        return get_swagger_ui_html(openapi_url="/openapi.json", title="hexarot-tune API")
+
     app.state.settings = settings
     app.state.store = store
     install_handlers(app)

@@ -52,11 +52,13 @@ def test_the_right_token_passes(guarded):
     assert guarded.get("/workers", headers=headers).status_code == 200
 
 
-def test_the_api_description_and_docs_are_public(guarded):
-    # they describe the open-source code, hold no data, and a browser loads /docs without headers
-    assert guarded.get("/openapi.json").status_code == 200
-    assert guarded.get("/docs").status_code == 200
-    schemes = guarded.get("/openapi.json").json()["components"]["securitySchemes"]
+def test_the_api_description_and_docs_need_the_token_too(guarded):
+    # the rule: every request but /healthz
+    assert guarded.get("/openapi.json").status_code == 401
+    assert guarded.get("/docs").status_code == 401
+    headers = {"Authorization": f"Bearer {TOKEN}"}
+    assert guarded.get("/docs", headers=headers).status_code == 200
+    schemes = guarded.get("/openapi.json", headers=headers).json()["components"]["securitySchemes"]
     assert schemes["HTTPBearer"]["type"] == "http" and schemes["HTTPBearer"]["scheme"] == "bearer"
 
 
