@@ -613,10 +613,14 @@ def compare(
     command = shlex.join(["hexarot-tune", *sys.argv[1:]]) if sys.argv[1:2] == ["compare"] else "hexarot-tune compare"
     log = _stderr().print
     if local:
-        run_compare(out=out, local=True, sweep=sweep, campaign=campaign, command=command, log=log)
-        return
-    with _client(url, token) as client:
-        run_compare(out=out, local=False, sweep=sweep, campaign=campaign, client=client, command=command, log=log)
+        _, tables = run_compare(out=out, local=True, sweep=sweep, campaign=campaign, command=command, log=log)
+    else:
+        with _client(url, token) as client:
+            _, tables = run_compare(
+                out=out, local=False, sweep=sweep, campaign=campaign, client=client, command=command, log=log
+            )
+    for table in tables:  # the files hold full precision; the terminal gets the Markdown
+        typer.echo(report.tables.to_markdown(table))
 
 
 def main() -> None:

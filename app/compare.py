@@ -62,7 +62,7 @@ def run_compare(
     log: Callable[[str], None] = print,
 ):
     """Run the campaign (in this process, or on the service through `client`) and write its report
-    into `out`; returns the path of `report.md`."""
+    into `out`; returns the path of `report.md` and the tables it shows."""
     import report
 
     campaign = campaign or report.Campaign()
@@ -72,4 +72,4 @@ def run_compare(
     result = report.run_campaign(campaign, backend=backend, sweep=sweep, log=log)
     path = report.write_report(result, out, command=command)
     log(f"report written to {path} ({result.wall_time_s:.1f} s)")
-    return path
+    return path, report.tables.tables(result)
