@@ -23,6 +23,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from . import controllers as _controllers
+from ._checks import checked_sample_time, number, positive, whole_samples
 from .cost import LoopSums, summarise
 from .dynamics import _accelerations_from_twist, _twist_equations, gravity_torque, inverse_dynamics
 from .errors import InvalidParameter
@@ -40,17 +41,6 @@ INTEGRATORS = ("rk4",)
 def _choice(field, value, allowed):
     if value not in allowed:
         raise InvalidParameter(field, f"must be one of {', '.join(map(repr, allowed))}, got {value!r}")
-
-
-def _positive_number(field, value, *, upper=None):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InvalidParameter(field, f"must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value) or value <= 0.0:
-        raise InvalidParameter(field, f"must be a positive finite number, got {value}")
-    if upper is not None and value > upper:
-        raise InvalidParameter(field, f"must be at most {upper:g}, got {value:g}")
-    return value
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
@@ -103,23 +93,20 @@ class Scenario:
         if not isinstance(self.trajectory_params, Mapping):
             raise InvalidParameter("trajectory_params", "must be a mapping of parameter names to values")
         object.__setattr__(self, "trajectory_params", dict(self.trajectory_params))
-        ts = _positive_number("sample_time", self.sample_time, upper=0.1)
+        ts = checked_sample_time(self.sample_time)
         object.__setattr__(self, "sample_time", ts)
         if isinstance(self.trajectory, Trajectory) and not math.isclose(self.trajectory.sample_time, ts, rel_tol=1e-12):
             raise InvalidParameter(
                 "sample_time", f"must equal the trajectory's sample time {self.trajectory.sample_time:g} s"
             )
         if self.duration is not None:
-            duration = _positive_number("duration", self.duration)
-            samples = round(duration / ts)
-            if samples < 1 or abs(samples * ts - duration) > 1e-9 * duration:
-                raise InvalidParameter("duration", f"must be a whole number of samples of {ts:g} s, got {duration:g} s")
+            duration = positive(self.duration, "duration")
+            whole_samples(duration, ts, "duration")
             object.__setattr__(self, "duration", duration)
-        if isinstance(self.noise_std, bool) or not isinstance(self.noise_std, (int, float, np.integer, np.floating)):
-            raise InvalidParameter("noise_std", f"must be a number, got {self.noise_std!r}")
-        if not (math.isfinite(self.noise_std) and 0.0 <= self.noise_std <= 0.1):
-            raise InvalidParameter("noise_std", f"must be between 0 and 0.1 rad, got {self.noise_std}")
-        object.__setattr__(self, "noise_std", float(self.noise_std))
+        noise_std = number(self.noise_std, "noise_std")
+        if not 0.0 <= noise_std <= 0.1:
+            raise InvalidParameter("noise_std", f"must be between 0 and 0.1 rad, got {noise_std}")
+        object.__setattr__(self, "noise_std", noise_std)
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise InvalidParameter("seed", f"must be a non-negative integer, got {self.seed!r}")
         if not isinstance(self.robot, Robot):

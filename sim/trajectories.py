@@ -21,28 +21,12 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
+from ._checks import WHOLE_SAMPLES_RTOL, checked_sample_time, number, positive, whole_samples
 from .errors import InvalidParameter, OutOfReach
 from .kinematics import HOME, inverse_kinematics, leg_geometry
 from .robot import Robot
 
 __all__ = ["Trajectory", "TRAJECTORIES", "make_trajectory"]
-
-MAX_SAMPLE_TIME = 0.1
-"""Largest accepted sample time [s]: coarser sampling would not describe the default paths."""
-
-_WHOLE_SAMPLES_RTOL = 1e-9
-
-
-def _whole_samples(duration: float, sample_time: float, field: str) -> int:
-    """K = duration / T_s, which must be a whole number of samples (to 1e-9 relative)."""
-    K = round(duration / sample_time)
-    if K < 1 or abs(K * sample_time - duration) > _WHOLE_SAMPLES_RTOL * duration:
-        raise InvalidParameter(
-            field,
-            f"{duration!r} s is not a whole number of samples of {sample_time!r} s "
-            f"(to within {_WHOLE_SAMPLES_RTOL:g} relative)",
-        )
-    return K
 
 
 def _readonly(array, shape, name) -> np.ndarray:
@@ -116,34 +100,18 @@ class Trajectory:
         `duration` [s] must be positive, at most `self.duration` and a whole number of samples.
         """
         field = "duration"
-        duration = _number(duration, field)
+        duration = number(duration, field)
         if not duration > 0.0:
             raise InvalidParameter(field, f"must be positive, got {duration!r}")
-        if duration > self.duration * (1.0 + _WHOLE_SAMPLES_RTOL):
+        if duration > self.duration * (1.0 + WHOLE_SAMPLES_RTOL):
             raise InvalidParameter(field, f"{duration!r} s exceeds the path's duration {self.duration!r} s")
-        K = _whole_samples(duration, self.sample_time, field)
+        K = whole_samples(duration, self.sample_time, field)
         return Trajectory(self.name, self.params, self.sample_time, self.t[:K], self.X[:K], self.Xd[:K], self.Xdd[:K])
 
 
 # --------------------------------------------------------------------------------- parameters
-def _number(value, field: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InvalidParameter(field, f"must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise InvalidParameter(field, f"must be finite, got {value!r}")
-    return value
-
-
-def _positive(value, field: str) -> float:
-    value = _number(value, field)
-    if value <= 0.0:
-        raise InvalidParameter(field, f"must be > 0, got {value!r}")
-    return value
-
-
 def _non_negative(value, field: str) -> float:
-    value = _number(value, field)
+    value = number(value, field)
     if value < 0.0:
         raise InvalidParameter(field, f"must be >= 0, got {value!r}")
     return value
@@ -151,16 +119,16 @@ def _non_negative(value, field: str) -> float:
 
 def _integer(value, field: str, low: int, high: int | None = None) -> int:
     if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
-        number = int(value)  # not through float: a large seed must keep every digit
+        whole = int(value)  # not through float: a large seed must keep every digit
     else:
-        number = _number(value, field)
-        if number != round(number):
+        real = number(value, field)
+        if real != round(real):
             raise InvalidParameter(field, f"must be an integer, got {value!r}")
-        number = int(number)
-    if number < low or (high is not None and number > high):
+        whole = int(real)
+    if whole < low or (high is not None and whole > high):
         bounds = f">= {low}" if high is None else f"in [{low}, {high}]"
-        raise InvalidParameter(field, f"must be {bounds}, got {number}")
-    return number
+        raise InvalidParameter(field, f"must be {bounds}, got {whole}")
+    return whole
 
 
 def _vector(value, field: str, non_negative: bool = False) -> list:
@@ -196,27 +164,27 @@ _CENTER = tuple(float(v) for v in HOME)
 _PARAMETERS: dict[str, dict[str, tuple[Any, Callable]]] = {
     "sine": {
         "amplitude": ((0.04, 0.06, 0.04, math.radians(5), math.radians(2), math.radians(2)), _amplitude),
-        "frequency": (3.0, _positive),
-        "duration": (2.0, _positive),
+        "frequency": (3.0, positive),
+        "duration": (2.0, positive),
         "center": (_CENTER, _vector),
     },
     "spiral": {
         "radius": (0.10, _non_negative),
         "length": (0.30, _non_negative),
         "turns": (3.0, _non_negative),
-        "duration": (2.0, _positive),
+        "duration": (2.0, positive),
         "center": (_CENTER, _vector),
     },
     "square": {
         "edge": (0.20, _non_negative),
-        "segment_time": (0.5, _positive),
+        "segment_time": (0.5, positive),
         "center": (_CENTER, _vector),
     },
     "random": {
         "amplitude": ((0.05, 0.05, 0.04, math.radians(5), math.radians(4), math.radians(5)), _amplitude),
-        "cutoff": (3.0, _positive),
+        "cutoff": (3.0, positive),
         "order": (8, _order),
-        "duration": (10.0, _positive),
+        "duration": (10.0, positive),
         "seed": (1, _seed),
         "center": (_CENTER, _vector),
     },
@@ -325,9 +293,7 @@ def make_trajectory(kind: str, *, sample_time: float = 1e-3, **params) -> Trajec
     """
     if kind not in _PARAMETERS:
         raise InvalidParameter("trajectory", f"unknown kind {kind!r}; expected one of {', '.join(TRAJECTORIES)}")
-    sample_time = _positive(sample_time, "sample_time")
-    if sample_time > MAX_SAMPLE_TIME:
-        raise InvalidParameter("sample_time", f"must be <= {MAX_SAMPLE_TIME} s, got {sample_time!r}")
+    sample_time = checked_sample_time(sample_time)
     spec = _PARAMETERS[kind]
     unknown = sorted(set(params) - set(spec))
     if unknown:
@@ -340,9 +306,9 @@ def make_trajectory(kind: str, *, sample_time: float = 1e-3, **params) -> Trajec
         resolved[name] = check(params.get(name, default), f"trajectory_params.{name}")
 
     if kind == "square":
-        K = _whole_samples(4.0 * resolved["segment_time"], sample_time, "trajectory_params.segment_time")
+        K = whole_samples(4.0 * resolved["segment_time"], sample_time, "trajectory_params.segment_time")
     else:
-        K = _whole_samples(resolved["duration"], sample_time, "trajectory_params.duration")
+        K = whole_samples(resolved["duration"], sample_time, "trajectory_params.duration")
     if kind == "random" and resolved["cutoff"] > 0.5 / sample_time:
         raise InvalidParameter(
             "trajectory_params.cutoff",
