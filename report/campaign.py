@@ -10,6 +10,7 @@ stored best gains; nothing is typed in by hand.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -130,9 +131,13 @@ class Tuned:
         """The best gains, name -> (6,) per-joint SI values."""
         return {name: np.array(values, dtype=float) for name, values in self.result["gains"].items()}
 
+    @functools.cached_property
+    def _own_scenario(self) -> sim.Scenario:
+        return build_scenario(JobSpec.model_validate(self.spec))
+
     def scenario(self, **changes) -> sim.Scenario:
         """The job's own scenario with `changes` (e.g. another trajectory, seed or noise)."""
-        return build_scenario(JobSpec.model_validate(self.spec)).replace(**changes)
+        return self._own_scenario.replace(**changes) if changes else self._own_scenario
 
 
 class TuningBackend(Protocol):
@@ -222,7 +227,7 @@ def evaluate_tuned(
     """
     own = tuned.scenario()
     changes: dict[str, Any] = {
-        "trajectory": path,
+        "trajectory": _default_path(path, own.sample_time),
         "trajectory_params": {},
         "duration": duration,
         "noise_std": 0.0 if seed is None else noise_std,
@@ -232,6 +237,13 @@ def evaluate_tuned(
         changes["robot"] = _plant(own.robot, plant_change)
         changes["model_robot"] = own.model_robot or own.robot
     return sim.evaluate(tuned.scenario(**changes), tuned.gains(), series=series)
+
+
+@functools.lru_cache(maxsize=16)
+def _default_path(name: str, sample_time: float) -> sim.Trajectory:
+    """A path with its default parameters, built once: a campaign evaluates each one hundreds of
+    times, and a `Trajectory` is immutable."""
+    return sim.make_trajectory(name, sample_time=sample_time)
 
 
 def _record(tuned: Tuned, result: sim.Result, **fields) -> Evaluation:
