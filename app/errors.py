@@ -3,7 +3,8 @@
 - a request FastAPI rejects, an invalid job spec (`workers.InvalidSpec`) and what sim rejects
   (`sim.SimError`) → 422, all in FastAPI's shape `{"detail": [{"loc", "msg", "type"}]}`, `loc`
   naming the field (`["body", "ga", "population"]`) and `msg` the limit it broke;
-- an unknown job (`workers.JobNotFound`) → 404; a job in the wrong state (`workers.JobNotFinished`)
+- an unknown job (`workers.JobNotFound`) → 404; a job in the wrong state (`workers.JobNotFinished`,
+  `workers.JobFinished`)
   and an idempotency key reused with another spec (`workers.IdempotencyConflict`) → 409;
 - the store failing (`workers.StoreError`, `workers.SchemaOutdated`) → 503: the request may work
   later, and the log has the detail (the answer does not name the store's address).
@@ -26,7 +27,15 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 import sim
-from workers.errors import IdempotencyConflict, InvalidSpec, JobNotFinished, JobNotFound, SchemaOutdated, StoreError
+from workers.errors import (
+    IdempotencyConflict,
+    InvalidSpec,
+    JobFinished,
+    JobNotFinished,
+    JobNotFound,
+    SchemaOutdated,
+    StoreError,
+)
 
 from .schemas import ErrorPublic
 
@@ -118,6 +127,7 @@ def install_handlers(app: FastAPI) -> None:
     app.add_exception_handler(sim.SimError, _sim_invalid)
     app.add_exception_handler(JobNotFound, _detail(status.HTTP_404_NOT_FOUND))
     app.add_exception_handler(JobNotFinished, _detail(status.HTTP_409_CONFLICT))
+    app.add_exception_handler(JobFinished, _detail(status.HTTP_409_CONFLICT))
     app.add_exception_handler(IdempotencyConflict, _detail(status.HTTP_409_CONFLICT))
     app.add_exception_handler(StoreError, _store_failed)  # SchemaOutdated too: it is a StoreError
 

@@ -39,7 +39,6 @@ page is for clients that can, e.g. behind a proxy that adds it; `curl -H` fetche
 from __future__ import annotations
 
 import contextlib
-import importlib.metadata
 import ipaddress
 import logging
 
@@ -49,6 +48,7 @@ from fastapi.responses import HTMLResponse, JSONResponse
 from starlette.concurrency import run_in_threadpool
 
 from workers.store import Store
+from workers.versions import distribution_version
 
 from .deps import require_token
 from .errors import RefusedToListen, install_handlers
@@ -56,13 +56,6 @@ from .routes import evaluate, health, jobs, workers
 from .settings import ApiSettings, get_settings
 
 __all__ = ["create_app", "serve", "check_listen", "RefusedToListen"]
-
-
-def _version() -> str:
-    try:
-        return importlib.metadata.version("hexarot-tune")
-    except importlib.metadata.PackageNotFoundError:  # a source tree that is not installed
-        return "0+unknown"
 
 
 def create_app(settings: ApiSettings | None = None, *, migrate: bool = True) -> FastAPI:
@@ -86,7 +79,7 @@ def create_app(settings: ApiSettings | None = None, *, migrate: bool = True) -> 
 
     app = FastAPI(
         title="hexarot-tune",
-        version=_version(),
+        version=distribution_version(),
         summary="Tune the controller gains of a hexarot parallel manipulator by genetic algorithm.",
         lifespan=lifespan,
         # served below behind the token, like every route but /healthz

@@ -21,8 +21,9 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 import sim
-from workers.records import HistoryRow, Job, JobStatus, TuningResult, WorkerSeen
+from workers.records import HistoryRow, Job, TuningResult, WorkerSeen
 from workers.spec import LOG10_RANGE, JobSpec, ScenarioSpec
+from workers.states import JobStatus
 
 __all__ = [
     "JobCreate",

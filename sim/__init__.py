@@ -11,51 +11,54 @@ Conventions (one page for the whole package; every docstring refers to it):
 - Errors for bad input are `SimError` subclasses, which are `ValueError`s.
 """
 
-from .controllers import CONTROLLERS, FIC_FORMS, gain_names
-from .cost import divergence_penalty
-from .dynamics import (
-    forward_dynamics,
-    gravity_torque,
-    inverse_dynamics,
-    kinetic_energy,
-    mass_matrix,
-    potential_energy,
-)
-from .errors import InvalidParameter, NotConverged, OutOfReach, SimError
-from .kinematics import HOME, forward_kinematics, inverse_kinematics, jacobian, jacobian_dot_xd, rotation
-from .robot import Robot
-from .simulate import ENGINES, FEEDFORWARD, Result, Scenario, Series, evaluate
-from .trajectories import TRAJECTORIES, Trajectory, make_trajectory
+import importlib
 
-__all__ = [
-    "CONTROLLERS",
-    "ENGINES",
-    "FEEDFORWARD",
-    "FIC_FORMS",
-    "HOME",
-    "TRAJECTORIES",
-    "InvalidParameter",
-    "NotConverged",
-    "OutOfReach",
-    "Result",
-    "Robot",
-    "Scenario",
-    "Series",
-    "SimError",
-    "Trajectory",
-    "divergence_penalty",
-    "evaluate",
-    "forward_dynamics",
-    "forward_kinematics",
-    "gain_names",
-    "gravity_torque",
-    "inverse_dynamics",
-    "inverse_kinematics",
-    "jacobian",
-    "jacobian_dot_xd",
-    "kinetic_energy",
-    "make_trajectory",
-    "mass_matrix",
-    "potential_energy",
-    "rotation",
-]
+# Each public name and the module that holds it. Names load on first use, so a client that needs
+# only `sim.names` (the CLI's help, the job spec's enums) does not import numpy, scipy or numba.
+_HOMES = {
+    "CONTROLLERS": "names",
+    "ENGINES": "names",
+    "FEEDFORWARD": "names",
+    "FIC_FORMS": "names",
+    "TRAJECTORIES": "names",
+    "gain_names": "names",
+    "InvalidParameter": "errors",
+    "NotConverged": "errors",
+    "OutOfReach": "errors",
+    "SimError": "errors",
+    "Robot": "robot",
+    "HOME": "kinematics",
+    "forward_kinematics": "kinematics",
+    "inverse_kinematics": "kinematics",
+    "jacobian": "kinematics",
+    "jacobian_dot_xd": "kinematics",
+    "rotation": "kinematics",
+    "forward_dynamics": "dynamics",
+    "gravity_torque": "dynamics",
+    "inverse_dynamics": "dynamics",
+    "kinetic_energy": "dynamics",
+    "mass_matrix": "dynamics",
+    "potential_energy": "dynamics",
+    "Trajectory": "trajectories",
+    "make_trajectory": "trajectories",
+    "divergence_penalty": "cost",
+    "Result": "simulate",
+    "Scenario": "simulate",
+    "Series": "simulate",
+    "evaluate": "simulate",
+}
+
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name: str):
+    home = _HOMES.get(name)
+    if home is None:
+        raise AttributeError(f"module 'sim' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{home}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -12,22 +12,9 @@ from __future__ import annotations
 import numpy as np
 
 from . import fuzzy
+from .names import CONTROLLERS, FIC_FORMS, gain_names
 
 __all__ = ["CONTROLLERS", "FIC_FORMS", "gain_names", "make_controller"]
-
-CONTROLLERS = ("pid", "fic", "observer_pd", "model_based")
-FIC_FORMS = ("positional", "incremental")
-_GAINS = {
-    "pid": ("K_P", "K_I", "K_D"),
-    "fic": ("S_e", "S_d", "S_u"),
-    "observer_pd": ("K_P", "K_D", "L_P", "L_D"),
-    "model_based": ("K_P", "K_D", "L_P", "L_D"),
-}
-
-
-def gain_names(controller: str) -> tuple[str, ...]:
-    """The gain names a controller takes, in their canonical order."""
-    return _GAINS[controller]
 
 
 class _Controller:

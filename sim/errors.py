@@ -10,10 +10,15 @@ class SimError(ValueError):
 
 
 class InvalidParameter(SimError):
-    """A parameter is missing, unknown, of the wrong shape, or outside its allowed range."""
+    """A parameter is missing, unknown, of the wrong shape, or outside its allowed range.
+
+    `field` names the parameter (a keyword, or a dotted path such as `gains.K_P`); `message` says
+    what is wrong with it, without the field's name.
+    """
 
     def __init__(self, field: str, message: str):
         self.field = field
+        self.message = message
         super().__init__(f"{field}: {message}")
 
 

@@ -28,14 +28,11 @@ from .cost import LoopSums, summarise
 from .dynamics import _accelerations_from_twist, _twist_equations, gravity_torque, inverse_dynamics
 from .errors import InvalidParameter
 from .kinematics import leg_geometry, wrap_angle
+from .names import ENGINES, FEEDFORWARD, INTEGRATORS, TRAJECTORIES
 from .robot import Robot
-from .trajectories import TRAJECTORIES, Trajectory, make_trajectory
+from .trajectories import Trajectory, make_trajectory
 
 __all__ = ["Scenario", "Result", "Series", "evaluate", "ENGINES", "FEEDFORWARD", "INTEGRATORS"]
-
-ENGINES = ("numpy", "compiled")
-FEEDFORWARD = ("gravity", "full")
-INTEGRATORS = ("rk4",)
 
 
 def _choice(field, value, allowed):

@@ -24,6 +24,7 @@ import scipy.signal
 from ._checks import WHOLE_SAMPLES_RTOL, checked_sample_time, number, positive, whole_samples
 from .errors import InvalidParameter, OutOfReach
 from .kinematics import HOME, inverse_kinematics, leg_geometry
+from .names import TRAJECTORIES
 from .robot import Robot
 
 __all__ = ["Trajectory", "TRAJECTORIES", "make_trajectory"]
@@ -189,9 +190,6 @@ _PARAMETERS: dict[str, dict[str, tuple[Any, Callable]]] = {
         "center": (_CENTER, _vector),
     },
 }
-
-TRAJECTORIES = tuple(_PARAMETERS)
-"""Names of the trajectory kinds."""
 
 
 # --------------------------------------------------------------------------------- the paths

@@ -58,6 +58,7 @@ __all__ = [
     "InvalidSpec",
     "JobNotFound",
     "JobNotFinished",
+    "JobFinished",
     "IdempotencyConflict",
     "StoreError",
     "SchemaOutdated",
@@ -81,7 +82,7 @@ _HOMES = {
     "default_bounds": "spec",
     "validate_spec": "validation",
     "Job": "records",
-    "JobStatus": "records",
+    "JobStatus": "states",
     "HistoryRow": "records",
     "TuningResult": "records",
     "WorkerSeen": "records",
@@ -97,6 +98,7 @@ _HOMES = {
     "InvalidSpec": "errors",
     "JobNotFound": "errors",
     "JobNotFinished": "errors",
+    "JobFinished": "errors",
     "IdempotencyConflict": "errors",
     "StoreError": "errors",
     "SchemaOutdated": "errors",
@@ -124,6 +126,7 @@ if TYPE_CHECKING:
         IdempotencyConflict,
         IncompatibleCheckpoint,
         InvalidSpec,
+        JobFinished,
         JobNotFinished,
         JobNotFound,
         LeaseLost,
@@ -132,9 +135,10 @@ if TYPE_CHECKING:
         WorkersError,
     )
     from .migrate import upgrade
-    from .records import HistoryRow, Job, JobStatus, TuningResult, WorkerSeen
+    from .records import HistoryRow, Job, TuningResult, WorkerSeen
     from .settings import Settings, get_settings
     from .spec import GASpec, JobSpec, ScenarioSpec, default_bounds, spec_hash
+    from .states import JobStatus
     from .store import Store, get_store
     from .tuning import Tuner, run
     from .validation import validate_spec

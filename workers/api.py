@@ -16,9 +16,10 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from .errors import IdempotencyConflict
-from .records import HistoryRow, Job, JobStatus, WorkerSeen
+from .records import HistoryRow, Job, WorkerSeen
 from .registry import load_workers
 from .spec import JobSpec, canonical_json
+from .states import JobStatus
 from .store import (
     Store,
     delete_job,
@@ -124,7 +125,7 @@ def history(job_id: int, *, store: Store | None = None, session: Session | None 
 
 def cancel(job_id: int, *, store: Store | None = None, session: Session | None = None) -> Job:
     """Cancel a queued job now, a running one at its next generation boundary; returns the job.
-    A finished job is returned unchanged. Raises `JobNotFound`."""
+    Raises `JobNotFound`, or `JobFinished` for a job that has finished already."""
     with _session(store, session, write=True) as s:
         return request_cancel(s, job_id)
 

@@ -13,6 +13,7 @@ __all__ = [
     "InvalidSpec",
     "JobNotFound",
     "JobNotFinished",
+    "JobFinished",
     "IdempotencyConflict",
     "StoreError",
     "SchemaOutdated",
@@ -67,6 +68,14 @@ class JobNotFinished(WorkersError, ValueError):
     def __init__(self, job):
         self.job = job
         super().__init__(f"job {job.id} is {job.status}: only a finished job can be deleted; cancel it first")
+
+
+class JobFinished(WorkersError, ValueError):
+    """The job has finished (succeeded, failed or cancelled): there is nothing to cancel."""
+
+    def __init__(self, job):
+        self.job = job
+        super().__init__(f"job {job.id} has finished ({job.status}): nothing to cancel")
 
 
 class IdempotencyConflict(WorkersError, ValueError):

@@ -32,7 +32,7 @@ from sqlalchemy import (
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
-from .records import JobStatus
+from .states import JobStatus
 
 __all__ = ["Base", "JobRow", "GenerationRow", "CheckpointRow", "IdempotencyKeyRow", "WorkerRow", "UTCDateTime"]
 

@@ -28,8 +28,9 @@ from sqlalchemy.orm import Session, aliased
 
 from .errors import LeaseLost
 from .models import CheckpointRow, GenerationRow, JobRow, UTCDateTime
-from .records import HistoryRow, JobStatus, TuningResult
+from .records import HistoryRow, TuningResult
 from .spec import JobSpec
+from .states import JobStatus
 from .store import utcnow
 
 __all__ = [

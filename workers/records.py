@@ -1,4 +1,4 @@
-"""What the store hands out: job states, history rows, results and job records.
+"""What the store hands out: history rows, results and job records (their states: `workers.states`).
 
 These are the public shapes the HTTP service turns into responses; the SQLAlchemy tables of
 `workers.models` never leave the store. Gains are per joint, in SI units: each gain name maps to
@@ -9,28 +9,14 @@ float64, so a stored cost equals the simulated one bit for bit.
 from __future__ import annotations
 
 import dataclasses
-import enum
 from datetime import datetime
 
 from pydantic import BaseModel, ConfigDict
 
 from .spec import JobSpec
+from .states import JobStatus
 
-__all__ = ["JobStatus", "HistoryRow", "TuningResult", "Job", "WorkerSeen"]
-
-
-class JobStatus(enum.StrEnum):
-    """The states of a job; queued → running → succeeded | failed | cancelled."""
-
-    QUEUED = "queued"  # waiting for a worker (new, released at shutdown, or cancelled before it ran)
-    RUNNING = "running"  # claimed by a worker holding its lease (or a worker that died, until the lease expires)
-    SUCCEEDED = "succeeded"  # all generations ran; the result is stored
-    FAILED = "failed"  # an exception in the job, or too many lost leases; the error says which
-    CANCELLED = "cancelled"  # cancelled by request, at a generation boundary if it was running
-
-    @property
-    def finished(self) -> bool:
-        return self in (JobStatus.SUCCEEDED, JobStatus.FAILED, JobStatus.CANCELLED)
+__all__ = ["HistoryRow", "TuningResult", "Job", "WorkerSeen"]
 
 
 class _Record(BaseModel):

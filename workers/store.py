@@ -26,11 +26,12 @@ from sqlalchemy.engine import make_url
 from sqlalchemy.exc import DBAPIError
 from sqlalchemy.orm import Session, aliased, sessionmaker
 
-from .errors import JobNotFinished, JobNotFound, StoreError
+from .errors import JobFinished, JobNotFinished, JobNotFound, StoreError
 from .models import GenerationRow, IdempotencyKeyRow, JobRow
-from .records import HistoryRow, Job, JobStatus, TuningResult
+from .records import HistoryRow, Job, TuningResult
 from .settings import Settings, get_settings
 from .spec import JobSpec, spec_hash
+from .states import JobStatus
 
 __all__ = [
     "Store",
@@ -285,7 +286,8 @@ def load_history(session: Session, job_id: int) -> list[HistoryRow]:
 
 def request_cancel(session: Session, job_id: int, *, now: datetime | None = None) -> Job:
     """Cancel a job: a queued one at once, a running one at its next generation boundary (its
-    worker sees the request); a finished job is left as it is. Returns the job as it now stands."""
+    worker sees the request). Returns the job as it now stands. Raises `JobNotFound`, or
+    `JobFinished` for a job that had finished before the request (it is left as it is)."""
     now = now or utcnow()
     # conditional updates, not read-then-write: a worker may claim the job between the two
     queued = session.execute(
@@ -295,12 +297,14 @@ def request_cancel(session: Session, job_id: int, *, now: datetime | None = None
         .execution_options(synchronize_session=False)
     )
     if queued.rowcount == 0:
-        session.execute(
+        running = session.execute(
             update(JobRow)
             .where(JobRow.id == job_id, JobRow.status == JobStatus.RUNNING.value)
             .values(cancel_requested=True)
             .execution_options(synchronize_session=False)
         )
+        if running.rowcount == 0:
+            raise JobFinished(load_job(session, job_id))  # load_job raises JobNotFound if there is none
     return load_job(session, job_id)
 
 

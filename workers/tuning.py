@@ -18,7 +18,6 @@ which is trusted like the code itself, and only by the same software versions th
 from __future__ import annotations
 
 import functools
-import importlib.metadata
 import pickle
 import platform
 import time
@@ -39,17 +38,11 @@ from .problem import GainLayout, TuningProblem
 from .records import HistoryRow, TuningResult
 from .spec import GASpec, JobSpec, spec_hash
 from .validation import build_scenario
+from .versions import PACKAGE, distribution_version
 
 __all__ = ["Tuner", "run", "make_algorithm", "software_versions", "provenance"]
 
 _CHECKPOINT_FORMAT = 1
-
-
-def _version(distribution: str) -> str:
-    try:
-        return importlib.metadata.version(distribution)
-    except importlib.metadata.PackageNotFoundError:  # running from a source tree that is not installed
-        return "0+unknown"
 
 
 def software_versions() -> dict[str, str]:
@@ -60,7 +53,7 @@ def software_versions() -> dict[str, str]:
 @functools.lru_cache(maxsize=1)
 def _software_versions() -> tuple[tuple[str, str], ...]:
     # importlib.metadata takes milliseconds; the versions cannot change while the process runs
-    return tuple((name, _version(name)) for name in ("hexarot-tune", "numpy", "pymoo", "numba", "scipy"))
+    return tuple((name, distribution_version(name)) for name in (PACKAGE, "numpy", "pymoo", "numba", "scipy"))
 
 
 def provenance(spec: JobSpec) -> dict:

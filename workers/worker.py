@@ -21,9 +21,9 @@ import threading
 
 from .errors import LeaseLost, StoreError
 from .queue import Claim, claim_next, finish, load_checkpoint, record_generation, record_provenance, release, renew
-from .records import JobStatus
 from .registry import remove_worker, touch_worker
 from .settings import Settings, get_settings
+from .states import JobStatus
 from .store import Store
 from .tuning import Tuner, provenance
 

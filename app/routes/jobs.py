@@ -11,13 +11,14 @@ from collections.abc import AsyncIterator
 from typing import Annotated
 
 import anyio
-from fastapi import APIRouter, Body, Depends, Header, HTTPException, Query, Response, status
+from fastapi import APIRouter, Body, Depends, Header, Query, Response, status
 from fastapi.sse import EventSourceResponse, ServerSentEvent
 from starlette.concurrency import run_in_threadpool
 
 import workers
 from workers.errors import JobNotFound, StoreError
-from workers.records import HistoryRow, Job, JobStatus
+from workers.records import HistoryRow, Job
+from workers.states import JobStatus
 from workers.store import Store
 
 from ..deps import MAX_ID, JobId, SettingsDep, StoreDep, require_token
@@ -112,10 +113,6 @@ def existing_job(job_id: JobId, store: StoreDep) -> Job:
 def cancel_job(job_id: JobId, store: StoreDep) -> JobPublic:
     """A queued job is cancelled at once; a running one at its next generation boundary (the
     answer then shows it still running). A finished job → 409."""
-    job = workers.get(job_id, store=store)
-    if job.status.finished:
-        raise HTTPException(status.HTTP_409_CONFLICT, f"job {job_id} has finished ({job.status}): nothing to cancel")
-    # a job that finishes between the two calls is returned as it finished: the request came in time
     return JobPublic.from_job(workers.cancel(job_id, store=store))
 
 

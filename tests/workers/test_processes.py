@@ -13,7 +13,7 @@ from sqlalchemy import select
 
 import workers
 from workers.models import GenerationRow
-from workers.records import JobStatus
+from workers.states import JobStatus
 from workers.store import Store
 
 from .conftest import ENGINE, SMALL, TINY, log_text, spec_dict, wait_until, without_elapsed

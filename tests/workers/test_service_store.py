@@ -13,8 +13,9 @@ import workers
 from workers import queue, registry
 from workers.errors import IdempotencyConflict, InvalidSpec, JobNotFinished, JobNotFound
 from workers.models import GenerationRow, IdempotencyKeyRow
-from workers.records import HistoryRow, JobStatus
+from workers.records import HistoryRow
 from workers.settings import Settings
+from workers.states import JobStatus
 from workers.worker import Worker
 
 from .conftest import FAST_QUEUE, TINY, spec_dict

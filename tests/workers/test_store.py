@@ -15,7 +15,8 @@ import workers
 from workers import queue
 from workers.errors import JobNotFound, LeaseLost, SchemaOutdated, StoreError
 from workers.models import GenerationRow, JobRow
-from workers.records import HistoryRow, JobStatus, TuningResult
+from workers.records import HistoryRow, TuningResult
+from workers.states import JobStatus
 from workers.store import Store
 
 from .conftest import TINY, spec_dict
@@ -190,7 +191,9 @@ def test_cancelling_a_running_job_is_seen_by_its_worker(store):
         assert queue.renew(session, claim, lease_seconds=LEASE) is True
         queue.finish(session, claim, status=JobStatus.CANCELLED)
     assert _status(store, job_id) is JobStatus.CANCELLED
-    assert workers.cancel(job_id, store=store).status is JobStatus.CANCELLED  # finished: unchanged
+    with pytest.raises(workers.JobFinished, match="has finished"):
+        workers.cancel(job_id, store=store)
+    assert _status(store, job_id) is JobStatus.CANCELLED  # unchanged
 
 
 def test_an_expired_job_asked_to_cancel_is_cancelled_not_rerun(store):

@@ -12,8 +12,8 @@ import workers.worker as worker_module
 from workers import problem as problem_module
 from workers import queue
 from workers.models import JobRow
-from workers.records import JobStatus
 from workers.settings import Settings
+from workers.states import JobStatus
 from workers.tuning import Tuner
 from workers.worker import Outcome, Worker
 
