@@ -13,6 +13,7 @@ from alembic.config import Config
 from alembic.runtime.migration import MigrationContext
 from alembic.script import ScriptDirectory
 from alembic.util import CommandError
+from sqlalchemy.exc import SQLAlchemyError
 
 from .errors import SchemaOutdated, StoreError
 from .store import Store
@@ -57,9 +58,13 @@ def head_revision() -> str:
 
 
 def current_revision(store: Store) -> str | None:
-    """The store's revision, or None if it has no schema yet."""
-    with store.engine.connect() as connection:
-        return MigrationContext.configure(connection).get_current_revision()
+    """The store's revision, or None if it has no schema yet. Raises `StoreError` if the store
+    does not answer."""
+    try:
+        with store.engine.connect() as connection:
+            return MigrationContext.configure(connection).get_current_revision()
+    except SQLAlchemyError as exc:
+        raise StoreError(f"reading the schema revision of the job store {store.display_url} failed: {exc}") from exc
 
 
 def check_schema(store: Store) -> None:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from fastapi import APIRouter, Response, status
-from sqlalchemy.exc import SQLAlchemyError
 
 from workers import migrate
 from workers.errors import StoreError
@@ -27,9 +26,10 @@ def healthz(store: StoreDep, response: Response) -> HealthPublic:
     head = migrate.head_revision()
     try:
         revision = migrate.current_revision(store)
-    except (SQLAlchemyError, StoreError) as exc:
+    except StoreError as exc:
         response.status_code = status.HTTP_503_SERVICE_UNAVAILABLE
-        detail = f"the job store does not answer: {type(exc).__name__}"  # not its address: no token here
+        # the driver's error class, not its message: that names the store's address, and this route needs no token
+        detail = f"the job store does not answer: {type(exc.__cause__ or exc).__name__}"
         return HealthPublic(status="unavailable", backend=store.backend, revision=None, head=head, detail=detail)
     if revision != head:
         response.status_code = status.HTTP_503_SERVICE_UNAVAILABLE
