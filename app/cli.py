@@ -174,7 +174,7 @@ def db_upgrade(
 
     try:
         store = Store.from_settings()
-        store.upgrade(revision)
+        migrate.upgrade(store, revision)
         current = migrate.current_revision(store)
     except StoreError as exc:
         raise _fail(str(exc)) from exc

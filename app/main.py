@@ -47,6 +47,7 @@ from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import HTMLResponse, JSONResponse
 from starlette.concurrency import run_in_threadpool
 
+from workers.migrate import upgrade
 from workers.store import Store
 from workers.versions import distribution_version
 
@@ -71,7 +72,7 @@ def create_app(settings: ApiSettings | None = None, *, migrate: bool = True) -> 
     @contextlib.asynccontextmanager
     async def lifespan(_app: FastAPI):
         if migrate:
-            await run_in_threadpool(store.upgrade)
+            await run_in_threadpool(upgrade, store)
         try:
             yield
         finally:
@@ -137,7 +138,7 @@ def serve(settings: ApiSettings | None = None) -> None:
     logging.basicConfig(level=settings.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     logging.getLogger("alembic").setLevel(logging.WARNING)  # its plugin chatter at every start
     app = create_app(settings, migrate=False)
-    app.state.store.upgrade()  # here, not in the lifespan: a failure is then an error, not a traceback
+    upgrade(app.state.store)  # here, not in the lifespan: a failure is then an error, not a traceback
     uvicorn.run(
         app,
         host=settings.host,

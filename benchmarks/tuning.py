@@ -28,6 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import sim  # noqa: E402
 import workers  # noqa: E402
+from workers import migrate  # noqa: E402
 from workers import problem as problem_module  # noqa: E402
 from workers.settings import Settings  # noqa: E402
 from workers.store import Store  # noqa: E402
@@ -89,7 +90,7 @@ def _timing(clock: _Clock):
 def run_once(url: str, spec: dict) -> tuple[float, _Clock, workers.Job]:
     clock = _Clock()
     store = _TimedStore(url, clock)
-    store.upgrade()
+    migrate.upgrade(store)
     job_id = workers.submit(spec, store=store)
     settings = Settings(database_url=url, lease_seconds=3600, heartbeat_seconds=1800)
     worker = Worker(store, settings=settings)

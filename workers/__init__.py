@@ -13,79 +13,37 @@ Library API (what the HTTP service calls): `submit(spec) -> job id`, `get(job_id
 Gains are per joint, in SI units (name -> six values, joints 1…6); bounds are log10 of the SI
 gain. Errors are `WorkersError` subclasses, each also the built-in it refines.
 
-Names are imported on first use, so `import workers.settings` stays light (no numpy, pymoo, sim).
+Names are imported on first use, from the one table below, so `import workers.settings` and the
+CLI's `import workers.states` stay light (no numpy, pymoo, SQLAlchemy or sim).
 """
 
-from __future__ import annotations
-
 import importlib
-from typing import TYPE_CHECKING
 
-__all__ = [
-    # the library API
-    "submit",
-    "submit_once",
-    "get",
-    "list_jobs",
-    "history",
-    "cancel",
-    "delete",
-    "list_workers",
-    # specs
-    "JobSpec",
-    "ScenarioSpec",
-    "GASpec",
-    "validate_spec",
-    "spec_hash",
-    "default_bounds",
-    # records
-    "Job",
-    "JobStatus",
-    "HistoryRow",
-    "TuningResult",
-    "WorkerSeen",
-    # the engine and the store
-    "Tuner",
-    "run",
-    "Store",
-    "get_store",
-    "upgrade",
-    "Worker",
-    "Settings",
-    "get_settings",
-    # errors
-    "WorkersError",
-    "InvalidSpec",
-    "JobNotFound",
-    "JobNotFinished",
-    "JobFinished",
-    "IdempotencyConflict",
-    "StoreError",
-    "SchemaOutdated",
-    "LeaseLost",
-    "IncompatibleCheckpoint",
-]
-
+# Each public name and the module that holds it, in the order of `__all__`.
 _HOMES = {
+    # the library API
     "submit": "api",
+    "submit_once": "api",
     "get": "api",
+    "list_jobs": "api",
     "history": "api",
     "cancel": "api",
-    "submit_once": "api",
-    "list_jobs": "api",
     "delete": "api",
     "list_workers": "api",
+    # specs
     "JobSpec": "spec",
     "ScenarioSpec": "spec",
     "GASpec": "spec",
+    "validate_spec": "validation",
     "spec_hash": "spec",
     "default_bounds": "spec",
-    "validate_spec": "validation",
+    # records
     "Job": "records",
     "JobStatus": "states",
     "HistoryRow": "records",
     "TuningResult": "records",
     "WorkerSeen": "records",
+    # the engine and the store
     "Tuner": "tuning",
     "run": "tuning",
     "Store": "store",
@@ -94,6 +52,7 @@ _HOMES = {
     "Worker": "worker",
     "Settings": "settings",
     "get_settings": "settings",
+    # errors
     "WorkersError": "errors",
     "InvalidSpec": "errors",
     "JobNotFound": "errors",
@@ -105,6 +64,8 @@ _HOMES = {
     "LeaseLost": "errors",
     "IncompatibleCheckpoint": "errors",
 }
+
+__all__ = list(_HOMES)
 
 
 def __getattr__(name: str):
@@ -118,28 +79,3 @@ def __getattr__(name: str):
 
 def __dir__():
     return sorted(set(globals()) | set(__all__))
-
-
-if TYPE_CHECKING:
-    from .api import cancel, delete, get, history, list_jobs, list_workers, submit, submit_once
-    from .errors import (
-        IdempotencyConflict,
-        IncompatibleCheckpoint,
-        InvalidSpec,
-        JobFinished,
-        JobNotFinished,
-        JobNotFound,
-        LeaseLost,
-        SchemaOutdated,
-        StoreError,
-        WorkersError,
-    )
-    from .migrate import upgrade
-    from .records import HistoryRow, Job, TuningResult, WorkerSeen
-    from .settings import Settings, get_settings
-    from .spec import GASpec, JobSpec, ScenarioSpec, default_bounds, spec_hash
-    from .states import JobStatus
-    from .store import Store, get_store
-    from .tuning import Tuner, run
-    from .validation import validate_spec
-    from .worker import Worker

@@ -3,6 +3,8 @@ for the service also submit_once (idempotent submission), list_jobs, delete and 
 
 Each function takes the store by keyword (default: `get_store()`, from `HEXAROT_DATABASE_URL`),
 or a `session` the caller opened and will commit (writes need `Store.write()`'s kind on SQLite).
+A store a function opens a session of its own on is first checked to be at this code's schema
+(`workers.migrate.check_schema`: `SchemaOutdated` names the upgrade command).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from .errors import IdempotencyConflict
+from .migrate import check_schema
 from .records import HistoryRow, Job, WorkerSeen
 from .registry import load_workers
 from .spec import JobSpec, canonical_json
@@ -43,7 +46,7 @@ def _session(store: Store | None, session: Session | None, *, write: bool) -> It
         yield session
         return
     store = store or get_store()
-    store.check_schema()
+    check_schema(store)
     with store.write() if write else store.read() as own:
         yield own
 

@@ -1,11 +1,17 @@
 """Apply and check the job store's Alembic migrations (the `migrations` package).
 
 `upgrade(store)` is `hexarot-tune db upgrade`; the worker calls it when it starts and the
-service when it starts. `check_schema(store)` tells a user of an outdated store the command.
+service when it starts. `check_schema(store)` tells a user of an outdated store the command; the
+library API (`workers.api`) calls it before it opens a session of its own.
+
+The dependency runs one way: this module builds on `workers.store`, which knows nothing of
+migrations. `migrations/env.py` in turn imports the store and the models; Alembic loads it when a
+command runs, never at import time, and `import migrations` itself loads only its docstring.
 """
 
 from __future__ import annotations
 
+import weakref
 from pathlib import Path
 
 from alembic import command
@@ -13,7 +19,9 @@ from alembic.config import Config
 from alembic.runtime.migration import MigrationContext
 from alembic.script import ScriptDirectory
 from alembic.util import CommandError
-from sqlalchemy.exc import SQLAlchemyError
+from sqlalchemy.exc import DBAPIError, SQLAlchemyError
+
+import migrations
 
 from .errors import SchemaOutdated, StoreError
 from .store import Store
@@ -22,34 +30,43 @@ __all__ = ["alembic_config", "upgrade", "downgrade", "current_revision", "head_r
 
 UPGRADE_COMMAND = "hexarot-tune db upgrade"
 
+_SCRIPT_LOCATION = str(Path(migrations.__file__).parent)
+
+# The stores found at head in this process: a running store's schema does not go back, so the
+# library API checks each store once, not at every call. `upgrade` forgets the store it migrates.
+_AT_HEAD: weakref.WeakSet[Store] = weakref.WeakSet()
+
 
 def alembic_config(store: Store) -> Config:
     """An Alembic config for `store`, without an ini file: the migrations ship inside the package."""
-    import migrations
-
     config = Config()
-    config.set_main_option("script_location", str(Path(migrations.__file__).parent))
+    config.set_main_option("script_location", _SCRIPT_LOCATION)
     config.attributes["store"] = store
     return config
 
 
 def upgrade(store: Store, revision: str = "head") -> None:
-    """Migrate the store up to `revision` (safe to run from several processes at once)."""
+    """Migrate the store up to `revision` (safe to run from several processes at once).
+
+    Raises `StoreError` if the store fails or holds a revision this code does not know.
+    """
+    _AT_HEAD.discard(store)
     try:
         command.upgrade(alembic_config(store), revision)
     except CommandError as exc:  # e.g. a revision this code does not know: a newer schema
         raise StoreError(f"migrating the job store {store.display_url} failed: {exc}") from exc
+    except DBAPIError as exc:
+        raise StoreError(f"migrating the job store {store.display_url} failed: {exc.orig}") from exc
 
 
 def downgrade(store: Store, revision: str) -> None:
     """Migrate the store down to `revision` ("base" drops every table)."""
+    _AT_HEAD.discard(store)
     command.downgrade(alembic_config(store), revision)
 
 
 def _script() -> ScriptDirectory:
-    import migrations
-
-    return ScriptDirectory(str(Path(migrations.__file__).parent))
+    return ScriptDirectory(_SCRIPT_LOCATION)
 
 
 def head_revision() -> str:
@@ -68,9 +85,14 @@ def current_revision(store: Store) -> str | None:
 
 
 def check_schema(store: Store) -> None:
-    """Raise `SchemaOutdated` unless the store's schema is at this code's head revision."""
+    """Raise `SchemaOutdated` unless the store's schema is at this code's head revision, naming the
+    upgrade command (or saying a newer hexarot-tune migrated it); `StoreError` if the store does
+    not answer. Once a store is found at head it is not asked again in this process."""
+    if store in _AT_HEAD:
+        return
     current, head = current_revision(store), head_revision()
     if current == head:
+        _AT_HEAD.add(store)
         return
     if current is not None:
         try:

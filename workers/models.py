@@ -13,6 +13,7 @@ Times are stored as naive UTC (the same on SQLite and PostgreSQL) and read back 
 
 from __future__ import annotations
 
+import dataclasses
 from datetime import UTC, datetime
 
 from sqlalchemy import (
@@ -34,7 +35,16 @@ from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 from .states import JobStatus
 
-__all__ = ["Base", "JobRow", "GenerationRow", "CheckpointRow", "IdempotencyKeyRow", "WorkerRow", "UTCDateTime"]
+__all__ = [
+    "Base",
+    "JobRow",
+    "GenerationRow",
+    "CheckpointRow",
+    "IdempotencyKeyRow",
+    "WorkerRow",
+    "UTCDateTime",
+    "Transition",
+]
 
 # named constraints, so that migrations can name them on every backend
 NAMING = {
@@ -93,6 +103,27 @@ class JobRow(Base):
     error: Mapped[str | None] = mapped_column(Text)
     result: Mapped[dict | None] = mapped_column(JSON)
     provenance: Mapped[dict | None] = mapped_column(JSON)
+
+
+@dataclasses.dataclass(frozen=True)
+class Transition:
+    """A move of a job from `source` to `target`, for an UPDATE of `jobs`: `where(table)` is the
+    condition that the row is in `source`, `values` sets `target`. Making one raises `ValueError`
+    unless `JobStatus` allows the move, so every writer of a job's state is built from its table."""
+
+    source: JobStatus
+    target: JobStatus
+
+    def __post_init__(self):
+        self.source.check_move(self.target)
+
+    def where(self, table=JobRow):
+        """`table.status = source`; `table` is `JobRow` or an alias of it."""
+        return table.status == self.source.value
+
+    @property
+    def values(self) -> dict[str, str]:
+        return {"status": self.target.value}
 
 
 class GenerationRow(Base):

@@ -2,6 +2,7 @@
 
 A `GainLayout` maps the decision vector x (n_var,) to per-joint SI gains (G, 6), G the number of
 gains of the controller. Variables are gain-major: all slots of the first gain, then the next.
+The layouts (`workers.spec.JOINT_SLOTS`):
 - shared: 1 slot per gain, the same value on all six joints;
 - paper: 3 slots a, b, c on joints [a, b, c, c, b, a] (Table 4's pattern);
 - per_joint: 6 slots, one per joint.
@@ -17,16 +18,9 @@ from pymoo.core.problem import Problem
 
 import sim
 
-from .spec import JobSpec
+from .spec import JOINT_SLOTS, JobSpec
 
 __all__ = ["JOINT_SLOTS", "GainLayout", "Figures", "TuningProblem"]
-
-JOINT_SLOTS = {
-    "shared": (0, 0, 0, 0, 0, 0),
-    "paper": (0, 1, 2, 2, 1, 0),
-    "per_joint": (0, 1, 2, 3, 4, 5),
-}
-"""Per layout, the slot of each of the six joints."""
 
 AT_BOUND_SHARE = 0.01
 """A variable within this share of its box width of a bound is reported in `at_bound`."""
@@ -141,8 +135,7 @@ class TuningProblem(Problem):
 
     Besides F (N, 1), `_evaluate` returns `figures` (N, width), the per-individual figures of
     `Figures`, which pymoo stores on the individuals: they are checkpointed with the population
-    and never recomputed, so a reported cost is the simulated one, bit for bit. `last_batch`
-    holds the costs (N,) and figures (N, width) of the latest call, in the order of its X.
+    and never recomputed, so a reported cost is the simulated one, bit for bit.
     """
 
     def __init__(self, layout: GainLayout, scenario: sim.Scenario):
@@ -150,12 +143,9 @@ class TuningProblem(Problem):
         self.layout = layout
         self.scenario = scenario
         self.figures = Figures(len(layout.names))
-        self.last_batch: tuple[np.ndarray, np.ndarray] | None = None
 
     def _evaluate(self, X, out, *args, **kwargs):
         gains = self.layout.gains(X)
         result = sim.evaluate(self.scenario, self.layout.as_dict(gains))
-        figures = self.figures.pack(gains, result)
         out["F"] = result.cost[:, None]
-        out["figures"] = figures
-        self.last_batch = (result.cost, figures)
+        out["figures"] = self.figures.pack(gains, result)

@@ -15,6 +15,7 @@ import signal
 import sys
 import threading
 
+from .migrate import upgrade
 from .settings import Settings, get_settings
 from .store import Store
 from .worker import Worker
@@ -68,7 +69,7 @@ def serve(*, concurrency: int = 1, once: bool = False, settings: Settings | None
     settings = settings or get_settings()
     _configure_logging(settings.log_level)
     store = Store.from_settings(settings)
-    store.upgrade()
+    upgrade(store)
     log.info("job store %s is at the current schema", store.display_url)
     store.dispose()
     if concurrency == 1:

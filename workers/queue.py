@@ -27,7 +27,7 @@ from sqlalchemy import and_, func, insert, literal, or_, select, update
 from sqlalchemy.orm import Session, aliased
 
 from .errors import LeaseLost
-from .models import CheckpointRow, GenerationRow, JobRow, UTCDateTime
+from .models import CheckpointRow, GenerationRow, JobRow, Transition, UTCDateTime
 from .records import HistoryRow, TuningResult
 from .spec import JobSpec
 from .states import JobStatus
@@ -45,7 +45,13 @@ __all__ = [
 ]
 
 _RUNNING = JobStatus.RUNNING.value
-_QUEUED = JobStatus.QUEUED.value
+
+# every change of a job's state the queue makes (`JobStatus` allows each; see `Transition`)
+_CLAIM = Transition(JobStatus.QUEUED, JobStatus.RUNNING)
+_RECLAIM = Transition(JobStatus.RUNNING, JobStatus.RUNNING)  # its worker died: its lease expired
+_REAP_CANCELLED = Transition(JobStatus.RUNNING, JobStatus.CANCELLED)
+_REAP_FAILED = Transition(JobStatus.RUNNING, JobStatus.FAILED)
+_RELEASE = Transition(JobStatus.RUNNING, JobStatus.QUEUED)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -60,17 +66,18 @@ class Claim:
 
 
 def _claimable(table, now: datetime):
-    expired = and_(table.status == _RUNNING, table.lease_expires_at < now)
-    return or_(table.status == _QUEUED, expired)
+    expired = and_(_RECLAIM.where(table), table.lease_expires_at < now)
+    return or_(_CLAIM.where(table), expired)
 
 
-def _expired_ids(now: datetime, condition):
-    """Ids of running jobs whose lease expired and that meet `condition(table)`; rows locked by
-    another transaction are skipped, so reaping never waits (nor deadlocks) on PostgreSQL."""
+def _expired_ids(now: datetime, move: Transition, condition):
+    """Ids of the jobs in `move`'s source state (running) whose lease expired and that meet
+    `condition(table)`; rows locked by another transaction are skipped, so reaping never waits
+    (nor deadlocks) on PostgreSQL."""
     inner = aliased(JobRow)
     return (
         select(inner.id)
-        .where(inner.status == _RUNNING, inner.lease_expires_at < now, condition(inner))
+        .where(move.where(inner), inner.lease_expires_at < now, condition(inner))
         .with_for_update(skip_locked=True)
         .scalar_subquery()
     )
@@ -81,16 +88,16 @@ def _reap(session: Session, *, now: datetime, max_attempts: int) -> None:
     done = {"finished_at": now, "lease_owner": None, "lease_expires_at": None}
     session.execute(
         update(JobRow)
-        .where(JobRow.id.in_(_expired_ids(now, lambda t: t.cancel_requested.is_(True))))
-        .values(status=JobStatus.CANCELLED.value, **done)
+        .where(JobRow.id.in_(_expired_ids(now, _REAP_CANCELLED, lambda t: t.cancel_requested.is_(True))))
+        .values(**_REAP_CANCELLED.values, **done)
         .execution_options(synchronize_session=False)
     )
     # releases at a clean shutdown do not count against the bound: only claims whose lease ran out
     session.execute(
         update(JobRow)
-        .where(JobRow.id.in_(_expired_ids(now, lambda t: (t.attempts - t.releases) >= max_attempts)))
+        .where(JobRow.id.in_(_expired_ids(now, _REAP_FAILED, lambda t: (t.attempts - t.releases) >= max_attempts)))
         .values(
-            status=JobStatus.FAILED.value,
+            **_REAP_FAILED.values,
             error=(
                 f"gave up after {max_attempts} attempts: each time, the lease expired before the job finished "
                 "(its worker died or lost the store); HEXAROT_MAX_ATTEMPTS sets the bound"
@@ -121,7 +128,7 @@ def claim_next(
         update(JobRow)
         .where(JobRow.id == candidate, _claimable(JobRow, now))
         .values(
-            status=_RUNNING,
+            **_CLAIM.values,  # the same as _RECLAIM's
             attempts=JobRow.attempts + 1,
             lease_owner=owner,
             lease_expires_at=expires,
@@ -144,6 +151,7 @@ def claim_next(
 def _fence(session: Session, claim: Claim, *, values: dict) -> bool:
     """UPDATE the claimed job with `values` if the claim still holds; returns its cancel flag.
 
+    A claim holds only a running job, so a `Transition` whose values these are starts from running.
     Raises `LeaseLost` if another claim took the job or it is no longer running.
     """
     row = session.execute(
@@ -225,12 +233,13 @@ def finish(
     """End the job as succeeded (with its result), failed (with the error) or cancelled. Raises `LeaseLost`."""
     if not status.finished:
         raise ValueError(f"finish needs a final state, got {status}")
+    move = Transition(JobStatus.RUNNING, status)
     now = now or utcnow()
     _fence(
         session,
         claim,
         values={
-            "status": status.value,
+            **move.values,
             "finished_at": now,
             "lease_owner": None,
             "lease_expires_at": None,
@@ -251,6 +260,6 @@ def release(session: Session, claim: Claim) -> JobStatus:
     _fence(
         session,
         claim,
-        values={"status": _QUEUED, "lease_owner": None, "lease_expires_at": None, "releases": JobRow.releases + 1},
+        values={**_RELEASE.values, "lease_owner": None, "lease_expires_at": None, "releases": JobRow.releases + 1},
     )
     return JobStatus.QUEUED

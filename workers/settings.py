@@ -1,8 +1,9 @@
 """Settings of the workers and the job store, read from `HEXAROT_*` environment variables.
 
 The HTTP service subclasses `Settings` and adds its own; the workers never import it. Nothing is
-read at import time: `get_settings()` builds the settings on first use and caches them, and tests
-clear the cache (`get_settings.cache_clear()`) after changing the environment.
+read at import time: `get_settings()` builds the settings on first use and caches them, one
+instance per settings class (`get_settings(ApiSettings)` is the service's), and tests clear the
+cache (`get_settings.cache_clear()`) after changing the environment.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from __future__ import annotations
 import os
 from functools import lru_cache
 from pathlib import Path
+from typing import TypeVar
 
 from pydantic import Field, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -54,7 +56,11 @@ class Settings(BaseSettings):
         return self
 
 
-@lru_cache(maxsize=1)
-def get_settings() -> Settings:
-    """The process's settings, read from the environment once."""
-    return Settings()
+SettingsT = TypeVar("SettingsT", bound=Settings)
+
+
+@lru_cache(maxsize=8)
+def get_settings(settings_class: type[SettingsT] = Settings) -> SettingsT:
+    """The process's settings of `settings_class` (`Settings` or a subclass), read from the
+    environment once per class; `get_settings.cache_clear()` forgets them all."""
+    return settings_class()

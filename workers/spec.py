@@ -2,7 +2,9 @@
 
 Its JSON shape is a public contract (the REST API takes it as is). Every field is optional and an
 empty spec `{}` is the default job: the model-based controller on the spiral with σ = 1e-3 rad,
-one shared value per gain, the design page's bounds, population 100 for 20 generations.
+one shared value per gain, the default bounds of docs/model.md, population 100 for 20 generations.
+The names of the plant's choices (controllers, trajectories, engines, feedforwards, FIC forms, each
+controller's gains) are `sim.names`' lists, so the spec's JSON schema lists exactly what sim runs.
 
 Bounds are log10 of the SI gain. A spec's bounds are completed at validation: a gain of the
 controller left out gets its default bounds, so a `JobSpec` always names every gain it tunes, in
@@ -20,8 +22,11 @@ from typing import Annotated, Any, Literal
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
+from sim.names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, GAINS, TRAJECTORIES
+
 __all__ = [
     "SPEC_VERSION",
+    "JOINT_SLOTS",
     "LAYOUTS",
     "LOG10_RANGE",
     "MAX_DURATION",
@@ -37,8 +42,15 @@ __all__ = [
 SPEC_VERSION = 1
 """The version of the spec's JSON shape this code reads and writes."""
 
-LAYOUTS = ("shared", "paper", "per_joint")
-"""shared: one value per gain for all six joints; paper: [a, b, c, c, b, a]; per_joint: six values."""
+JOINT_SLOTS = {
+    "shared": (0, 0, 0, 0, 0, 0),  # one value per gain for all six joints
+    "paper": (0, 1, 2, 2, 1, 0),  # [a, b, c, c, b, a], Table 4's pattern
+    "per_joint": (0, 1, 2, 3, 4, 5),  # six values
+}
+"""Per gain layout, the slot of each of the six joints (`workers.problem.GainLayout` maps them)."""
+
+LAYOUTS = tuple(JOINT_SLOTS)
+"""The gain layouts a job may ask for: shared, paper, per_joint."""
 
 LOG10_RANGE = (-6.0, 12.0)
 """Sane range of a bound, log10 of the SI gain: outside it a gain is a typo, not a search box."""
@@ -48,9 +60,9 @@ MAX_DURATION = 60.0
 
 _SEED_MAX = 2**32 - 1
 
-# The design page's default boxes (log10 SI), found on the spiral with σ = 1e-3 rad. The FIC's two
-# forms differ: the incremental form is a fuzzy PI and needs other scale gains than the positional PD.
-DEFAULT_BOUNDS: dict[tuple[str, str], dict[str, tuple[float, float]]] = {
+# The default boxes (log10 SI) of docs/model.md, found on the spiral with σ = 1e-3 rad. The FIC's
+# two forms differ: the incremental form is a fuzzy PI and needs other scale gains than the positional PD.
+_BOXES: dict[tuple[str, str], dict[str, tuple[float, float]]] = {
     ("pid", ""): {"K_P": (3.0, 6.5), "K_I": (0.0, 8.0), "K_D": (1.0, 4.1)},
     ("observer_pd", ""): {"K_P": (4.5, 5.8), "K_D": (2.0, 3.5), "L_P": (5.0, 6.5), "L_D": (2.5, 3.45)},
     ("model_based", ""): {"K_P": (4.5, 5.8), "K_D": (2.0, 3.5), "L_P": (5.0, 6.5), "L_D": (2.5, 3.45)},
@@ -59,13 +71,21 @@ DEFAULT_BOUNDS: dict[tuple[str, str], dict[str, tuple[float, float]]] = {
 }
 
 
+def _in_gain_order(controller: str, boxes: dict[str, tuple[float, float]]) -> dict[str, tuple[float, float]]:
+    """`boxes` in the order of `sim.names.GAINS[controller]`, which must name exactly their gains."""
+    names = GAINS[controller]
+    if set(boxes) != set(names):
+        raise ValueError(f"the default bounds of {controller} name {sorted(boxes)}, its gains are {names}")
+    return {name: boxes[name] for name in names}
+
+
+DEFAULT_BOUNDS = {key: _in_gain_order(key[0], boxes) for key, boxes in _BOXES.items()}
+"""Per (controller, FIC form or ""), the default (lo, hi) log10 bound of each gain, in sim's gain order."""
+
+
 def default_bounds(controller: str, fic_form: str = "positional") -> dict[str, tuple[float, float]]:
     """The default (lo, hi) log10 bounds of each gain of `controller`, in canonical gain order."""
     return dict(DEFAULT_BOUNDS[(controller, fic_form if controller == "fic" else "")])
-
-
-def _gain_names(controller: str) -> tuple[str, ...]:
-    return tuple(default_bounds(controller))
 
 
 def _ordered(bound: tuple[float, float]) -> tuple[float, float]:
@@ -118,15 +138,15 @@ class ScenarioSpec(_Model):
     feedforward believes, as overrides of the default robot (null: the plant itself).
     """
 
-    trajectory: Literal["spiral", "sine", "square", "random"] = "spiral"
+    trajectory: Literal[TRAJECTORIES] = "spiral"
     trajectory_params: dict[str, Value] = Field(default_factory=dict)
     duration: float | None = Field(None, gt=0.0, le=MAX_DURATION, allow_inf_nan=False)
     sample_time: float = Field(1e-3, ge=1e-4, le=0.1, allow_inf_nan=False)
     noise_std: float = Field(1e-3, ge=0.0, le=0.1, allow_inf_nan=False)
     seed: int = Field(0, ge=0, le=_SEED_MAX)
-    feedforward: Literal["gravity", "full"] = "gravity"
-    fic_form: Literal["positional", "incremental"] = "positional"
-    engine: Literal["compiled", "numpy"] = "compiled"
+    feedforward: Literal[FEEDFORWARD] = "gravity"
+    fic_form: Literal[FIC_FORMS] = "positional"
+    engine: Literal[ENGINES] = "compiled"
     robot: dict[str, Value] = Field(default_factory=dict)
     model_robot: dict[str, Value] | None = None
 
@@ -145,8 +165,8 @@ class JobSpec(_Model):
     """A tuning job. bounds: gain name -> [lo, hi], log10 of the SI gain, lo < hi, within LOG10_RANGE."""
 
     spec_version: Literal[1] = SPEC_VERSION
-    controller: Literal["pid", "fic", "observer_pd", "model_based"] = "model_based"
-    layout: Literal["shared", "paper", "per_joint"] = "shared"
+    controller: Literal[CONTROLLERS] = "model_based"
+    layout: Literal[LAYOUTS] = "shared"
     bounds: dict[str, Bound] = Field(default_factory=dict)
     scenario: ScenarioSpec = Field(default_factory=ScenarioSpec)
     ga: GASpec = Field(default_factory=GASpec)
@@ -157,7 +177,7 @@ class JobSpec(_Model):
     def _known_gains(cls, bounds: dict, info: ValidationInfo) -> dict:
         controller = info.data.get("controller")  # absent when the controller itself was invalid
         if controller is not None:
-            names = _gain_names(controller)
+            names = GAINS[controller]
             unknown = [name for name in bounds if name not in names]
             if unknown:
                 # `key` lets InvalidSpec name the field bounds.<gain>; pydantic puts the error on `bounds`

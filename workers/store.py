@@ -27,7 +27,7 @@ from sqlalchemy.exc import DBAPIError
 from sqlalchemy.orm import Session, aliased, sessionmaker
 
 from .errors import JobFinished, JobNotFinished, JobNotFound, StoreError
-from .models import GenerationRow, IdempotencyKeyRow, JobRow
+from .models import GenerationRow, IdempotencyKeyRow, JobRow, Transition
 from .records import HistoryRow, Job, TuningResult
 from .settings import Settings, get_settings
 from .spec import JobSpec, spec_hash
@@ -49,6 +49,9 @@ __all__ = [
 ]
 
 _IMMEDIATE = "hexarot_begin_immediate"
+
+# the one change of a job's state made here (a submitted job starts queued; see `JobStatus`)
+_CANCEL_QUEUED = Transition(JobStatus.QUEUED, JobStatus.CANCELLED)
 
 
 def utcnow() -> datetime:
@@ -97,7 +100,11 @@ def make_engine(url: str, *, busy_timeout_seconds: float = 30.0) -> Engine:
 
 
 class Store:
-    """The job store behind one SQLAlchemy URL: sessions for reading and for writing."""
+    """The job store behind one SQLAlchemy URL: sessions for reading and for writing.
+
+    Its schema is `workers.migrate`'s business (`upgrade(store)`, `check_schema(store)`): the
+    migrations build on the store, not the store on them.
+    """
 
     def __init__(self, url: str, *, busy_timeout_seconds: float = 30.0):
         self.url = url
@@ -107,10 +114,10 @@ class Store:
         self._read_sessions = sessionmaker(bind=self.engine, expire_on_commit=False)
         self._write_sessions = sessionmaker(bind=write_engine, expire_on_commit=False)
         self.write_engine = write_engine
-        self._schema_checked = False
 
     @classmethod
     def from_settings(cls, settings: Settings | None = None) -> Store:
+        """A new store for the settings' URL (default: `get_settings()`), owned by the caller."""
         settings = settings or get_settings()
         return cls(settings.database_url, busy_timeout_seconds=settings.sqlite_busy_timeout_seconds)
 
@@ -140,27 +147,6 @@ class Store:
         except DBAPIError as exc:
             raise StoreError(f"writing to the job store {self.display_url} failed: {exc.orig}") from exc
 
-    def upgrade(self, revision: str = "head") -> None:
-        """Apply the migrations up to `revision` (what `hexarot-tune db upgrade` does)."""
-        from . import migrate
-
-        try:
-            migrate.upgrade(self, revision)
-        except DBAPIError as exc:
-            raise StoreError(f"migrating the job store {self.display_url} failed: {exc.orig}") from exc
-        self._schema_checked = False
-
-    def check_schema(self) -> None:
-        """Raise `SchemaOutdated` with the upgrade command unless the schema is at head (checked once)."""
-        if not self._schema_checked:
-            from . import migrate
-
-            try:
-                migrate.check_schema(self)
-            except DBAPIError as exc:
-                raise StoreError(f"reading the job store {self.display_url} failed: {exc.orig}") from exc
-            self._schema_checked = True
-
     def dispose(self) -> None:
         """Close the pooled connections (at exit, or before a process forks)."""
         self.engine.dispose()
@@ -172,7 +158,9 @@ def _store_for(url: str, busy_timeout_seconds: float) -> Store:
 
 
 def get_store(settings: Settings | None = None) -> Store:
-    """The process's store for the settings' URL (default: `get_settings()`), built once per URL."""
+    """The process's store for the settings' URL, built once per URL and busy timeout and shared
+    by every caller. `settings`: a `Settings` or a subclass of it (the service's); default
+    `get_settings()`. `Store.from_settings` builds a store of one's own instead."""
     settings = settings or get_settings()
     return _store_for(settings.database_url, settings.sqlite_busy_timeout_seconds)
 
@@ -292,11 +280,12 @@ def request_cancel(session: Session, job_id: int, *, now: datetime | None = None
     # conditional updates, not read-then-write: a worker may claim the job between the two
     queued = session.execute(
         update(JobRow)
-        .where(JobRow.id == job_id, JobRow.status == JobStatus.QUEUED.value)
-        .values(status=JobStatus.CANCELLED.value, cancel_requested=True, finished_at=now)
+        .where(JobRow.id == job_id, _CANCEL_QUEUED.where())
+        .values(**_CANCEL_QUEUED.values, cancel_requested=True, finished_at=now)
         .execution_options(synchronize_session=False)
     )
     if queued.rowcount == 0:
+        # a running job keeps its state: its worker (or the reaper, if its lease expires) cancels it
         running = session.execute(
             update(JobRow)
             .where(JobRow.id == job_id, JobRow.status == JobStatus.RUNNING.value)

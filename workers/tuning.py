@@ -128,25 +128,26 @@ class Tuner:
             raise RuntimeError(f"all {self.spec.ga.generations} generations have run")
         algorithm = self.algorithm
         offspring = algorithm.ask()
-        self.problem.last_batch = None
         if offspring is not None and len(offspring) > 0:
+            # ask() gives new individuals only, so the evaluator simulates every one of them
             algorithm.evaluator.eval(self.problem, offspring, algorithm=algorithm)
         else:  # mating found no new distinct individual: the population carries over unchanged
             offspring = None
         algorithm.tell(infills=offspring)
         self.generation += 1
-        return self._row()
+        return self._row(offspring)
 
     def _best(self):
         return self.algorithm.opt[0]
 
-    def _row(self) -> HistoryRow:
+    def _row(self, offspring) -> HistoryRow:
+        """The history row after a generation whose simulated individuals are `offspring` (None: none)."""
         figures = self.problem.figures
-        if self.problem.last_batch is None:
+        if offspring is None:
             costs, diverged = np.empty(0), np.empty(0, dtype=bool)
-        else:  # this generation's simulated individuals, straight from the batch
-            costs, batch = self.problem.last_batch
-            diverged = figures.diverged(batch)
+        else:  # in the order they were simulated: F (N, 1) and the figures (N, width) of each
+            costs = offspring.get("F")[:, 0]
+            diverged = figures.diverged(offspring.get("figures"))
         stable = costs[~diverged]
         best = self._best()
         return HistoryRow(

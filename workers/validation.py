@@ -50,7 +50,7 @@ def _robot(overrides: Mapping[str, Any], field: str) -> sim.Robot:
     try:
         return sim.Robot.from_dict(overrides)
     except sim.InvalidParameter as exc:
-        raise InvalidSpec([(f"{field}.{exc.field}", str(exc).split(": ", 1)[-1])]) from exc
+        raise InvalidSpec([(f"{field}.{exc.field}", exc.message)]) from exc
 
 
 def build_scenario(spec: JobSpec) -> sim.Scenario:
@@ -77,7 +77,7 @@ def build_scenario(spec: JobSpec) -> sim.Scenario:
             model_robot=model_robot,
         )
     except sim.InvalidParameter as exc:
-        raise InvalidSpec([(f"scenario.{exc.field}", str(exc).split(": ", 1)[-1])]) from exc
+        raise InvalidSpec([(f"scenario.{exc.field}", exc.message)]) from exc
 
 
 def _check_path_length(spec: JobSpec) -> None:
@@ -109,7 +109,7 @@ def check_scenario(spec: JobSpec) -> sim.Scenario:
     except sim.OutOfReach as exc:
         raise InvalidSpec([("scenario.trajectory", f"{spec.scenario.trajectory} path: {exc}")]) from exc
     except sim.InvalidParameter as exc:
-        raise InvalidSpec([(f"scenario.{exc.field}", str(exc).split(": ", 1)[-1])]) from exc
+        raise InvalidSpec([(f"scenario.{exc.field}", exc.message)]) from exc
     return scenario
 
 

@@ -24,6 +24,7 @@ from hypothesis import HealthCheck, settings
 
 from app.main import create_app
 from app.settings import ApiSettings
+from workers.migrate import upgrade
 from workers.store import Store
 
 from .conftest import SPEC, TEST_SETTINGS, make_client, run_jobs
@@ -81,7 +82,7 @@ def api(template_store, tmp_path):
         **{**TEST_SETTINGS, "api_token": TOKEN, "evaluate_max_samples": 300, "evaluate_max_series_samples": 300},
     )
     store = Store.from_settings(settings)
-    store.upgrade()  # what the lifespan does, which schemathesis's ASGI client does not run
+    upgrade(store)  # what the lifespan does, which schemathesis's ASGI client does not run
     before = APP.state.settings, APP.state.store
     APP.state.settings, APP.state.store = settings, store
     yield APP

@@ -1,7 +1,7 @@
 """Fixtures of the workers tests: specs, stores on both backends, worker processes.
 
-Engine: the compiled engine when `import sim._compiled` works, else the numpy engine (the
-physics is the same; the compiled one is faster); HEXAROT_TEST_ENGINE overrides the choice. PostgreSQL: the server of
+Engine: the compiled one (the default of a job spec); HEXAROT_TEST_ENGINE=numpy runs the workers
+tests on the numpy reference instead (the physics is the same, only slower). PostgreSQL: the server of
 HEXAROT_TEST_POSTGRES_URL (default postgresql+psycopg://postgres@127.0.0.1:5432/test); each test
 gets a database of its own, created from that one and dropped afterwards; the tests skip when no
 server answers.
@@ -17,22 +17,18 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from sqlalchemy import create_engine, text
 from sqlalchemy.engine import make_url
 
 import sim
 import workers
+from workers import migrate
 from workers.settings import get_settings
 from workers.store import Store
 
-try:
-    import sim._compiled
-
-    ENGINE = "compiled"
-except Exception:  # noqa: BLE001 - being written in parallel: any failure to import means "not yet"
-    ENGINE = "numpy"
-ENGINE = os.environ.get("HEXAROT_TEST_ENGINE", ENGINE)  # e.g. HEXAROT_TEST_ENGINE=numpy
+ENGINE = os.environ.get("HEXAROT_TEST_ENGINE", "compiled")
 
 REPO = Path(__file__).resolve().parents[2]
 PG_URL = os.environ.get("HEXAROT_TEST_POSTGRES_URL", "postgresql+psycopg://postgres@127.0.0.1:5432/test")
@@ -51,7 +47,7 @@ def spec_dict(*, population=20, generations=4, duration=0.5, seed=11, **top) -> 
     return spec
 
 
-SMALL = spec_dict()  # population 20, 4 generations, 0.5 s: the issue's small spec
+SMALL = spec_dict()  # population 20, 4 generations, 0.5 s: a job small enough for every test
 TINY = spec_dict(population=4, generations=2, duration=0.1)  # for many jobs at once
 
 
@@ -144,7 +140,7 @@ def store_url(request) -> str:
 def store(store_url):
     """A migrated store on each backend."""
     store = Store(store_url)
-    store.upgrade()
+    migrate.upgrade(store)
     yield store
     store.dispose()
 
@@ -152,7 +148,7 @@ def store(store_url):
 @pytest.fixture
 def sqlite_store(sqlite_url):
     store = Store(sqlite_url)
-    store.upgrade()
+    migrate.upgrade(store)
     yield store
     store.dispose()
 
@@ -164,10 +160,12 @@ def warm_engine():
 
     Worker processes inherit this environment, so they share this process's numba cache: the
     `NUMBA_CACHE_DIR` of the environment (CI warms it), or numba's default beside the kernel.
-    A cold compile takes seconds; each worker then only loads the cache.
+    A cold compile takes seconds; each worker then only loads the cache. Two samples of one
+    individual compile it: the kernel has one signature for every controller and option.
     """
     if ENGINE == "compiled":
-        sim._compiled.warm_up()
+        scenario = sim.Scenario(controller="observer_pd", duration=0.002, noise_std=0.0, engine="compiled")
+        sim.evaluate(scenario, {name: np.full((1, 6), 1e3) for name in sim.gain_names("observer_pd")})
 
 
 @pytest.fixture

@@ -12,6 +12,7 @@ from typer.testing import CliRunner
 
 from app.cli import app
 from workers import migrate
+from workers.settings import get_settings
 from workers.store import Store
 
 from .conftest import REPO
@@ -30,8 +31,6 @@ def test_help_lists_the_commands():
 
 def test_db_upgrade_creates_the_schema(sqlite_url, monkeypatch):
     monkeypatch.setenv("HEXAROT_DATABASE_URL", sqlite_url)
-    from workers.settings import get_settings
-
     get_settings.cache_clear()
     result = runner.invoke(app, ["db", "upgrade"])
     assert result.exit_code == 0, result.output
@@ -41,8 +40,6 @@ def test_db_upgrade_creates_the_schema(sqlite_url, monkeypatch):
 
 def test_db_upgrade_reports_an_unreachable_store(monkeypatch):
     monkeypatch.setenv("HEXAROT_DATABASE_URL", "postgresql+psycopg://nobody:hunter2@127.0.0.1:1/none?connect_timeout=1")
-    from workers.settings import get_settings
-
     get_settings.cache_clear()
     result = runner.invoke(app, ["db", "upgrade"])
     assert result.exit_code == 1
@@ -68,8 +65,6 @@ def test_the_console_script_is_installed(sqlite_url):
 
 def test_the_worker_reports_an_unreachable_store(monkeypatch):
     monkeypatch.setenv("HEXAROT_DATABASE_URL", "postgresql+psycopg://nobody@127.0.0.1:1/none?connect_timeout=1")
-    from workers.settings import get_settings
-
     get_settings.cache_clear()
     result = runner.invoke(app, ["worker", "--once"])
     assert result.exit_code == 1

@@ -56,8 +56,8 @@ def test_upgrade_downgrade_upgrade(store_url):
 
 def test_upgrading_twice_changes_nothing(store_url):
     store = Store(store_url)
-    store.upgrade()
-    store.upgrade()
+    migrate.upgrade(store)
+    migrate.upgrade(store)
     assert migrate.current_revision(store) == migrate.head_revision()
     store.dispose()
 
@@ -127,11 +127,11 @@ def test_offline_sql_renders(revision, sqlite_url, capsys):
 
 def test_a_store_migrated_by_newer_code_is_refused_clearly(sqlite_url):
     store = Store(sqlite_url)
-    store.upgrade()
+    migrate.upgrade(store)
     with store.write() as session:
         session.execute(text("UPDATE alembic_version SET version_num = '9999'"))
     with pytest.raises(SchemaOutdated, match="newer hexarot-tune"):
-        store.check_schema()
+        migrate.check_schema(store)
     with pytest.raises(StoreError, match="9999"):
-        store.upgrade()
+        migrate.upgrade(store)
     store.dispose()

@@ -12,6 +12,7 @@ import pytest
 from sqlalchemy import select
 
 import workers
+from workers import migrate
 from workers.models import GenerationRow
 from workers.states import JobStatus
 from workers.store import Store
@@ -20,7 +21,7 @@ from .conftest import ENGINE, SMALL, TINY, log_text, spec_dict, wait_until, with
 
 pytestmark = pytest.mark.processes
 
-# A job long enough to be killed in its middle: the small spec on the numpy engine; on the
+# A job long enough to be killed in its middle: SMALL on the numpy engine; on the
 # much faster compiled engine, more generations of the whole 2 s spiral.
 CRASH = SMALL if ENGINE == "numpy" else spec_dict(population=20, generations=40, duration=2.0)
 CLAIMED = re.compile(r"job (\d+): claimed \(attempt (\d+)\) by (\S+)")
@@ -129,7 +130,7 @@ def test_four_worker_processes_on_one_sqlite_file_run_each_job_exactly_once(sqli
 @pytest.mark.postgres
 def test_four_worker_processes_on_postgresql_run_each_job_exactly_once(pg_url, spawn_worker, reference_tiny):
     store = Store(pg_url)
-    store.upgrade()
+    migrate.upgrade(store)
     parent = spawn_worker(pg_url, "--concurrency", "4")  # one parent, four worker processes
     owners = _exactly_once(store, [parent], reference_tiny, workers_expected=4)
     assert len(owners) >= 2
@@ -139,4 +140,4 @@ def test_four_worker_processes_on_postgresql_run_each_job_exactly_once(pg_url, s
 def test_once_exits_when_the_queue_is_empty(sqlite_url, spawn_worker):
     process = spawn_worker(sqlite_url, "--once", "--concurrency", "2")
     assert process.wait(timeout=120) == 0
-    assert Store(sqlite_url).check_schema() is None  # the worker applied the migrations on start
+    assert migrate.check_schema(Store(sqlite_url)) is None  # the worker applied the migrations on start

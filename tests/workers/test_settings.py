@@ -9,6 +9,7 @@ import pytest
 from pydantic import ValidationError
 
 from workers.settings import Settings, default_database_path, get_settings
+from workers.store import get_store
 
 from .conftest import REPO
 
@@ -35,6 +36,26 @@ def test_environment_variables_use_the_prefix(monkeypatch):
     assert get_settings() is settings  # cached
 
 
+class _ServiceSettings(Settings):
+    """What a service adds to the workers' settings (as the HTTP service's `ApiSettings` does)."""
+
+    port: int = 8000
+
+
+def test_a_subclass_of_the_settings_is_read_and_cached_the_same_way(monkeypatch, tmp_path):
+    monkeypatch.setenv("HEXAROT_PORT", "9001")
+    url = f"sqlite:///{tmp_path / 'service.db'}"
+    monkeypatch.setenv("HEXAROT_DATABASE_URL", url)
+    get_settings.cache_clear()
+    service = get_settings(_ServiceSettings)
+    assert isinstance(service, _ServiceSettings) and service.port == 9001 and service.database_url == url
+    assert get_settings(_ServiceSettings) is service  # cached per class
+    assert type(get_settings()) is Settings and get_settings().database_url == url
+    # the store of a subclass's settings is the process's store for that URL
+    assert get_store(service) is get_store(get_settings()) is get_store()
+    assert get_store(service).url == url
+
+
 def test_a_heartbeat_must_be_shorter_than_the_lease():
     with pytest.raises(ValidationError, match="heartbeat_seconds"):
         Settings(lease_seconds=5, heartbeat_seconds=5)
@@ -44,6 +65,15 @@ def test_importing_the_settings_builds_nothing_heavy():
     code = (
         "import sys, workers, workers.settings; "
         "print(sorted(m for m in ('pymoo', 'sim', 'sqlalchemy', 'numpy') if m in sys.modules))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]"
+
+
+def test_the_modules_the_cli_imports_load_nothing_but_the_standard_library():
+    code = (
+        "import sys, workers.states, workers.versions; "
+        "print(sorted(m for m in ('pydantic', 'pymoo', 'sim', 'sqlalchemy', 'numpy') if m in sys.modules))"
     )
     done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "[]"

@@ -3,17 +3,22 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 import pytest
 
 import sim
+from sim import names as sim_names
 from workers import spec as spec_module
 from workers.errors import InvalidSpec
-from workers.spec import DEFAULT_BOUNDS, LAYOUTS, JobSpec, canonical_json, default_bounds, spec_hash
+from workers.spec import DEFAULT_BOUNDS, JOINT_SLOTS, LAYOUTS, JobSpec, canonical_json, default_bounds, spec_hash
 from workers.validation import parse_spec
 
-# the issue's example, verbatim: the REST API takes this shape as is
-ISSUE_EXAMPLE = """
+from .conftest import REPO
+
+# a spec with every field spelled out (docs/api.md, "The job spec"): the REST API takes this shape as is
+FULL_SPEC = """
 {"spec_version": 1, "controller": "model_based", "layout": "shared",
  "bounds": {"K_P": [4.5, 5.8], "K_D": [2, 3.5], "L_P": [5, 6.5], "L_D": [2.5, 3.45]},
  "scenario": {"trajectory": "spiral", "trajectory_params": {}, "duration": 2.0, "sample_time": 0.001,
@@ -33,14 +38,14 @@ def _keys(data, prefix=""):
     return out
 
 
-def test_the_json_shape_has_exactly_the_issue_names():
-    example = json.loads(ISSUE_EXAMPLE)
+def test_the_json_shape_has_exactly_the_documented_names():
+    example = json.loads(FULL_SPEC)
     dumped = JobSpec().model_dump(mode="json")
     assert _keys(dumped) == _keys(example)
 
 
-def test_the_issue_example_parses_and_round_trips():
-    spec = JobSpec.model_validate_json(ISSUE_EXAMPLE)
+def test_the_full_spec_parses_and_round_trips():
+    spec = JobSpec.model_validate_json(FULL_SPEC)
     again = JobSpec.model_validate_json(canonical_json(spec))
     assert again == spec
     assert spec.ga.seed == 1 and spec.scenario.duration == 2.0
@@ -67,7 +72,7 @@ def test_an_empty_spec_is_the_default_job():
         ("fic", "incremental", {"S_e": (-1.0, 4.0), "S_d": (-4.0, 1.0), "S_u": (-2.0, 3.0)}),
     ],
 )
-def test_default_bounds_follow_the_design_page(controller, fic_form, expected):
+def test_default_bounds_are_the_documented_boxes(controller, fic_form, expected):
     spec = JobSpec.model_validate({"controller": controller, "scenario": {"fic_form": fic_form}})
     assert spec.bounds == expected
     assert list(spec.bounds) == list(sim.gain_names(controller))  # canonical order
@@ -89,6 +94,19 @@ def test_the_spec_literals_match_sim():
     assert set(fields["fic_form"].annotation.__args__) == set(sim.FIC_FORMS)
     assert set(JobSpec.model_fields["controller"].annotation.__args__) == set(sim.CONTROLLERS)
     assert set(JobSpec.model_fields["layout"].annotation.__args__) == set(LAYOUTS)
+
+
+def test_the_json_schemas_enums_are_sims_lists():
+    schema = JobSpec.model_json_schema()
+    scenario = schema["$defs"]["ScenarioSpec"]["properties"]
+    assert schema["properties"]["controller"]["enum"] == list(sim_names.CONTROLLERS)
+    assert schema["properties"]["layout"]["enum"] == list(LAYOUTS) == list(JOINT_SLOTS)
+    assert scenario["trajectory"]["enum"] == list(sim_names.TRAJECTORIES)
+    assert scenario["engine"]["enum"] == list(sim_names.ENGINES)
+    assert scenario["feedforward"]["enum"] == list(sim_names.FEEDFORWARD)
+    assert scenario["fic_form"]["enum"] == list(sim_names.FIC_FORMS)
+    for (controller, _form), bounds in DEFAULT_BOUNDS.items():
+        assert tuple(bounds) == sim_names.GAINS[controller]  # one list of gain names, in its order
 
 
 def test_partial_bounds_are_completed_with_defaults_in_canonical_order():
@@ -134,3 +152,9 @@ def test_json_text_is_accepted():
     assert parse_spec('{"controller": "pid"}').controller == "pid"
     with pytest.raises(InvalidSpec, match="invalid job spec"):
         parse_spec("{not json")
+
+
+def test_the_spec_module_loads_no_numpy():
+    code = "import sys, workers.spec; print(sorted(m for m in ('numpy', 'sqlalchemy', 'pymoo') if m in sys.modules))"
+    done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]"

@@ -12,7 +12,7 @@ from sqlalchemy import func, select
 from sqlalchemy.exc import IntegrityError
 
 import workers
-from workers import queue
+from workers import migrate, queue
 from workers.errors import JobNotFound, LeaseLost, SchemaOutdated, StoreError
 from workers.models import GenerationRow, JobRow
 from workers.records import HistoryRow, TuningResult
@@ -253,7 +253,7 @@ def test_an_unmigrated_store_names_the_upgrade_command(store_url):
     with pytest.raises(SchemaOutdated) as caught:
         workers.submit(TINY, store=store)
     assert "hexarot-tune db upgrade" in str(caught.value) and "has no schema" in str(caught.value)
-    store.upgrade()
+    migrate.upgrade(store)
     assert workers.get(workers.submit(TINY, store=store), store=store).status is JobStatus.QUEUED
     store.dispose()
 
@@ -266,7 +266,7 @@ def test_the_url_password_is_hidden():
 def test_an_unreachable_store_is_a_store_error():
     store = Store("postgresql+psycopg://nobody@127.0.0.1:1/none?connect_timeout=1")
     with pytest.raises(StoreError, match="127.0.0.1"):
-        store.check_schema()
+        migrate.check_schema(store)
 
 
 def test_an_in_memory_sqlite_store_is_refused():

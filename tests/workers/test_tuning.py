@@ -28,7 +28,7 @@ HISTORY_FIELDS = [
 RESULT_FIELDS = ["cost", "e_ms", "diverged", "gains", "torque_peak", "torque_rms", "at_bound", "engine", "spec_hash"]
 
 
-def test_history_rows_and_results_keep_the_issue_names(reference_small):
+def test_history_rows_and_results_keep_their_public_names(reference_small):
     history, result = reference_small
     assert list(HistoryRow.model_fields) == HISTORY_FIELDS
     assert list(result.model_dump()) == RESULT_FIELDS
