@@ -13,69 +13,28 @@ Library API (what the HTTP service calls): `submit(spec) -> job id`, `get(job_id
 Gains are per joint, in SI units (name -> six values, joints 1…6); bounds are log10 of the SI
 gain. Errors are `WorkersError` subclasses, each also the built-in it refines.
 
-Names are imported on first use, from the one table below, so `import workers.settings` and the
-CLI's `import workers.states` stay light (no numpy, pymoo, SQLAlchemy or sim).
+Names are imported on first use (`lazy_loader`, from the one table below), so `import
+workers.settings` and the CLI's `import workers.states` stay light (no numpy, pymoo, SQLAlchemy, sim).
 """
 
-import importlib
+import lazy_loader
 
-# Each public name and the module that holds it, in the order of `__all__`.
-_HOMES = {
-    # the library API
-    "submit": "api",
-    "submit_once": "api",
-    "get": "api",
-    "list_jobs": "api",
-    "history": "api",
-    "cancel": "api",
-    "delete": "api",
-    "list_workers": "api",
-    # specs
-    "JobSpec": "spec",
-    "ScenarioSpec": "spec",
-    "GASpec": "spec",
-    "validate_spec": "validation",
-    "spec_hash": "spec",
-    "default_bounds": "spec",
-    # records
-    "Job": "records",
-    "JobStatus": "states",
-    "HistoryRow": "records",
-    "TuningResult": "records",
-    "WorkerSeen": "records",
-    # the engine and the store
-    "Tuner": "tuning",
-    "run": "tuning",
-    "Store": "store",
-    "get_store": "store",
-    "upgrade": "migrate",
-    "Worker": "worker",
-    "Settings": "settings",
-    "get_settings": "settings",
-    # errors
-    "WorkersError": "errors",
-    "InvalidSpec": "errors",
-    "JobNotFound": "errors",
-    "JobNotFinished": "errors",
-    "JobFinished": "errors",
-    "IdempotencyConflict": "errors",
-    "StoreError": "errors",
-    "SchemaOutdated": "errors",
-    "LeaseLost": "errors",
-    "IncompatibleCheckpoint": "errors",
-}
+from . import errors  # the standard library only; its names are listed once, in its __all__
 
-__all__ = list(_HOMES)
-
-
-def __getattr__(name: str):
-    home = _HOMES.get(name)
-    if home is None:
-        raise AttributeError(f"module 'workers' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{home}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+# Each module and the public names it holds: the one list of `workers`' names.
+__getattr__, __dir__, __all__ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "api": ["submit", "submit_once", "get", "list_jobs", "history", "cancel", "delete", "list_workers"],
+        "spec": ["JobSpec", "ScenarioSpec", "GASpec", "spec_hash", "default_bounds"],
+        "validation": ["validate_spec"],
+        "records": ["Job", "HistoryRow", "TuningResult", "WorkerSeen"],
+        "states": ["JobStatus"],
+        "tuning": ["Tuner", "run"],
+        "store": ["Store", "get_store"],
+        "migrate": ["upgrade"],
+        "worker": ["Worker"],
+        "settings": ["Settings", "get_settings"],
+        "errors": errors.__all__,
+    },
+)

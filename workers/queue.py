@@ -14,6 +14,11 @@ conditioned on `attempts = attempt AND status = 'running'`; a worker whose lease
 whose job another worker claimed (attempts went up) matches no row and gets `LeaseLost`, in the
 same transaction that would have written, so nothing of it is written.
 
+States. Every change of a job's state made here is a `Transition` (`workers.models`) built from
+`JobStatus`'s table of allowed moves: claim (queued → running, or running → running when a lease
+expired), reap (an expired running job → cancelled or failed), finish (running → a final state)
+and release (running → queued, or → cancelled when a cancel was requested).
+
 All functions take a write session (`Store.write()`) first and the rest by keyword; `now` is
 aware UTC (tests pass their own clock).
 """

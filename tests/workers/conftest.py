@@ -9,6 +9,7 @@ server answers.
 
 from __future__ import annotations
 
+import json
 import os
 import secrets
 import signal
@@ -54,6 +55,13 @@ TINY = spec_dict(population=4, generations=2, duration=0.1)  # for many jobs at 
 def without_elapsed(rows) -> list[dict]:
     """History rows as dicts without `elapsed_s`, the one field that may differ between runs."""
     return [row.model_dump(exclude={"elapsed_s"}) for row in rows]
+
+
+def loaded_by(statement: str, *, of: tuple[str, ...] = ("pydantic", "pymoo", "sim", "sqlalchemy", "numpy")) -> list:
+    """Which modules `of` a fresh interpreter has loaded after running `statement` (imports)."""
+    code = f"import json, sys; {statement}; print(json.dumps(sorted(m for m in {list(of)!r} if m in sys.modules)))"
+    done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, check=True)
+    return json.loads(done.stdout)
 
 
 def log_text(process) -> str:
@@ -136,21 +144,22 @@ def store_url(request) -> str:
     return request.getfixturevalue("sqlite_url" if request.param == "sqlite" else "pg_url")
 
 
-@pytest.fixture
-def store(store_url):
-    """A migrated store on each backend."""
-    store = Store(store_url)
+def _migrated(url: str):
+    store = Store(url)
     migrate.upgrade(store)
     yield store
     store.dispose()
+
+
+@pytest.fixture
+def store(store_url):
+    """A migrated store on each backend."""
+    yield from _migrated(store_url)
 
 
 @pytest.fixture
 def sqlite_store(sqlite_url):
-    store = Store(sqlite_url)
-    migrate.upgrade(store)
-    yield store
-    store.dispose()
+    yield from _migrated(sqlite_url)
 
 
 # ----------------------------------------------------------------------------- processes

@@ -2,16 +2,13 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import pytest
 from pydantic import ValidationError
 
 from workers.settings import Settings, default_database_path, get_settings
 from workers.store import get_store
 
-from .conftest import REPO
+from .conftest import loaded_by
 
 
 def test_defaults(monkeypatch, tmp_path):
@@ -62,18 +59,8 @@ def test_a_heartbeat_must_be_shorter_than_the_lease():
 
 
 def test_importing_the_settings_builds_nothing_heavy():
-    code = (
-        "import sys, workers, workers.settings; "
-        "print(sorted(m for m in ('pymoo', 'sim', 'sqlalchemy', 'numpy') if m in sys.modules))"
-    )
-    done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, check=True)
-    assert done.stdout.strip() == "[]"
+    assert loaded_by("import workers, workers.settings", of=("pymoo", "sim", "sqlalchemy", "numpy")) == []
 
 
-def test_the_modules_the_cli_imports_load_nothing_but_the_standard_library():
-    code = (
-        "import sys, workers.states, workers.versions; "
-        "print(sorted(m for m in ('pydantic', 'pymoo', 'sim', 'sqlalchemy', 'numpy') if m in sys.modules))"
-    )
-    done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, check=True)
-    assert done.stdout.strip() == "[]"
+def test_the_modules_the_cli_imports_load_no_pydantic_sql_numpy_or_sim():
+    assert loaded_by("import workers.states, workers.versions") == []

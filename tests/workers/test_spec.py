@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
 
@@ -15,7 +13,7 @@ from workers.errors import InvalidSpec
 from workers.spec import DEFAULT_BOUNDS, JOINT_SLOTS, LAYOUTS, JobSpec, canonical_json, default_bounds, spec_hash
 from workers.validation import parse_spec
 
-from .conftest import REPO
+from .conftest import loaded_by
 
 # a spec with every field spelled out (docs/api.md, "The job spec"): the REST API takes this shape as is
 FULL_SPEC = """
@@ -154,7 +152,5 @@ def test_json_text_is_accepted():
         parse_spec("{not json")
 
 
-def test_the_spec_module_loads_no_numpy():
-    code = "import sys, workers.spec; print(sorted(m for m in ('numpy', 'sqlalchemy', 'pymoo') if m in sys.modules))"
-    done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, check=True)
-    assert done.stdout.strip() == "[]"
+def test_the_spec_and_its_lists_from_sim_load_no_numpy():
+    assert loaded_by("import workers.spec", of=("numpy", "sqlalchemy", "pymoo")) == []
