@@ -7,8 +7,9 @@ Data flows one way: a spec (`JobSpec`, validated by `validate_spec`) → a store
 Library API (what the HTTP service calls): `submit(spec) -> job id`, `get(job_id)`,
 `history(job_id)`, `cancel(job_id)`, and for the service `submit_once(spec, key=...)`,
 `list_jobs(status=, limit=, offset=)`, `delete(job_id)`, `list_workers()`; each with a keyword-only
-`store=` or `session=`. Workers:
-`hexarot-tune worker` (`workers.process.serve`) or `Worker(store).run()` in-process.
+`store=` or `session=`. A new store gets its schema from `upgrade(store)` (`workers.migrate`,
+`hexarot-tune db upgrade`). Workers: `hexarot-tune worker` (`workers.process.serve`) or
+`Worker(store).run()` in-process.
 
 Gains are per joint, in SI units (name -> six values, joints 1…6); bounds are log10 of the SI
 gain. Errors are `WorkersError` subclasses, each also the built-in it refines.

@@ -156,7 +156,8 @@ def claim_next(
 def _fence(session: Session, claim: Claim, *, values: dict) -> bool:
     """UPDATE the claimed job with `values` if the claim still holds; returns its cancel flag.
 
-    A claim holds only a running job, so a `Transition` whose values these are starts from running.
+    A claim holds only a running job: the `Transition`s whose values `finish` and `release` pass
+    here start from running.
     Raises `LeaseLost` if another claim took the job or it is no longer running.
     """
     row = session.execute(
