@@ -18,7 +18,7 @@ RUN pip install . \
     && useradd --system --home-dir /var/lib/hexarot-tune --create-home hexarot \
     && mkdir -p "$NUMBA_CACHE_DIR" \
     # compile the simulation kernel into the image: containers start warm instead of compiling
-    && python -c "import sim._compiled as c; c.warm_up()" \
+    && python -c "import sim.engines.compiled as c; c.warm_up()" \
     && chown -R hexarot "$NUMBA_CACHE_DIR"
 
 USER hexarot

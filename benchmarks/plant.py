@@ -27,7 +27,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import sim  # noqa: E402
-from sim.simulate import check_gains  # noqa: E402
+from sim.scenario import check_gains  # noqa: E402
 
 SIZES = (1, 10, 100, 1000)
 NUMPY_DURATION = {1: 0.5, 10: 0.5, 100: 0.5, 1000: 0.1}  # [s] heads of the spiral for the slow engine

@@ -42,9 +42,9 @@ _HOMES = {
     "Trajectory": "trajectories",
     "make_trajectory": "trajectories",
     "divergence_penalty": "cost",
-    "Result": "simulate",
-    "Scenario": "simulate",
-    "Series": "simulate",
+    "Result": "scenario",
+    "Scenario": "scenario",
+    "Series": "scenario",
     "evaluate": "simulate",
 }
 

@@ -1,7 +1,7 @@
 """`python -m sim`: the four controllers on the default spiral with hand-picked gains, as a table.
 
-A quick look at the plant without the tuning service: each controller runs the design page's
-default scenario (2 s spiral, sensor noise σ = 1e-3 rad) with gains that track it stably.
+A quick look at the plant without the tuning service: each controller runs the default scenario
+(2 s spiral, sensor noise σ = 1e-3 rad; docs/model.md) with gains that track it stably.
 """
 
 from __future__ import annotations

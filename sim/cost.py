@@ -1,7 +1,10 @@
 """The cost of Eq. 12, the joint error e_MS of Eq. 13, the divergence penalty and the torque effort.
 
-Both engines accumulate per individual, as running sums in sample order, the raw sums below; this
-module turns them into the reported figures, so the two engines share one definition of the cost.
+One definition for both engines: the numpy engine calls `sample_cost` and `sample_joint_sq_deg`
+at every sample, and the compiled engine's generator writes out the very same expressions by
+calling them on symbols (`sim.engines.compiled.templates.layout.Terms`), so the two add the same
+terms in the same order. Both engines accumulate the per-sample terms per individual, as running
+sums in sample order (`LoopSums`); `summarise` turns those into the reported figures.
 """
 
 from __future__ import annotations
@@ -10,16 +13,45 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["LoopSums", "divergence_penalty", "summarise"]
+__all__ = ["LoopSums", "divergence_penalty", "sample_cost", "sample_joint_sq_deg", "squared_sum", "summarise"]
 
 RAD_TO_DEG = 180.0 / np.pi
+
+
+def squared_sum(d):
+    """Σ_i d_i² over the last axis, left to right, so a row's sum never depends on the batch.
+
+    d: (..., n) -> (...). Only indexing, `*` and `+` are used, so the compiled engine's generator
+    can call it on symbols to write the same sum out as source text.
+    """
+    total = d[..., 0] * d[..., 0]
+    for i in range(1, d.shape[-1]):
+        total = total + d[..., i] * d[..., i]
+    return total
+
+
+def sample_cost(joint_error, pose_error):
+    """Eq. 12's term of one sample k: Σ_i (ψ_ref,i(k) - ψ_i(k))² + Σ_i (X_ref,i(k) - X_i(k))².
+
+    joint_error: (N, 6) ψ_ref - ψ [rad]; pose_error: (N, 6) X_ref - X [m, rad], true
+    (noise-free) values -> (N,) [SI]. J is the sum of these terms over k = 0 … K-1.
+    """
+    return squared_sum(joint_error) + squared_sum(pose_error)
+
+
+def sample_joint_sq_deg(joint_error):
+    """Eq. 13's term of one sample k before the mean: Σ_i e_i(k)² in degrees.
+
+    joint_error: (N, 6) ψ_ref - ψ [rad] -> (N,) [deg²]; e_MS = Σ_k of these / (6K).
+    """
+    return squared_sum(joint_error * RAD_TO_DEG)
 
 
 class LoopSums(NamedTuple):
     """What a closed-loop engine returns for a batch of N individuals over K samples."""
 
-    cost_sum: np.ndarray  # (N,) Σ_k Σ_i (ψ_ref - ψ)² + (X_ref - X)², SI units
-    joint_sq_deg: np.ndarray  # (N,) Σ_k Σ_i (ψ_ref - ψ)² [deg²]
+    cost_sum: np.ndarray  # (N,) Σ_k sample_cost, SI units (Eq. 12)
+    joint_sq_deg: np.ndarray  # (N,) Σ_k sample_joint_sq_deg [deg²] (Eq. 13 times 6K)
     diverged_at: np.ndarray  # (N,) int: the sample k_div of divergence, K when the loop stayed stable
     torque_peak: np.ndarray  # (N, 6) max_k |τ| [N·m]
     torque_sq: np.ndarray  # (N, 6) Σ_k τ² [N²·m²]
@@ -28,14 +60,16 @@ class LoopSums(NamedTuple):
 def divergence_penalty(K: int, diverged_at: np.ndarray) -> np.ndarray:
     """J = K (6π² + 40) (2 - k_div / K): above any stable run's cost, larger the earlier it diverged.
 
-    A stable run's cost is below K (6π² + 40): each joint error stays within π and each pose
-    error component is bounded by the workspace.
+    K: samples of the run; diverged_at: (N,) k_div -> (N,) [SI]. A stable run's cost is below
+    K (6π² + 40): each joint error stays within π and each pose error component is bounded by the
+    workspace (docs/model.md, "The closed loop and the cost").
     """
     return K * (6.0 * np.pi**2 + 40.0) * (2.0 - np.asarray(diverged_at, dtype=float) / K)
 
 
 def summarise(sums: LoopSums, K: int) -> dict:
-    """Cost (N,), e_ms (N,) [deg²], diverged (N,) bool, torque_peak and torque_rms (N, 6) [N·m]."""
+    """Cost (N,) Eq. 12 or the penalty, e_ms (N,) Eq. 13 [deg²], diverged (N,) bool, torque_peak
+    and torque_rms (N, 6) [N·m], diverged_at (N,)."""
     diverged = sums.diverged_at < K
     cost = np.where(diverged, divergence_penalty(K, sums.diverged_at), sums.cost_sum)
     e_ms = np.where(diverged, np.inf, sums.joint_sq_deg / (6.0 * K))

@@ -1,5 +1,9 @@
 """Rigid-body dynamics of the 13 bodies: inverse and forward dynamics, gravity torque, energy.
 
+The paper derives the actuator torques by a Newton-Euler recursion over each leg (Eqs. 5-9);
+this module uses the principle of virtual power instead, which gives the same torques (see
+`inverse_dynamics` for why, and docs/model.md, "Dynamics: the formulation").
+
 Formulation (the principle of virtual power, in the platform twist V = (O', ω)):
 - the platform is a rigid body of mass m_p and inertia I_P about its centroid;
 - arm i turns about the fixed vertical axis: kinetic energy ½ (m_u a_u²/3 + J_m) ψ_i'², no work
@@ -41,7 +45,7 @@ __all__ = [
     "mass_matrix",
     "kinetic_energy",
     "potential_energy",
-    "joint_work",
+    "plant_accelerations",
 ]
 
 
@@ -82,10 +86,21 @@ def _gravity(robot: Robot) -> np.ndarray:
 
 
 def inverse_dynamics(robot: Robot, X, Xd, Xdd) -> np.ndarray:
-    """Actuator torques that give the platform acceleration Xdd at state (X, Xd).
+    """Actuator torques that give the platform acceleration Xdd at state (X, Xd): the τ_i of Eq. 9.
 
     X: (..., 6) pose, Xd: (..., 6) rates, Xdd: (..., 6) accelerations -> tau: (..., 6) [N·m],
-    including the viscous friction b ψ' the actuators must overcome.
+    including the viscous friction b ψ' the actuators must overcome. Raises `OutOfReach`.
+
+    Computed by virtual power, not by the paper's Newton-Euler recursion (Eqs. 5-9): the
+    accelerations of every body follow from the kinematics (Eqs. 3-4), the inertia-minus-gravity
+    forces of the arms and the lower links' ends are taken on the joint side, and the platform's
+    wrench (with the links' ends at S_i) is carried to the joints through the 6×6 line matrix of
+    the links. The two are equivalent: both are exact consequences of Newton's and Euler's laws
+    for the same bodies, and the joints are ideal, so their reaction forces (the F_Si, F_Ui of
+    Eqs. 5-7) do no work on any motion the joints allow; eliminating them by virtual power leaves
+    exactly the actuator torques that the recursion finds by solving for them and projecting the
+    moment on the actuator axis (Eq. 9). The gravity torque at home the model promises
+    (docs/model.md) is a check of that.
     """
     Xdd = np.asarray(Xdd, dtype=float)
     m = _motion(robot, X, Xd)
@@ -118,7 +133,11 @@ def inverse_dynamics(robot: Robot, X, Xd, Xdd) -> np.ndarray:
 
 
 def gravity_torque(robot: Robot, X) -> np.ndarray:
-    """Static actuator torques that hold the platform at rest at X. X: (..., 6) -> (..., 6) [N·m]."""
+    """Static actuator torques that hold the platform at rest at X: the gravity terms of Eqs. 5-9.
+
+    This is the paper's feedforward u_ID of Eq. 10 ("compensates the gravity effects on active
+    joints using Eq. (8)"). X: (..., 6) -> (..., 6) [N·m]. Raises `OutOfReach`.
+    """
     X = np.asarray(X, dtype=float)
     zero = np.zeros_like(X)
     return inverse_dynamics(robot, X, zero, zero)
@@ -132,7 +151,7 @@ class _TwistEquations(NamedTuple):
 
 
 def _twist_equations(robot: Robot, X, Xd, *, check=True) -> _TwistEquations:
-    """M_v (O'', α) = G - h + J_vᵀ (τ - b ψ'), assembled body by body."""
+    """M_v (O'', α) = G - h + J_vᵀ (τ - b ψ'), assembled body by body (without check: NaN when out of reach)."""
     m = _motion(robot, X, Xd, check=check)
     geo = m.geometry
     J_v = twist_jacobian(geo)
@@ -187,18 +206,28 @@ def _cross_matrix(r):
 
 
 def forward_dynamics(robot: Robot, X, Xd, tau) -> np.ndarray:
-    """Platform accelerations under actuator torques tau.
+    """Platform accelerations under actuator torques tau: the equations of motion of Eqs. 5-9 solved for Xdd.
 
     X: (..., 6) pose, Xd: (..., 6) rates, tau: (..., 6) [N·m] -> Xdd: (..., 6) [m/s², rad/s²].
-    Viscous friction b ψ' opposes the joints.
+    Viscous friction b ψ' opposes the joints. Raises `OutOfReach`.
     """
+    return _accelerations(robot, X, Xd, tau, check=True)
+
+
+def plant_accelerations(robot: Robot, X, Xd, tau) -> np.ndarray:
+    """`forward_dynamics` for the closed loop, where leaving the workspace is data, not an error.
+
+    X: (N, 6) pose, Xd: (N, 6) rates, tau: (N, 6) held torques [N·m] -> Xdd: (N, 6)
+    [m/s², rad/s²], the same bits as `forward_dynamics` where every leg reaches, NaN in the
+    rows of a pose out of reach (the numpy engine then counts the individual as diverged).
+    """
+    return _accelerations(robot, X, Xd, tau, check=False)
+
+
+def _accelerations(robot: Robot, X, Xd, tau, *, check: bool) -> np.ndarray:
     X, Xd = np.asarray(X, dtype=float), np.asarray(Xd, dtype=float)
-    eq = _twist_equations(robot, X, Xd)
-    return _accelerations_from_twist(eq, X, Xd, tau, robot.b)
-
-
-def _accelerations_from_twist(eq: _TwistEquations, X, Xd, tau, b):
-    rhs = eq.rhs_without_tau + np.einsum("...ia,...i->...a", eq.J_v, np.asarray(tau, dtype=float) - b * eq.psi_d)
+    eq = _twist_equations(robot, X, Xd, check=check)
+    rhs = eq.rhs_without_tau + np.einsum("...ia,...i->...a", eq.J_v, np.asarray(tau, dtype=float) - robot.b * eq.psi_d)
     A = np.linalg.solve(eq.M, rhs[..., None])[..., 0]
     angles, rates = X[..., 3:6], Xd[..., 3:6]
     theta_dd = euler_rates_from_omega(angles, A[..., 3:6] - euler_rate_dot_times_rates(angles, rates))
@@ -206,7 +235,10 @@ def _accelerations_from_twist(eq: _TwistEquations, X, Xd, tau, b):
 
 
 def mass_matrix(robot: Robot, X) -> np.ndarray:
-    """The mass matrix M(X) of M X'' + h(X, X') = Jᵀ τ + G in pose coordinates. X: (..., 6) -> (..., 6, 6)."""
+    """The mass matrix M(X) of M X'' + h(X, X') = Jᵀ τ + G (the dynamics of Eqs. 5-9) in pose coordinates.
+
+    X: (..., 6) -> (..., 6, 6) [kg, kg·m, kg·m²].
+    """
     X = np.asarray(X, dtype=float)
     eq = _twist_equations(robot, X, np.zeros_like(X))
     T = np.zeros(X.shape[:-1] + (6, 6))
@@ -240,8 +272,3 @@ def potential_energy(robot: Robot, X) -> np.ndarray:
     X = np.asarray(X, dtype=float)
     link_centres_z = 0.5 * (geo.U[..., 2] + geo.S[..., 2])
     return robot.g * (robot.m_p * X[..., 2] + robot.m_l * link_centres_z.sum(axis=-1))
-
-
-def joint_work(tau, psi, psi_0) -> np.ndarray:
-    """Work done by constant torques tau (..., 6) [N·m] from psi_0 to psi (..., 6) [rad] -> (...) [J]."""
-    return np.sum(np.asarray(tau) * (np.asarray(psi) - np.asarray(psi_0)), axis=-1)

@@ -47,7 +47,10 @@ def _locate(x: np.ndarray):
 
 
 def infer(E: np.ndarray, DE: np.ndarray) -> np.ndarray:
-    """Normalised control action DU of the rule base. E, DE: same shape, values in [-1, 1] -> DU, same shape."""
+    """Normalised control action DU of Table 5's rules (the DU of Eq. 15) from E (Eq. 16) and DE (Eq. 17).
+
+    E, DE: same shape, values in [-1, 1] -> DU, same shape, in [-1, 1].
+    """
     i, ti = _locate(np.asarray(E, dtype=float))
     j, tj = _locate(np.asarray(DE, dtype=float))
     out = CENTRES[RULES]

@@ -1,4 +1,4 @@
-"""Rotations, platform joints, closed-form inverse kinematics (Eq. 2), Jacobian and forward kinematics.
+"""Rotations, platform joints, closed-form inverse kinematics (Eqs. 1-2), Jacobian (Eqs. 3-4), forward kinematics.
 
 Every function takes poses with any leading batch shape: `X: (..., 6)` is
 (x, y, z, roll, pitch, yaw) [m, m, m, rad, rad, rad] with R = Rz(yaw) Ry(pitch) Rx(roll), and
@@ -109,7 +109,10 @@ class LegGeometry(NamedTuple):
 
 
 def leg_geometry(robot: Robot, X: np.ndarray, *, check: bool = True) -> LegGeometry:
-    """Closed-form inverse kinematics with every intermediate the dynamics needs.
+    """Closed-form inverse kinematics (Eqs. 1-2) with every intermediate the dynamics needs.
+
+    The lower link l_i = S_i - U_i is Eq. 1's a_li = O + p_i - a_ui; ψ_i solves Eq. 2 in the
+    form d_x cos ψ + d_y sin ψ = c_i (docs/model.md, "Kinematics").
 
     X: (..., 6) pose. With `check`, an unreachable pose raises `OutOfReach`; without it, the
     unreachable legs hold NaN (callers inside a batch treat that as divergence).
@@ -161,7 +164,10 @@ def inverse_kinematics(robot: Robot, X: np.ndarray) -> np.ndarray:
 
 
 def twist_jacobian(geometry: LegGeometry) -> np.ndarray:
-    """J_v with ψ' = J_v (O', ω): row i is [l_i, r_i × l_i] / (l_i · w_i). -> (..., 6, 6)."""
+    """J_v with ψ' = J_v (O', ω), Eq. 3 in twist coordinates: row i is [l_i, r_i × l_i] / (l_i · w_i).
+
+    geometry: of a batch of poses (...) -> (..., 6, 6) [rad/m | rad/rad].
+    """
     moment = np.cross(geometry.r, geometry.l)
     return np.concatenate([geometry.l, moment], axis=-1) / geometry.lw[..., None]
 
@@ -175,13 +181,13 @@ def _pose_rate_map(X: np.ndarray) -> np.ndarray:
 
 
 def jacobian(robot: Robot, X: np.ndarray) -> np.ndarray:
-    """J with ψ' = J X'. X: (..., 6) pose -> (..., 6, 6) [rad/m | rad/rad]."""
+    """J with ψ' = J X' (Eq. 3). X: (..., 6) pose -> (..., 6, 6) [rad/m | rad/rad]."""
     X = np.asarray(X, dtype=float)
     return twist_jacobian(leg_geometry(robot, X)) @ _pose_rate_map(X)
 
 
 def joint_acceleration_bias(geometry: LegGeometry, v: np.ndarray, omega: np.ndarray) -> tuple:
-    """ψ' and the velocity-only part c of ψ'' = J_v (O'', α) + c.
+    """ψ' (Eq. 3) and the velocity-only part c of ψ'' = J_v (O'', α) + c (Eq. 4 in twist coordinates).
 
     From the link constraint |S_i - U_i|² = a_l² differentiated twice:
     l·(S'' - U'') + |S' - U'|² = 0 with U'' = w ψ'' - U_h ψ'².
@@ -201,7 +207,7 @@ def joint_acceleration_bias(geometry: LegGeometry, v: np.ndarray, omega: np.ndar
 
 
 def jacobian_dot_xd(robot: Robot, X: np.ndarray, Xd: np.ndarray) -> np.ndarray:
-    """The second-order term J' X' of ψ'' = J X'' + J' X'.
+    """The second-order term J' X' of ψ'' = J X'' + J' X' (Eq. 4).
 
     X: (..., 6) pose, Xd: (..., 6) pose rates [m/s, rad/s] -> (..., 6) [rad/s²].
     """
@@ -217,7 +223,7 @@ def jacobian_dot_xd(robot: Robot, X: np.ndarray, Xd: np.ndarray) -> np.ndarray:
 def forward_kinematics(
     robot: Robot, psi: np.ndarray, guess: np.ndarray | None = None, *, tol: float = 1e-13, max_iter: int = 50
 ) -> np.ndarray:
-    """The pose whose inverse kinematics gives `psi`: Newton's method on the closed-form IK.
+    """The pose whose inverse kinematics gives `psi`: Newton's method on the closed-form IK (Eq. 2).
 
     psi: (..., 6) joint angles [rad]; guess: (6,) or (..., 6) starting pose (default: home).
     Returns X: (..., 6). The solution is the assembly mode nearest the guess; raises

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import tomli_w
 
 from .errors import InvalidParameter
 
@@ -104,7 +105,7 @@ class Robot:
 
     @classmethod
     def default(cls) -> Robot:
-        """The design page's robot: Table 2's geometry with the assumed masses, b = 0, τ_max = 2000 N·m."""
+        """Table 2's geometry with the assumed masses, b = 0, τ_max = 2000 N·m (docs/model.md, "What is modelled")."""
         return cls()
 
     # ----------------------------------------------------------------- derived, constant quantities
@@ -159,8 +160,6 @@ class Robot:
 
     def save(self, path: str | Path) -> None:
         """Write the robot as a TOML file that `Robot.load` reads back to an equal robot."""
-        import tomli_w
-
         Path(path).write_text(tomli_w.dumps({"robot": self.to_dict()}))
 
     def digest(self) -> str:

@@ -1,6 +1,6 @@
 """Reference trajectories X_ref(t) with exact first and second derivatives, sampled at the control rate.
 
-Four kinds (the design page's "Trajectories"): `sine`, `spiral`, `square` and `random`. Every
+The kinds of `sim.names.TRAJECTORIES` (docs/model.md, "Trajectories"). Every
 parameter has a default, in SI units (angles in rad); `make_trajectory` resolves and validates
 them and samples the path at t_k = k T_s, k = 0 … K-1, K = duration / T_s (the end time itself is
 not a sample). Position, velocity and acceleration are exact at every sample: analytic for the
@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -88,7 +88,7 @@ class Trajectory:
             raise OutOfReach(np.flatnonzero(bad[k]) + 1, index=k, time=float(self.t[k]))
 
     def psi(self, robot: Robot) -> np.ndarray:
-        """Joint angles along the path, (K, 6) [rad], continuous in time (unwrapped from ψ(0) in (-π, π]).
+        """Joint angles along the path by Eq. 2, (K, 6) [rad], continuous in time (unwrapped from ψ(0) in (-π, π]).
 
         Raises `OutOfReach` with the time of the first unreachable sample.
         """
@@ -160,36 +160,6 @@ def _seed(value, field: str) -> int:
 
 
 _CENTER = tuple(float(v) for v in HOME)
-
-# kind -> {parameter: (default, validator)}; the validators return plain Python values.
-_PARAMETERS: dict[str, dict[str, tuple[Any, Callable]]] = {
-    "sine": {
-        "amplitude": ((0.04, 0.06, 0.04, math.radians(5), math.radians(2), math.radians(2)), _amplitude),
-        "frequency": (3.0, positive),
-        "duration": (2.0, positive),
-        "center": (_CENTER, _vector),
-    },
-    "spiral": {
-        "radius": (0.10, _non_negative),
-        "length": (0.30, _non_negative),
-        "turns": (3.0, _non_negative),
-        "duration": (2.0, positive),
-        "center": (_CENTER, _vector),
-    },
-    "square": {
-        "edge": (0.20, _non_negative),
-        "segment_time": (0.5, positive),
-        "center": (_CENTER, _vector),
-    },
-    "random": {
-        "amplitude": ((0.05, 0.05, 0.04, math.radians(5), math.radians(4), math.radians(5)), _amplitude),
-        "cutoff": (3.0, positive),
-        "order": (8, _order),
-        "duration": (10.0, positive),
-        "seed": (1, _seed),
-        "center": (_CENTER, _vector),
-    },
-}
 
 
 # --------------------------------------------------------------------------------- the paths
@@ -268,7 +238,63 @@ def _random(t, sample_time, p):
     return np.array(p["center"]) + scale * y, scale * yd, scale * ydd
 
 
-_BUILDERS = {"sine": _sine, "spiral": _spiral, "square": _square, "random": _random}
+def _below_nyquist(p, sample_time):
+    if p["cutoff"] > 0.5 / sample_time:
+        raise InvalidParameter(
+            "trajectory_params.cutoff",
+            f"must be <= the Nyquist frequency {0.5 / sample_time:g} Hz, got {p['cutoff']!r}",
+        )
+
+
+# --------------------------------------------------------------------------------- the kinds
+class _Kind(NamedTuple):
+    """A path kind: what `make_trajectory` needs to resolve its parameters and sample it."""
+
+    build: Callable  # (t (K,) [s], T_s [s], resolved parameters) -> X, Xd, Xdd (K, 6)
+    parameters: dict[str, tuple[Any, Callable]]  # name -> (default, validator returning a plain value)
+    length: tuple[str, float] = ("duration", 1.0)  # the path lasts factor × this parameter [s]
+    check: Callable | None = None  # (resolved parameters, T_s) -> None, raises `InvalidParameter`
+
+
+# One entry per name of `sim.names.TRAJECTORIES`, in its order (a test checks they agree).
+_KINDS: dict[str, _Kind] = {
+    "sine": _Kind(
+        _sine,
+        {
+            "amplitude": ((0.04, 0.06, 0.04, math.radians(5), math.radians(2), math.radians(2)), _amplitude),
+            "frequency": (3.0, positive),
+            "duration": (2.0, positive),
+            "center": (_CENTER, _vector),
+        },
+    ),
+    "spiral": _Kind(
+        _spiral,
+        {
+            "radius": (0.10, _non_negative),
+            "length": (0.30, _non_negative),
+            "turns": (3.0, _non_negative),
+            "duration": (2.0, positive),
+            "center": (_CENTER, _vector),
+        },
+    ),
+    "square": _Kind(
+        _square,
+        {"edge": (0.20, _non_negative), "segment_time": (0.5, positive), "center": (_CENTER, _vector)},
+        length=("segment_time", 4.0),
+    ),
+    "random": _Kind(
+        _random,
+        {
+            "amplitude": ((0.05, 0.05, 0.04, math.radians(5), math.radians(4), math.radians(5)), _amplitude),
+            "cutoff": (3.0, positive),
+            "order": (8, _order),
+            "duration": (10.0, positive),
+            "seed": (1, _seed),
+            "center": (_CENTER, _vector),
+        },
+        check=_below_nyquist,
+    ),
+}
 
 
 def make_trajectory(kind: str, *, sample_time: float = 1e-3, **params) -> Trajectory:
@@ -289,29 +315,24 @@ def make_trajectory(kind: str, *, sample_time: float = 1e-3, **params) -> Trajec
     `sample_time` T_s [s] is in (0, 0.1]; the duration must be a whole number of samples.
     Raises `InvalidParameter` for an unknown kind or parameter or an invalid value.
     """
-    if kind not in _PARAMETERS:
+    if kind not in _KINDS:
         raise InvalidParameter("trajectory", f"unknown kind {kind!r}; expected one of {', '.join(TRAJECTORIES)}")
     sample_time = checked_sample_time(sample_time)
-    spec = _PARAMETERS[kind]
-    unknown = sorted(set(params) - set(spec))
+    spec = _KINDS[kind]
+    unknown = sorted(set(params) - set(spec.parameters))
     if unknown:
         raise InvalidParameter(
             f"trajectory_params.{unknown[0]}",
-            f"unknown parameter of the {kind} trajectory; expected some of {', '.join(spec)}",
+            f"unknown parameter of the {kind} trajectory; expected some of {', '.join(spec.parameters)}",
         )
     resolved = {}
-    for name, (default, check) in spec.items():
+    for name, (default, check) in spec.parameters.items():
         resolved[name] = check(params.get(name, default), f"trajectory_params.{name}")
 
-    if kind == "square":
-        K = whole_samples(4.0 * resolved["segment_time"], sample_time, "trajectory_params.segment_time")
-    else:
-        K = whole_samples(resolved["duration"], sample_time, "trajectory_params.duration")
-    if kind == "random" and resolved["cutoff"] > 0.5 / sample_time:
-        raise InvalidParameter(
-            "trajectory_params.cutoff",
-            f"must be <= the Nyquist frequency {0.5 / sample_time:g} Hz, got {resolved['cutoff']!r}",
-        )
+    name, factor = spec.length
+    K = whole_samples(factor * resolved[name], sample_time, f"trajectory_params.{name}")
+    if spec.check is not None:
+        spec.check(resolved, sample_time)
     t = np.arange(K) * sample_time
-    X, Xd, Xdd = _BUILDERS[kind](t, sample_time, resolved)
+    X, Xd, Xdd = spec.build(t, sample_time, resolved)
     return Trajectory(kind, resolved, sample_time, t, X, Xd, Xdd)

@@ -60,9 +60,9 @@ class Service:
 @pytest.fixture(scope="session")
 def service(tmp_path_factory):
     """The service and one worker on a fresh SQLite file, for the whole session."""
-    import sim._compiled
+    import sim.engines.compiled
 
-    sim._compiled.warm_up()  # fill the shared cache before the processes load it
+    sim.engines.compiled.warm_up()  # fill the shared cache before the processes load it
     workdir = tmp_path_factory.mktemp("e2e")
     port = free_port()
     env = {key: value for key, value in os.environ.items() if not key.startswith("HEXAROT_")}

@@ -1,17 +1,17 @@
-"""Physics checks of the rigid-body model: round trips, energy, statics, the design page's torques."""
+"""Physics checks of the rigid-body model: round trips, energy, statics, the gravity torques of docs/model.md."""
 
 import numpy as np
 import pytest
 
 import sim
+from sim.engines.numpy import rk4_step
 from sim.kinematics import leg_geometry, wrap_angle
-from sim.simulate import rk4_step
 from tests.conftest import random_poses
 
 GRAVITY_AT_HOME = np.array([209.2, 266.3, 110.3, -219.5, -247.0, -119.3])
 
 
-def test_gravity_torque_at_home_matches_the_design_page(robot):
+def test_gravity_torque_at_home_matches_docs_model(robot):
     assert np.allclose(sim.gravity_torque(robot, sim.HOME), GRAVITY_AT_HOME, atol=0.06)
 
 
@@ -101,7 +101,7 @@ def test_without_torque_the_platform_falls_out_of_reach(robot):
         if not reachable:
             fall_time = step * 1e-3
             break
-    assert fall_time is not None and 0.1 < fall_time < 0.5  # the design page says about 0.25 s
+    assert fall_time is not None and 0.1 < fall_time < 0.5  # docs/model.md: after about 0.25 s
 
 
 def test_dynamics_shapes(robot):

@@ -6,7 +6,7 @@ import pytest
 import sim
 
 
-def test_default_is_the_design_page_robot(robot):
+def test_default_is_the_robot_of_docs_model(robot):
     assert robot.a_u == 0.63 and robot.a_l == 0.728
     assert np.array_equal(robot.h, [1.39, 1.287, 1.335, 0.848, 0.742, 0.303])
     assert (robot.s_1, robot.s_2) == (0.774, 0.06)

@@ -186,7 +186,7 @@ def test_random_custom_amplitude_and_center(robot):
 
 # ------------------------------------------------------------------------------ joint space
 def test_spiral_peak_joint_speed_about_165_deg_per_s(robot, paths):
-    # measured: 163.4 °/s on the samples (design page: "about 165 °/s, as in the paper")
+    # measured: 163.4 °/s on the samples (docs/model.md; the paper says about 165 °/s)
     path = paths["spiral"]
     psi_d = np.einsum("kij,kj->ki", jacobian(robot, path.X), path.Xd)
     peak = np.rad2deg(np.abs(psi_d).max())

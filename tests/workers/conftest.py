@@ -1,6 +1,6 @@
 """Fixtures of the workers tests: specs, stores on both backends, worker processes.
 
-Engine: the compiled engine when `import sim._compiled` works, else the numpy engine (the
+Engine: the compiled engine when `import sim.engines.compiled` works, else the numpy engine (the
 physics is the same; the compiled one is faster); HEXAROT_TEST_ENGINE overrides the choice. PostgreSQL: the server of
 HEXAROT_TEST_POSTGRES_URL (default postgresql+psycopg://postgres@127.0.0.1:5432/test); each test
 gets a database of its own, created from that one and dropped afterwards; the tests skip when no
@@ -27,7 +27,7 @@ from workers.settings import get_settings
 from workers.store import Store
 
 try:
-    import sim._compiled
+    import sim.engines.compiled
 
     ENGINE = "compiled"
 except Exception:  # noqa: BLE001 - being written in parallel: any failure to import means "not yet"
@@ -167,7 +167,7 @@ def warm_engine():
     A cold compile takes seconds; each worker then only loads the cache.
     """
     if ENGINE == "compiled":
-        sim._compiled.warm_up()
+        sim.engines.compiled.warm_up()
 
 
 @pytest.fixture

@@ -1,6 +1,6 @@
-# GENERATED FILE - do not edit. Written by sim/_compiled/generate.py; rerun
-# `python -m sim._compiled.generate` after changing the generator (a test checks they agree).
-"""The numba kernel of the compiled engine (generated; see sim/_compiled/generate.py).
+# GENERATED FILE - do not edit. Written by sim/engines/compiled/generate.py; rerun
+# `python -m sim.engines.compiled.generate` after changing the generator (a test checks they agree).
+"""The numba kernel of the compiled engine (generated; see sim/engines/compiled/generate.py).
 
 Blocks of LANES = 8 individuals; a block's state is one flat float64 workspace, quantity q
 of lane j at ws[q * LANES + j] (offsets W_*). Each pass is one loop over the lanes with
@@ -791,7 +791,7 @@ def _finish(ws):
 
 @njit(cache=True, error_model="numpy")
 def _rk(ws, stage, dt):
-    """RK4 bookkeeping after stage 1…4, in the operation order of sim.simulate.rk4_step: the sums
+    """RK4 bookkeeping after stage 1…4, in the operation order of sim.engines.numpy.rk4_step: the sums
     SX, SV of k1 + 2 k2 + 2 k3 + k4, the next stage's state XS, VS, and after stage 4 the new X, V.
     """
     half = 0.5 * dt
@@ -892,7 +892,7 @@ def _rk(ws, stage, dt):
 @njit(cache=True, error_model="numpy")
 def _sample(ws, k, start, n, controller, dt, tau_max, table, X_ref, Xd_ref, psi_ref, noise, feedforward,
             record, rec_X, rec_psi, rec_tau):
-    """Sample k of the closed loop for each lane (sim.simulate.run_numpy, steps 1-3).
+    """Sample k of the closed loop for each lane (sim.engines.numpy.run, steps 1-3).
 
     From the stage-1 kinematics at X (CPS, SPS, MARGIN, RHO2): the true ψ(k) unwrapped against
     ψ(k-1), the divergence test, the cost sums, the controller and the clipped torque TAU. A lane

@@ -5,18 +5,16 @@ run 0.3 s of each path; the full-length spiral runs are marked slow.
 """
 
 import dataclasses
-import re
-from pathlib import Path
 
 import numba
 import numpy as np
 import pytest
 
 import sim
-from sim import _compiled
-from sim._compiled import _kernel, generate
-from sim.simulate import check_gains, run_numpy
-from tests.conftest import random_poses
+import sim.engines.numpy
+from sim.engines import compiled
+from sim.engines.compiled import _kernel
+from sim.scenario import check_gains
 
 DAMPED = sim.Robot.default().replace(b=100.0)
 
@@ -73,38 +71,8 @@ def same_bits(a, b):
     return all(np.array_equal(getattr(a, name), getattr(b, name)) for name in FIGURES)
 
 
-# ----------------------------------------------------------------------------- generated code
-def test_generator_reproduces_the_kernel():
-    assert generate.render() == Path(_kernel.__file__).read_text()
-
-
 def test_compiled_is_the_default_engine():
     assert sim.Scenario().engine == "compiled"
-
-
-# ----------------------------------------------------------------------------- one stage vs numpy
-def test_one_stage_matches_the_numpy_dynamics(rng):
-    """_trig, _prepare and _finish on a block of random states give forward_dynamics and the IK."""
-    robot = sim.Robot.default().replace(
-        b=3.0, m_p=80.0, platform_inertia=((12.0, 0.5, -0.3), (0.5, 14.0, 0.2), (-0.3, 0.2, 25.0))
-    )
-    lanes = _kernel.LANES
-    X = random_poses(rng, lanes)
-    Xd = rng.normal(0.0, 0.3, (lanes, 6))
-    tau = rng.normal(0.0, 500.0, (lanes, 6))
-    ws = np.zeros(_kernel.WS_SIZE)
-    block = ws.reshape(_kernel.WS_ROWS, lanes)  # a view: row q holds quantity q of every lane
-    block[_kernel.W_XS : _kernel.W_XS + 6] = X.T
-    block[_kernel.W_VS : _kernel.W_VS + 6] = Xd.T
-    block[_kernel.W_TAU : _kernel.W_TAU + 6] = tau.T
-    _kernel._trig(ws)
-    _kernel._prepare(ws, _compiled.robot_parameters(robot))
-    _kernel._finish(ws)
-    expected = sim.forward_dynamics(robot, X, Xd, tau)
-    got = block[_kernel.W_ACC : _kernel.W_ACC + 6].T
-    np.testing.assert_allclose(got, expected, rtol=1e-11, atol=1e-11 * np.abs(expected).max())
-    psi = np.arctan2(block[_kernel.W_SPS : _kernel.W_SPS + 6], block[_kernel.W_CPS : _kernel.W_CPS + 6]).T
-    np.testing.assert_allclose(psi, sim.inverse_kinematics(robot, X), rtol=0.0, atol=1e-13)
 
 
 # ----------------------------------------------------------------------------- costs vs numpy
@@ -236,25 +204,12 @@ def test_fully_diverged_block_stops_and_reports_the_penalty():
     np.testing.assert_array_equal(result.cost, sim.divergence_penalty(500, result.diverged_at))
 
 
-def test_run_matches_run_numpy_types():
+def test_run_matches_the_numpy_engine_types():
     scenario = sim.Scenario(duration=0.05)
     gains = check_gains("model_based", observer_batch([(1e5, 1e3, 3e5, 1e3)] * 2))
-    expected, _ = run_numpy(scenario.prepared, "model_based", gains)
-    got, recorded = _compiled.run(scenario.prepared, "model_based", gains)
+    expected, _ = sim.engines.numpy.run(scenario.prepared, "model_based", gains)
+    got, recorded = compiled.run(scenario.prepared, "model_based", gains)
     assert recorded is None
     assert type(got) is type(expected)
     for a, b in zip(got, expected, strict=True):
         assert a.dtype == b.dtype and a.shape == b.shape
-
-
-# ----------------------------------------------------------------------------- vectorisation
-@pytest.mark.slow
-def test_the_stage_pass_is_vectorised():
-    """_prepare compiles to packed double arithmetic only (no scalar mulsd/addsd, no FMA contraction)."""
-    fresh = numba.njit(error_model="numpy")(_kernel._prepare.py_func)  # uncached, so the asm is inspectable
-    fresh(np.zeros(_kernel.WS_SIZE), _compiled.robot_parameters(sim.Robot.default()))
-    asm = fresh.inspect_asm(fresh.signatures[0])
-    packed = re.findall(r"\bv?mulpd\b", asm)
-    scalar = re.findall(r"\bv?mulsd\b", asm)
-    assert len(packed) > 300 and not scalar
-    assert not re.search(r"\bvfn?m(add|sub)\w*", asm)  # no contraction: numpy does not fuse either

@@ -1,0 +1,105 @@
+"""Write `sim/engines/compiled/_kernel.py`, the numba kernel of the compiled engine.
+
+Run `python -m sim.engines.compiled.generate` after changing this file or the templates it
+writes from (`templates/`; `--check` only compares). The kernel is generated rather than written
+by hand because its speed comes from straight-line code: the six legs, the 6×6 mass matrix (lower
+triangle) and its Cholesky solve are unrolled into one loop body over the lanes of a block, which
+LLVM vectorises across individuals. Writing that by hand would be a thousand lines of index
+bookkeeping; here every leg is one template.
+
+Layout of the generated kernel (see the module docstring it writes):
+- a block is `LANES` individuals; its whole state lives in one flat float64 workspace `ws` of
+  `WS_SIZE` values, quantity q of lane j at `ws[q * LANES + j]`. All offsets are literals, so LLVM
+  proves the loads and stores of a pass independent and vectorises without runtime alias checks;
+- per RK4 stage four passes run over the lanes: `_trig` (sin/cos of roll, pitch, yaw: libm calls,
+  kept out of the vectorised loops), `_prepare` (leg kinematics, mass matrix, its Cholesky factor
+  and the bias: everything that does not depend on the torque), `_finish` (add the torque, solve,
+  Euler-angle accelerations) and `_rk` (the RK4 bookkeeping);
+- once per sample `_sample` (scalar per lane: atan2 for ψ, the divergence test, cost sums and the
+  controller) computes the torque held over the next step.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .templates.layout import CONTROLLER_CODES, JIT, LANES, OFFSETS, PARAMETERS, ROWS, SLOTS, Source
+from .templates.legs import emit_prepare, emit_trig
+from .templates.loop import HELPERS, emit_block, emit_sample
+from .templates.solve import emit_finish, emit_rk
+
+KERNEL_PATH = Path(__file__).with_name("_kernel.py")
+
+
+def render() -> str:
+    """The text of `_kernel.py`."""
+    src = Source()
+    src("# GENERATED FILE - do not edit. Written by sim/engines/compiled/generate.py; rerun")
+    src("# `python -m sim.engines.compiled.generate` after changing the generator (a test checks they agree).")
+    src('"""The numba kernel of the compiled engine (generated; see sim/engines/compiled/generate.py).')
+    src("")
+    src(f"Blocks of LANES = {LANES} individuals; a block's state is one flat float64 workspace, quantity q")
+    src("of lane j at ws[q * LANES + j] (offsets W_*). Each pass is one loop over the lanes with")
+    src("straight-line code, vectorised across individuals; no value ever crosses lanes.")
+    src('"""')
+    src()
+    src("import math")
+    src()
+    src("import numpy as np")
+    src("from numba import njit, prange")
+    src()
+    src(f"LANES = {LANES}")
+    src("PI = math.pi")
+    src("TWO_PI = 2.0 * math.pi")
+    src("RAD_TO_DEG = 180.0 / math.pi")
+    src()
+    src("# controller codes")
+    for code, (name, meaning) in enumerate(CONTROLLER_CODES):
+        src(f"{name} = {code}  # {meaning}")
+    src()
+    src("# robot parameter vector p: index, name")
+    src("PARAMETERS = (")
+    for name, meaning in PARAMETERS:
+        src(f'    "{name}",  # {meaning}')
+    src(")")
+    src(f"N_PARAMETERS = {len(PARAMETERS)}")
+    src()
+    src("# workspace rows (each LANES values): first row of each quantity")
+    for name, rows, meaning in SLOTS:
+        src(f"W_{name} = {OFFSETS[name]}  # {rows} rows: {meaning}")
+    src(f"WS_ROWS = {ROWS}")
+    src("WS_SIZE = WS_ROWS * LANES")
+    src(HELPERS.format(jit=JIT))
+    src()
+    emit_trig(src)
+    emit_prepare(src)
+    emit_finish(src)
+    emit_rk(src)
+    emit_sample(src)
+    emit_block(src)
+    text = src.text()
+    while text.endswith("\n\n"):
+        text = text[:-1]
+    return text
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--check", action="store_true", help="only report whether _kernel.py is up to date")
+    args = parser.parse_args(argv)
+    text = render()
+    current = KERNEL_PATH.read_text() if KERNEL_PATH.exists() else None
+    if args.check:
+        if current != text:
+            print(f"{KERNEL_PATH} is out of date: run python -m sim.engines.compiled.generate", file=sys.stderr)
+            return 1
+        return 0
+    if current != text:
+        KERNEL_PATH.write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

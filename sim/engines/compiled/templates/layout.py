@@ -1,0 +1,178 @@
+"""The kernel's layouts (robot parameters, workspace slots, controller codes) and `Source`, the text it is written into.
+
+`Expr` and `Terms` let a definition written for numpy arrays (the cost of `sim.cost`) be called
+on symbols, so the kernel's code is that very definition written out.
+"""
+
+from __future__ import annotations
+
+import re
+
+LANES = 8
+"""Individuals per block: one AVX-512 register or two AVX2 registers of float64."""
+
+# The robot as a flat parameter vector: name -> meaning. `sim.engines.compiled.robot_parameters` fills it.
+PARAMETERS = (
+    ("a_u", "arm length [m]"),
+    ("a_u2_minus_a_l2", "a_u² - a_l² [m²]"),
+    ("two_a_u", "2 a_u [m]"),
+    *((f"h{i}", f"height of arm {i + 1}'s plane [m]") for i in range(6)),
+    *((f"px{i}", f"x of spherical joint {i + 1} in {{P}} [m]") for i in range(6)),
+    *((f"py{i}", f"y of spherical joint {i + 1} in {{P}} [m] (z is 0)") for i in range(6)),
+    ("m_eff", "platform mass plus the six link ends m_l/3 at the spherical joints [kg]"),
+    *(
+        (f"I{a}{b}", f"inertia {a}{b} of the platform plus those point masses, about the centroid in {{P}} [kg·m²]")
+        for a, b in ("xx", "yy", "zz", "xy", "xz", "yz")
+    ),
+    ("k_joint", "arm inertia plus the link end m_l/3 at the universal joint, m_u a_u²/3 + J_m + m_l a_u²/3 [kg·m²]"),
+    ("k_half", "k_joint / 2 [kg·m²]"),
+    ("coupling", "m_l / 6, the coupling of a link's two ends [kg]"),
+    ("b", "viscous friction [N·m·s/rad]"),
+    ("gravity_force", "-(m_p + 3 m_l) g, the z force of gravity on the platform and the link ends [N]"),
+    ("tau_max", "torque limit [N·m] (inf: none)"),
+)
+
+# The workspace: name -> number of rows (each row is LANES values).
+SLOTS = (
+    ("X", 6, "pose at the current sample [m, rad]"),
+    ("V", 6, "pose rates at the current sample [m/s, rad/s]"),
+    ("XS", 6, "pose at which the current RK4 stage is evaluated"),
+    ("VS", 6, "pose rates of the current RK4 stage"),
+    ("SX", 6, "RK4 running sum k1 + 2 k2 + 2 k3 + k4 of the pose rates"),
+    ("SV", 6, "RK4 running sum of the pose accelerations"),
+    ("TRIG", 6, "cos, sin of roll, pitch, yaw of XS"),
+    ("CPS", 6, "cos ψ of the legs at XS"),
+    ("SPS", 6, "sin ψ"),
+    ("MARGIN", 6, "ρ² - c² [m²]; negative: out of reach"),
+    ("RHO2", 6, "ρ² [m²]"),
+    ("JV", 36, "twist Jacobian J_v, row i (leg) times column a (twist component)"),
+    ("T0", 6, "-(b ψ' + the joint-side bias) of each leg [N·m]: the torque-like part of the rhs"),
+    ("RHS0", 6, "gravity minus the platform-side bias [N, N·m]"),
+    ("CHOL", 15, "strictly lower Cholesky factor of the mass matrix, row-major"),
+    ("CHOLINV", 6, "reciprocals of the factor's diagonal"),
+    ("ACC", 6, "pose accelerations of the current stage"),
+    ("TAU", 6, "applied (clipped) torque held over the step [N·m]"),
+    ("PSI", 6, "true joint angles at the last sample, unwrapped [rad]"),
+    ("C0", 6, "controller state: e(k-1) (pid, fic) or ê (observer)"),
+    ("C1", 6, "controller state: Σ e (pid) or ê' (observer)"),
+    ("G0", 6, "gain 1 of the controller (canonical order, per joint)"),
+    ("G1", 6, "gain 2"),
+    ("G2", 6, "gain 3"),
+    ("G3", 6, "gain 4"),
+    ("COST", 1, "running Σ of Eq. 12"),
+    ("JSQ", 1, "running Σ of squared joint errors [deg²]"),
+    ("PEAK", 6, "max |τ| [N·m]"),
+    ("TSQ", 6, "Σ τ² [N²·m²]"),
+    ("ALIVE", 1, "1 while the lane's loop has not diverged, else 0"),
+    ("KDIV", 1, "sample of divergence (K if none), as a float"),
+)
+
+CONTROLLER_CODES = (
+    ("PID", "pid"),
+    ("FIC_POSITIONAL", "fic, positional"),
+    ("FIC_INCREMENTAL", "fic, incremental"),
+    ("OBSERVER", "observer_pd and model_based"),
+)
+
+
+def _offsets():
+    offsets, row = {}, 0
+    for name, rows, _ in SLOTS:
+        offsets[name] = row
+        row += rows
+    return offsets, row
+
+
+OFFSETS, ROWS = _offsets()
+PARAM_INDEX = {name: i for i, (name, _) in enumerate(PARAMETERS)}
+
+
+def w(slot: str, row: int = 0) -> str:
+    """Source text of lane j's element of row `row` of a workspace slot: a literal offset plus j."""
+    return f"ws[{(OFFSETS[slot] + row) * LANES} + j]"
+
+
+_LITERAL_ACCESS = re.compile(r"ws\[(\d+) \+ j\]")
+
+
+def _slot_name(offset: int) -> str:
+    row = offset // LANES
+    for name, rows, _ in SLOTS:
+        if OFFSETS[name] <= row < OFFSETS[name] + rows:
+            return f"{name}[{row - OFFSETS[name]}]" if rows > 1 else name
+    raise ValueError(f"offset {offset} is outside the workspace")
+
+
+class Source:
+    """Lines of Python source with indentation; a line with up to three literal workspace accesses
+    is annotated with the quantities they address, so the generated code stays readable."""
+
+    def __init__(self):
+        self.lines: list[str] = []
+        self.depth = 0
+
+    def __call__(self, text: str = ""):
+        for line in text.splitlines() or [""]:
+            offsets = [int(m) for m in _LITERAL_ACCESS.findall(line)]
+            if 1 <= len(offsets) <= 3 and "#" not in line:
+                line += "  # " + ", ".join(_slot_name(offset) for offset in offsets)
+            self.lines.append(("    " * self.depth + line) if line else "")
+
+    def indent(self):
+        self.depth += 1
+
+    def dedent(self):
+        self.depth -= 1
+
+    def text(self) -> str:
+        return "\n".join(self.lines) + "\n"
+
+
+def load_parameters(src: Source, names):
+    # parameters are read into locals before the lane loop: loads from `p` inside the loop could
+    # alias the workspace stores as far as LLVM knows, and would block vectorisation
+    for name in names:
+        src(f"{name} = p[{PARAM_INDEX[name]}]")
+
+
+JIT = 'njit(cache=True, error_model="numpy")'
+
+
+class Expr:
+    """Source text of an arithmetic expression, built by running `*` and `+` on symbols.
+
+    The text keeps the evaluation order of the Python that built it: an operand is bracketed
+    where the order needs it (a sum or product on the right), and both sums of a sum of two sums
+    are, which shows the two groups.
+    """
+
+    def __init__(self, text: str, operator: str | None = None):
+        self.text = text
+        self.operator = operator  # "+", "*" or None for a symbol
+
+    def __add__(self, other: Expr) -> Expr:
+        both_sums = self.operator == "+" and other.operator == "+"
+        left = f"({self.text})" if both_sums else self.text
+        right = f"({other.text})" if other.operator == "+" else other.text
+        return Expr(f"{left} + {right}", "+")
+
+    def __mul__(self, other: Expr) -> Expr:
+        left = f"({self.text})" if self.operator == "+" else self.text
+        right = f"({other.text})" if other.operator is not None else other.text
+        return Expr(f"{left} * {right}", "*")
+
+    def __str__(self) -> str:
+        return self.text
+
+
+class Terms:
+    """Symbols `{prefix}0 … {prefix}{n-1}` standing for an array's last axis: `terms[..., i]` and `shape`,
+    all that `sim.cost.squared_sum` reads of an array."""
+
+    def __init__(self, prefix: str, n: int = 6):
+        self.prefix = prefix
+        self.shape = (n,)
+
+    def __getitem__(self, index) -> Expr:
+        _, i = index  # (..., i)
+        return Expr(f"{self.prefix}{i}")

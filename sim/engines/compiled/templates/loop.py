@@ -1,0 +1,255 @@
+"""Templates of the per-sample pass and the loops: `_sample` (ψ, divergence, cost, controllers), the
+scalar helpers, `_block` (one block of lanes over all samples) and `run_blocks` (the entry point).
+
+`_sample` is step 1-3 of the loop of `sim.engines.numpy.run`: the Eq. 12 and e_MS terms are
+written out from `sim.cost.sample_cost` and `sim.cost.squared_sum` called on symbols; the
+controllers are `sim.controllers`' laws per joint, and the feedforward column is u_ID of
+`sim.controllers.ModelBased` (Eq. 10), zero for the controllers without one.
+"""
+
+from __future__ import annotations
+
+from ....cost import sample_cost, squared_sum
+from .layout import JIT, LANES, PARAM_INDEX, Source, Terms, w
+
+
+def emit_sample(src: Source):
+    src(f"@{JIT}")
+    src("def _sample(ws, k, start, n, controller, dt, tau_max, table, X_ref, Xd_ref, psi_ref, noise, feedforward,")
+    src("            record, rec_X, rec_psi, rec_tau):")
+    src.indent()
+    src('"""Sample k of the closed loop for each lane (sim.engines.numpy.run, steps 1-3).')
+    src("")
+    src("From the stage-1 kinematics at X (CPS, SPS, MARGIN, RHO2): the true ψ(k) unwrapped against")
+    src("ψ(k-1), the divergence test, the cost sums, the controller and the clipped torque TAU. A lane")
+    src("that diverges records k in KDIV; from then on its state is pinned to the reference with zero")
+    src("torque so that it computes only finite, harmless numbers. Lanes start..start+LANES-1 are")
+    src("individuals start…; those ≥ n are padding and record nothing.")
+    src("Returns (lanes alive, lanes that diverged at this sample).")
+    src('"""')
+    src("alive = 0")
+    src("died = 0")
+    src(f"for j in range({LANES}):")
+    src.indent()
+    src(f"if {w('ALIVE')} == 0.0:")
+    src.indent()
+    src("_pin(ws, j, k, X_ref, Xd_ref)")
+    src("continue")
+    src.dedent()
+    for i in range(6):
+        src(f"prev{i} = {w('PSI', i)}")
+        src(f"d{i} = math.atan2({w('SPS', i)}, {w('CPS', i)}) - prev{i} + PI")
+        src(f"psi{i} = prev{i} + ((d{i} - TWO_PI * math.floor(d{i} / TWO_PI)) - PI)")
+        src(f"je{i} = psi_ref[k, {i}] - psi{i}")
+    conditions = []
+    for slot in ("X", "V"):
+        conditions += [f"math.isfinite({w(slot, a)})" for a in range(6)]
+    conditions += [f"{w('MARGIN', i)} >= 0.0" for i in range(6)]
+    conditions += [f"{w('RHO2', i)} > 0.0" for i in range(6)]
+    conditions += [f"abs(je{i}) <= PI" for i in range(6)]
+    src("ok = (")
+    src.indent()
+    for c in conditions[:-1]:
+        src(f"{c} and")
+    src(conditions[-1])
+    src.dedent()
+    src(")")
+    src("if not ok:")
+    src.indent()
+    src(f"{w('ALIVE')} = 0.0")
+    src(f"{w('KDIV')} = k")
+    src("died += 1")
+    src("_pin(ws, j, k, X_ref, Xd_ref)")
+    src("continue")
+    src.dedent()
+    src("alive += 1")
+    src("# Eq. 12 and the e_MS sum: squared_sum(joint) + squared_sum(pose), each left to right")
+    for a in range(6):
+        src(f"pe{a} = X_ref[k, {a}] - {w('X', a)}")
+    src(f"{w('COST')} = {w('COST')} + ({sample_cost(Terms('je'), Terms('pe'))})")
+    for i in range(6):
+        src(f"jd{i} = je{i} * RAD_TO_DEG")
+    # sim.cost.sample_joint_sq_deg: the squared sum of the errors in degrees
+    src(f"{w('JSQ')} = {w('JSQ')} + ({squared_sum(Terms('jd'))})")
+    for i in range(6):
+        src(f"e{i} = psi_ref[k, {i}] - (psi{i} + noise[k, {i}])")
+    src("if controller == PID:")
+    src.indent()
+    for i in range(6):
+        src(f"ep = e{i} if k == 0 else {w('C0', i)}")
+        src(f"integral = {w('C1', i)} + e{i}")
+        src(f"{w('C1', i)} = integral")
+        src(f"{w('C0', i)} = e{i}")
+        src(f"u{i} = {w('G0', i)} * e{i} + {w('G1', i)} * (dt * integral) + {w('G2', i)} * ((e{i} - ep) / dt)")
+    src.dedent()
+    src("elif controller == OBSERVER:")
+    src.indent()
+    for i in range(6):
+        src(f"e_hat = {w('C0', i)}")
+        src(f"e_hat_rate = {w('C1', i)}")
+        src(f"u{i} = {w('G0', i)} * e_hat + {w('G1', i)} * e_hat_rate")
+        src(f"innovation = e{i} - e_hat")
+        src(f"{w('C0', i)} = e_hat + dt * (e_hat_rate + {w('G3', i)} * innovation)")
+        src(f"{w('C1', i)} = e_hat_rate + dt * ({w('G2', i)} * innovation)")
+    src.dedent()
+    src("else:")
+    src.indent()
+    for i in range(6):
+        src(f"ep = e{i} if k == 0 else {w('C0', i)}")
+        src(f"{w('C0', i)} = e{i}")
+        src(
+            f"u{i} = {w('G2', i)} * _fuzzy(_clip({w('G0', i)} * e{i}, 1.0), "
+            f"_clip({w('G1', i)} * ((e{i} - ep) / dt), 1.0), table)"
+        )
+        src("if controller == FIC_INCREMENTAL:")
+        src.indent()
+        src(f"u{i} = {w('TAU', i)} + u{i}")
+        src.dedent()
+    src.dedent()
+    for i in range(6):
+        src(f"tau{i} = _clip(u{i} + feedforward[k, {i}], tau_max)")
+        src(f"{w('TAU', i)} = tau{i}")
+        src(f"{w('PEAK', i)} = _nan_max({w('PEAK', i)}, abs(tau{i}))")
+        src(f"{w('TSQ', i)} = {w('TSQ', i)} + tau{i} * tau{i}")
+        src(f"{w('PSI', i)} = psi{i}")
+    src("if record and start + j < n:")
+    src.indent()
+    for i in range(6):
+        src(f"rec_X[k, start + j, {i}] = {w('X', i)}")
+        src(f"rec_psi[k, start + j, {i}] = psi{i}")
+        src(f"rec_tau[k, start + j, {i}] = tau{i}")
+    src.dedent()
+    src.dedent()
+    src("return alive, died")
+    src.dedent()
+    src()
+    src()
+
+
+HELPERS = '''
+@{jit}
+def _pin(ws, j, k, X_ref, Xd_ref):
+    """Hold a diverged lane j at the reference state of sample k with zero torque: its numbers stay
+    finite (no NaN, inf or subnormal slows the block down) and are never reported."""
+    for a in range(6):
+        ws[(W_X + a) * LANES + j] = X_ref[k, a]
+        ws[(W_XS + a) * LANES + j] = X_ref[k, a]
+        ws[(W_V + a) * LANES + j] = Xd_ref[k, a]
+        ws[(W_VS + a) * LANES + j] = Xd_ref[k, a]
+        ws[(W_TAU + a) * LANES + j] = 0.0
+
+
+@{jit}
+def _clip(value, limit):
+    """value clipped to [-limit, limit]; NaN stays NaN, as with numpy.clip."""
+    if value > limit:
+        return limit
+    if value < -limit:
+        return -limit
+    return value
+
+
+@{jit}
+def _nan_max(peak, value):
+    """max(peak, value) that keeps a NaN once it appeared, as numpy.maximum."""
+    if value > peak or value != value:
+        return value
+    return peak
+
+
+@{jit}
+def _fuzzy(E, DE, table):
+    """sim.fuzzy.infer for one pair E, DE in [-1, 1]; table: (49,) rule outputs, row DE, column E."""
+    position = (E + 1.0) * 3.0
+    lower = min(max(math.floor(position), 0.0), 5.0)
+    i = int(lower)
+    ti = position - lower
+    position = (DE + 1.0) * 3.0
+    lower = min(max(math.floor(position), 0.0), 5.0)
+    jj = int(lower)
+    tj = position - lower
+    return (1.0 - ti) * ((1.0 - tj) * table[7 * jj + i] + tj * table[7 * jj + 7 + i]) + ti * (
+        (1.0 - tj) * table[7 * jj + i + 1] + tj * table[7 * jj + 8 + i]
+    )
+'''
+
+
+def emit_block(src: Source):
+    src(f'''@{JIT}
+def _block(ws, start, n, p, table, controller, dt, gains, X_ref, Xd_ref, psi_ref, noise, feedforward,
+           record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq):
+    """The closed loop of individuals start…min(start + LANES, n) - 1 over all K samples.
+
+    The lanes past n are padding: copies of individual n - 1, computed and discarded, so that every
+    pass runs over full blocks and a lane's bits never depend on its neighbours.
+    """
+    K = X_ref.shape[0]
+    for j in range({LANES}):
+        g = min(start + j, n - 1)
+        for a in range(6):
+            ws[(W_X + a) * LANES + j] = X_ref[0, a]
+            ws[(W_V + a) * LANES + j] = Xd_ref[0, a]
+            ws[(W_XS + a) * LANES + j] = X_ref[0, a]
+            ws[(W_VS + a) * LANES + j] = Xd_ref[0, a]
+            ws[(W_PSI + a) * LANES + j] = psi_ref[0, a]
+            ws[(W_TAU + a) * LANES + j] = 0.0
+            ws[(W_C0 + a) * LANES + j] = 0.0
+            ws[(W_C1 + a) * LANES + j] = 0.0
+            ws[(W_PEAK + a) * LANES + j] = 0.0
+            ws[(W_TSQ + a) * LANES + j] = 0.0
+            ws[(W_G0 + a) * LANES + j] = gains[0, g, a]
+            ws[(W_G1 + a) * LANES + j] = gains[1, g, a]
+            ws[(W_G2 + a) * LANES + j] = gains[2, g, a]
+            ws[(W_G3 + a) * LANES + j] = gains[3, g, a]
+        ws[W_COST * LANES + j] = 0.0
+        ws[W_JSQ * LANES + j] = 0.0
+        ws[W_ALIVE * LANES + j] = 1.0
+        ws[W_KDIV * LANES + j] = K
+    tau_max = p[{PARAM_INDEX["tau_max"]}]
+    for k in range(K):
+        _trig(ws)
+        _prepare(ws, p)
+        alive, died = _sample(ws, k, start, n, controller, dt, tau_max, table, X_ref, Xd_ref, psi_ref, noise,
+                              feedforward, record, rec_X, rec_psi, rec_tau)
+        if alive == 0 or k + 1 == K:
+            break
+        if died:
+            # the lanes just pinned to the reference need their stage-1 kinematics anew
+            _trig(ws)
+            _prepare(ws, p)
+        _finish(ws)
+        _rk(ws, 1, dt)
+        for stage in range(2, 5):
+            _trig(ws)
+            _prepare(ws, p)
+            _finish(ws)
+            _rk(ws, stage, dt)
+    for j in range(min({LANES}, n - start)):
+        g = start + j
+        cost_sum[g] = ws[W_COST * LANES + j]
+        joint_sq_deg[g] = ws[W_JSQ * LANES + j]
+        diverged_at[g] = int(ws[W_KDIV * LANES + j])
+        for a in range(6):
+            torque_peak[g, a] = ws[(W_PEAK + a) * LANES + j]
+            torque_sq[g, a] = ws[(W_TSQ + a) * LANES + j]
+
+
+# nogil: a worker renews its lease from another thread while a generation runs
+@njit(parallel=True, nogil=True, cache=True, error_model="numpy")
+def run_blocks(p, table, controller, dt, gains, X_ref, Xd_ref, psi_ref, noise, feedforward,
+               record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq):
+    """The closed loop of N individuals, blocks of LANES in parallel (one task per block).
+
+    p: (N_PARAMETERS,) robot parameters (PARAMETERS); table: (49,) fuzzy rule outputs;
+    controller: one of the controller codes; dt: sample time [s]; gains: (4, N, 6) in the
+    controller's canonical order (unused rows 0); X_ref, Xd_ref, psi_ref, noise, feedforward: (K, 6);
+    record: whether to fill rec_X, rec_psi, rec_tau (K, N, 6) (NaN-filled by the caller) or
+    ignore them. Outputs (filled): cost_sum, joint_sq_deg (N,), diverged_at (N,) int64,
+    torque_peak, torque_sq (N, 6).
+    """
+    n = gains.shape[1]
+    for block in prange((n + {LANES} - 1) // {LANES}):
+        ws = np.empty(WS_SIZE)
+        _block(ws, block * {LANES}, n, p, table, controller, dt, gains, X_ref, Xd_ref, psi_ref, noise, feedforward,
+               record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq)
+''')

@@ -1,0 +1,110 @@
+"""The `numpy` engine: the readable reference closed loop, vectorised over the population and the legs.
+
+The closed loop at sample k = 0 … K-1 (t_k = k T_s), for every individual at once:
+1. the true joint angles ψ(k) follow from the plant's state by the closed-form inverse kinematics
+   (Eq. 2), unwrapped against ψ(k-1); the cost terms of Eqs. 12 and 13 (`sim.cost`) take the
+   true ψ(k) and X(k);
+2. the loop has diverged at k if the state is not finite, the pose is out of reach or a joint
+   error exceeds π: the individual stops and is charged the penalty of `sim.cost`;
+3. the controller (`sim.controllers`) sees e(k) = ψ_ref(k) - (ψ(k) + noise(k)) and commands u(k),
+   clipped to ±τ_max: the torque applied;
+4. the plant integrates one step of RK4 over [t_k, t_k+1) with that torque held.
+`sim.engines.compiled` is the same loop as a numba kernel; both take the same `Prepared` inputs
+and return the same `LoopSums`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..controllers import make_controller
+from ..cost import LoopSums, sample_cost, sample_joint_sq_deg
+from ..dynamics import plant_accelerations
+from ..kinematics import leg_geometry, wrap_angle
+from ..robot import Robot
+from ..scenario import Prepared
+
+__all__ = ["run", "rk4_step"]
+
+
+def _derivatives(robot: Robot, X, Xd, tau):
+    return Xd, plant_accelerations(robot, X, Xd, tau)
+
+
+def rk4_step(robot: Robot, X, Xd, tau, dt):
+    """One classical RK4 step of the plant with tau held. X, Xd: (N, 6); tau: (N, 6) [N·m]; dt [s].
+
+    Returns the new (X, Xd), (N, 6) each; rows out of reach become NaN (`plant_accelerations`).
+    """
+    k1x, k1v = _derivatives(robot, X, Xd, tau)
+    k2x, k2v = _derivatives(robot, X + 0.5 * dt * k1x, Xd + 0.5 * dt * k1v, tau)
+    k3x, k3v = _derivatives(robot, X + 0.5 * dt * k2x, Xd + 0.5 * dt * k2v, tau)
+    k4x, k4v = _derivatives(robot, X + dt * k3x, Xd + dt * k3v, tau)
+    X_new = X + (dt / 6.0) * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
+    Xd_new = Xd + (dt / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+    return X_new, Xd_new
+
+
+def run(prepared: Prepared, controller: str, gains: dict, *, fic_form="positional", series=False):
+    """The reference closed loop of a population.
+
+    prepared: `sim.scenario.Prepared` (K samples); controller: one of `sim.CONTROLLERS`; gains:
+    name -> (N, 6) [SI] as checked by `sim.scenario.check_gains`; fic_form: one of
+    `sim.FIC_FORMS`. Returns (LoopSums, recorded) with recorded None or, with `series`, a dict
+    "X", "psi", "tau" of (K, N, 6) arrays [m, rad | rad | N·m], NaN from the sample an
+    individual diverged on.
+    """
+    robot, dt = prepared.robot, prepared.sample_time
+    K = prepared.t.shape[0]
+    n = next(iter(gains.values())).shape[0]
+    law = make_controller(controller, gains, dt, fic_form=fic_form, feedforward=prepared.feedforward)
+    tau_max = robot.tau_max
+
+    active = np.arange(n)  # individuals still in the loop; diverged ones are dropped
+    X = np.repeat(prepared.X_ref[:1], n, axis=0)
+    Xd = np.repeat(prepared.Xd_ref[:1], n, axis=0)
+    psi_prev = np.repeat(prepared.psi_ref[:1], n, axis=0)
+    tau = np.zeros((n, 6))
+    cost_sum = np.zeros(n)
+    joint_sq_deg = np.zeros(n)
+    diverged_at = np.full(n, K, dtype=np.int64)
+    torque_peak = np.zeros((n, 6))
+    torque_sq = np.zeros((n, 6))
+    recorded = None
+    if series:
+        recorded = {name: np.full((K, n, 6), np.nan) for name in ("X", "psi", "tau")}
+
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        for k in range(K):
+            geometry = leg_geometry(robot, X, check=False)
+            psi = psi_prev + wrap_angle(np.arctan2(geometry.sin_psi, geometry.cos_psi) - psi_prev)
+            joint_error = prepared.psi_ref[k] - psi
+            bad = (
+                ~np.all(np.isfinite(X), axis=1)
+                | ~np.all(np.isfinite(Xd), axis=1)
+                | ~np.all(geometry.margin >= 0.0, axis=1)
+                | ~np.all(np.abs(joint_error) <= np.pi, axis=1)
+            )
+            if np.any(bad):
+                diverged_at[active[bad]] = k
+                keep = np.flatnonzero(~bad)
+                active = active[keep]
+                X, Xd, psi, joint_error, tau = X[keep], Xd[keep], psi[keep], joint_error[keep], tau[keep]
+                law.keep(keep)
+                if active.size == 0:
+                    break
+            cost_sum[active] += sample_cost(joint_error, prepared.X_ref[k] - X)
+            joint_sq_deg[active] += sample_joint_sq_deg(joint_error)
+
+            measured_error = prepared.psi_ref[k] - (psi + prepared.noise[k])
+            tau = np.clip(law.control(k, measured_error, tau), -tau_max, tau_max)
+            torque_peak[active] = np.maximum(torque_peak[active], np.abs(tau))
+            torque_sq[active] += tau * tau
+            if recorded is not None:
+                recorded["X"][k, active] = X
+                recorded["psi"][k, active] = psi
+                recorded["tau"][k, active] = tau
+            psi_prev = psi
+            if k + 1 < K:
+                X, Xd = rk4_step(robot, X, Xd, tau, dt)
+    return LoopSums(cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq), recorded

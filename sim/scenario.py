@@ -1,0 +1,220 @@
+"""What a closed-loop run is asked and what it returns: Scenario, Prepared, Result, Series, check_gains.
+
+A `Scenario` is everything of a run but the gains; `Scenario.prepared` holds the arrays every
+engine consumes; `check_gains` validates the gains once at the boundary; an engine's sums become
+a `Result` (with a `Series` when the time series are asked for) in `sim.simulate.evaluate`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from functools import cached_property
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from ._checks import checked_sample_time, number, positive, whole_samples
+from .controllers import feedforward_torque
+from .errors import InvalidParameter
+from .names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, INTEGRATORS, TRAJECTORIES, gain_names
+from .robot import Robot
+from .trajectories import Trajectory, make_trajectory
+
+__all__ = ["Scenario", "Prepared", "Result", "Series", "check_gains"]
+
+
+def _choice(field, value, allowed):
+    if value not in allowed:
+        raise InvalidParameter(field, f"must be one of {', '.join(map(repr, allowed))}, got {value!r}")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class Scenario:
+    """Everything of a closed-loop run except the gains. All keywords are optional.
+
+    controller: one of `sim.CONTROLLERS`.
+    trajectory: one of `sim.TRAJECTORIES`, built with `trajectory_params` at `sample_time`, or a
+        ready `Trajectory`.
+    duration: [s] simulate only the path's first `duration` seconds (None: the whole path); it
+        must be a whole number of samples.
+    noise_std: [rad] std of the white noise on the measured joint angles; seed: its generator's seed.
+    sample_time: [s] control period T_s, also the integration step.
+    integrator: one of `sim.names.INTEGRATORS` ("rk4": one step per sample).
+    engine: one of `sim.ENGINES`: "compiled" (numba, the default) or "numpy" (the reference).
+    feedforward: one of `sim.FEEDFORWARD`, for `model_based` (`sim.controllers.feedforward_torque`).
+    fic_form: one of `sim.FIC_FORMS`: "positional" (a fuzzy PD, the default) or "incremental".
+    robot: the plant; model_robot: what the feedforward believes (None: the plant itself).
+    """
+
+    controller: str = "model_based"
+    trajectory: Any = "spiral"
+    trajectory_params: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    duration: float | None = None
+    noise_std: float = 1e-3
+    seed: int = 0
+    sample_time: float = 1e-3
+    integrator: str = "rk4"
+    engine: str = "compiled"
+    feedforward: str = "gravity"
+    fic_form: str = "positional"
+    robot: Robot = dataclasses.field(default_factory=Robot.default)
+    model_robot: Robot | None = None
+
+    def __post_init__(self):
+        _choice("controller", self.controller, CONTROLLERS)
+        _choice("engine", self.engine, ENGINES)
+        _choice("feedforward", self.feedforward, FEEDFORWARD)
+        _choice("fic_form", self.fic_form, FIC_FORMS)
+        _choice("integrator", self.integrator, INTEGRATORS)
+        if isinstance(self.trajectory, Trajectory):
+            if self.trajectory_params:
+                raise InvalidParameter("trajectory_params", "must be empty when a ready Trajectory is given")
+        elif isinstance(self.trajectory, str):
+            _choice("trajectory", self.trajectory, TRAJECTORIES)
+        else:
+            raise InvalidParameter(
+                "trajectory", f"must be a name or a Trajectory, got {type(self.trajectory).__name__}"
+            )
+        if not isinstance(self.trajectory_params, Mapping):
+            raise InvalidParameter("trajectory_params", "must be a mapping of parameter names to values")
+        object.__setattr__(self, "trajectory_params", dict(self.trajectory_params))
+        ts = checked_sample_time(self.sample_time)
+        object.__setattr__(self, "sample_time", ts)
+        if isinstance(self.trajectory, Trajectory) and not math.isclose(self.trajectory.sample_time, ts, rel_tol=1e-12):
+            raise InvalidParameter(
+                "sample_time", f"must equal the trajectory's sample time {self.trajectory.sample_time:g} s"
+            )
+        if self.duration is not None:
+            duration = positive(self.duration, "duration")
+            whole_samples(duration, ts, "duration")
+            object.__setattr__(self, "duration", duration)
+        noise_std = number(self.noise_std, "noise_std")
+        if not 0.0 <= noise_std <= 0.1:
+            raise InvalidParameter("noise_std", f"must be between 0 and 0.1 rad, got {noise_std}")
+        object.__setattr__(self, "noise_std", noise_std)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise InvalidParameter("seed", f"must be a non-negative integer, got {self.seed!r}")
+        if not isinstance(self.robot, Robot):
+            raise InvalidParameter("robot", "must be a sim.Robot")
+        if self.model_robot is not None and not isinstance(self.model_robot, Robot):
+            raise InvalidParameter("model_robot", "must be a sim.Robot or None")
+
+    def replace(self, **changes) -> Scenario:
+        """A copy with the given keywords changed (validated)."""
+        return dataclasses.replace(self, **changes)
+
+    @property
+    def gain_names(self) -> tuple[str, ...]:
+        """The gains `evaluate` needs for this scenario's controller."""
+        return gain_names(self.controller)
+
+    @cached_property
+    def reference(self) -> Trajectory:
+        """The reference path as simulated (its first `duration` seconds), checked against the workspace."""
+        if isinstance(self.trajectory, Trajectory):
+            path = self.trajectory
+        else:
+            path = make_trajectory(self.trajectory, sample_time=self.sample_time, **self.trajectory_params)
+        if self.duration is not None:
+            path = path.head(self.duration)
+        path.check_reach(self.robot)
+        if self.model_robot is not None and self.controller == "model_based":
+            path.check_reach(self.model_robot)
+        return path
+
+    @cached_property
+    def prepared(self) -> Prepared:
+        """The arrays every engine consumes: reference, joint reference, feedforward (u_ID of Eq. 10, for
+        `model_based` only), noise. Computed once per scenario: they do not depend on the gains."""
+        path = self.reference
+        K = path.t.shape[0]
+        psi_ref = path.psi(self.robot)
+        feedforward = None
+        if self.controller == "model_based":
+            model = self.model_robot or self.robot
+            feedforward = feedforward_torque(model, self.feedforward, path.X, path.Xd, path.Xdd)
+            feedforward.flags.writeable = False
+        noise = np.random.default_rng(self.seed).normal(0.0, self.noise_std, size=(K, 6))
+        for array in (path.X, path.Xd, psi_ref, noise):
+            array.flags.writeable = False
+        return Prepared(self.robot, path.t, path.X, path.Xd, psi_ref, feedforward, noise, self.sample_time)
+
+
+class Prepared(NamedTuple):
+    """Inputs of a closed-loop engine; arrays (K, 6) in SI units unless noted."""
+
+    robot: Robot
+    t: np.ndarray  # (K,) [s]
+    X_ref: np.ndarray  # pose [m, rad]
+    Xd_ref: np.ndarray  # rates [m/s, rad/s]
+    psi_ref: np.ndarray  # joint angles, unwrapped [rad]
+    feedforward: np.ndarray | None  # u_ID of Eq. 10 [N·m] for model_based; None for the other controllers
+    noise: np.ndarray  # sensor noise [rad]
+    sample_time: float  # [s]
+
+
+@dataclasses.dataclass(frozen=True)
+class Series:
+    """Time series of a run; arrays (T, N, 6) (t: (T,)). Samples after an individual diverged are NaN."""
+
+    t: np.ndarray  # (T,) [s]
+    X: np.ndarray  # pose [m, rad]
+    X_ref: np.ndarray
+    psi: np.ndarray  # true joint angles [rad]
+    psi_ref: np.ndarray
+    tau: np.ndarray  # applied torque [N·m]
+
+    def __getitem__(self, name):
+        return getattr(self, name)
+
+
+@dataclasses.dataclass(frozen=True)
+class Result:
+    """Per individual: cost (N,) Eq. 12 [SI] (the penalty if diverged); e_ms (N,) Eq. 13 [deg², inf if diverged];
+    diverged (N,) bool; diverged_at (N,) the sample of divergence (K if none); torque_peak and
+    torque_rms (N, 6) [N·m]; engine: the engine that produced it; series when asked for."""
+
+    cost: np.ndarray
+    e_ms: np.ndarray
+    diverged: np.ndarray
+    diverged_at: np.ndarray
+    torque_peak: np.ndarray
+    torque_rms: np.ndarray
+    engine: str
+    samples: int
+    series: Series | None = None
+
+
+def check_gains(controller: str, gains: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    """Validate gains once at the boundary: each name -> (N, 6) float array, finite, non-negative."""
+    if not isinstance(gains, Mapping):
+        raise InvalidParameter("gains", "must map gain names to arrays")
+    expected = gain_names(controller)
+    unknown = sorted(set(gains) - set(expected))
+    if unknown:
+        raise InvalidParameter(f"gains.{unknown[0]}", f"is not a gain of {controller}; it takes {', '.join(expected)}")
+    missing = [name for name in expected if name not in gains]
+    if missing:
+        raise InvalidParameter(f"gains.{missing[0]}", f"is missing; {controller} takes {', '.join(expected)}")
+    checked, n = {}, None
+    for name in expected:
+        try:
+            value = np.array(gains[name], dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InvalidParameter(f"gains.{name}", "must be an array of numbers") from exc
+        if value.shape == (6,):
+            value = value[None, :]
+        if value.ndim != 2 or value.shape[1] != 6 or value.shape[0] < 1:
+            raise InvalidParameter(f"gains.{name}", f"must have shape (N, 6) or (6,), got {np.shape(gains[name])}")
+        if n is not None and value.shape[0] != n:
+            raise InvalidParameter(f"gains.{name}", f"has {value.shape[0]} individuals, the other gains {n}")
+        n = value.shape[0]
+        if not np.all(np.isfinite(value)):
+            raise InvalidParameter(f"gains.{name}", "must be finite")
+        if np.any(value < 0.0):
+            raise InvalidParameter(f"gains.{name}", "must be non-negative")
+        value.flags.writeable = False
+        checked[name] = value
+    return checked

@@ -1,0 +1,24 @@
+"""Gains and scenarios the sim tests share."""
+
+import numpy as np
+
+import sim
+
+# Gains that track the default spiral stably on the default plant (found by hand, then checked
+# in tests/sim/engines/test_numpy.py).
+STABLE = {
+    "pid": {"K_P": 1e5, "K_I": 1e5, "K_D": 1e3},
+    "fic": {"S_e": 10.0, "S_d": 0.01, "S_u": 1e4},
+    "observer_pd": {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3},
+    "model_based": {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3},
+}
+
+
+def per_joint(gains, n=None):
+    """name -> value as name -> (6,) (n None) or (n, 6) arrays of that value."""
+    shape = (6,) if n is None else (n, 6)
+    return {name: np.full(shape, value) for name, value in gains.items()}
+
+
+def numpy_scenario(**keywords):
+    return sim.Scenario(engine="numpy", **keywords)

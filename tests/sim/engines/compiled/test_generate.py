@@ -1,0 +1,49 @@
+"""The generator: it writes the committed kernel, `--check` tells an out-of-date one, and the cost it
+writes out is `sim.cost`'s own definition."""
+
+from pathlib import Path
+
+from sim import cost
+from sim.engines.compiled import _kernel, generate
+from sim.engines.compiled.templates.layout import Expr, Terms
+
+
+def test_generator_reproduces_the_kernel():
+    assert generate.render() == Path(_kernel.__file__).read_text()
+
+
+def test_check_tells_an_out_of_date_kernel(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(generate, "KERNEL_PATH", tmp_path / "_kernel.py")
+    assert generate.main(["--check"]) == 1
+    assert "out of date" in capsys.readouterr().err
+    assert generate.main([]) == 0
+    assert (tmp_path / "_kernel.py").read_text() == generate.render()
+    assert generate.main(["--check"]) == 0
+
+
+def test_expressions_keep_the_order_of_evaluation():
+    a, b, c, d = Expr("a"), Expr("b"), Expr("c"), Expr("d")
+    assert str(a + b + c) == "a + b + c"
+    assert str(a + (b + c)) == "a + (b + c)"
+    assert str((a + b) + (c + d)) == "(a + b) + (c + d)"
+    assert str(a * b + c * d) == "a * b + c * d"
+    assert str((a + b) * c) == "(a + b) * c"
+    assert str(a * (b * c)) == "a * (b * c)"
+
+
+def test_the_kernel_writes_out_sim_cost(rng):
+    """The Eq. 12 term in the kernel is sim.cost.sample_cost called on symbols, and means the same numbers."""
+    text = str(cost.sample_cost(Terms("je"), Terms("pe")))
+    assert (
+        text
+        == "("
+        + " + ".join(f"je{i} * je{i}" for i in range(6))
+        + ") + ("
+        + " + ".join(f"pe{i} * pe{i}" for i in range(6))
+        + ")"
+    )
+    assert f" + ({text})" in Path(_kernel.__file__).read_text()
+    joint_error, pose_error = rng.normal(0.0, 0.01, (2, 6))
+    symbols = {f"je{i}": joint_error[i] for i in range(6)} | {f"pe{i}": pose_error[i] for i in range(6)}
+    assert eval(text, {}, symbols) == cost.sample_cost(joint_error[None], pose_error[None])[0]
+    assert str(cost.squared_sum(Terms("jd"))) == " + ".join(f"jd{i} * jd{i}" for i in range(6))

@@ -1,0 +1,65 @@
+"""Each list of `sim.names` is exactly what the code accepts, and nothing else is accepted."""
+
+import numpy as np
+import pytest
+
+import sim
+from sim import controllers, engines, names, trajectories
+from sim.engines import compiled
+from sim.scenario import check_gains
+from tests.sim.conftest import STABLE, per_joint
+
+
+def test_the_public_lists_are_the_names_module_s():
+    for name in ("CONTROLLERS", "ENGINES", "FEEDFORWARD", "FIC_FORMS", "TRAJECTORIES"):
+        assert getattr(sim, name) is getattr(names, name)
+    assert sim.gain_names is names.gain_names
+
+
+def test_trajectory_builders_are_the_trajectories():
+    assert tuple(trajectories._KINDS) == names.TRAJECTORIES
+    assert trajectories.TRAJECTORIES is names.TRAJECTORIES
+    for kind in names.TRAJECTORIES:
+        assert sim.make_trajectory(kind).name == kind
+        assert sim.Scenario(trajectory=kind).trajectory == kind
+    with pytest.raises(sim.InvalidParameter, match="trajectory"):
+        sim.make_trajectory("circle")
+
+
+def test_engines_are_the_engine_table():
+    assert tuple(engines.MODULES) == names.ENGINES
+    for engine in names.ENGINES:
+        assert callable(engines.load(engine).run)
+        assert sim.Scenario(engine=engine).engine == engine
+
+
+def test_controllers_and_their_gains():
+    assert tuple(names.GAINS) == names.CONTROLLERS
+    assert set(compiled._CONTROLLER_CODES) | {"fic"} == set(names.CONTROLLERS)
+    for controller in names.CONTROLLERS:
+        gains = check_gains(controller, per_joint(STABLE[controller]))
+        assert tuple(gains) == names.gain_names(controller) == sim.Scenario(controller=controller).gain_names
+        feedforward = np.zeros((3, 6)) if controller == "model_based" else None
+        law = controllers.make_controller(controller, gains, 1e-3, feedforward=feedforward)
+        assert law.control(0, np.zeros((1, 6)), np.zeros((1, 6))).shape == (1, 6)
+    with pytest.raises(sim.InvalidParameter, match="controller"):
+        names.gain_names("lqr")
+
+
+def test_fic_forms_feedforwards_and_integrators():
+    assert tuple(compiled._FIC_CODES) == names.FIC_FORMS
+    gains = check_gains("fic", per_joint(STABLE["fic"]))
+    for form in names.FIC_FORMS:
+        assert sim.Scenario(controller="fic", fic_form=form).fic_form == form
+        controllers.make_controller("fic", gains, 1e-3, fic_form=form)
+    path = sim.make_trajectory("spiral").head(0.01)
+    for kind in names.FEEDFORWARD:
+        assert sim.Scenario(feedforward=kind).feedforward == kind
+        u_ID = controllers.feedforward_torque(sim.Robot.default(), kind, path.X, path.Xd, path.Xdd)
+        assert u_ID.shape == (10, 6)
+    for integrator in names.INTEGRATORS:
+        assert sim.Scenario(integrator=integrator).integrator == integrator
+    with pytest.raises(sim.InvalidParameter, match="fic_form"):
+        controllers.make_controller("fic", gains, 1e-3, fic_form="pi")
+    with pytest.raises(sim.InvalidParameter, match="feedforward"):
+        controllers.feedforward_torque(sim.Robot.default(), "none", path.X, path.Xd, path.Xdd)
