@@ -59,7 +59,7 @@ trap 'exit 130' INT TERM
 
 step "compiling the simulation kernel (once; loaded from the numba cache afterwards)"
 start=$(date +%s)
-.venv/bin/python -c "import sim._compiled as c; c.warm_up()"
+.venv/bin/python -c "import sim.engines.compiled as c; c.warm_up()"
 echo "ready in $(( $(date +%s) - start )) s"
 
 step "job store $out/jobs.db"

@@ -98,7 +98,7 @@ def test_duration_and_series():
 
 
 def test_one_rk4_step_per_sample_is_converged(monkeypatch):
-    """RK4 at 1 ms against four sub-steps per sample: docs/model.md promises four digits in J."""
+    """RK4 at 1 ms against four sub-steps per sample (docs/model.md, "Limits": about 1e-10 relative in J)."""
     scenario = numpy_scenario(duration=0.5)
     gains = per_joint(STABLE["model_based"])
     one_step = sim.evaluate(scenario, gains).cost[0]

@@ -66,10 +66,11 @@ def emit_sample(src: Source):
     src("# Eq. 12 and the e_MS sum: squared_sum(joint) + squared_sum(pose), each left to right")
     for a in range(6):
         src(f"pe{a} = X_ref[k, {a}] - {w('X', a)}")
+    # sim.cost.sample_cost itself, called on the symbols: one definition of Eq. 12 for both engines
     src(f"{w('COST')} = {w('COST')} + ({sample_cost(Terms('je'), Terms('pe'))})")
     for i in range(6):
         src(f"jd{i} = je{i} * RAD_TO_DEG")
-    # sim.cost.sample_joint_sq_deg: the squared sum of the errors in degrees
+    # sim.cost.sample_joint_sq_deg, once the errors are in degrees (RAD_TO_DEG is sim.cost's)
     src(f"{w('JSQ')} = {w('JSQ')} + ({squared_sum(Terms('jd'))})")
     for i in range(6):
         src(f"e{i} = psi_ref[k, {i}] - (psi{i} + noise[k, {i}])")
