@@ -1,5 +1,7 @@
 """Each list of `sim.names` is exactly what the code accepts, and nothing else is accepted."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -24,6 +26,13 @@ def test_trajectory_builders_are_the_trajectories():
         assert sim.Scenario(trajectory=kind).trajectory == kind
     with pytest.raises(sim.InvalidParameter, match="trajectory"):
         sim.make_trajectory("circle")
+
+
+def test_docs_model_lists_every_trajectory_and_its_parameters():
+    text = (Path(__file__).resolve().parents[2] / "docs" / "model.md").read_text()
+    for kind in names.TRAJECTORIES:
+        parameters = ", ".join(f"`{name}`" for name in sim.make_trajectory(kind).params)
+        assert f"| `{kind}` | {parameters} |" in text, kind
 
 
 def test_engines_are_the_engine_table():
