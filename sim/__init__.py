@@ -11,54 +11,29 @@ Conventions (one page for the whole package; every docstring refers to it):
 - Errors for bad input are `SimError` subclasses, which are `ValueError`s.
 """
 
-import importlib
+import lazy_loader
 
-# Each public name and the module that holds it. Names load on first use, so a client that needs
-# only `sim.names` (the CLI's help, the job spec's enums) does not import numpy, scipy or numba.
-_HOMES = {
-    "CONTROLLERS": "names",
-    "ENGINES": "names",
-    "FEEDFORWARD": "names",
-    "FIC_FORMS": "names",
-    "TRAJECTORIES": "names",
-    "gain_names": "names",
-    "InvalidParameter": "errors",
-    "NotConverged": "errors",
-    "OutOfReach": "errors",
-    "SimError": "errors",
-    "Robot": "robot",
-    "HOME": "kinematics",
-    "forward_kinematics": "kinematics",
-    "inverse_kinematics": "kinematics",
-    "jacobian": "kinematics",
-    "jacobian_dot_xd": "kinematics",
-    "rotation": "kinematics",
-    "forward_dynamics": "dynamics",
-    "gravity_torque": "dynamics",
-    "inverse_dynamics": "dynamics",
-    "kinetic_energy": "dynamics",
-    "mass_matrix": "dynamics",
-    "potential_energy": "dynamics",
-    "Trajectory": "trajectories",
-    "make_trajectory": "trajectories",
-    "divergence_penalty": "cost",
-    "Result": "scenario",
-    "Scenario": "scenario",
-    "Series": "scenario",
-    "evaluate": "simulate",
-}
-
-__all__ = sorted(_HOMES)
-
-
-def __getattr__(name: str):
-    home = _HOMES.get(name)
-    if home is None:
-        raise AttributeError(f"module 'sim' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{home}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+# Each module and the public names it holds: the one list of sim's names. They load on first use,
+# so a client that needs only `sim.names` (the CLI's help, the job spec's enums) imports no numpy,
+# scipy or numba.
+__getattr__, __dir__, __all__ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "names": ["CONTROLLERS", "ENGINES", "FEEDFORWARD", "FIC_FORMS", "TRAJECTORIES", "gain_names"],
+        "errors": ["InvalidParameter", "NotConverged", "OutOfReach", "SimError"],
+        "robot": ["Robot"],
+        "kinematics": ["HOME", "forward_kinematics", "inverse_kinematics", "jacobian", "jacobian_dot_xd", "rotation"],
+        "dynamics": [
+            "forward_dynamics",
+            "gravity_torque",
+            "inverse_dynamics",
+            "kinetic_energy",
+            "mass_matrix",
+            "potential_energy",
+        ],
+        "trajectories": ["Trajectory", "make_trajectory"],
+        "cost": ["divergence_penalty"],
+        "scenario": ["Result", "Scenario", "Series"],
+        "simulate": ["evaluate"],
+    },
+)
