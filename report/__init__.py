@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 from pathlib import Path
+
+from workers.jsonable import finite_json
 
 from .campaign import (
     MAIN_VARIANTS,
@@ -20,7 +21,6 @@ from .campaign import (
     Campaign,
     CampaignResult,
     Evaluation,
-    LocalTuning,
     Tuned,
     Variant,
     evaluate_tuned,
@@ -28,6 +28,7 @@ from .campaign import (
 )
 from .figures import write_figures
 from .tables import to_markdown, write_all
+from .tuning import FinishedJob, LocalTuning, TuningBackend
 
 __all__ = [
     "MAIN_VARIANTS",
@@ -36,7 +37,9 @@ __all__ = [
     "Campaign",
     "CampaignResult",
     "Evaluation",
+    "FinishedJob",
     "LocalTuning",
+    "TuningBackend",
     "Tuned",
     "Variant",
     "evaluate_tuned",
@@ -44,10 +47,6 @@ __all__ = [
     "write_report",
     "load_record",
 ]
-
-
-def _finite_or_none(value):
-    return None if isinstance(value, float) and not math.isfinite(value) else value
 
 
 def record(result: CampaignResult, *, command: str = "") -> dict:
@@ -70,7 +69,7 @@ def record(result: CampaignResult, *, command: str = "") -> dict:
             }
             for job in jobs.values()
         ],
-        "evaluations": [{k: _finite_or_none(v) for k, v in dataclasses.asdict(e).items()} for e in result.evaluations],
+        "evaluations": [finite_json(dataclasses.asdict(e)) for e in result.evaluations],
     }
 
 

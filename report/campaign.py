@@ -14,14 +14,15 @@ import functools
 import math
 import time
 from collections.abc import Callable, Iterable, Sequence
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
 import sim
 from workers.spec import JobSpec
-from workers.tuning import run as run_job
-from workers.validation import build_scenario, validate_spec
+from workers.validation import build_scenario
+
+from .tuning import FinishedJob, LocalTuning, TuningBackend
 
 __all__ = [
     "PATHS",
@@ -35,7 +36,6 @@ __all__ = [
     "Tuned",
     "Evaluation",
     "CampaignResult",
-    "LocalTuning",
     "run_campaign",
     "evaluate_tuned",
 ]
@@ -127,6 +127,17 @@ class Tuned:
     result: dict
     job_id: int | str | None = None
 
+    @classmethod
+    def of(cls, variant: Variant, job: FinishedJob) -> Tuned:
+        """The finished job's records as the JSON fields a report keeps (and `campaign.json` holds)."""
+        return cls(
+            variant=variant,
+            job_id=job.job_id,
+            spec=job.spec.model_dump(mode="json"),
+            history=[row.model_dump(mode="json") for row in job.history],
+            result=job.result.model_dump(mode="json"),
+        )
+
     def gains(self) -> dict[str, np.ndarray]:
         """The best gains, name -> (6,) per-joint SI values."""
         return {name: np.array(values, dtype=float) for name, values in self.result["gains"].items()}
@@ -138,33 +149,6 @@ class Tuned:
     def scenario(self, **changes) -> sim.Scenario:
         """The job's own scenario with `changes` (e.g. another trajectory, seed or noise)."""
         return self._own_scenario.replace(**changes) if changes else self._own_scenario
-
-
-class TuningBackend(Protocol):
-    """Runs tuning jobs: the specs in, the finished jobs out, in the same order."""
-
-    def tune(self, specs: Sequence[dict], *, on_done: Callable[[int], None] | None = None) -> list[tuple]: ...
-
-
-class LocalTuning:
-    """Runs each job in this process, one after the other, exactly as a worker would."""
-
-    def tune(self, specs, *, on_done=None):
-        finished = []
-        for index, spec in enumerate(specs):
-            checked = validate_spec(spec)
-            history, result = run_job(checked)
-            finished.append(
-                (
-                    None,
-                    checked.model_dump(mode="json"),
-                    [row.model_dump(mode="json") for row in history],
-                    result.model_dump(mode="json"),
-                )
-            )
-            if on_done is not None:
-                on_done(index)
-        return finished
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -292,10 +276,7 @@ def _tune(backend: TuningBackend, jobs: list[tuple[Variant, dict]], log) -> list
         log(f"  tuned {variant.label:<28} {condition:<24} ({time.perf_counter() - start:6.1f} s)")
 
     finished = backend.tune([spec for _, spec in jobs], on_done=done)
-    return [
-        Tuned(variant=variant, job_id=job_id, spec=spec, history=history, result=result)
-        for (variant, _), (job_id, spec, history, result) in zip(jobs, finished, strict=True)
-    ]
+    return [Tuned.of(variant, job) for (variant, _), job in zip(jobs, finished, strict=True)]
 
 
 def run_campaign(

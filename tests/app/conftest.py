@@ -11,8 +11,8 @@ from __future__ import annotations
 import pytest
 from fastapi.testclient import TestClient
 
-from app.main import create_app
-from app.settings import ApiSettings, get_settings
+from app.api.main import create_app
+from app.api.settings import ApiSettings, get_settings
 from workers.settings import Settings
 from workers.settings import get_settings as get_worker_settings
 from workers.worker import Worker

@@ -6,8 +6,8 @@ from __future__ import annotations
 import pytest
 from fastapi.testclient import TestClient
 
-import app.deps as deps
-from app.main import create_app
+import app.api.deps as deps
+from app.api.main import create_app
 
 from .conftest import SPEC, make_client
 

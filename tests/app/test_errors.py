@@ -1,12 +1,8 @@
-"""The error answers: every method of a path in `Allow`, non-finite numbers as null."""
+"""The error answers: every method of a path in `Allow`, a JSON 404 for an unknown path."""
 
 from __future__ import annotations
 
-import math
-
 import pytest
-
-from app.errors import finite_json
 
 
 @pytest.mark.parametrize(
@@ -22,11 +18,6 @@ def test_a_405_names_every_method_of_the_path(sqlite_client, method, path, allow
     response = sqlite_client.request(method, path)
     assert response.status_code == 405
     assert response.headers["allow"] == allow and response.json() == {"detail": "Method Not Allowed"}
-
-
-def test_finite_json():
-    value = {"a": [1.0, math.nan, {"b": -math.inf}], "c": (math.inf, "x"), "d": 2}
-    assert finite_json(value) == {"a": [1.0, None, {"b": None}], "c": [None, "x"], "d": 2}
 
 
 def test_an_unknown_path_is_a_json_404(sqlite_client):

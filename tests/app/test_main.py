@@ -1,5 +1,5 @@
-"""create_app and serve: the app's routes as documented, the rule on listening without a token,
-and what serve hands uvicorn."""
+"""create_app and run_server: the app's routes as documented, the rule on listening without a
+token, and what run_server hands uvicorn."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import re
 import pytest
 import uvicorn
 
-import app.main as main
-from app.main import RefusedToListen, check_listen, create_app, serve
-from app.settings import ApiSettings, get_settings
+import app.api.main as main
+from app.api.main import RefusedToListen, check_listen, create_app, run_server
+from app.api.settings import ApiSettings, get_settings
 from workers import migrate
 from workers.store import Store
 
@@ -42,16 +42,16 @@ def test_the_rule_reads_the_environment(monkeypatch):
     check_listen(get_settings())
 
 
-def test_serve_refuses_before_it_touches_anything(monkeypatch):
+def test_run_server_refuses_before_it_touches_anything(monkeypatch):
     monkeypatch.setattr(uvicorn, "run", lambda *a, **k: pytest.fail("uvicorn must not start"))
     with pytest.raises(RefusedToListen):
-        serve(ApiSettings(host="0.0.0.0", database_url=UNREACHABLE_URL))
+        run_server(ApiSettings(host="0.0.0.0", database_url=UNREACHABLE_URL))
 
 
-def test_serve_migrates_then_runs_uvicorn(monkeypatch, sqlite_url):
+def test_run_server_migrates_then_runs_uvicorn(monkeypatch, sqlite_url):
     calls = []
     monkeypatch.setattr(uvicorn, "run", lambda app, **kwargs: calls.append((app, kwargs)))
-    serve(ApiSettings(database_url=sqlite_url, port=8123, api_token="t", host="0.0.0.0"))
+    run_server(ApiSettings(database_url=sqlite_url, port=8123, api_token="t", host="0.0.0.0"))
     [(app, kwargs)] = calls
     assert kwargs["host"] == "0.0.0.0" and kwargs["port"] == 8123 and kwargs["lifespan"] == "on"
     assert app.state.settings.port == 8123

@@ -22,8 +22,8 @@ import pytest
 import schemathesis
 from hypothesis import HealthCheck, settings
 
-from app.main import create_app
-from app.settings import ApiSettings
+from app.api.main import create_app
+from app.api.settings import ApiSettings
 from workers.store import Store
 
 from .conftest import SPEC, TEST_SETTINGS, make_client, run_jobs

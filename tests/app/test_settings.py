@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from pydantic import ValidationError
 
-from app.settings import ApiSettings, get_settings
+from app.api.settings import ApiSettings, get_settings
 from workers.settings import Settings
 
 

@@ -2,8 +2,8 @@
 
 The fake answers the REST API's routes from a dict of job resources, with the status codes and
 the `detail` shapes of the real service (404 for an unknown id, 409 for a finished job's cancel,
-422 with FastAPI's list of errors). The CLI is run with typer's `CliRunner`, its `_client`
-patched to talk to the fake; the real service is exercised end to end in `tests/e2e`.
+422 with FastAPI's list of errors). The CLI is run with typer's `CliRunner`, its
+`app.cli.options.connect` patched to talk to the fake; the real service is exercised end to end in `tests/e2e`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,8 @@ from typer.testing import CliRunner
 
 import app.cli as cli
 import workers
-from app.client import Client
+from app.cli import options
+from app.cli.client import Client
 
 TINY_SPEC = {
     "scenario": {"engine": "compiled", "duration": 0.1},
@@ -150,7 +151,7 @@ def fake(monkeypatch) -> FakeService:
         http = httpx.Client(transport=httpx.MockTransport(service.handle), base_url="http://fake")
         return Client(url="http://fake", token=token, http=http)
 
-    monkeypatch.setattr(cli, "_client", client)
+    monkeypatch.setattr(options, "connect", client)
     return service
 
 

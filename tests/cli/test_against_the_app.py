@@ -11,10 +11,10 @@ import json
 import pytest
 from fastapi.testclient import TestClient
 
-import app.cli as cli
-from app.client import Client
-from app.main import create_app
-from app.settings import ApiSettings
+from app.api.main import create_app
+from app.api.settings import ApiSettings
+from app.cli import options
+from app.cli.client import Client
 from workers.settings import Settings
 from workers.worker import Worker
 
@@ -29,7 +29,9 @@ def service(monkeypatch, tmp_path):
     """The app on a fresh SQLite store; the CLI's commands talk to it. Yields a job runner."""
     url = f"sqlite:///{tmp_path / 'jobs.db'}"
     with TestClient(create_app(ApiSettings(database_url=url, events_poll_seconds=0.05, **QUEUE))) as http:
-        monkeypatch.setattr(cli, "_client", lambda _url, token: Client(url=str(http.base_url), token=token, http=http))
+        monkeypatch.setattr(
+            options, "connect", lambda _url, token: Client(url=str(http.base_url), token=token, http=http)
+        )
         # the TestClient must outlive each command's `with client:` block: closing it is the fixture's job
         monkeypatch.setattr(Client, "close", lambda self: None)
 

@@ -1,4 +1,4 @@
-"""The client's pieces: server-sent events, error details, the tracking errors of a series."""
+"""The client's pieces: server-sent events (through httpx-sse), error details, the tracking errors of a series."""
 
 from __future__ import annotations
 
@@ -6,19 +6,46 @@ import httpx
 import numpy as np
 import pytest
 
-from app.client import Client, ServiceError, Unreachable, describe_detail, parse_sse
-from app.plots import tracking_errors
+from app.cli.client import Client, ServiceError, Unreachable, describe_detail
+from app.cli.plots import tracking_errors
 
 
-def test_parse_sse_events_comments_and_multiline_data():
+def _stream(lines: list[str], *, content_type: str = "text/event-stream"):
+    """A client whose GET /jobs/1/events answers `lines`; `sent` holds the requests."""
+    sent = []
+
+    def handler(request):
+        sent.append(request)
+        return httpx.Response(200, text="\n".join(lines) + "\n", headers={"Content-Type": content_type})
+
+    return _client(handler), sent
+
+
+def test_events_comments_ids_and_multiline_data():
     lines = [": hello", "event: generation", "id: 1", 'data: {"generation": 1,', 'data:  "best_cost": 2.5}', ""]
-    lines += ["data: plain text", "", "retry: 1000", "", "event: end", 'data: {"status": "succeeded"}']
-    events = list(parse_sse(iter(lines)))
+    lines += ["data: plain text", "", "retry: 1000", "", "event: end", 'data: {"status": "succeeded"}', ""]
+    lines += ["event: cut", 'data: {"status": "running"}']  # a stream cut before the event's blank line
+    client, sent = _stream(lines)
+    events = list(client.events(1))
     assert [(e.event, e.data, e.id) for e in events] == [
         ("generation", {"generation": 1, "best_cost": 2.5}, "1"),
         ("message", "plain text", "1"),
-        ("end", {"status": "succeeded"}, "1"),  # the last event, even without its blank line
+        ("end", {"status": "succeeded"}, "1"),
+        # the unterminated last event is not dispatched, as the event-stream standard says
     ]
+    assert sent[0].headers["Accept"] == "text/event-stream" and "Last-Event-ID" not in sent[0].headers
+
+
+def test_events_resume_after_the_last_event_id():
+    client, sent = _stream(["event: generation", "id: 4", 'data: {"generation": 4}', ""])
+    assert [e.id for e in client.events(1, last_event_id=3)] == ["4"]
+    assert sent[0].headers["Last-Event-ID"] == "3"
+
+
+def test_an_answer_that_is_not_an_event_stream_is_unreachable():
+    client, _ = _stream(['{"id": 1}'], content_type="application/json")
+    with pytest.raises(Unreachable):
+        list(client.events(1))
 
 
 def test_describe_detail_of_each_shape():

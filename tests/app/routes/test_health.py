@@ -6,8 +6,8 @@ from __future__ import annotations
 from fastapi.testclient import TestClient
 from sqlalchemy import text
 
-from app.main import create_app
-from app.settings import ApiSettings
+from app.api.main import create_app
+from app.api.settings import ApiSettings
 from workers import migrate
 
 from ..conftest import UNREACHABLE_URL, make_client

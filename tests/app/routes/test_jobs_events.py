@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 import threading
 
-import app.routes.jobs as jobs_module
+import app.api.routes.jobs as jobs_module
 import workers
 
 from ..conftest import SPEC, run_jobs

@@ -1,4 +1,4 @@
-"""The HTTP service: `create_app()` builds the FastAPI app, `serve()` runs it under uvicorn.
+"""The HTTP service: `create_app()` builds the FastAPI app, `run_server()` runs it under uvicorn.
 
 Routes (JSON bodies; gains per joint in SI units, name -> six values; bounds log10 of the SI gain):
 
@@ -47,7 +47,7 @@ from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import HTMLResponse, JSONResponse
 from starlette.concurrency import run_in_threadpool
 
-from workers.store import Store
+from workers.store import get_store
 from workers.versions import distribution_version
 
 from .deps import require_token
@@ -55,18 +55,19 @@ from .errors import RefusedToListen, install_handlers
 from .routes import evaluate, health, jobs, workers
 from .settings import ApiSettings, get_settings
 
-__all__ = ["create_app", "serve", "check_listen", "RefusedToListen"]
+__all__ = ["create_app", "run_server", "check_listen", "RefusedToListen"]
 
 
 def create_app(settings: ApiSettings | None = None, *, migrate: bool = True) -> FastAPI:
     """The service for `settings` (default: `get_settings()`, from the environment).
 
-    The store is built here (no connection yet) and migrated when the app starts (its lifespan),
-    unless `migrate` is false; it is disposed when the app stops. A uvicorn factory:
-    `uvicorn --factory app.main:create_app`.
+    The store is the workers' store of the settings' URL (`workers.store.get_store`: no connection
+    yet); it is migrated when the app starts (its lifespan), unless `migrate` is false, and its
+    connections are closed when the app stops. A uvicorn factory:
+    `uvicorn --factory app.api.main:create_app`.
     """
     settings = settings or get_settings()
-    store = Store.from_settings(settings)
+    store = get_store(settings)
 
     @contextlib.asynccontextmanager
     async def lifespan(_app: FastAPI):
@@ -123,7 +124,7 @@ def check_listen(settings: ApiSettings) -> None:
         )
 
 
-def serve(settings: ApiSettings | None = None) -> None:
+def run_server(settings: ApiSettings | None = None) -> None:
     """Check the address (`check_listen`), migrate the store, then serve until SIGINT or SIGTERM.
 
     Raises `RefusedToListen`, or `workers.errors.StoreError` if the store cannot be migrated; both
@@ -133,7 +134,7 @@ def serve(settings: ApiSettings | None = None) -> None:
 
     settings = settings or get_settings()
     check_listen(settings)
-    # the service's own loggers (a store failure behind a 503 is logged by app.errors) beside uvicorn's
+    # the service's own loggers (a store failure behind a 503 is logged by app.api.errors) beside uvicorn's
     logging.basicConfig(level=settings.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     logging.getLogger("alembic").setLevel(logging.WARNING)  # its plugin chatter at every start
     app = create_app(settings, migrate=False)

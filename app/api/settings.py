@@ -2,7 +2,8 @@
 
 Read from `HEXAROT_*` environment variables, like the workers': `HEXAROT_HOST`, `HEXAROT_PORT`,
 `HEXAROT_API_TOKEN`, `HEXAROT_ALLOW_NO_TOKEN`, … Nothing is read at import time: `get_settings()`
-builds them on first use and caches them; tests clear the cache or pass settings to `create_app`.
+builds them on first use, on top of the workers' own `workers.settings.get_settings()`, and caches
+them; tests clear both caches or pass settings to `create_app`.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from functools import lru_cache
 from pydantic import Field, SecretStr, field_validator
 
 from workers.settings import Settings
+from workers.settings import get_settings as get_worker_settings
 
 __all__ = ["ApiSettings", "get_settings"]
 
@@ -52,5 +54,7 @@ class ApiSettings(Settings):
 
 @lru_cache(maxsize=1)
 def get_settings() -> ApiSettings:
-    """The service's settings, read from the environment once."""
-    return ApiSettings()
+    """The service's settings, read once: the workers' settings (`workers.settings.get_settings()`,
+    so the service and the workers of one process agree on the store and the queue) plus the
+    service's own fields from the environment."""
+    return ApiSettings(**get_worker_settings().model_dump())

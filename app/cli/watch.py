@@ -3,8 +3,9 @@
 The job's server-sent events (`GET /jobs/{id}/events`: one per finished generation, then the
 final state) drive the display; if the stream is not offered or breaks, the job is polled
 instead (`GET /jobs/{id}`), so a restarted service or a proxy that buffers streams only makes
-the display coarser. On a terminal the display is a rich progress bar; elsewhere (a CI log, a
-pipe) it is one plain line per generation.
+the display coarser. A stream that ends before the job does is opened again with `Last-Event-ID`,
+the last generation shown, so the service sends only what is new. On a terminal the display is
+a rich progress bar; elsewhere (a CI log, a pipe) it is one plain line per generation.
 """
 
 from __future__ import annotations
@@ -16,12 +17,20 @@ from typing import Any
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
-from .client import Client, ServiceError, Unreachable
+from workers.states import JobStatus
 
-__all__ = ["FINISHED", "watch", "eta_text"]
+from .client import Client
+from .errors import ServiceError, Unreachable
 
-FINISHED = ("succeeded", "failed", "cancelled")
-"""Job states after which nothing changes any more."""
+__all__ = ["watch", "eta_text", "finished"]
+
+
+_FINISHED = frozenset(state for state in JobStatus if state.finished)
+
+
+def finished(status: str) -> bool:
+    """Whether nothing changes any more in a job of this state (a state this client does not know: no)."""
+    return status in _FINISHED
 
 
 def eta_text(seconds: float | None) -> str:
@@ -81,7 +90,7 @@ class _Display:
         self.status = status
         if self._progress is not None:
             self._progress.update(self._task, description=self._description())
-        elif status not in FINISHED:  # the caller reports the end, with the result or the error
+        elif not finished(status):  # the caller reports the end, with the result or the error
             self.console.print(f"job {self.job_id}: {status}", highlight=False)
 
     def generation_done(self, *, generation: int, best_cost: float | None, eta: float | None, mean: float | None):
@@ -143,13 +152,13 @@ def _show_job(display: _Display, job: Mapping[str, Any], eta: _PollEta) -> None:
 
 def _follow_events(client: Client, job_id: int, display: _Display) -> bool:
     """Show the job's events until its final state (True) or the end of the stream (False)."""
-    for event in client.events(job_id):
+    for event in client.events(job_id, last_event_id=display.generation):
         data = event.data
         if not isinstance(data, Mapping):
             continue
         if "status" in data:  # a job state (the final one ends the stream)
             display.state(str(data["status"]))
-            if data["status"] in FINISHED:
+            if finished(data["status"]):
                 return True
             continue
         if event.event == "generation" or ("generation" in data and "best_cost" in data):
@@ -173,8 +182,8 @@ def watch(client: Client, job_id: int, *, console: Console, poll_seconds: float 
     poll_eta = _PollEta()
     with _Display(console, job_id=job_id, generations=generations) as display:
         _show_job(display, job, poll_eta)
-        use_events = job["status"] not in FINISHED
-        while job["status"] not in FINISHED:
+        use_events = not finished(job["status"])
+        while not finished(job["status"]):
             if use_events:
                 try:
                     _follow_events(client, job_id, display)
@@ -186,6 +195,6 @@ def watch(client: Client, job_id: int, *, console: Console, poll_seconds: float 
                     use_events = False  # the stream broke; polling says whether the service is gone
             job = client.job(job_id)
             _show_job(display, job, poll_eta)
-            if job["status"] not in FINISHED:
+            if not finished(job["status"]):
                 time.sleep(poll_seconds)  # also between reconnects, so a stream that ends at once cannot spin
     return job

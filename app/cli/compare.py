@@ -2,42 +2,52 @@
 
 On the service every tuning job is submitted at once, so the jobs run side by side on as many
 workers as there are; this client then waits for all of them and re-simulates their stored best
-gains locally (`report.run_campaign`).
+gains locally (`report.run_campaign`). `report` and the workers' records are what this command
+runs, so they are imported here, unlike in the other client commands.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from typing import Any
 
-from .client import Client, ClientError
+import report
+from report.tuning import FinishedJob
+from workers.records import HistoryRow, TuningResult
+from workers.spec import JobSpec
+from workers.states import JobStatus
 
-__all__ = ["ServiceTuning"]
+from .client import Client
+from .errors import ClientError
+from .watch import finished
 
-_FINISHED = {"succeeded", "failed", "cancelled"}
+__all__ = ["ServiceTuning", "run_compare"]
 
 
 class ServiceTuning:
-    """A `report.campaign.TuningBackend` that runs the jobs on a hexarot-tune service."""
+    """A `report.TuningBackend` that runs the jobs on a hexarot-tune service."""
 
     def __init__(self, client: Client, *, poll_seconds: float = 1.0, timeout_seconds: float = 6 * 3600.0):
         self.client = client
         self.poll_seconds = poll_seconds
         self.timeout_seconds = timeout_seconds
 
-    def tune(self, specs: Sequence[dict], *, on_done: Callable[[int], None] | None = None) -> list[tuple]:
-        """Submit every spec, wait until all are finished; (job id, spec, history, result) each, in order."""
+    def tune(
+        self, specs: Sequence[dict[str, Any]], *, on_done: Callable[[int], None] | None = None
+    ) -> list[FinishedJob]:
+        """Submit every spec, wait until all are finished; each one's records, in order."""
         ids = [self.client.submit(spec)["id"] for spec in specs]
         pending = dict(enumerate(ids))
-        finished: dict[int, dict] = {}
+        succeeded: dict[int, dict] = {}
         deadline = time.monotonic() + self.timeout_seconds
         while pending:
             for index, job_id in list(pending.items()):
                 job = self.client.job(job_id)
-                if job["status"] in _FINISHED:
-                    if job["status"] != "succeeded":
+                if finished(job["status"]):
+                    if job["status"] != JobStatus.SUCCEEDED:
                         raise ClientError(f"job {job_id} {job['status']}: {job.get('error') or 'no result'}")
-                    finished[index] = job
+                    succeeded[index] = job
                     del pending[index]
                     if on_done is not None:
                         on_done(index)
@@ -45,10 +55,16 @@ class ServiceTuning:
                 if time.monotonic() > deadline:
                     raise ClientError(f"jobs {sorted(pending.values())} did not finish in {self.timeout_seconds:g} s")
                 time.sleep(self.poll_seconds)
-        return [
-            (job["id"], job["spec"], self.client.history(job["id"]), job["result"])
-            for job in (finished[index] for index in range(len(specs)))
-        ]
+        return [self._records(succeeded[index]) for index in range(len(specs))]
+
+    def _records(self, job: dict[str, Any]) -> FinishedJob:
+        """The service's JSON of a succeeded job as the workers' records (the shapes it was made from)."""
+        return FinishedJob(
+            job_id=job["id"],
+            spec=JobSpec.model_validate(job["spec"]),
+            history=tuple(HistoryRow.model_validate(row) for row in self.client.history(job["id"])),
+            result=TuningResult.model_validate(job["result"]),
+        )
 
 
 def run_compare(
@@ -56,15 +72,13 @@ def run_compare(
     out,
     local: bool,
     sweep: bool,
-    campaign=None,
+    campaign: report.Campaign | None = None,
     client: Client | None = None,
     command: str = "",
     log: Callable[[str], None] = print,
 ):
     """Run the campaign (in this process, or on the service through `client`) and write its report
     into `out`; returns the path of `report.md` and the tables it shows."""
-    import report
-
     campaign = campaign or report.Campaign()
     if not local and client is None:
         raise ValueError("run_compare needs a client unless local")

@@ -7,20 +7,21 @@ spec of `workers.spec`), `JobPublic` (a job), `JobsPublic` and `HistoryPublic` (
 `HTTPValidationError` (`{"detail": [{"loc", "msg", "type"}]}`) for the workers' own checks too.
 
 History rows and results are the workers' records (`workers.HistoryRow`, `workers.TuningResult`):
-they are already the public shapes, named as in the workers' issue, and hold no store detail.
+they are already the public shapes (their fields are documented in docs/api.md) and hold no store detail.
 Gains are per joint in SI units (name -> six values, joints 1…6). No body holds NaN or infinity:
 a figure that has none (e_ms of a diverged run, a sample after divergence) is null.
 """
 
 from __future__ import annotations
 
-import math
 from datetime import datetime
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
 import sim
+from sim.names import CONTROLLERS
+from workers.jsonable import finite_json
 from workers.records import HistoryRow, Job, TuningResult, WorkerSeen
 from workers.spec import LOG10_RANGE, JobSpec, ScenarioSpec
 from workers.states import JobStatus
@@ -39,18 +40,11 @@ __all__ = [
     "EvaluatePublic",
     "HealthPublic",
     "ErrorPublic",
-    "finite_or_none",
 ]
 
 
 class _Public(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-def finite_or_none(value: float) -> float | None:
-    """A float for JSON: itself if finite, else None (JSON has no NaN or infinity)."""
-    value = float(value)
-    return value if math.isfinite(value) else None
 
 
 # ----------------------------------------------------------------------------- jobs
@@ -171,7 +165,7 @@ class EvaluateRequest(_Public):
     gains: every gain of the controller, each six per-joint SI values (joints 1…6).
     """
 
-    controller: Literal["pid", "fic", "observer_pd", "model_based"] = "model_based"
+    controller: Literal[CONTROLLERS] = "model_based"
     scenario: ScenarioSpec = Field(default_factory=ScenarioSpec)
     gains: dict[str, Annotated[list[Gain], Field(min_length=6, max_length=6)]]
 
@@ -192,7 +186,7 @@ class EvaluateSeries(_Public):
         """The series of a run of one individual (N = 1: arrays (T, 1, 6))."""
 
         def rows(array) -> list[list[float | None]]:
-            return [[finite_or_none(v) for v in row] for row in array[:, 0, :].tolist()]
+            return finite_json(array[:, 0, :].tolist())
 
         return cls(
             t=series.t.tolist(),
@@ -222,10 +216,10 @@ class EvaluatePublic(_Public):
         """The figures of the one individual of `result` (N = 1)."""
         return cls(
             cost=float(result.cost[0]),
-            e_ms=finite_or_none(result.e_ms[0]),
+            e_ms=finite_json(float(result.e_ms[0])),
             diverged=bool(result.diverged[0]),
-            torque_peak=[finite_or_none(v) for v in result.torque_peak[0]],
-            torque_rms=[finite_or_none(v) for v in result.torque_rms[0]],
+            torque_peak=finite_json(result.torque_peak[0].tolist()),
+            torque_rms=finite_json(result.torque_rms[0].tolist()),
             engine=result.engine,
             series=None if result.series is None else EvaluateSeries.from_series(result.series),
         )

@@ -15,37 +15,22 @@ from dataclasses import dataclass
 from typing import Any
 
 import httpx
+from httpx_sse import EventSource
 
-__all__ = ["DEFAULT_URL", "Client", "ClientError", "Unreachable", "ServiceError", "Event", "parse_sse"]
+from .errors import ClientError, ServiceError, Unreachable
+from .options import DEFAULT_URL
 
-DEFAULT_URL = "http://127.0.0.1:8000"
-"""Where `hexarot-tune serve` listens by default (HEXAROT_URL overrides it for the client)."""
+__all__ = ["DEFAULT_URL", "Client", "ClientError", "Unreachable", "ServiceError", "Event", "describe_detail"]
 
 _TIMEOUT = httpx.Timeout(30.0, connect=5.0)
 # /evaluate simulates synchronously: a 60 s path at 0.1 ms with series takes minutes, not seconds
 _EVALUATE_TIMEOUT = httpx.Timeout(600.0, connect=5.0)
 
 
-class ClientError(RuntimeError):
-    """The service could not do what was asked; the message is one line that says why."""
-
-
-class Unreachable(ClientError, ConnectionError):
-    """The service did not answer at its URL (refused, timed out, or the connection broke)."""
-
-
-class ServiceError(ClientError):
-    """The service answered with an error status; `status_code` and `detail` are its answer."""
-
-    def __init__(self, message: str, *, status_code: int, detail: Any = None):
-        super().__init__(message)
-        self.status_code = status_code
-        self.detail = detail
-
-
 @dataclass(frozen=True)
 class Event:
-    """One server-sent event: its `event` name ("message" when the server named none) and its data, decoded."""
+    """One server-sent event: its `event` name ("message" when the server named none), its data
+    decoded from JSON (as text when it is not JSON), and the last event id the stream gave."""
 
     event: str
     data: Any
@@ -104,39 +89,11 @@ def _error_message(response: httpx.Response) -> ServiceError:
     return ServiceError(f"{text} (HTTP {code})", status_code=code, detail=detail)
 
 
-def parse_sse(lines: Iterator[str]) -> Iterator[Event]:
-    """Events from the lines of a `text/event-stream` (comments and retry fields are skipped).
-
-    Data that is not JSON is passed on as text.
-    """
-    name, data, last_id = "message", [], None
-    for line in lines:
-        if line == "":
-            if data:
-                text = "\n".join(data)
-                try:
-                    value = json.loads(text)
-                except ValueError:
-                    value = text
-                yield Event(event=name, data=value, id=last_id)
-            name, data = "message", []
-            continue
-        if line.startswith(":"):
-            continue  # a keep-alive comment
-        field, _, value = line.partition(":")
-        value = value.removeprefix(" ")
-        if field == "event":
-            name = value
-        elif field == "data":
-            data.append(value)
-        elif field == "id":
-            last_id = value
-    if data:  # a stream cut after its last data line
-        text = "\n".join(data)
-        try:
-            yield Event(event=name, data=json.loads(text), id=last_id)
-        except ValueError:
-            yield Event(event=name, data=text, id=last_id)
+def _decoded(text: str) -> Any:
+    try:
+        return json.loads(text)
+    except ValueError:  # data that is not JSON is passed on as text
+        return text
 
 
 class Client:
@@ -241,19 +198,25 @@ class Client:
         params = {"series": "true"} if series else {}
         return self.request("POST", "/evaluate", json=body, params=params, timeout=_EVALUATE_TIMEOUT)
 
-    def events(self, job_id: int, *, read_timeout: float = 120.0) -> Iterator[Event]:
-        """GET /jobs/{id}/events: the job's server-sent events as they come.
+    def events(self, job_id: int, *, last_event_id: int | None = None, read_timeout: float = 120.0) -> Iterator[Event]:
+        """GET /jobs/{id}/events: the job's server-sent events as they come (parsed by httpx-sse;
+        comments, retry fields and events without data are skipped). `last_event_id`: resume after
+        this generation (the `Last-Event-ID` header), so a reconnect is not sent what was shown.
 
-        Raises `ServiceError` for an error answer and `Unreachable` if the stream breaks or is
-        silent for `read_timeout` seconds (callers fall back to polling then).
+        Raises `ServiceError` for an error answer and `Unreachable` if the stream breaks, is not an
+        event stream, or is silent for `read_timeout` seconds (callers fall back to polling then).
         """
         timeout = httpx.Timeout(_TIMEOUT.connect, read=read_timeout, connect=_TIMEOUT.connect)
-        headers = {"Accept": "text/event-stream"}
+        headers = {"Accept": "text/event-stream", "Cache-Control": "no-store"}
+        if last_event_id:
+            headers["Last-Event-ID"] = str(last_event_id)
         try:
             with self.http.stream("GET", f"/jobs/{job_id}/events", headers=headers, timeout=timeout) as response:
                 if response.status_code >= 400:
                     response.read()
                     raise _error_message(response)
-                yield from parse_sse(response.iter_lines())
-        except httpx.HTTPError as exc:
+                for sse in EventSource(response).iter_sse():
+                    if sse.data:
+                        yield Event(event=sse.event, data=_decoded(sse.data), id=sse.id or None)
+        except httpx.HTTPError as exc:  # httpx_sse.SSEError (not an event stream) is one too
             raise self._unreachable(exc) from exc

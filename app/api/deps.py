@@ -30,7 +30,8 @@ def get_api_settings(request: Request) -> ApiSettings:
 
 
 def get_store(request: Request) -> Store:
-    """The app's job store."""
+    """The app's job store: the workers' store of its settings (`workers.store.get_store`, taken by
+    `create_app`), read from the app so that a test may give an app a store of its own."""
     return request.app.state.store
 
 

@@ -15,7 +15,6 @@ Bodies never hold NaN or infinity (JSON has neither).
 from __future__ import annotations
 
 import logging
-import math
 import re
 from typing import Any
 
@@ -36,27 +35,17 @@ from workers.errors import (
     SchemaOutdated,
     StoreError,
 )
+from workers.jsonable import finite_json
 
 from .schemas import ErrorPublic
 
-__all__ = ["RefusedToListen", "install_handlers", "error_responses", "finite_json"]
+__all__ = ["RefusedToListen", "install_handlers", "error_responses"]
 
 log = logging.getLogger(__name__)
 
 
 class RefusedToListen(ValueError):
     """The server refuses to listen on a non-loopback address without a token."""
-
-
-def finite_json(value: Any) -> Any:
-    """`value` (JSON-able) with every non-finite float replaced by None."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: finite_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [finite_json(v) for v in value]
-    return value
 
 
 def _field_loc(field: str) -> list[str]:
@@ -78,7 +67,7 @@ async def _spec_invalid(_request: Request, exc: InvalidSpec) -> JSONResponse:
 
 async def _sim_invalid(_request: Request, exc: sim.SimError) -> JSONResponse:
     if isinstance(exc, sim.InvalidParameter):
-        loc, msg = _field_loc(exc.field), str(exc).split(": ", 1)[-1]
+        loc, msg = _field_loc(exc.field), exc.message
     elif isinstance(exc, sim.OutOfReach):
         loc, msg = _field_loc("scenario.trajectory"), str(exc)
     else:

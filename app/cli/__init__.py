@@ -1,0 +1,67 @@
+"""The `hexarot-tune` command line: run the service and the workers, and drive them as a client.
+
+Server side (`server`): `serve` (the REST service), `worker` (tuning workers), `db upgrade` (the
+job store's migrations). Client side, over HTTP (`--url`/HEXAROT_URL, `--token`/HEXAROT_API_TOKEN):
+`submit`, `watch`, `status`, `list`, `history`, `result`, `cancel`, `delete`, `health` (`jobs`);
+`verify`, `plot`, `compare` (`check`). The client commands speak the service's JSON through
+`client.Client` and import nothing of `app.api`; `serve`, `worker`, `db` and the `--local` modes
+import what they run.
+
+Errors, whether the service's (a 4xx detail), the network's (connection refused) or the user's
+(an unreadable spec file), are one line on stderr and a non-zero exit status, never a traceback.
+Exit status: 0 done; 1 an error, a job that did not succeed, or a cost that did not reproduce;
+2 a usage error. Heavy imports live inside the commands, so `--help` stays fast and a client
+command loads numpy, the plant or matplotlib only when it simulates or plots.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import typer
+
+from . import check, jobs, server
+
+__all__ = ["app", "main"]
+
+app = typer.Typer(
+    name="hexarot-tune",
+    help="Tune the controller gains of a hexarot parallel manipulator by genetic algorithm.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    # plain help text: units are written [s], [rad], which rich markup would swallow as tags
+    rich_markup_mode=None,
+)
+
+# in the order `--help` lists them: starting the pieces, driving jobs, checking their figures
+for name, command in [
+    ("serve", server.run_service),
+    ("worker", server.run_workers),
+    ("submit", jobs.submit),
+    ("watch", jobs.watch),
+    ("status", jobs.status),
+    ("list", jobs.list_jobs),
+    ("history", jobs.history),
+    ("result", jobs.result),
+    ("cancel", jobs.cancel),
+    ("delete", jobs.delete),
+    ("health", jobs.health),
+    ("verify", check.verify),
+    ("plot", check.plot),
+    ("compare", check.compare),
+]:
+    app.command(name)(command)
+app.add_typer(server.db_app, name="db")
+
+
+def main() -> None:
+    """Console-script entry point. An unexpected failure is one line too (HEXAROT_DEBUG=1 shows the traceback)."""
+    try:
+        app(prog_name="hexarot-tune")
+    except Exception as exc:  # noqa: BLE001 - the last guard between a bug and the user's terminal
+        if os.environ.get("HEXAROT_DEBUG"):
+            raise
+        typer.echo(f"error: unexpected {type(exc).__name__}: {exc} (set HEXAROT_DEBUG=1 for the traceback)", err=True)
+        sys.exit(1)

@@ -1,0 +1,32 @@
+"""The command line's errors: each is one line on stderr and exit status 1, never a traceback.
+
+A module of its own that imports nothing, so that the commands can name the errors they report
+without loading httpx (`hexarot-tune --help` stays fast).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["CommandError", "ClientError", "Unreachable", "ServiceError"]
+
+
+class CommandError(RuntimeError):
+    """A client command could not run (a bad spec file, a job without a result); one line says why."""
+
+
+class ClientError(RuntimeError):
+    """The service could not do what was asked; the message is one line that says why."""
+
+
+class Unreachable(ClientError, ConnectionError):
+    """The service did not answer at its URL (refused, timed out, or the connection broke)."""
+
+
+class ServiceError(ClientError):
+    """The service answered with an error status; `status_code` and `detail` are its answer."""
+
+    def __init__(self, message: str, *, status_code: int, detail: Any = None):
+        super().__init__(message)
+        self.status_code = status_code
+        self.detail = detail
