@@ -7,8 +7,9 @@ Each command imports its renderers and helpers inside its body, so `--help` load
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
@@ -34,6 +35,14 @@ __all__ = [
     "health",
     "finished_job",
 ]
+
+
+def _answer(value: Any, *, as_json: bool, show: Callable[[], None]) -> None:
+    """Print the service's JSON `value` with --json, else `show()` it for a person."""
+    if as_json:
+        print_json(value)
+    else:
+        show()
 
 
 def _one_of(names) -> str:
@@ -157,10 +166,7 @@ def status(job_id: JobId, url: Url = DEFAULT_URL, token: Token = None, as_json: 
 
     with options.connect(url, token) as client:
         job = client.job(job_id)
-    if as_json:
-        print_json(job)
-    else:
-        typer.echo("\n".join(job_lines(job)))
+    _answer(job, as_json=as_json, show=lambda: typer.echo("\n".join(job_lines(job))))
 
 
 @reports_errors
@@ -195,12 +201,14 @@ def history(job_id: JobId, url: Url = DEFAULT_URL, token: Token = None, as_json:
 
     with options.connect(url, token) as client:
         rows = client.history(job_id)
-    if as_json:
-        print_json(rows)
-    elif not rows:
-        typer.echo(f"job {job_id} has no generation yet")
-    else:
-        options.stdout().print(history_table(rows, title=f"job {job_id}: {len(rows)} generation(s)"))
+
+    def show() -> None:
+        if rows:
+            options.stdout().print(history_table(rows, title=f"job {job_id}: {len(rows)} generation(s)"))
+        else:
+            typer.echo(f"job {job_id} has no generation yet")
+
+    _answer(rows, as_json=as_json, show=show)
 
 
 def finished_job(client: Client, job_id: int) -> dict:

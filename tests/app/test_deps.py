@@ -53,7 +53,7 @@ def test_the_right_token_passes(guarded):
 
 
 def test_the_api_description_and_docs_need_the_token_too(guarded):
-    # the rule: every request but /healthz
+    # the rule of docs/api.md: every request but /healthz
     assert guarded.get("/openapi.json").status_code == 401
     assert guarded.get("/docs").status_code == 401
     headers = {"Authorization": f"Bearer {TOKEN}"}

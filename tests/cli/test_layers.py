@@ -1,0 +1,70 @@
+"""The layers of `app`: the service imports nothing of the CLI; the CLI's client commands import
+nothing of the service, and `--help` or a client command loads no numpy, plant or service."""
+
+from __future__ import annotations
+
+import ast
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+APP = Path(__file__).resolve().parents[2] / "app"
+
+# what a command that only talks to a service, or only prints its help, must not load; of `sim` and
+# `workers` it may load only the pure-Python lists of names and of job states
+HEAVY = ("numpy", "numba", "sqlalchemy", "fastapi", "uvicorn", "matplotlib", "app.api", "report", "sim.", "workers.")
+LIGHT = {"sim.names", "sim.errors", "workers.states"}
+
+
+def _imports(path: Path) -> set[str]:
+    """Every module `path` imports, relative imports resolved against its package."""
+    package = ".".join(path.relative_to(APP.parent).with_suffix("").parts[:-1])
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = package.rsplit(".", node.level - 1)[0] if node.level else ""
+            module = ".".join(part for part in (base, node.module or "") if part)
+            names |= {module} | {f"{module}.{alias.name}" for alias in node.names}
+    return names
+
+
+def test_the_service_imports_nothing_of_the_cli():
+    for path in (APP / "api").rglob("*.py"):
+        assert not {name for name in _imports(path) if name.startswith("app.cli")}, path
+
+
+def test_only_the_commands_that_start_the_service_import_it():
+    importers = {
+        path.name for path in (APP / "cli").rglob("*.py") if any(n.startswith("app.api") for n in _imports(path))
+    }
+    assert importers == {"server.py"}
+
+
+def _loaded_by(*args: str) -> set[str]:
+    """The modules loaded by `hexarot-tune *args` in a fresh interpreter."""
+    code = (
+        "import json, sys\n"
+        f"sys.argv = ['hexarot-tune', *{list(args)!r}]\n"
+        "import app.cli\n"
+        "try:\n    app.cli.main()\nexcept SystemExit:\n    pass\n"
+        "print(json.dumps(sorted(sys.modules)))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
+    return set(json.loads(done.stdout.splitlines()[-1]))
+
+
+def _heavy(modules: set[str]) -> set[str]:
+    return {name for name in modules if name.startswith(HEAVY)} - LIGHT
+
+
+def test_help_loads_no_plant_no_service_and_no_http():
+    loaded = _loaded_by("--help")
+    assert not _heavy(loaded)
+    assert "httpx" not in loaded
+
+
+def test_a_client_command_loads_no_plant_and_no_service():
+    assert not _heavy(_loaded_by("status", "1", "--url", "http://127.0.0.1:9"))
