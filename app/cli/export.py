@@ -51,7 +51,7 @@ def gains_document(job: Mapping[str, Any]) -> dict[str, Any]:
 
 def gains_toml(job: Mapping[str, Any]) -> str:
     """`gains_document(job)` as TOML text with a header comment saying what the numbers are."""
-    import tomli_w
+    import tomli_w  # only `result --toml` writes TOML
 
     header = (
         f"# Gains tuned by hexarot-tune job {job['id']}: {job['spec']['controller']} controller, "

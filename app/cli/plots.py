@@ -3,7 +3,8 @@
 Built on matplotlib's object API with the Agg canvas (no pyplot, no display, no global state),
 so plotting works on a headless server and in tests. Arrays follow `sim`'s convention: time
 series (T, 6) per joint, SI inside; the figures show joint errors in degrees and the end
-effector's position error in millimetres.
+effector's position error in millimetres. matplotlib, slow to import, is imported where a figure
+is drawn, so `tracking_errors` alone does not load it.
 """
 
 from __future__ import annotations

@@ -24,6 +24,12 @@ def produced(tmp_path_factory):
     return directory, path, result
 
 
+def _csv(path):
+    """The rows of a CSV table, the file closed again."""
+    with path.open(newline="") as file:
+        return list(csv.DictReader(file))
+
+
 def _jobs(directory):
     record = report.load_record(directory / "campaign.json")
     return record, {
@@ -51,9 +57,9 @@ def test_the_report_and_its_tables_are_written(produced):
         assert (directory / f"{name}.csv").stat().st_size > 0
         assert (directory / f"{name}.md").read_text() in text
     assert "hexarot-tune compare --local (reduced)" in text
-    rows = list(csv.DictReader((directory / "e_ms.csv").open()))
+    rows = _csv(directory / "e_ms.csv")
     assert len(rows) == len(report.VARIANTS) * len(report.PATHS)
-    sweep_rows = list(csv.DictReader((directory / "sweep.csv").open()))
+    sweep_rows = _csv(directory / "sweep.csv")
     assert len(sweep_rows) == len(SWEEP_NOISE) * len(SWEEP_FRICTION) * 2
 
 
@@ -92,7 +98,7 @@ def test_every_evaluation_is_recomputed_from_the_stored_gains(produced):
 def test_the_tuned_cost_reproduces_and_the_table_shows_it(produced):
     directory, _, _ = produced
     _, jobs = _jobs(directory)
-    tuning = {row["controller"]: row for row in csv.DictReader((directory / "tuning.csv").open())}
+    tuning = {row["controller"]: row for row in _csv(directory / "tuning.csv")}
     for job in jobs.values():
         noise_std = job.spec["scenario"]["noise_std"]
         own = evaluate_tuned(job, path="spiral", noise_std=noise_std, seed=0, duration=REDUCED.duration)
@@ -106,7 +112,7 @@ def test_e_ms_table_is_the_mean_of_the_stored_evaluations(produced):
     directory, _, _ = produced
     record, _ = _jobs(directory)
     labels = {v.label: v.key for v in report.VARIANTS}
-    for row in csv.DictReader((directory / "e_ms.csv").open()):
+    for row in _csv(directory / "e_ms.csv"):
         runs = [
             e
             for e in record["evaluations"]
@@ -121,7 +127,7 @@ def test_e_ms_table_is_the_mean_of_the_stored_evaluations(produced):
 def test_sine_peak_errors_match_a_fresh_simulation(produced):
     directory, _, _ = produced
     _, jobs = _jobs(directory)
-    rows = {row["controller"]: row for row in csv.DictReader((directory / "sine_peak_error.csv").open())}
+    rows = {row["controller"]: row for row in _csv(directory / "sine_peak_error.csv")}
     job = _job(jobs, "model_based")
     series = evaluate_tuned(job, path="sine", noise_std=0.0, seed=None, duration=REDUCED.duration, series=True).series
     peak = np.abs(series.X[:, 0] - series.X_ref[:, 0]).max(axis=0)
@@ -143,7 +149,7 @@ def test_robustness_scales_the_plant_not_the_model(produced):
     )
     nominal = evaluate_tuned(job, path="spiral", noise_std=REDUCED.noise_std, seed=0, duration=REDUCED.duration)
     assert heavier.cost[0] != nominal.cost[0]
-    rows = list(csv.DictReader((directory / "robustness.csv").open()))
+    rows = _csv(directory / "robustness.csv")
     assert {row["plant change"] for row in rows} == {f"{c:+.0%}" for c in PLANT_CHANGES}
 
 
