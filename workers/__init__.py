@@ -8,7 +8,7 @@ Library API (what the HTTP service calls): `submit(spec) -> job id`, `get(job_id
 `history(job_id)`, `cancel(job_id)`, and for the service `submit_once(spec, key=...)`,
 `list_jobs(status=, limit=, offset=)`, `delete(job_id)`, `list_workers()`; each with a keyword-only
 `store=` or `session=`. A new store gets its schema from `upgrade(store)` (`workers.migrate`,
-`hexarot-tune db upgrade`). Workers: `hexarot-tune worker` (`workers.process.serve`) or
+`hexarot-tune db upgrade`). Workers: `hexarot-tune worker` (`workers.process.run_pool`) or
 `Worker(store).run()` in-process.
 
 Gains are per joint, in SI units (name -> six values, joints 1…6); bounds are log10 of the SI

@@ -20,7 +20,7 @@ from .settings import Settings, get_settings
 from .store import Store
 from .worker import Worker
 
-__all__ = ["serve"]
+__all__ = ["run_pool"]
 
 log = logging.getLogger(__name__)
 
@@ -61,7 +61,7 @@ def _child(once: bool) -> None:
     sys.exit(_work(once=once, settings=settings))
 
 
-def serve(*, concurrency: int = 1, once: bool = False, settings: Settings | None = None) -> int:
+def run_pool(*, concurrency: int = 1, once: bool = False, settings: Settings | None = None) -> int:
     """Apply the migrations, then run `concurrency` workers until stopped; returns the exit status.
 
     With `once`, each worker runs jobs until none is ready to claim, then exits.
