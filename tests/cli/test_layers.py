@@ -14,7 +14,8 @@ APP = Path(__file__).resolve().parents[2] / "app"
 # what a command that only talks to a service, or only prints its help, must not load; of `sim` and
 # `workers` it may load only the pure-Python lists of names and of job states
 HEAVY = ("numpy", "numba", "sqlalchemy", "fastapi", "uvicorn", "matplotlib", "app.api", "report", "sim.", "workers.")
-LIGHT = {"sim.names", "sim.errors", "workers.states"}
+# modules of the standard library only, which the CLI may load for the names and errors it shares
+LIGHT = {"sim.names", "sim.errors", "workers.states", "workers.errors", "workers.versions"}
 
 
 def _imports(path: Path) -> set[str]:
