@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -27,7 +27,7 @@ from .kinematics import HOME, inverse_kinematics, leg_geometry
 from .names import TRAJECTORIES
 from .robot import Robot
 
-__all__ = ["Trajectory", "TRAJECTORIES", "make_trajectory"]
+__all__ = ["Trajectory", "TRAJECTORIES", "make_trajectory", "check_duration"]
 
 
 def _readonly(array, shape, name) -> np.ndarray:
@@ -297,6 +297,28 @@ _KINDS: dict[str, _Kind] = {
 }
 
 
+def _kind(kind: str) -> _Kind:
+    if kind not in _KINDS:
+        raise InvalidParameter("trajectory", f"unknown kind {kind!r}; expected one of {', '.join(TRAJECTORIES)}")
+    return _KINDS[kind]
+
+
+def check_duration(kind: str, params: Mapping[str, Any], *, at_most: float) -> None:
+    """Refuse a path of `kind` with `params` that would last longer than `at_most` [s], before it is
+    sampled (a typo such as a duration of 1e9 s must not take the memory). The path's length comes
+    from its length parameter (`duration`, or the square's `segment_time` × 4) or its default.
+    Raises `InvalidParameter` naming that parameter; other bad parameters are left to `make_trajectory`.
+    """
+    spec = _kind(kind)
+    name, factor = spec.length
+    value = params.get(name, spec.parameters[name][0])
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
+        if factor * value > at_most:
+            raise InvalidParameter(
+                f"trajectory_params.{name}", f"makes a path of {factor * value:g} s; at most {at_most:g} s"
+            )
+
+
 def make_trajectory(kind: str, *, sample_time: float = 1e-3, **params) -> Trajectory:
     """The sampled path of `kind` (one of `TRAJECTORIES`) with `params` overriding its defaults.
 
@@ -315,10 +337,8 @@ def make_trajectory(kind: str, *, sample_time: float = 1e-3, **params) -> Trajec
     `sample_time` T_s [s] is in (0, 0.1]; the duration must be a whole number of samples.
     Raises `InvalidParameter` for an unknown kind or parameter or an invalid value.
     """
-    if kind not in _KINDS:
-        raise InvalidParameter("trajectory", f"unknown kind {kind!r}; expected one of {', '.join(TRAJECTORIES)}")
+    spec = _kind(kind)
     sample_time = checked_sample_time(sample_time)
-    spec = _KINDS[kind]
     unknown = sorted(set(params) - set(spec.parameters))
     if unknown:
         raise InvalidParameter(

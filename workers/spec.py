@@ -19,7 +19,16 @@ import json
 import math
 from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    Strict,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 from pydantic_core import PydanticCustomError
 
 from sim.names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, GAINS, TRAJECTORIES
@@ -116,7 +125,11 @@ def _json_value(value: Any) -> Any:
     return value
 
 
-Log10 = Annotated[float, Field(ge=LOG10_RANGE[0], le=LOG10_RANGE[1], allow_inf_nan=False)]
+# Numbers are strict: pydantic would otherwise read `true` as 1 and `"0.5"` as 0.5, and a typo must
+# not run a job (an integer is still a valid float).
+Number = Annotated[float, Strict()]
+Integer = Annotated[int, Strict()]
+Log10 = Annotated[Number, Field(ge=LOG10_RANGE[0], le=LOG10_RANGE[1], allow_inf_nan=False)]
 Bound = Annotated[tuple[Log10, Log10], AfterValidator(_ordered)]
 # a trajectory parameter or a robot field: a number, a 6-vector or a 3×3 matrix, as JSON gives them
 Value = Annotated[Any, AfterValidator(_json_value)]
@@ -140,10 +153,10 @@ class ScenarioSpec(_Model):
 
     trajectory: Literal[TRAJECTORIES] = "spiral"
     trajectory_params: dict[str, Value] = Field(default_factory=dict)
-    duration: float | None = Field(None, gt=0.0, le=MAX_DURATION, allow_inf_nan=False)
-    sample_time: float = Field(1e-3, ge=1e-4, le=0.1, allow_inf_nan=False)
-    noise_std: float = Field(1e-3, ge=0.0, le=0.1, allow_inf_nan=False)
-    seed: int = Field(0, ge=0, le=_SEED_MAX)
+    duration: Number | None = Field(None, gt=0.0, le=MAX_DURATION, allow_inf_nan=False)
+    sample_time: Number = Field(1e-3, ge=1e-4, le=0.1, allow_inf_nan=False)
+    noise_std: Number = Field(1e-3, ge=0.0, le=0.1, allow_inf_nan=False)
+    seed: Integer = Field(0, ge=0, le=_SEED_MAX)
     feedforward: Literal[FEEDFORWARD] = "gravity"
     fic_form: Literal[FIC_FORMS] = "positional"
     engine: Literal[ENGINES] = "compiled"
@@ -155,10 +168,10 @@ class GASpec(_Model):
     """GA settings: population size, generations (the initial population is generation 1),
     SBX crossover probability, and the seed of the GA's generator (null: drawn at submission)."""
 
-    population: int = Field(100, ge=4, le=1000)
-    generations: int = Field(20, ge=1, le=200)
-    crossover_prob: float = Field(0.8, ge=0.0, le=1.0, allow_inf_nan=False)
-    seed: int | None = Field(None, ge=0, le=_SEED_MAX)
+    population: Integer = Field(100, ge=4, le=1000)
+    generations: Integer = Field(20, ge=1, le=200)
+    crossover_prob: Number = Field(0.8, ge=0.0, le=1.0, allow_inf_nan=False)
+    seed: Integer | None = Field(None, ge=0, le=_SEED_MAX)
 
 
 class JobSpec(_Model):
@@ -170,7 +183,7 @@ class JobSpec(_Model):
     bounds: dict[str, Bound] = Field(default_factory=dict)
     scenario: ScenarioSpec = Field(default_factory=ScenarioSpec)
     ga: GASpec = Field(default_factory=GASpec)
-    priority: int = Field(0, ge=-1000, le=1000, description="higher runs first; ties run oldest first")
+    priority: Integer = Field(0, ge=-1000, le=1000, description="higher runs first; ties run oldest first")
 
     @field_validator("bounds")
     @classmethod

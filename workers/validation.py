@@ -8,7 +8,6 @@ parameter, a bad robot override or a path out of reach is rejected with the fiel
 
 from __future__ import annotations
 
-import math
 import secrets
 from collections.abc import Mapping
 from typing import Any
@@ -16,6 +15,7 @@ from typing import Any
 import pydantic
 
 import sim
+from sim.trajectories import check_duration
 
 from .errors import InvalidSpec
 from .spec import MAX_DURATION, JobSpec
@@ -82,20 +82,10 @@ def build_scenario(spec: JobSpec) -> sim.Scenario:
 
 def _check_path_length(spec: JobSpec) -> None:
     """Refuse a path longer than MAX_DURATION before sim samples it (which would take the memory)."""
-    params = spec.scenario.trajectory_params
-    lengths = {"duration": 1.0, "segment_time": 4.0}  # the square path lasts 4 segments
-    for name, factor in lengths.items():
-        value = params.get(name)
-        if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
-            if value * factor > MAX_DURATION:
-                raise InvalidSpec(
-                    [
-                        (
-                            f"scenario.trajectory_params.{name}",
-                            f"makes a path of {value * factor:g} s; at most {MAX_DURATION:g} s",
-                        )
-                    ]
-                )
+    try:
+        check_duration(spec.scenario.trajectory, spec.scenario.trajectory_params, at_most=MAX_DURATION)
+    except sim.InvalidParameter as exc:
+        raise InvalidSpec([(f"scenario.{exc.field}", exc.message)]) from exc
 
 
 def check_scenario(spec: JobSpec) -> sim.Scenario:

@@ -23,7 +23,7 @@ import sim
 from sim.names import CONTROLLERS
 from workers.jsonable import finite_json
 from workers.records import HistoryRow, Job, TuningResult, WorkerSeen
-from workers.spec import LOG10_RANGE, JobSpec, ScenarioSpec
+from workers.spec import LOG10_RANGE, JobSpec, Number, ScenarioSpec
 from workers.states import JobStatus
 
 __all__ = [
@@ -156,7 +156,7 @@ class WorkersPublic(_Public):
 
 # ----------------------------------------------------------------------------- evaluate
 # at most the largest gain a job's bounds may reach (LOG10_RANGE): beyond it a gain is a typo
-Gain = Annotated[float, Field(ge=0.0, le=10.0 ** LOG10_RANGE[1], allow_inf_nan=False)]
+Gain = Annotated[Number, Field(ge=0.0, le=10.0 ** LOG10_RANGE[1], allow_inf_nan=False)]
 
 
 class EvaluateRequest(_Public):

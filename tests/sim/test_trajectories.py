@@ -10,7 +10,7 @@ import pytest
 from sim.errors import InvalidParameter, OutOfReach
 from sim.kinematics import HOME, inverse_kinematics, jacobian
 from sim.robot import Robot
-from sim.trajectories import TRAJECTORIES, Trajectory, make_trajectory
+from sim.trajectories import TRAJECTORIES, Trajectory, check_duration, make_trajectory
 
 
 @pytest.fixture(scope="module")
@@ -329,3 +329,17 @@ def test_invalid_sample_time(sample_time, message):
 def test_coarse_sample_time_allowed():
     path = make_trajectory("spiral", sample_time=0.1)
     assert path.t.shape == (20,)
+
+
+@pytest.mark.parametrize(
+    ("kind", "params", "field"),
+    [
+        ("spiral", {"duration": 61.0}, "trajectory_params.duration"),
+        ("square", {"segment_time": 16.0}, "trajectory_params.segment_time"),
+    ],
+)
+def test_a_path_too_long_is_refused_before_it_is_sampled(kind, params, field):
+    with pytest.raises(InvalidParameter, match="at most 60 s") as error:
+        check_duration(kind, params, at_most=60.0)
+    assert error.value.field == field
+    check_duration(kind, {}, at_most=60.0)  # the defaults last 2 s

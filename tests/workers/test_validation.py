@@ -46,6 +46,12 @@ BAD_SPECS = [
     pytest.param({"scenario": {"duration": 2.5}}, "scenario.duration", "exceeds"),
     pytest.param({"scenario": {"duration": 0.0005}}, "scenario.duration", "whole number of samples"),
     pytest.param({"scenario": {"trajectory_params": {"duration": 1e6}}}, "scenario.trajectory_params.duration", "60"),
+    pytest.param(
+        {"scenario": {"trajectory": "square", "trajectory_params": {"segment_time": 20.0}}},
+        "scenario.trajectory_params.segment_time",
+        "makes a path of 80 s; at most 60 s",
+        id="square-too-long",
+    ),
     pytest.param({"scenario": {"noise_std": -1e-3}}, "scenario.noise_std", ""),
     # GA sizes out of range, alone or together
     pytest.param({"ga": {"population": 2}}, "ga.population", "greater than or equal to 4", id="population-small"),
@@ -54,6 +60,11 @@ BAD_SPECS = [
     pytest.param({"ga": {"generations": 201}}, "ga.generations", "", id="generations-big"),
     pytest.param({"ga": {"crossover_prob": 1.5}}, "ga.crossover_prob", "", id="crossover"),
     pytest.param({"ga": {"seed": -1}}, "ga.seed", "", id="seed"),
+    # numbers are strict: a boolean or a string is not read as a number
+    pytest.param({"ga": {"crossover_prob": False}}, "ga.crossover_prob", "valid number", id="bool-float"),
+    pytest.param({"ga": {"seed": True}}, "ga.seed", "valid integer", id="bool-int"),
+    pytest.param({"scenario": {"noise_std": "0.001"}}, "scenario.noise_std", "valid number", id="string-float"),
+    pytest.param({"bounds": {"K_P": [True, 5]}}, "bounds.K_P.0", "valid number", id="bool-bound"),
     pytest.param({"ga": {"population": 1000, "generations": 200}}, "ga", "simulated samples", id="budget"),
     pytest.param({"priority": 10**6}, "priority", ""),
 ]

@@ -74,6 +74,7 @@ def test_a_diverging_run_has_null_where_json_has_no_number(sqlite_client):
         ({"gains": {"K_P": [1.0] * 6}}, ["body", "gains", "K_D"]),  # missing
         ({"gains": {**GAINS, "K_P": [1.0] * 5}}, ["body", "gains", "K_P"]),
         ({"gains": {**GAINS, "K_P": [-1.0] * 6}}, ["body", "gains", "K_P", 0]),
+        ({"gains": {**GAINS, "K_P": [True] * 6}}, ["body", "gains", "K_P", 0]),  # a boolean is not a number
         ({"gains": GAINS, "scenario": {"trajectory_params": {"radius": 0.5}}}, ["body", "scenario", "trajectory"]),
         ({"gains": GAINS, "scenario": {"duration": 0.0005}}, ["body", "scenario", "duration"]),
         ({"gains": GAINS, "controller": "lqr"}, ["body", "controller"]),
