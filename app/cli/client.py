@@ -18,9 +18,8 @@ import httpx
 from httpx_sse import EventSource
 
 from .errors import ClientError, ServiceError, Unreachable
-from .options import DEFAULT_URL
 
-__all__ = ["DEFAULT_URL", "Client", "ClientError", "Unreachable", "ServiceError", "Event", "describe_detail"]
+__all__ = ["Client", "ClientError", "Unreachable", "ServiceError", "Event", "describe_detail"]
 
 _TIMEOUT = httpx.Timeout(30.0, connect=5.0)
 # /evaluate simulates synchronously: a 60 s path at 0.1 ms with series takes minutes, not seconds
@@ -104,7 +103,7 @@ class Client:
     app or a mock transport); the client then uses its base URL and headers as given.
     """
 
-    def __init__(self, *, url: str = DEFAULT_URL, token: str | None = None, http: httpx.Client | None = None):
+    def __init__(self, *, url: str, token: str | None = None, http: httpx.Client | None = None):
         self.url = url.rstrip("/")
         headers = {"Accept": "application/json"}
         if token:
