@@ -34,6 +34,6 @@ __getattr__, __dir__, __all__ = lazy_loader.attach(
         "trajectories": ["Trajectory", "make_trajectory"],
         "cost": ["divergence_penalty"],
         "scenario": ["Result", "Scenario", "Series"],
-        "simulate": ["evaluate"],
+        "simulate": ["evaluate", "evaluate_scenarios"],
     },
 )

@@ -46,6 +46,7 @@ class Scenario:
     feedforward: one of `sim.FEEDFORWARD`, for `model_based` (`sim.controllers.feedforward_torque`).
     fic_form: one of `sim.FIC_FORMS`: "positional" (a fuzzy PD, the default) or "incremental".
     robot: the plant; model_robot: what the feedforward believes (None: the plant itself).
+    torque_ref: [N·m] τ_ref of the effort (`sim.cost.effort`); None: the plant's τ_max.
     """
 
     controller: str = "model_based"
@@ -61,6 +62,7 @@ class Scenario:
     fic_form: str = "positional"
     robot: Robot = dataclasses.field(default_factory=Robot.default)
     model_robot: Robot | None = None
+    torque_ref: float | None = None
 
     def __post_init__(self):
         _choice("controller", self.controller, CONTROLLERS)
@@ -100,6 +102,8 @@ class Scenario:
             raise InvalidParameter("robot", "must be a sim.Robot")
         if self.model_robot is not None and not isinstance(self.model_robot, Robot):
             raise InvalidParameter("model_robot", "must be a sim.Robot or None")
+        if self.torque_ref is not None:
+            object.__setattr__(self, "torque_ref", positive(self.torque_ref, "torque_ref"))
 
     def replace(self, **changes) -> Scenario:
         """A copy with the given keywords changed (validated)."""
@@ -109,6 +113,12 @@ class Scenario:
     def gain_names(self) -> tuple[str, ...]:
         """The gains `evaluate` needs for this scenario's controller."""
         return gain_names(self.controller)
+
+    @property
+    def torque_reference(self) -> float:
+        """τ_ref of the effort [N·m]: `torque_ref`, else the plant's τ_max (inf, the effort undefined,
+        when the plant has no torque limit and no `torque_ref` is given)."""
+        return self.robot.tau_max if self.torque_ref is None else self.torque_ref
 
     @cached_property
     def reference(self) -> Trajectory:
@@ -174,7 +184,10 @@ class Series:
 class Result:
     """Per individual: cost (N,) Eq. 12 [SI] (the penalty if diverged); e_ms (N,) Eq. 13 [deg², inf if diverged];
     diverged (N,) bool; diverged_at (N,) the sample of divergence (K if none); torque_peak and
-    torque_rms (N, 6) [N·m]; engine: the engine that produced it; series when asked for."""
+    torque_rms (N, 6) [N·m]; effort (N,) [1] (`sim.cost.effort`: inf if diverged, NaN for all when
+    τ_ref is undefined); saturation (N,) [1] the share of the samples simulated whose command was
+    clipped (`sim.cost.sample_saturated`); engine: the engine that produced it; samples: K; series
+    when asked for. Torque figures and saturation cover the samples simulated (k_div of them if diverged)."""
 
     cost: np.ndarray
     e_ms: np.ndarray
@@ -182,6 +195,8 @@ class Result:
     diverged_at: np.ndarray
     torque_peak: np.ndarray
     torque_rms: np.ndarray
+    effort: np.ndarray
+    saturation: np.ndarray
     engine: str
     samples: int
     series: Series | None = None

@@ -7,18 +7,22 @@ The closed loop at sample k = 0 … K-1 (t_k = k T_s), for every individual at o
 2. the loop has diverged at k if the state is not finite, the pose is out of reach or a joint
    error exceeds π: the individual stops and is charged the penalty of `sim.cost`;
 3. the controller (`sim.controllers`) sees e(k) = ψ_ref(k) - (ψ(k) + noise(k)) and commands u(k),
-   clipped to ±τ_max: the torque applied;
+   clipped to ±τ_max: the torque applied (a sample whose command was clipped is counted,
+   `sim.cost.sample_saturated`);
 4. the plant integrates one step of RK4 over [t_k, t_k+1) with that torque held.
 `sim.engines.compiled` is the same loop as a numba kernel; both take the same `Prepared` inputs
-and return the same `LoopSums`.
+and return the same `LoopSums`. Several scenarios are simulated one after the other: this engine
+is the readable reference, not the fast one.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from ..controllers import make_controller
-from ..cost import LoopSums, sample_cost, sample_joint_sq_deg
+from ..cost import LoopSums, sample_cost, sample_joint_sq_deg, sample_saturated
 from ..dynamics import plant_accelerations
 from ..kinematics import leg_geometry, wrap_angle
 from ..robot import Robot
@@ -45,15 +49,19 @@ def rk4_step(robot: Robot, X, Xd, tau, dt):
     return X_new, Xd_new
 
 
-def run(prepared: Prepared, controller: str, gains: dict, *, fic_form="positional", series=False):
-    """The reference closed loop of a population.
+def run(prepared: Sequence[Prepared], controller: str, gains: dict, *, fic_form="positional", series=False):
+    """The reference closed loop of a population on each of S scenarios.
 
-    prepared: `sim.scenario.Prepared` (K samples); controller: one of `sim.CONTROLLERS`; gains:
-    name -> (N, 6) [SI] as checked by `sim.scenario.check_gains`; fic_form: one of
-    `sim.FIC_FORMS`. Returns (LoopSums, recorded) with recorded None or, with `series`, a dict
-    "X", "psi", "tau" of (K, N, 6) arrays [m, rad | rad | N·m], NaN from the sample an
-    individual diverged on.
+    prepared: S `sim.scenario.Prepared` (K samples each); controller: one of `sim.CONTROLLERS`;
+    gains: name -> (N, 6) [SI] as checked by `sim.scenario.check_gains`; fic_form: one of
+    `sim.FIC_FORMS`. Returns one (LoopSums, recorded) per scenario, in order, with recorded None
+    or, with `series`, a dict "X", "psi", "tau" of (K, N, 6) arrays [m, rad | rad | N·m], NaN from
+    the sample an individual diverged on.
     """
+    return [_closed_loop(one, controller, gains, fic_form=fic_form, series=series) for one in prepared]
+
+
+def _closed_loop(prepared: Prepared, controller: str, gains: dict, *, fic_form, series):
     robot, dt = prepared.robot, prepared.sample_time
     K = prepared.t.shape[0]
     n = next(iter(gains.values())).shape[0]
@@ -70,6 +78,7 @@ def run(prepared: Prepared, controller: str, gains: dict, *, fic_form="positiona
     diverged_at = np.full(n, K, dtype=np.int64)
     torque_peak = np.zeros((n, 6))
     torque_sq = np.zeros((n, 6))
+    saturated = np.zeros(n, dtype=np.int64)
     recorded = None
     if series:
         recorded = {name: np.full((K, n, 6), np.nan) for name in ("X", "psi", "tau")}
@@ -97,7 +106,9 @@ def run(prepared: Prepared, controller: str, gains: dict, *, fic_form="positiona
             joint_sq_deg[active] += sample_joint_sq_deg(joint_error)
 
             measured_error = prepared.psi_ref[k] - (psi + prepared.noise[k])
-            tau = np.clip(law.control(k, measured_error, tau), -tau_max, tau_max)
+            command = law.control(k, measured_error, tau)
+            saturated[active] += sample_saturated(command, tau_max)
+            tau = np.clip(command, -tau_max, tau_max)
             torque_peak[active] = np.maximum(torque_peak[active], np.abs(tau))
             torque_sq[active] += tau * tau
             if recorded is not None:
@@ -107,4 +118,4 @@ def run(prepared: Prepared, controller: str, gains: dict, *, fic_form="positiona
             psi_prev = psi
             if k + 1 < K:
                 X, Xd = rk4_step(robot, X, Xd, tau, dt)
-    return LoopSums(cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq), recorded
+    return LoopSums(cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated), recorded

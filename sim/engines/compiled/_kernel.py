@@ -2,9 +2,10 @@
 # `python -m sim.engines.compiled.generate` after changing the generator (a test checks they agree).
 """The numba kernel of the compiled engine (generated; see sim/engines/compiled/generate.py).
 
-Blocks of LANES = 8 individuals; a block's state is one flat float64 workspace, quantity q
-of lane j at ws[q * LANES + j] (offsets W_*). Each pass is one loop over the lanes with
-straight-line code, vectorised across individuals; no value ever crosses lanes.
+Blocks of LANES = 8 lanes, a lane one individual on one scenario; a block's state is one flat
+float64 workspace, quantity q of lane j at ws[q * LANES + j] (offsets W_*), the lane's scenario
+parameters included. Each pass is one loop over the lanes with straight-line code, vectorised
+across lanes; no value ever crosses lanes.
 """
 
 import math
@@ -62,6 +63,16 @@ PARAMETERS = (
 )
 N_PARAMETERS = 34
 
+# per-sample inputs of a scenario, tracks[s, k, TRACK, :]: index, meaning
+X_REF = 0  # reference pose [m, rad]
+XD_REF = 1  # reference pose rates [m/s, rad/s]
+PSI_REF = 2  # reference joint angles, unwrapped [rad]
+NOISE = 3  # sensor noise on the measured joint angles [rad]
+FEEDFORWARD = 4  # torque added to every controller's command: u_ID of Eq. 10, or 0 [N·m]
+# the `Prepared` field each track is read from, in order
+TRACKS = ("X_ref", "Xd_ref", "psi_ref", "noise", "feedforward",)
+N_TRACKS = 5
+
 # workspace rows (each LANES values): first row of each quantity
 W_X = 0  # 6 rows: pose at the current sample [m, rad]
 W_V = 6  # 6 rows: pose rates at the current sample [m/s, rad/s]
@@ -94,18 +105,20 @@ W_PEAK = 191  # 6 rows: max |τ| [N·m]
 W_TSQ = 197  # 6 rows: Σ τ² [N²·m²]
 W_ALIVE = 203  # 1 rows: 1 while the lane's loop has not diverged, else 0
 W_KDIV = 204  # 1 rows: sample of divergence (K if none), as a float
-WS_ROWS = 205
+W_SAT = 205  # 1 rows: samples whose command was clipped (sim.cost.sample_saturated), as a float
+W_P = 206  # 34 rows: the lane's scenario parameters, in the order of PARAMETERS
+WS_ROWS = 240
 WS_SIZE = WS_ROWS * LANES
 
 @njit(cache=True, error_model="numpy")
-def _pin(ws, j, k, X_ref, Xd_ref):
-    """Hold a diverged lane j at the reference state of sample k with zero torque: its numbers stay
-    finite (no NaN, inf or subnormal slows the block down) and are never reported."""
+def _pin(ws, j, s, k, tracks):
+    """Hold a diverged lane j (of scenario s) at the reference state of sample k with zero torque: its
+    numbers stay finite (no NaN, inf or subnormal slows the block down) and are never reported."""
     for a in range(6):
-        ws[(W_X + a) * LANES + j] = X_ref[k, a]
-        ws[(W_XS + a) * LANES + j] = X_ref[k, a]
-        ws[(W_V + a) * LANES + j] = Xd_ref[k, a]
-        ws[(W_VS + a) * LANES + j] = Xd_ref[k, a]
+        ws[(W_X + a) * LANES + j] = tracks[s, k, X_REF, a]
+        ws[(W_XS + a) * LANES + j] = tracks[s, k, X_REF, a]
+        ws[(W_V + a) * LANES + j] = tracks[s, k, XD_REF, a]
+        ws[(W_VS + a) * LANES + j] = tracks[s, k, XD_REF, a]
         ws[(W_TAU + a) * LANES + j] = 0.0
 
 
@@ -158,46 +171,47 @@ def _trig(ws):
 
 
 @njit(cache=True, error_model="numpy")
-def _prepare(ws, p):
+def _prepare(ws):
     """Leg kinematics, mass matrix (Cholesky factor) and bias at the stage state (XS, VS).
 
     Everything of M_v (O'', α) = G - h + J_vᵀ (τ - b ψ') that does not depend on τ: CPS, SPS,
-    MARGIN, RHO2, JV, T0, RHS0, CHOL, CHOLINV. Out-of-reach legs give NaN, never an exception.
+    MARGIN, RHO2, JV, T0, RHS0, CHOL, CHOLINV, each lane with its own robot (rows P).
+    Out-of-reach legs give NaN, never an exception.
     """
-    a_u = p[0]
-    a_u2_minus_a_l2 = p[1]
-    two_a_u = p[2]
-    h0 = p[3]
-    h1 = p[4]
-    h2 = p[5]
-    h3 = p[6]
-    h4 = p[7]
-    h5 = p[8]
-    px0 = p[9]
-    px1 = p[10]
-    px2 = p[11]
-    px3 = p[12]
-    px4 = p[13]
-    px5 = p[14]
-    py0 = p[15]
-    py1 = p[16]
-    py2 = p[17]
-    py3 = p[18]
-    py4 = p[19]
-    py5 = p[20]
-    m_eff = p[21]
-    Ixx = p[22]
-    Iyy = p[23]
-    Izz = p[24]
-    Ixy = p[25]
-    Ixz = p[26]
-    Iyz = p[27]
-    k_joint = p[28]
-    k_half = p[29]
-    coupling = p[30]
-    b = p[31]
-    gravity_force = p[32]
     for j in range(8):
+        a_u = ws[1648 + j]  # P[0]
+        a_u2_minus_a_l2 = ws[1656 + j]  # P[1]
+        two_a_u = ws[1664 + j]  # P[2]
+        h0 = ws[1672 + j]  # P[3]
+        h1 = ws[1680 + j]  # P[4]
+        h2 = ws[1688 + j]  # P[5]
+        h3 = ws[1696 + j]  # P[6]
+        h4 = ws[1704 + j]  # P[7]
+        h5 = ws[1712 + j]  # P[8]
+        px0 = ws[1720 + j]  # P[9]
+        px1 = ws[1728 + j]  # P[10]
+        px2 = ws[1736 + j]  # P[11]
+        px3 = ws[1744 + j]  # P[12]
+        px4 = ws[1752 + j]  # P[13]
+        px5 = ws[1760 + j]  # P[14]
+        py0 = ws[1768 + j]  # P[15]
+        py1 = ws[1776 + j]  # P[16]
+        py2 = ws[1784 + j]  # P[17]
+        py3 = ws[1792 + j]  # P[18]
+        py4 = ws[1800 + j]  # P[19]
+        py5 = ws[1808 + j]  # P[20]
+        m_eff = ws[1816 + j]  # P[21]
+        Ixx = ws[1824 + j]  # P[22]
+        Iyy = ws[1832 + j]  # P[23]
+        Izz = ws[1840 + j]  # P[24]
+        Ixy = ws[1848 + j]  # P[25]
+        Ixz = ws[1856 + j]  # P[26]
+        Iyz = ws[1864 + j]  # P[27]
+        k_joint = ws[1872 + j]  # P[28]
+        k_half = ws[1880 + j]  # P[29]
+        coupling = ws[1888 + j]  # P[30]
+        b = ws[1896 + j]  # P[31]
+        gravity_force = ws[1904 + j]  # P[32]
         x = ws[96 + j]  # XS[0]
         y = ws[104 + j]  # XS[1]
         z = ws[112 + j]  # XS[2]
@@ -890,47 +904,47 @@ def _rk(ws, stage, dt):
 
 
 @njit(cache=True, error_model="numpy")
-def _sample(ws, k, start, n, controller, dt, tau_max, table, X_ref, Xd_ref, psi_ref, noise, feedforward,
-            record, rec_X, rec_psi, rec_tau):
+def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, record, rec_X, rec_psi, rec_tau):
     """Sample k of the closed loop for each lane (sim.engines.numpy.run, steps 1-3).
 
     From the stage-1 kinematics at X (CPS, SPS, MARGIN, RHO2): the true ψ(k) unwrapped against
     ψ(k-1), the divergence test, the cost sums, the controller and the clipped torque TAU. A lane
     that diverges records k in KDIV; from then on its state is pinned to the reference with zero
     torque so that it computes only finite, harmless numbers. Lanes start..start+LANES-1 are
-    individuals start…; those ≥ n are padding and record nothing.
+    lanes start… of the batch, of scenarios `scenarios`; those ≥ n are padding and record nothing.
     Returns (lanes alive, lanes that diverged at this sample).
     """
     alive = 0
     died = 0
     for j in range(8):
+        s = scenarios[j]
         if ws[1624 + j] == 0.0:  # ALIVE
-            _pin(ws, j, k, X_ref, Xd_ref)
+            _pin(ws, j, s, k, tracks)
             continue
         prev0 = ws[1176 + j]  # PSI[0]
         d0 = math.atan2(ws[384 + j], ws[336 + j]) - prev0 + PI  # SPS[0], CPS[0]
         psi0 = prev0 + ((d0 - TWO_PI * math.floor(d0 / TWO_PI)) - PI)
-        je0 = psi_ref[k, 0] - psi0
+        je0 = tracks[s, k, PSI_REF, 0] - psi0
         prev1 = ws[1184 + j]  # PSI[1]
         d1 = math.atan2(ws[392 + j], ws[344 + j]) - prev1 + PI  # SPS[1], CPS[1]
         psi1 = prev1 + ((d1 - TWO_PI * math.floor(d1 / TWO_PI)) - PI)
-        je1 = psi_ref[k, 1] - psi1
+        je1 = tracks[s, k, PSI_REF, 1] - psi1
         prev2 = ws[1192 + j]  # PSI[2]
         d2 = math.atan2(ws[400 + j], ws[352 + j]) - prev2 + PI  # SPS[2], CPS[2]
         psi2 = prev2 + ((d2 - TWO_PI * math.floor(d2 / TWO_PI)) - PI)
-        je2 = psi_ref[k, 2] - psi2
+        je2 = tracks[s, k, PSI_REF, 2] - psi2
         prev3 = ws[1200 + j]  # PSI[3]
         d3 = math.atan2(ws[408 + j], ws[360 + j]) - prev3 + PI  # SPS[3], CPS[3]
         psi3 = prev3 + ((d3 - TWO_PI * math.floor(d3 / TWO_PI)) - PI)
-        je3 = psi_ref[k, 3] - psi3
+        je3 = tracks[s, k, PSI_REF, 3] - psi3
         prev4 = ws[1208 + j]  # PSI[4]
         d4 = math.atan2(ws[416 + j], ws[368 + j]) - prev4 + PI  # SPS[4], CPS[4]
         psi4 = prev4 + ((d4 - TWO_PI * math.floor(d4 / TWO_PI)) - PI)
-        je4 = psi_ref[k, 4] - psi4
+        je4 = tracks[s, k, PSI_REF, 4] - psi4
         prev5 = ws[1216 + j]  # PSI[5]
         d5 = math.atan2(ws[424 + j], ws[376 + j]) - prev5 + PI  # SPS[5], CPS[5]
         psi5 = prev5 + ((d5 - TWO_PI * math.floor(d5 / TWO_PI)) - PI)
-        je5 = psi_ref[k, 5] - psi5
+        je5 = tracks[s, k, PSI_REF, 5] - psi5
         ok = (
             math.isfinite(ws[0 + j]) and  # X[0]
             math.isfinite(ws[8 + j]) and  # X[1]
@@ -967,16 +981,16 @@ def _sample(ws, k, start, n, controller, dt, tau_max, table, X_ref, Xd_ref, psi_
             ws[1624 + j] = 0.0  # ALIVE
             ws[1632 + j] = k  # KDIV
             died += 1
-            _pin(ws, j, k, X_ref, Xd_ref)
+            _pin(ws, j, s, k, tracks)
             continue
         alive += 1
         # Eq. 12 and the e_MS sum: squared_sum(joint) + squared_sum(pose), each left to right
-        pe0 = X_ref[k, 0] - ws[0 + j]  # X[0]
-        pe1 = X_ref[k, 1] - ws[8 + j]  # X[1]
-        pe2 = X_ref[k, 2] - ws[16 + j]  # X[2]
-        pe3 = X_ref[k, 3] - ws[24 + j]  # X[3]
-        pe4 = X_ref[k, 4] - ws[32 + j]  # X[4]
-        pe5 = X_ref[k, 5] - ws[40 + j]  # X[5]
+        pe0 = tracks[s, k, X_REF, 0] - ws[0 + j]  # X[0]
+        pe1 = tracks[s, k, X_REF, 1] - ws[8 + j]  # X[1]
+        pe2 = tracks[s, k, X_REF, 2] - ws[16 + j]  # X[2]
+        pe3 = tracks[s, k, X_REF, 3] - ws[24 + j]  # X[3]
+        pe4 = tracks[s, k, X_REF, 4] - ws[32 + j]  # X[4]
+        pe5 = tracks[s, k, X_REF, 5] - ws[40 + j]  # X[5]
         ws[1512 + j] = ws[1512 + j] + ((je0 * je0 + je1 * je1 + je2 * je2 + je3 * je3 + je4 * je4 + je5 * je5) + (pe0 * pe0 + pe1 * pe1 + pe2 * pe2 + pe3 * pe3 + pe4 * pe4 + pe5 * pe5))  # COST, COST
         jd0 = je0 * RAD_TO_DEG
         jd1 = je1 * RAD_TO_DEG
@@ -985,12 +999,12 @@ def _sample(ws, k, start, n, controller, dt, tau_max, table, X_ref, Xd_ref, psi_
         jd4 = je4 * RAD_TO_DEG
         jd5 = je5 * RAD_TO_DEG
         ws[1520 + j] = ws[1520 + j] + (jd0 * jd0 + jd1 * jd1 + jd2 * jd2 + jd3 * jd3 + jd4 * jd4 + jd5 * jd5)  # JSQ, JSQ
-        e0 = psi_ref[k, 0] - (psi0 + noise[k, 0])
-        e1 = psi_ref[k, 1] - (psi1 + noise[k, 1])
-        e2 = psi_ref[k, 2] - (psi2 + noise[k, 2])
-        e3 = psi_ref[k, 3] - (psi3 + noise[k, 3])
-        e4 = psi_ref[k, 4] - (psi4 + noise[k, 4])
-        e5 = psi_ref[k, 5] - (psi5 + noise[k, 5])
+        e0 = tracks[s, k, PSI_REF, 0] - (psi0 + tracks[s, k, NOISE, 0])
+        e1 = tracks[s, k, PSI_REF, 1] - (psi1 + tracks[s, k, NOISE, 1])
+        e2 = tracks[s, k, PSI_REF, 2] - (psi2 + tracks[s, k, NOISE, 2])
+        e3 = tracks[s, k, PSI_REF, 3] - (psi3 + tracks[s, k, NOISE, 3])
+        e4 = tracks[s, k, PSI_REF, 4] - (psi4 + tracks[s, k, NOISE, 4])
+        e5 = tracks[s, k, PSI_REF, 5] - (psi5 + tracks[s, k, NOISE, 5])
         if controller == PID:
             ep = e0 if k == 0 else ws[1224 + j]  # C0[0]
             integral = ws[1272 + j] + e0  # C1[0]
@@ -1090,36 +1104,45 @@ def _sample(ws, k, start, n, controller, dt, tau_max, table, X_ref, Xd_ref, psi_
             u5 = ws[1456 + j] * _fuzzy(_clip(ws[1360 + j] * e5, 1.0), _clip(ws[1408 + j] * ((e5 - ep) / dt), 1.0), table)  # G2[5], G0[5], G1[5]
             if controller == FIC_INCREMENTAL:
                 u5 = ws[1168 + j] + u5  # TAU[5]
-        tau0 = _clip(u0 + feedforward[k, 0], tau_max)
+        tau_max = ws[1912 + j]  # P[33]
+        command0 = u0 + tracks[s, k, FEEDFORWARD, 0]
+        tau0 = _clip(command0, tau_max)
         ws[1128 + j] = tau0  # TAU[0]
         ws[1528 + j] = _nan_max(ws[1528 + j], abs(tau0))  # PEAK[0], PEAK[0]
         ws[1576 + j] = ws[1576 + j] + tau0 * tau0  # TSQ[0], TSQ[0]
         ws[1176 + j] = psi0  # PSI[0]
-        tau1 = _clip(u1 + feedforward[k, 1], tau_max)
+        command1 = u1 + tracks[s, k, FEEDFORWARD, 1]
+        tau1 = _clip(command1, tau_max)
         ws[1136 + j] = tau1  # TAU[1]
         ws[1536 + j] = _nan_max(ws[1536 + j], abs(tau1))  # PEAK[1], PEAK[1]
         ws[1584 + j] = ws[1584 + j] + tau1 * tau1  # TSQ[1], TSQ[1]
         ws[1184 + j] = psi1  # PSI[1]
-        tau2 = _clip(u2 + feedforward[k, 2], tau_max)
+        command2 = u2 + tracks[s, k, FEEDFORWARD, 2]
+        tau2 = _clip(command2, tau_max)
         ws[1144 + j] = tau2  # TAU[2]
         ws[1544 + j] = _nan_max(ws[1544 + j], abs(tau2))  # PEAK[2], PEAK[2]
         ws[1592 + j] = ws[1592 + j] + tau2 * tau2  # TSQ[2], TSQ[2]
         ws[1192 + j] = psi2  # PSI[2]
-        tau3 = _clip(u3 + feedforward[k, 3], tau_max)
+        command3 = u3 + tracks[s, k, FEEDFORWARD, 3]
+        tau3 = _clip(command3, tau_max)
         ws[1152 + j] = tau3  # TAU[3]
         ws[1552 + j] = _nan_max(ws[1552 + j], abs(tau3))  # PEAK[3], PEAK[3]
         ws[1600 + j] = ws[1600 + j] + tau3 * tau3  # TSQ[3], TSQ[3]
         ws[1200 + j] = psi3  # PSI[3]
-        tau4 = _clip(u4 + feedforward[k, 4], tau_max)
+        command4 = u4 + tracks[s, k, FEEDFORWARD, 4]
+        tau4 = _clip(command4, tau_max)
         ws[1160 + j] = tau4  # TAU[4]
         ws[1560 + j] = _nan_max(ws[1560 + j], abs(tau4))  # PEAK[4], PEAK[4]
         ws[1608 + j] = ws[1608 + j] + tau4 * tau4  # TSQ[4], TSQ[4]
         ws[1208 + j] = psi4  # PSI[4]
-        tau5 = _clip(u5 + feedforward[k, 5], tau_max)
+        command5 = u5 + tracks[s, k, FEEDFORWARD, 5]
+        tau5 = _clip(command5, tau_max)
         ws[1168 + j] = tau5  # TAU[5]
         ws[1568 + j] = _nan_max(ws[1568 + j], abs(tau5))  # PEAK[5], PEAK[5]
         ws[1616 + j] = ws[1616 + j] + tau5 * tau5  # TSQ[5], TSQ[5]
         ws[1216 + j] = psi5  # PSI[5]
+        if abs(command0) > tau_max or abs(command1) > tau_max or abs(command2) > tau_max or abs(command3) > tau_max or abs(command4) > tau_max or abs(command5) > tau_max:
+            ws[1640 + j] = ws[1640 + j] + 1.0  # SAT, SAT
         if record and start + j < n:
             rec_X[k, start + j, 0] = ws[0 + j]  # X[0]
             rec_psi[k, start + j, 0] = psi0
@@ -1143,22 +1166,27 @@ def _sample(ws, k, start, n, controller, dt, tau_max, table, X_ref, Xd_ref, psi_
 
 
 @njit(cache=True, error_model="numpy")
-def _block(ws, start, n, p, table, controller, dt, gains, X_ref, Xd_ref, psi_ref, noise, feedforward,
-           record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq):
-    """The closed loop of individuals start…min(start + LANES, n) - 1 over all K samples.
+def _block(ws, scenarios, start, n, lane_scenario, p, table, controller, dt, gains, tracks,
+           record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated):
+    """The closed loop of lanes start…min(start + LANES, n) - 1 over all K samples.
 
-    The lanes past n are padding: copies of individual n - 1, computed and discarded, so that every
-    pass runs over full blocks and a lane's bits never depend on its neighbours.
+    The lanes past n are padding: copies of lane n - 1, computed and discarded, so that every
+    pass runs over full blocks and a lane's bits never depend on its neighbours. scenarios: (LANES,)
+    filled here with the block's lane -> scenario map.
     """
-    K = X_ref.shape[0]
+    K = tracks.shape[1]
     for j in range(8):
         g = min(start + j, n - 1)
+        s = lane_scenario[g]
+        scenarios[j] = s
+        for q in range(N_PARAMETERS):
+            ws[(W_P + q) * LANES + j] = p[s, q]
         for a in range(6):
-            ws[(W_X + a) * LANES + j] = X_ref[0, a]
-            ws[(W_V + a) * LANES + j] = Xd_ref[0, a]
-            ws[(W_XS + a) * LANES + j] = X_ref[0, a]
-            ws[(W_VS + a) * LANES + j] = Xd_ref[0, a]
-            ws[(W_PSI + a) * LANES + j] = psi_ref[0, a]
+            ws[(W_X + a) * LANES + j] = tracks[s, 0, X_REF, a]
+            ws[(W_V + a) * LANES + j] = tracks[s, 0, XD_REF, a]
+            ws[(W_XS + a) * LANES + j] = tracks[s, 0, X_REF, a]
+            ws[(W_VS + a) * LANES + j] = tracks[s, 0, XD_REF, a]
+            ws[(W_PSI + a) * LANES + j] = tracks[s, 0, PSI_REF, a]
             ws[(W_TAU + a) * LANES + j] = 0.0
             ws[(W_C0 + a) * LANES + j] = 0.0
             ws[(W_C1 + a) * LANES + j] = 0.0
@@ -1172,23 +1200,23 @@ def _block(ws, start, n, p, table, controller, dt, gains, X_ref, Xd_ref, psi_ref
         ws[W_JSQ * LANES + j] = 0.0
         ws[W_ALIVE * LANES + j] = 1.0
         ws[W_KDIV * LANES + j] = K
-    tau_max = p[33]
+        ws[W_SAT * LANES + j] = 0.0
     for k in range(K):
         _trig(ws)
-        _prepare(ws, p)
-        alive, died = _sample(ws, k, start, n, controller, dt, tau_max, table, X_ref, Xd_ref, psi_ref, noise,
-                              feedforward, record, rec_X, rec_psi, rec_tau)
+        _prepare(ws)
+        alive, died = _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, record, rec_X, rec_psi,
+                              rec_tau)
         if alive == 0 or k + 1 == K:
             break
         if died:
             # the lanes just pinned to the reference need their stage-1 kinematics anew
             _trig(ws)
-            _prepare(ws, p)
+            _prepare(ws)
         _finish(ws)
         _rk(ws, 1, dt)
         for stage in range(2, 5):
             _trig(ws)
-            _prepare(ws, p)
+            _prepare(ws)
             _finish(ws)
             _rk(ws, stage, dt)
     for j in range(min(8, n - start)):
@@ -1196,6 +1224,7 @@ def _block(ws, start, n, p, table, controller, dt, gains, X_ref, Xd_ref, psi_ref
         cost_sum[g] = ws[W_COST * LANES + j]
         joint_sq_deg[g] = ws[W_JSQ * LANES + j]
         diverged_at[g] = int(ws[W_KDIV * LANES + j])
+        saturated[g] = int(ws[W_SAT * LANES + j])
         for a in range(6):
             torque_peak[g, a] = ws[(W_PEAK + a) * LANES + j]
             torque_sq[g, a] = ws[(W_TSQ + a) * LANES + j]
@@ -1203,19 +1232,22 @@ def _block(ws, start, n, p, table, controller, dt, gains, X_ref, Xd_ref, psi_ref
 
 # nogil: a worker renews its lease from another thread while a generation runs
 @njit(parallel=True, nogil=True, cache=True, error_model="numpy")
-def run_blocks(p, table, controller, dt, gains, X_ref, Xd_ref, psi_ref, noise, feedforward,
-               record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq):
-    """The closed loop of N individuals, blocks of LANES in parallel (one task per block).
+def run_blocks(lane_scenario, p, table, controller, dt, gains, tracks, record, rec_X, rec_psi, rec_tau,
+               cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated):
+    """The closed loops of L lanes, each an individual on a scenario, blocks of LANES in parallel (one task
+    per block).
 
-    p: (N_PARAMETERS,) robot parameters (PARAMETERS); table: (49,) fuzzy rule outputs;
-    controller: one of the controller codes; dt: sample time [s]; gains: (4, N, 6) in the
-    controller's canonical order (unused rows 0); X_ref, Xd_ref, psi_ref, noise, feedforward: (K, 6);
-    record: whether to fill rec_X, rec_psi, rec_tau (K, N, 6) (NaN-filled by the caller) or
-    ignore them. Outputs (filled): cost_sum, joint_sq_deg (N,), diverged_at (N,) int64,
-    torque_peak, torque_sq (N, 6).
+    lane_scenario: (L,) int64, the scenario s of each lane; p: (S, N_PARAMETERS) the scenarios'
+    parameters (PARAMETERS); table: (49,) fuzzy rule outputs; controller: one of the controller
+    codes; dt: sample time [s]; gains: (4, L, 6) each lane's gains in the controller's canonical
+    order (unused rows 0); tracks: (S, K, N_TRACKS, 6) the scenarios' per-sample inputs (TRACKS);
+    record: whether to fill rec_X, rec_psi, rec_tau (K, L, 6) (NaN-filled by the caller) or ignore
+    them. Outputs (filled): cost_sum, joint_sq_deg (L,), diverged_at (L,) int64, torque_peak,
+    torque_sq (L, 6), saturated (L,) int64.
     """
     n = gains.shape[1]
     for block in prange((n + 8 - 1) // 8):
         ws = np.empty(WS_SIZE)
-        _block(ws, block * 8, n, p, table, controller, dt, gains, X_ref, Xd_ref, psi_ref, noise, feedforward,
-               record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq)
+        scenarios = np.empty(8, dtype=np.int64)
+        _block(ws, scenarios, block * 8, n, lane_scenario, p, table, controller, dt, gains, tracks,
+               record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated)

@@ -4,13 +4,15 @@ Run `python -m sim.engines.compiled.generate` after changing this file or the te
 writes from (`templates/`; `--check` only compares). The kernel is generated rather than written
 by hand because its speed comes from straight-line code: the six legs, the 6×6 mass matrix (lower
 triangle) and its Cholesky solve are unrolled into one loop body over the lanes of a block, which
-LLVM vectorises across individuals. Writing that by hand would be a thousand lines of index
+LLVM vectorises across lanes. Writing that by hand would be a thousand lines of index
 bookkeeping; here every leg is one template.
 
 Layout of the generated kernel (see the module docstring it writes):
-- a block is `LANES` individuals; its whole state lives in one flat float64 workspace `ws` of
-  `WS_SIZE` values, quantity q of lane j at `ws[q * LANES + j]`. All offsets are literals, so LLVM
-  proves the loads and stores of a pass independent and vectorises without runtime alias checks;
+- a lane is one individual on one scenario, a block `LANES` lanes of any scenarios; its whole state
+  lives in one flat float64 workspace `ws` of `WS_SIZE` values, quantity q of lane j at
+  `ws[q * LANES + j]`. All offsets are literals, so LLVM proves the loads and stores of a pass
+  independent and vectorises without runtime alias checks. A lane's scenario parameters are rows
+  of the workspace too; its per-sample inputs are its scenario's tracks (`templates.layout`);
 - per RK4 stage four passes run over the lanes: `_trig` (sin/cos of roll, pitch, yaw: libm calls,
   kept out of the vectorised loops), `_prepare` (leg kinematics, mass matrix, its Cholesky factor
   and the bias: everything that does not depend on the torque), `_finish` (add the torque, solve,
@@ -25,7 +27,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .templates.layout import CONTROLLER_CODES, JIT, LANES, OFFSETS, PARAMETERS, ROWS, SLOTS, Source
+from .templates.layout import CONTROLLER_CODES, JIT, LANES, OFFSETS, PARAMETERS, ROWS, SLOTS, TRACKS, Source
 from .templates.legs import emit_prepare, emit_trig
 from .templates.loop import HELPERS, emit_block, emit_sample
 from .templates.solve import emit_finish, emit_rk
@@ -40,9 +42,10 @@ def render() -> str:
     src("# `python -m sim.engines.compiled.generate` after changing the generator (a test checks they agree).")
     src('"""The numba kernel of the compiled engine (generated; see sim/engines/compiled/generate.py).')
     src("")
-    src(f"Blocks of LANES = {LANES} individuals; a block's state is one flat float64 workspace, quantity q")
-    src("of lane j at ws[q * LANES + j] (offsets W_*). Each pass is one loop over the lanes with")
-    src("straight-line code, vectorised across individuals; no value ever crosses lanes.")
+    src(f"Blocks of LANES = {LANES} lanes, a lane one individual on one scenario; a block's state is one flat")
+    src("float64 workspace, quantity q of lane j at ws[q * LANES + j] (offsets W_*), the lane's scenario")
+    src("parameters included. Each pass is one loop over the lanes with straight-line code, vectorised")
+    src("across lanes; no value ever crosses lanes.")
     src('"""')
     src()
     src("import math")
@@ -65,6 +68,13 @@ def render() -> str:
         src(f'    "{name}",  # {meaning}')
     src(")")
     src(f"N_PARAMETERS = {len(PARAMETERS)}")
+    src()
+    src("# per-sample inputs of a scenario, tracks[s, k, TRACK, :]: index, meaning")
+    for index, (name, _, meaning) in enumerate(TRACKS):
+        src(f"{name} = {index}  # {meaning}")
+    src("# the `Prepared` field each track is read from, in order")
+    src("TRACKS = (" + " ".join(f'"{field}",' for _, field, _ in TRACKS) + ")")
+    src(f"N_TRACKS = {len(TRACKS)}")
     src()
     src("# workspace rows (each LANES values): first row of each quantity")
     for name, rows, meaning in SLOTS:

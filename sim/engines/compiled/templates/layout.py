@@ -1,4 +1,10 @@
-"""The kernel's layouts (robot parameters, workspace slots, controller codes) and `Source`, the text it is written into.
+"""The kernel's layouts (scenario parameters, tracks, workspace slots, controller codes) and `Source`, the
+text it is written into.
+
+What a scenario gives the kernel is laid out in two tables, so that a new plant or sensor property is
+one row: `PARAMETERS`, the constants of a scenario (one vector per scenario, copied into every lane
+of that scenario), and `TRACKS`, the per-sample inputs of a scenario (one (K, 6) array each). A
+block of lanes may mix scenarios: every pass reads a lane's parameters from its own rows.
 
 `Expr` and `Terms` let a definition written for numpy arrays (the cost of `sim.cost`) be called
 on symbols, so the kernel's code is that very definition written out.
@@ -11,7 +17,8 @@ import re
 LANES = 8
 """Individuals per block: one AVX-512 register or two AVX2 registers of float64."""
 
-# The robot as a flat parameter vector: name -> meaning. `sim.engines.compiled.robot_parameters` fills it.
+# A scenario's constants as a flat parameter vector: name -> meaning. `sim.engines.compiled.robot_parameters`
+# fills it from the plant.
 PARAMETERS = (
     ("a_u", "arm length [m]"),
     ("a_u2_minus_a_l2", "a_u² - a_l² [m²]"),
@@ -30,6 +37,16 @@ PARAMETERS = (
     ("b", "viscous friction [N·m·s/rad]"),
     ("gravity_force", "-(m_p + 3 m_l) g, the z force of gravity on the platform and the link ends [N]"),
     ("tau_max", "torque limit [N·m] (inf: none)"),
+)
+
+# A scenario's per-sample inputs, each (K, 6) at tracks[s, k, TRACK, :]: kernel name, the `Prepared` field
+# it is read from (a field that is None gives zeros), meaning.
+TRACKS = (
+    ("X_REF", "X_ref", "reference pose [m, rad]"),
+    ("XD_REF", "Xd_ref", "reference pose rates [m/s, rad/s]"),
+    ("PSI_REF", "psi_ref", "reference joint angles, unwrapped [rad]"),
+    ("NOISE", "noise", "sensor noise on the measured joint angles [rad]"),
+    ("FEEDFORWARD", "feedforward", "torque added to every controller's command: u_ID of Eq. 10, or 0 [N·m]"),
 )
 
 # The workspace: name -> number of rows (each row is LANES values).
@@ -65,6 +82,8 @@ SLOTS = (
     ("TSQ", 6, "Σ τ² [N²·m²]"),
     ("ALIVE", 1, "1 while the lane's loop has not diverged, else 0"),
     ("KDIV", 1, "sample of divergence (K if none), as a float"),
+    ("SAT", 1, "samples whose command was clipped (sim.cost.sample_saturated), as a float"),
+    ("P", len(PARAMETERS), "the lane's scenario parameters, in the order of PARAMETERS"),
 )
 
 CONTROLLER_CODES = (
@@ -129,10 +148,11 @@ class Source:
 
 
 def load_parameters(src: Source, names):
-    # parameters are read into locals before the lane loop: loads from `p` inside the loop could
-    # alias the workspace stores as far as LLVM knows, and would block vectorisation
+    # inside the lane loop, from the lane's own rows P of the workspace: a block may mix scenarios,
+    # and literal workspace offsets keep the loads contiguous across lanes and free of aliasing
+    # doubts, so the pass still vectorises
     for name in names:
-        src(f"{name} = p[{PARAM_INDEX[name]}]")
+        src(f"{name} = {w('P', PARAM_INDEX[name])}")
 
 
 JIT = 'njit(cache=True, error_model="numpy")'

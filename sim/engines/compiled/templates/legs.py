@@ -32,17 +32,18 @@ def emit_trig(src: Source):
 
 def emit_prepare(src: Source):
     src(f"@{JIT}")
-    src("def _prepare(ws, p):")
+    src("def _prepare(ws):")
     src.indent()
     src('"""Leg kinematics, mass matrix (Cholesky factor) and bias at the stage state (XS, VS).')
     src("")
     src("Everything of M_v (O'', α) = G - h + J_vᵀ (τ - b ψ') that does not depend on τ: CPS, SPS,")
-    src("MARGIN, RHO2, JV, T0, RHS0, CHOL, CHOLINV. Out-of-reach legs give NaN, never an exception.")
+    src("MARGIN, RHO2, JV, T0, RHS0, CHOL, CHOLINV, each lane with its own robot (rows P).")
+    src("Out-of-reach legs give NaN, never an exception.")
     src('"""')
-    names = [name for name, _ in PARAMETERS if name != "tau_max"]  # tau_max is the controller's
-    load_parameters(src, names)
     src(f"for j in range({LANES}):")
     src.indent()
+    names = [name for name, _ in PARAMETERS if name != "tau_max"]  # tau_max is the controller's
+    load_parameters(src, names)
     src("x = " + w("XS", 0))
     src("y = " + w("XS", 1))
     src("z = " + w("XS", 2))

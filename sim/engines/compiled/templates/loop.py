@@ -4,7 +4,11 @@ scalar helpers, `_block` (one block of lanes over all samples) and `run_blocks` 
 `_sample` is step 1-3 of the loop of `sim.engines.numpy.run`: the Eq. 12 and e_MS terms are
 written out from `sim.cost.sample_cost` and `sim.cost.squared_sum` called on symbols; the
 controllers are `sim.controllers`' laws per joint, and the feedforward column is u_ID of
-`sim.controllers.ModelBased` (Eq. 10), zero for the controllers without one.
+`sim.controllers.ModelBased` (Eq. 10), zero for the controllers without one; the clipping test
+counted for the saturation is `sim.cost.sample_saturated`, joint by joint.
+
+Every lane reads its scenario's inputs: its parameters from its rows P of the workspace and its
+tracks at `tracks[s, k, TRACK, :]`, s = `scenarios[j]`; so a block may mix scenarios.
 """
 
 from __future__ import annotations
@@ -13,10 +17,14 @@ from ....cost import sample_cost, squared_sum
 from .layout import JIT, LANES, PARAM_INDEX, Source, Terms, w
 
 
+def track(name: str, index: str) -> str:
+    """Source text of lane j's value of a track (`layout.TRACKS`) at sample k, column `index`."""
+    return f"tracks[s, k, {name}, {index}]"
+
+
 def emit_sample(src: Source):
     src(f"@{JIT}")
-    src("def _sample(ws, k, start, n, controller, dt, tau_max, table, X_ref, Xd_ref, psi_ref, noise, feedforward,")
-    src("            record, rec_X, rec_psi, rec_tau):")
+    src("def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, record, rec_X, rec_psi, rec_tau):")
     src.indent()
     src('"""Sample k of the closed loop for each lane (sim.engines.numpy.run, steps 1-3).')
     src("")
@@ -24,23 +32,24 @@ def emit_sample(src: Source):
     src("ψ(k-1), the divergence test, the cost sums, the controller and the clipped torque TAU. A lane")
     src("that diverges records k in KDIV; from then on its state is pinned to the reference with zero")
     src("torque so that it computes only finite, harmless numbers. Lanes start..start+LANES-1 are")
-    src("individuals start…; those ≥ n are padding and record nothing.")
+    src("lanes start… of the batch, of scenarios `scenarios`; those ≥ n are padding and record nothing.")
     src("Returns (lanes alive, lanes that diverged at this sample).")
     src('"""')
     src("alive = 0")
     src("died = 0")
     src(f"for j in range({LANES}):")
     src.indent()
+    src("s = scenarios[j]")
     src(f"if {w('ALIVE')} == 0.0:")
     src.indent()
-    src("_pin(ws, j, k, X_ref, Xd_ref)")
+    src("_pin(ws, j, s, k, tracks)")
     src("continue")
     src.dedent()
     for i in range(6):
         src(f"prev{i} = {w('PSI', i)}")
         src(f"d{i} = math.atan2({w('SPS', i)}, {w('CPS', i)}) - prev{i} + PI")
         src(f"psi{i} = prev{i} + ((d{i} - TWO_PI * math.floor(d{i} / TWO_PI)) - PI)")
-        src(f"je{i} = psi_ref[k, {i}] - psi{i}")
+        src(f"je{i} = {track('PSI_REF', i)} - psi{i}")
     conditions = []
     for slot in ("X", "V"):
         conditions += [f"math.isfinite({w(slot, a)})" for a in range(6)]
@@ -59,13 +68,13 @@ def emit_sample(src: Source):
     src(f"{w('ALIVE')} = 0.0")
     src(f"{w('KDIV')} = k")
     src("died += 1")
-    src("_pin(ws, j, k, X_ref, Xd_ref)")
+    src("_pin(ws, j, s, k, tracks)")
     src("continue")
     src.dedent()
     src("alive += 1")
     src("# Eq. 12 and the e_MS sum: squared_sum(joint) + squared_sum(pose), each left to right")
     for a in range(6):
-        src(f"pe{a} = X_ref[k, {a}] - {w('X', a)}")
+        src(f"pe{a} = {track('X_REF', a)} - {w('X', a)}")
     # sim.cost.sample_cost itself, called on the symbols: one definition of Eq. 12 for both engines
     src(f"{w('COST')} = {w('COST')} + ({sample_cost(Terms('je'), Terms('pe'))})")
     for i in range(6):
@@ -73,7 +82,7 @@ def emit_sample(src: Source):
     # sim.cost.sample_joint_sq_deg, once the errors are in degrees (RAD_TO_DEG is sim.cost's)
     src(f"{w('JSQ')} = {w('JSQ')} + ({squared_sum(Terms('jd'))})")
     for i in range(6):
-        src(f"e{i} = psi_ref[k, {i}] - (psi{i} + noise[k, {i}])")
+        src(f"e{i} = {track('PSI_REF', i)} - (psi{i} + {track('NOISE', i)})")
     src("if controller == PID:")
     src.indent()
     for i in range(6):
@@ -107,12 +116,19 @@ def emit_sample(src: Source):
         src(f"u{i} = {w('TAU', i)} + u{i}")
         src.dedent()
     src.dedent()
+    src(f"tau_max = {w('P', PARAM_INDEX['tau_max'])}")
     for i in range(6):
-        src(f"tau{i} = _clip(u{i} + feedforward[k, {i}], tau_max)")
+        src(f"command{i} = u{i} + {track('FEEDFORWARD', i)}")
+        src(f"tau{i} = _clip(command{i}, tau_max)")
         src(f"{w('TAU', i)} = tau{i}")
         src(f"{w('PEAK', i)} = _nan_max({w('PEAK', i)}, abs(tau{i}))")
         src(f"{w('TSQ', i)} = {w('TSQ', i)} + tau{i} * tau{i}")
         src(f"{w('PSI', i)} = psi{i}")
+    # sim.cost.sample_saturated: at least one joint's command beyond the limit
+    src("if " + " or ".join(f"abs(command{i}) > tau_max" for i in range(6)) + ":")
+    src.indent()
+    src(f"{w('SAT')} = {w('SAT')} + 1.0")
+    src.dedent()
     src("if record and start + j < n:")
     src.indent()
     for i in range(6):
@@ -129,14 +145,14 @@ def emit_sample(src: Source):
 
 HELPERS = '''
 @{jit}
-def _pin(ws, j, k, X_ref, Xd_ref):
-    """Hold a diverged lane j at the reference state of sample k with zero torque: its numbers stay
-    finite (no NaN, inf or subnormal slows the block down) and are never reported."""
+def _pin(ws, j, s, k, tracks):
+    """Hold a diverged lane j (of scenario s) at the reference state of sample k with zero torque: its
+    numbers stay finite (no NaN, inf or subnormal slows the block down) and are never reported."""
     for a in range(6):
-        ws[(W_X + a) * LANES + j] = X_ref[k, a]
-        ws[(W_XS + a) * LANES + j] = X_ref[k, a]
-        ws[(W_V + a) * LANES + j] = Xd_ref[k, a]
-        ws[(W_VS + a) * LANES + j] = Xd_ref[k, a]
+        ws[(W_X + a) * LANES + j] = tracks[s, k, X_REF, a]
+        ws[(W_XS + a) * LANES + j] = tracks[s, k, X_REF, a]
+        ws[(W_V + a) * LANES + j] = tracks[s, k, XD_REF, a]
+        ws[(W_VS + a) * LANES + j] = tracks[s, k, XD_REF, a]
         ws[(W_TAU + a) * LANES + j] = 0.0
 
 
@@ -177,22 +193,27 @@ def _fuzzy(E, DE, table):
 
 def emit_block(src: Source):
     src(f'''@{JIT}
-def _block(ws, start, n, p, table, controller, dt, gains, X_ref, Xd_ref, psi_ref, noise, feedforward,
-           record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq):
-    """The closed loop of individuals start…min(start + LANES, n) - 1 over all K samples.
+def _block(ws, scenarios, start, n, lane_scenario, p, table, controller, dt, gains, tracks,
+           record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated):
+    """The closed loop of lanes start…min(start + LANES, n) - 1 over all K samples.
 
-    The lanes past n are padding: copies of individual n - 1, computed and discarded, so that every
-    pass runs over full blocks and a lane's bits never depend on its neighbours.
+    The lanes past n are padding: copies of lane n - 1, computed and discarded, so that every
+    pass runs over full blocks and a lane's bits never depend on its neighbours. scenarios: (LANES,)
+    filled here with the block's lane -> scenario map.
     """
-    K = X_ref.shape[0]
+    K = tracks.shape[1]
     for j in range({LANES}):
         g = min(start + j, n - 1)
+        s = lane_scenario[g]
+        scenarios[j] = s
+        for q in range(N_PARAMETERS):
+            ws[(W_P + q) * LANES + j] = p[s, q]
         for a in range(6):
-            ws[(W_X + a) * LANES + j] = X_ref[0, a]
-            ws[(W_V + a) * LANES + j] = Xd_ref[0, a]
-            ws[(W_XS + a) * LANES + j] = X_ref[0, a]
-            ws[(W_VS + a) * LANES + j] = Xd_ref[0, a]
-            ws[(W_PSI + a) * LANES + j] = psi_ref[0, a]
+            ws[(W_X + a) * LANES + j] = tracks[s, 0, X_REF, a]
+            ws[(W_V + a) * LANES + j] = tracks[s, 0, XD_REF, a]
+            ws[(W_XS + a) * LANES + j] = tracks[s, 0, X_REF, a]
+            ws[(W_VS + a) * LANES + j] = tracks[s, 0, XD_REF, a]
+            ws[(W_PSI + a) * LANES + j] = tracks[s, 0, PSI_REF, a]
             ws[(W_TAU + a) * LANES + j] = 0.0
             ws[(W_C0 + a) * LANES + j] = 0.0
             ws[(W_C1 + a) * LANES + j] = 0.0
@@ -206,23 +227,23 @@ def _block(ws, start, n, p, table, controller, dt, gains, X_ref, Xd_ref, psi_ref
         ws[W_JSQ * LANES + j] = 0.0
         ws[W_ALIVE * LANES + j] = 1.0
         ws[W_KDIV * LANES + j] = K
-    tau_max = p[{PARAM_INDEX["tau_max"]}]
+        ws[W_SAT * LANES + j] = 0.0
     for k in range(K):
         _trig(ws)
-        _prepare(ws, p)
-        alive, died = _sample(ws, k, start, n, controller, dt, tau_max, table, X_ref, Xd_ref, psi_ref, noise,
-                              feedforward, record, rec_X, rec_psi, rec_tau)
+        _prepare(ws)
+        alive, died = _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, record, rec_X, rec_psi,
+                              rec_tau)
         if alive == 0 or k + 1 == K:
             break
         if died:
             # the lanes just pinned to the reference need their stage-1 kinematics anew
             _trig(ws)
-            _prepare(ws, p)
+            _prepare(ws)
         _finish(ws)
         _rk(ws, 1, dt)
         for stage in range(2, 5):
             _trig(ws)
-            _prepare(ws, p)
+            _prepare(ws)
             _finish(ws)
             _rk(ws, stage, dt)
     for j in range(min({LANES}, n - start)):
@@ -230,6 +251,7 @@ def _block(ws, start, n, p, table, controller, dt, gains, X_ref, Xd_ref, psi_ref
         cost_sum[g] = ws[W_COST * LANES + j]
         joint_sq_deg[g] = ws[W_JSQ * LANES + j]
         diverged_at[g] = int(ws[W_KDIV * LANES + j])
+        saturated[g] = int(ws[W_SAT * LANES + j])
         for a in range(6):
             torque_peak[g, a] = ws[(W_PEAK + a) * LANES + j]
             torque_sq[g, a] = ws[(W_TSQ + a) * LANES + j]
@@ -237,20 +259,23 @@ def _block(ws, start, n, p, table, controller, dt, gains, X_ref, Xd_ref, psi_ref
 
 # nogil: a worker renews its lease from another thread while a generation runs
 @njit(parallel=True, nogil=True, cache=True, error_model="numpy")
-def run_blocks(p, table, controller, dt, gains, X_ref, Xd_ref, psi_ref, noise, feedforward,
-               record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq):
-    """The closed loop of N individuals, blocks of LANES in parallel (one task per block).
+def run_blocks(lane_scenario, p, table, controller, dt, gains, tracks, record, rec_X, rec_psi, rec_tau,
+               cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated):
+    """The closed loops of L lanes, each an individual on a scenario, blocks of LANES in parallel (one task
+    per block).
 
-    p: (N_PARAMETERS,) robot parameters (PARAMETERS); table: (49,) fuzzy rule outputs;
-    controller: one of the controller codes; dt: sample time [s]; gains: (4, N, 6) in the
-    controller's canonical order (unused rows 0); X_ref, Xd_ref, psi_ref, noise, feedforward: (K, 6);
-    record: whether to fill rec_X, rec_psi, rec_tau (K, N, 6) (NaN-filled by the caller) or
-    ignore them. Outputs (filled): cost_sum, joint_sq_deg (N,), diverged_at (N,) int64,
-    torque_peak, torque_sq (N, 6).
+    lane_scenario: (L,) int64, the scenario s of each lane; p: (S, N_PARAMETERS) the scenarios'
+    parameters (PARAMETERS); table: (49,) fuzzy rule outputs; controller: one of the controller
+    codes; dt: sample time [s]; gains: (4, L, 6) each lane's gains in the controller's canonical
+    order (unused rows 0); tracks: (S, K, N_TRACKS, 6) the scenarios' per-sample inputs (TRACKS);
+    record: whether to fill rec_X, rec_psi, rec_tau (K, L, 6) (NaN-filled by the caller) or ignore
+    them. Outputs (filled): cost_sum, joint_sq_deg (L,), diverged_at (L,) int64, torque_peak,
+    torque_sq (L, 6), saturated (L,) int64.
     """
     n = gains.shape[1]
     for block in prange((n + {LANES} - 1) // {LANES}):
         ws = np.empty(WS_SIZE)
-        _block(ws, block * {LANES}, n, p, table, controller, dt, gains, X_ref, Xd_ref, psi_ref, noise, feedforward,
-               record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq)
+        scenarios = np.empty({LANES}, dtype=np.int64)
+        _block(ws, scenarios, block * {LANES}, n, lane_scenario, p, table, controller, dt, gains, tracks,
+               record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated)
 ''')

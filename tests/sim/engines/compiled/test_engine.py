@@ -49,7 +49,9 @@ def assert_results_agree(reference, compiled, rtol=RTOL):
     assert compiled.engine == "compiled"
     np.testing.assert_array_equal(compiled.diverged, reference.diverged)
     np.testing.assert_array_equal(compiled.diverged_at, reference.diverged_at)
-    for name in ("cost", "e_ms", "torque_peak", "torque_rms"):
+    # the count of clipped samples is exact: no command of these loops lies within rounding of the limit
+    np.testing.assert_array_equal(compiled.saturation, reference.saturation)
+    for name in ("cost", "e_ms", "torque_peak", "torque_rms", "effort"):
         np.testing.assert_allclose(getattr(compiled, name), getattr(reference, name), rtol=rtol, atol=0.0, err_msg=name)
 
 
@@ -64,7 +66,7 @@ def default_box_draws(n, seed):
     return observer_batch(10.0 ** (lo + (hi - lo) * np.random.default_rng(seed).random((n, 4))))
 
 
-FIGURES = ("cost", "e_ms", "diverged_at", "torque_peak", "torque_rms")
+FIGURES = ("cost", "e_ms", "diverged_at", "torque_peak", "torque_rms", "effort", "saturation")
 
 
 def same_bits(a, b):
@@ -86,6 +88,15 @@ def test_costs_agree_with_numpy(case, trajectory):
     assert_results_agree(reference, compiled)
 
 
+def test_saturating_loops_agree_on_effort_and_saturation():
+    """The pid on the sine clips its command on most samples; both engines count the same samples."""
+    controller, keywords, gains = CASES["pid"]
+    scenario = sim.Scenario(controller=controller, trajectory="sine", duration=0.3, **keywords)
+    reference, compiled = both(scenario, batch(gains, (1.0, 0.7, 0.3)))
+    assert np.all(reference.saturation > 0.0) and np.all(reference.saturation < 1.0)
+    assert_results_agree(reference, compiled)
+
+
 def test_costs_agree_for_other_robots():
     """No torque limit, friction, a payload the feedforward does not know, an off-diagonal inertia."""
     plant = sim.Robot.default().replace(
@@ -95,6 +106,10 @@ def test_costs_agree_for_other_robots():
     scenario = sim.Scenario(duration=0.3, feedforward="full", robot=plant, model_robot=sim.Robot.default())
     reference, compiled = both(scenario, gains)
     assert np.max(reference.torque_peak) > 2000.0  # the limit is really off
+    assert_results_agree(reference, compiled)
+    assert np.all(compiled.saturation == 0.0) and np.all(np.isnan(compiled.effort))  # no τ_max, no τ_ref
+    reference, compiled = both(scenario.replace(torque_ref=2000.0), gains)
+    assert np.all(np.isfinite(compiled.effort))
     assert_results_agree(reference, compiled)
 
 
@@ -116,7 +131,7 @@ def test_divergence_agrees_with_numpy():
     reference, compiled = both(scenario, observer_batch(stable + unstable))
     np.testing.assert_array_equal(reference.diverged, [False] * len(stable) + [True] * len(unstable))
     assert_results_agree(reference, compiled)
-    assert np.all(np.isinf(compiled.e_ms[len(stable) :]))
+    assert np.all(np.isinf(compiled.e_ms[len(stable) :])) and np.all(np.isinf(compiled.effort[len(stable) :]))
 
 
 def test_divergence_steps_agree_on_a_first_generation():
@@ -126,6 +141,7 @@ def test_divergence_steps_agree_on_a_first_generation():
     np.testing.assert_array_equal(compiled.diverged, reference.diverged)
     np.testing.assert_array_equal(compiled.diverged_at, reference.diverged_at)
     np.testing.assert_array_equal(compiled.cost[reference.diverged], reference.cost[reference.diverged])
+    np.testing.assert_array_equal(compiled.effort[reference.diverged], np.inf)
 
 
 def test_series_agree_with_numpy():
@@ -207,8 +223,8 @@ def test_fully_diverged_block_stops_and_reports_the_penalty():
 def test_run_matches_the_numpy_engine_types():
     scenario = sim.Scenario(duration=0.05)
     gains = check_gains("model_based", observer_batch([(1e5, 1e3, 3e5, 1e3)] * 2))
-    expected, _ = sim.engines.numpy.run(scenario.prepared, "model_based", gains)
-    got, recorded = compiled.run(scenario.prepared, "model_based", gains)
+    [(expected, _)] = sim.engines.numpy.run([scenario.prepared], "model_based", gains)
+    [(got, recorded)] = compiled.run([scenario.prepared], "model_based", gains)
     assert recorded is None
     assert type(got) is type(expected)
     for a, b in zip(got, expected, strict=True):
