@@ -29,11 +29,23 @@ def test_bad_durations(duration):
         ({"seed": -1}, "seed"),
         ({"sample_time": 0.0}, "sample_time"),
         ({"robot": "default"}, "robot"),
+        ({"torque_ref": 0.0}, "torque_ref"),
+        ({"torque_ref": -100.0}, "torque_ref"),
+        ({"torque_ref": math.inf}, "torque_ref"),
+        ({"torque_ref": "2000"}, "torque_ref"),
     ],
 )
 def test_bad_scenarios_name_the_field(keywords, field):
     with pytest.raises(sim.InvalidParameter, match=field):
         sim.Scenario(**keywords)
+
+
+def test_the_effort_s_reference_torque():
+    assert sim.Scenario().torque_reference == 2000.0  # the plant's τ_max
+    assert sim.Scenario(torque_ref=500).torque_reference == 500.0
+    unlimited = sim.Robot.default().replace(tau_max=math.inf)
+    assert math.isinf(sim.Scenario(robot=unlimited).torque_reference)
+    assert sim.Scenario(robot=unlimited, torque_ref=2000.0).torque_reference == 2000.0
 
 
 def test_scenario_keywords_are_keyword_only():
