@@ -8,11 +8,17 @@ controller (gravity feedforward). Two gain sets per N:
 - `stable`: every individual K_P = 1e5, K_D = 1e3, L_P = 3e5, L_D = 1e3 (none diverges).
 Individual-steps are counted nominally, N × K, whether or not an individual diverged.
 
+Scenarios side by side: the population of 100 (`GA draw`) on the spiral alone (`sim.evaluate`) and on
+8 scenarios at once (`sim.evaluate_scenarios`, 800 closed loops in one kernel call): noise seeds 0-7,
+each with one of payload scale 1 or 1.2 (platform mass and inertia; the feedforward's model stays
+nominal) and friction b = 0 or 20 N·m·s/rad. The 8-scenario call should take at most 8.5 times
+the single one.
+
 The numpy engine simulates shorter heads of the same spiral (see the `duration` column) to keep
 the run short; its rate per sample does not depend on the duration. It runs on one thread, so
 the thread count does not apply to it.
 
-Run: `python benchmarks/plant.py` from the repository root (about a minute).
+Run: `python benchmarks/plant.py` from the repository root (about a minute and a half).
 """
 
 from __future__ import annotations
@@ -35,6 +41,8 @@ GA_BOUNDS = {"K_P": (4.5, 5.8), "K_D": (2.0, 3.5), "L_P": (5.0, 6.5), "L_D": (2.
 STABLE = {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}
 SEED = 2026
 ROUNDS = 3
+PAYLOAD_SCALES = (1.0, 1.2)
+FRICTIONS = (0.0, 20.0)  # [N·m·s/rad]
 
 
 def ga_draw(n: int) -> dict:
@@ -56,6 +64,45 @@ def best_time(scenario: sim.Scenario, gains: dict, repeats: int) -> tuple[float,
     return best, result
 
 
+def robust_scenarios(base: sim.Scenario) -> list[sim.Scenario]:
+    """8 variations of `base`: noise seeds 0-7, each with one payload scale and one friction."""
+    nominal = base.robot
+    scenarios = []
+    for seed in range(8):
+        scale = PAYLOAD_SCALES[seed % 2]
+        plant = nominal.replace(
+            m_p=scale * nominal.m_p, platform_inertia=scale * nominal.platform_inertia, b=FRICTIONS[seed // 2 % 2]
+        )
+        scenarios.append(base.replace(seed=seed, robot=plant, model_robot=nominal))
+    return scenarios
+
+
+def side_by_side(spiral: sim.Scenario, threads_available: int) -> None:
+    """One scenario against eight, interleaved in ROUNDS rounds, the best of each kept."""
+    scenarios = robust_scenarios(spiral)
+    gains = check_gains("model_based", ga_draw(100))
+    # untimed: makes each scenario's paths and noise once (cached on the scenario, as in a tuning job)
+    sim.evaluate_scenarios(scenarios, gains)
+    K = spiral.prepared.t.shape[0]
+    print("one GA generation (N = 100, GA draw) on 1 scenario and on 8 at once (the whole 2 s spiral):")
+    header = ("threads", "1 scen. [s]", "8 scen. [s]", "ratio", "lane-steps/s (8)")
+    print("{:>7} {:>12} {:>12} {:>7} {:>19}".format(*header))
+    for threads in sorted({1, min(2, threads_available)}):
+        numba.set_num_threads(threads)
+        one = eight = np.inf
+        for _ in range(ROUNDS):
+            one = min(one, best_time(spiral, gains, 2)[0])
+            start = time.perf_counter()
+            results = sim.evaluate_scenarios(scenarios, gains)
+            eight = min(eight, time.perf_counter() - start)
+        rate = len(scenarios) * 100 * K / eight
+        print(f"{threads:>7} {one:>12.4f} {eight:>12.4f} {eight / one:>7.2f} {rate:>19,.0f}")
+    numba.set_num_threads(threads_available)
+    diverged = ", ".join(str(int(result.diverged.sum())) for result in results)
+    print(f"diverged per scenario: {diverged} (target: ratio at most 8.5)")
+    print()
+
+
 def main() -> None:
     spiral = sim.Scenario(controller="model_based", trajectory="spiral", engine="compiled")
     K = spiral.prepared.t.shape[0]
@@ -70,6 +117,7 @@ def main() -> None:
     )
     print(f"compiled engine, first call in this process (compile or load from the numba cache): {first_call:.2f} s")
     print()
+    side_by_side(spiral, threads_available)
 
     # The compiled rows are timed in ROUNDS interleaved sweeps and the best of each is kept: on a
     # shared machine a neighbour's burst then spoils one sweep, not a whole row.

@@ -28,7 +28,16 @@ def main(argv=None) -> int:
     parser.add_argument("--noise-std", type=float, default=1e-3, help="sensor noise std [rad]")
     args = parser.parse_args(argv)
     print(f"{args.trajectory}, noise σ = {args.noise_std:g} rad, {args.engine} engine")
-    header = ("controller", "J (Eq. 12)", "e_MS [deg²]", "peak τ [N·m]", "RMS τ [N·m]", "time [s]")
+    header = (
+        "controller",
+        "J (Eq. 12)",
+        "e_MS [deg²]",
+        "peak τ [N·m]",
+        "RMS τ [N·m]",
+        "effort E",
+        "saturation",
+        "time [s]",
+    )
     print(f"{header[0]:<12}" + "".join(f" {name:>13}" for name in header[1:]))
     for controller, gains in EXAMPLE_GAINS.items():
         scenario = Scenario(
@@ -42,6 +51,8 @@ def main(argv=None) -> int:
             f"{result.e_ms[0]:.4g}",
             f"{result.torque_peak[0].max():.1f}",
             f"{result.torque_rms[0].max():.1f}",
+            f"{result.effort[0]:.4g}",
+            f"{result.saturation[0]:.3f}",
             f"{elapsed:.2f}",
         )
         print(f"{controller:<12}" + "".join(f" {figure:>13}" for figure in figures))
