@@ -90,6 +90,18 @@ class LoopSums(NamedTuple):
     torque_sq: np.ndarray  # (N, 6) Σ_k τ² [N²·m²]
     saturated: np.ndarray  # (N,) int: the samples whose command was clipped (sample_saturated)
 
+    @classmethod
+    def start(cls, n: int, K: int) -> LoopSums:
+        """The sums of n individuals before the first sample (none diverged: k_div = K), for an engine to fill."""
+        return cls(
+            cost_sum=np.zeros(n),
+            joint_sq_deg=np.zeros(n),
+            diverged_at=np.full(n, K, dtype=np.int64),
+            torque_peak=np.zeros((n, 6)),
+            torque_sq=np.zeros((n, 6)),
+            saturated=np.zeros(n, dtype=np.int64),
+        )
+
 
 def divergence_penalty(K: int, diverged_at: np.ndarray) -> np.ndarray:
     """J = K (6π² + 40) (2 - k_div / K): above any stable run's cost, larger the earlier it diverged.

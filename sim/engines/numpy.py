@@ -73,12 +73,8 @@ def _closed_loop(prepared: Prepared, controller: str, gains: dict, *, fic_form, 
     Xd = np.repeat(prepared.Xd_ref[:1], n, axis=0)
     psi_prev = np.repeat(prepared.psi_ref[:1], n, axis=0)
     tau = np.zeros((n, 6))
-    cost_sum = np.zeros(n)
-    joint_sq_deg = np.zeros(n)
-    diverged_at = np.full(n, K, dtype=np.int64)
-    torque_peak = np.zeros((n, 6))
-    torque_sq = np.zeros((n, 6))
-    saturated = np.zeros(n, dtype=np.int64)
+    sums = LoopSums.start(n, K)
+    cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated = sums
     recorded = None
     if series:
         recorded = {name: np.full((K, n, 6), np.nan) for name in ("X", "psi", "tau")}
@@ -118,4 +114,4 @@ def _closed_loop(prepared: Prepared, controller: str, gains: dict, *, fic_form, 
             psi_prev = psi
             if k + 1 < K:
                 X, Xd = rk4_step(robot, X, Xd, tau, dt)
-    return LoopSums(cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated), recorded
+    return sums, recorded

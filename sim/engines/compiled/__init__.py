@@ -125,12 +125,7 @@ def run(
         recorded = {name: np.full((K, lanes, 6), np.nan) for name in ("X", "psi", "tau")}
     else:
         recorded = {name: np.empty((1, 1, 6)) for name in ("X", "psi", "tau")}
-    cost_sum = np.zeros(lanes)
-    joint_sq_deg = np.zeros(lanes)
-    diverged_at = np.full(lanes, K, dtype=np.int64)
-    torque_peak = np.zeros((lanes, 6))
-    torque_sq = np.zeros((lanes, 6))
-    saturated = np.zeros(lanes, dtype=np.int64)
+    sums = LoopSums.start(lanes, K)
     _kernel.run_blocks(
         np.repeat(np.arange(S, dtype=np.int64), n),
         np.stack([robot_parameters(one.robot) for one in prepared]),
@@ -143,20 +138,13 @@ def run(
         recorded["X"],
         recorded["psi"],
         recorded["tau"],
-        cost_sum,
-        joint_sq_deg,
-        diverged_at,
-        torque_peak,
-        torque_sq,
-        saturated,
+        *sums,  # the kernel's outputs are the fields of LoopSums, in order
     )
     out = []
     for s in range(S):
         rows = slice(s * n, (s + 1) * n)
-        sums = LoopSums(
-            cost_sum[rows], joint_sq_deg[rows], diverged_at[rows], torque_peak[rows], torque_sq[rows], saturated[rows]
-        )
-        out.append((sums, {name: values[:, rows] for name, values in recorded.items()} if series else None))
+        scenario_sums = LoopSums(*(values[rows] for values in sums))
+        out.append((scenario_sums, {name: values[:, rows] for name, values in recorded.items()} if series else None))
     return out
 
 
