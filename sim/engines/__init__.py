@@ -1,8 +1,9 @@
 """The closed-loop engines, one module each, listed once in `MODULES`.
 
-Every engine module has `run(prepared, controller, gains, *, fic_form, series)` returning
-`(LoopSums, recorded)` with the semantics of `sim.engines.numpy.run`, the reference. To add an
-engine: its name in `sim.names.ENGINES`, its module here, and a test against the numpy engine.
+Every engine module has `run(prepared, controller, gains, *, fic_form, series)`, prepared a sequence
+of S scenarios' `Prepared`, returning one `(LoopSums, recorded)` per scenario with the semantics of
+`sim.engines.numpy.run`, the reference. To add an engine: its name in `sim.names.ENGINES`, its
+module here, and a test against the numpy engine.
 """
 
 from __future__ import annotations
