@@ -77,26 +77,38 @@ def robust_scenarios(base: sim.Scenario) -> list[sim.Scenario]:
     return scenarios
 
 
+def _timed(call) -> tuple[float, float]:
+    """(wall, CPU time of the process's threads) of call() [s]."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    call()
+    return time.perf_counter() - wall, time.process_time() - cpu
+
+
 def side_by_side(spiral: sim.Scenario, threads_available: int) -> None:
-    """One scenario against eight, interleaved in ROUNDS rounds, the best of each kept."""
+    """One scenario against eight, interleaved in ROUNDS rounds of two calls each, the best of each kept.
+
+    Beside the wall times (the target's measure), the CPU times: on a machine shared with other work a
+    long call meets more of the neighbours' bursts than a short one, which the CPU time does not count.
+    """
     scenarios = robust_scenarios(spiral)
     gains = check_gains("model_based", ga_draw(100))
     # untimed: makes each scenario's paths and noise once (cached on the scenario, as in a tuning job)
-    sim.evaluate_scenarios(scenarios, gains)
+    results = sim.evaluate_scenarios(scenarios, gains)
     K = spiral.prepared.t.shape[0]
     print("one GA generation (N = 100, GA draw) on 1 scenario and on 8 at once (the whole 2 s spiral):")
-    header = ("threads", "1 scen. [s]", "8 scen. [s]", "ratio", "lane-steps/s (8)")
-    print("{:>7} {:>12} {:>12} {:>7} {:>19}".format(*header))
+    header = ("threads", "1 scen. [s]", "8 scen. [s]", "ratio", "CPU ratio", "lane-steps/s (8)")
+    print("{:>7} {:>12} {:>12} {:>7} {:>10} {:>19}".format(*header))
     for threads in sorted({1, min(2, threads_available)}):
         numba.set_num_threads(threads)
-        one = eight = np.inf
-        for _ in range(ROUNDS):
-            one = min(one, best_time(spiral, gains, 2)[0])
-            start = time.perf_counter()
-            results = sim.evaluate_scenarios(scenarios, gains)
-            eight = min(eight, time.perf_counter() - start)
-        rate = len(scenarios) * 100 * K / eight
-        print(f"{threads:>7} {one:>12.4f} {eight:>12.4f} {eight / one:>7.2f} {rate:>19,.0f}")
+        one = eight = (np.inf, np.inf)
+        for _ in range(2 * ROUNDS):
+            one = np.minimum(one, _timed(lambda: sim.evaluate(spiral, gains)))
+            eight = np.minimum(eight, _timed(lambda: sim.evaluate_scenarios(scenarios, gains)))
+        rate = len(scenarios) * 100 * K / eight[0]
+        print(
+            f"{threads:>7} {one[0]:>12.4f} {eight[0]:>12.4f} {eight[0] / one[0]:>7.2f} {eight[1] / one[1]:>10.2f}"
+            f" {rate:>19,.0f}"
+        )
     numba.set_num_threads(threads_available)
     diverged = ", ".join(str(int(result.diverged.sum())) for result in results)
     print(f"diverged per scenario: {diverged} (target: ratio at most 8.5)")
