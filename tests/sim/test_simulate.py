@@ -73,7 +73,8 @@ def _assert_same_bits(alone, together):
 
 
 def test_each_scenario_gets_the_bits_it_gets_alone():
-    """13 individuals on 8 scenarios: blocks of 8 lanes mix scenarios, some individuals diverge."""
+    """13 individuals on 8 scenarios: each block of 8 lanes holds an individual on all of them; some
+    individuals diverge."""
     scenarios = _variations(sim.Scenario(duration=0.3))
     gains = _default_box_draws(13, seed=5)
     together = sim.evaluate_scenarios(scenarios, gains, series=True)
@@ -87,6 +88,15 @@ def test_each_scenario_gets_the_bits_it_gets_alone():
             np.testing.assert_array_equal(result.series[name], alone.series[name], err_msg=name)
     assert len({result.cost.tobytes() for result in together}) == len(scenarios)  # every variation tells
     assert np.all(np.isnan(together[-1].effort)) and np.all(together[-1].saturation == 0.0)
+
+
+def test_blocks_that_mix_individuals_and_scenarios():
+    """5 individuals on 3 scenarios: 15 lanes, each block holds several individuals on several scenarios
+    and the last one is padded."""
+    scenarios = _variations(sim.Scenario(duration=0.3))[2:5]
+    gains = _default_box_draws(5, seed=8)
+    for scenario, result in zip(scenarios, sim.evaluate_scenarios(scenarios, gains), strict=True):
+        _assert_same_bits(sim.evaluate(scenario, gains), result)
 
 
 def test_the_numpy_engine_runs_several_scenarios_too():

@@ -107,7 +107,9 @@ def run(
     `sim.FIC_FORMS`. Returns one (LoopSums, recorded) per scenario, in order, with recorded None
     or, with `series`, a dict "X", "psi", "tau" of (K, N, 6) arrays [m, rad | rad | N·m], NaN from
     the sample an individual diverged on. All S·N closed loops run in one kernel call, lane
-    s·N + i being individual i on scenario s.
+    i·S + s being individual i on scenario s: an individual's lanes are neighbours, so a block holds
+    one individual on several scenarios, and where its gains are unstable it diverges on all of them
+    and the block stops early (a block runs until its last lane diverges or the path ends).
     """
     if controller == "fic":
         code = _FIC_CODES[fic_form]
@@ -127,12 +129,12 @@ def run(
         recorded = {name: np.empty((1, 1, 6)) for name in ("X", "psi", "tau")}
     sums = LoopSums.start(lanes, K)
     _kernel.run_blocks(
-        np.repeat(np.arange(S, dtype=np.int64), n),
+        np.tile(np.arange(S, dtype=np.int64), n),
         np.stack([robot_parameters(one.robot) for one in prepared]),
         _FUZZY_TABLE,
         code,
         float(prepared[0].sample_time),
-        np.ascontiguousarray(np.tile(gain_array, (1, S, 1))),
+        np.repeat(gain_array, S, axis=1),
         _tracks(prepared),
         bool(series),
         recorded["X"],
@@ -142,7 +144,7 @@ def run(
     )
     out = []
     for s in range(S):
-        rows = slice(s * n, (s + 1) * n)
+        rows = slice(s, None, S)
         scenario_sums = LoopSums(*(values[rows] for values in sums))
         out.append((scenario_sums, {name: values[:, rows] for name, values in recorded.items()} if series else None))
     return out
