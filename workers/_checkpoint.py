@@ -19,17 +19,18 @@ __all__ = ["pack_population", "unpack_population"]
 
 
 def pack_population(pop: Population) -> dict:
-    """{"X", "F", "evaluated", "data"} of a population whose individuals share their attributes."""
+    """{"X", "F", "G", "evaluated", "data"} of a population whose individuals share their attributes."""
     first = pop[0]
     keys, evaluated = sorted(first.data), sorted(first.evaluated)
     for individual in pop:
         if sorted(individual.data) != keys or sorted(individual.evaluated) != evaluated:
             raise ValueError("cannot pack a population whose individuals carry different attributes")
-        if individual.G.size or individual.H.size:
-            raise ValueError("cannot pack a population with constraint values")
+        if individual.H.size:
+            raise ValueError("cannot pack a population with equality constraint values")
     return {
         "X": np.array([individual.X for individual in pop]),
         "F": np.array([individual.F for individual in pop]),
+        "G": np.array([individual.G for individual in pop]),
         "evaluated": evaluated,
         "data": {key: np.array([individual.data[key] for individual in pop]) for key in keys},
     }
@@ -39,7 +40,7 @@ def unpack_population(packed: dict) -> Population:
     """The population `pack_population` packed: equal values, new objects."""
     individuals = []
     for i in range(packed["X"].shape[0]):
-        individual = Individual(X=packed["X"][i].copy(), F=packed["F"][i].copy())
+        individual = Individual(X=packed["X"][i].copy(), F=packed["F"][i].copy(), G=packed["G"][i].copy())
         for key, values in packed["data"].items():
             value = values[i]
             individual.data[key] = value.copy() if isinstance(value, np.ndarray) else value

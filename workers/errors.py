@@ -19,7 +19,12 @@ __all__ = [
     "SchemaOutdated",
     "LeaseLost",
     "IncompatibleCheckpoint",
+    "JobNotPareto",
 ]
+
+
+# the spec's fields that are unions of models told apart by a tag field: field -> tag
+_TAGGED_UNIONS = {"algorithm": "name"}
 
 
 class WorkersError(Exception):
@@ -47,6 +52,11 @@ class InvalidSpec(WorkersError, ValueError):
         pairs = []
         for item in error.errors(include_url=False):
             loc = list(item["loc"])
+            if loc and loc[0] in _TAGGED_UNIONS:
+                if item["type"].startswith("union_tag_"):  # the tag itself is missing or unknown
+                    loc.append(_TAGGED_UNIONS[loc[0]])
+                elif len(loc) > 1:  # pydantic puts the chosen member's tag in the path: not a field
+                    del loc[1]
             if "key" in item.get("ctx", {}):  # an error about one key of a mapping field
                 loc.append(item["ctx"]["key"])
             field = ".".join(str(part) for part in loc)
@@ -100,3 +110,11 @@ class LeaseLost(WorkersError, RuntimeError):
 
 class IncompatibleCheckpoint(WorkersError, RuntimeError):
     """The job's checkpoint was written by other software versions and cannot be resumed bit for bit."""
+
+
+class JobNotPareto(WorkersError, ValueError):
+    """The job's objective is not `pareto`: it has no front (its result is one best individual)."""
+
+    def __init__(self, job_id: int, kind: str):
+        self.job_id, self.kind = job_id, kind
+        super().__init__(f"job {job_id} has a {kind} objective: only a pareto job has a front")

@@ -1,4 +1,5 @@
-"""The pymoo problem of a tuning job: decision variables are log10 gains, the objective is J (Eq. 12).
+"""The pymoo problem of a tuning job: decision variables are log10 gains; objectives and constraints
+are those of the spec (`workers.figures`): J (Eq. 12), J + w·E, or (J, E), over its scenarios.
 
 A `GainLayout` maps the decision vector x (n_var,) to per-joint SI gains (G, 6), G the number of
 gains of the controller. Variables are gain-major: all slots of the first gain, then the next.
@@ -6,21 +7,25 @@ The layouts (`workers.spec.JOINT_SLOTS`):
 - shared: 1 slot per gain, the same value on all six joints;
 - paper: 3 slots a, b, c on joints [a, b, c, c, b, a] (Table 4's pattern);
 - per_joint: 6 slots, one per joint.
-`TuningProblem` evaluates a whole population with one batched `sim.evaluate` call.
+`TuningProblem` evaluates a whole population on all its scenarios with one batched
+`evaluate_scenarios` call.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 
 import numpy as np
 from pymoo.core.problem import Problem
 
 import sim
 
+from ._sim import evaluate_scenarios
+from .figures import Computed, Figures
 from .spec import JOINT_SLOTS, JobSpec
 
-__all__ = ["JOINT_SLOTS", "GainLayout", "Figures", "TuningProblem"]
+__all__ = ["JOINT_SLOTS", "GainLayout", "TuningProblem"]
 
 AT_BOUND_SHARE = 0.01
 """A variable within this share of its box width of a bound is reported in `at_bound`."""
@@ -84,68 +89,38 @@ class GainLayout:
         return [name for name, flag in zip(self.variable_names, near, strict=True) if flag]
 
 
-class Figures:
-    """The per-individual figures a history row and a result report, packed in one float64 vector.
-
-    pymoo keeps one Python object per individual and copies every attribute in and out of it one
-    by one; one vector instead of five attributes keeps that bookkeeping small beside the
-    simulation. Layout of a vector (width G·6 + 14): gains (G, 6) [SI], exactly the values
-    simulated; diverged (1.0 or 0.0); e_ms [deg², inf if diverged]; torque_peak (6,) and
-    torque_rms (6,) [N·m].
-    """
-
-    def __init__(self, n_gains: int):
-        g = 6 * n_gains
-        self.n_gains = n_gains
-        self.width = g + 14
-        self._gains = slice(0, g)
-        self._diverged, self._e_ms = g, g + 1
-        self._peak, self._rms = slice(g + 2, g + 8), slice(g + 8, g + 14)
-
-    def pack(self, gains: np.ndarray, result: sim.Result) -> np.ndarray:
-        """(N, width) from gains (N, G, 6) and the batch's `sim.Result`."""
-        out = np.empty((gains.shape[0], self.width))
-        out[:, self._gains] = gains.reshape(gains.shape[0], -1)
-        out[:, self._diverged] = result.diverged
-        out[:, self._e_ms] = result.e_ms
-        out[:, self._peak] = result.torque_peak
-        out[:, self._rms] = result.torque_rms
-        return out
-
-    def gains(self, vector: np.ndarray) -> np.ndarray:
-        """(G, 6) [SI]"""
-        return vector[self._gains].reshape(self.n_gains, 6)
-
-    def diverged(self, vectors: np.ndarray) -> np.ndarray:
-        """bool of (…, width) vectors"""
-        return vectors[..., self._diverged] != 0.0
-
-    def e_ms(self, vector: np.ndarray) -> float:
-        return float(vector[self._e_ms])
-
-    def torque_peak(self, vector: np.ndarray) -> np.ndarray:
-        return vector[self._peak]
-
-    def torque_rms(self, vector: np.ndarray) -> np.ndarray:
-        return vector[self._rms]
-
-
 class TuningProblem(Problem):
-    """Minimise J over log10 gains in their box; the population is evaluated in one batched call.
+    """Minimise the spec's objective over log10 gains in their box, subject to its constraints; the
+    population is evaluated on every scenario in one batched call.
 
-    Besides F (N, 1), `_evaluate` returns `figures` (N, width), the per-individual figures of
-    `Figures`, which pymoo stores on the individuals: they are checkpointed with the population
-    and never recomputed, so a reported cost is the simulated one, bit for bit.
+    Besides F (N, n_obj) and G (N, C) when there are constraints, `_evaluate` returns `figures`
+    (N, width), the per-individual figures of `workers.figures.Figures`, which pymoo stores on the
+    individuals: they are checkpointed with the population and never recomputed, so a reported
+    cost is the simulated one, bit for bit.
     """
 
-    def __init__(self, layout: GainLayout, scenario: sim.Scenario):
-        super().__init__(n_var=layout.n_var, n_obj=1, xl=layout.lower.copy(), xu=layout.upper.copy(), elementwise=False)
+    def __init__(self, layout: GainLayout, figures: Figures, scenarios: Sequence[sim.Scenario]):
+        super().__init__(
+            n_var=layout.n_var,
+            n_obj=figures.n_obj,
+            n_ieq_constr=len(figures.limits),
+            xl=layout.lower.copy(),
+            xu=layout.upper.copy(),
+            elementwise=False,
+        )
         self.layout = layout
-        self.scenario = scenario
-        self.figures = Figures(len(layout.names))
+        self.figures = figures
+        self.scenarios = tuple(scenarios)
+
+    def simulate(self, X: np.ndarray) -> Computed:
+        """F, G and the figure vectors of decision vectors X (N, n_var) [log10 SI]."""
+        gains = self.layout.gains(X)
+        results = evaluate_scenarios(self.scenarios, self.layout.as_dict(gains))
+        return self.figures.compute(gains, results)
 
     def _evaluate(self, X, out, *args, **kwargs):
-        gains = self.layout.gains(X)
-        result = sim.evaluate(self.scenario, self.layout.as_dict(gains))
-        out["F"] = result.cost[:, None]
-        out["figures"] = self.figures.pack(gains, result)
+        computed = self.simulate(X)
+        out["F"] = computed.F
+        if computed.G is not None:
+            out["G"] = computed.G
+        out["figures"] = computed.vectors

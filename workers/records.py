@@ -16,7 +16,7 @@ from pydantic import BaseModel, ConfigDict
 from .spec import JobSpec
 from .states import JobStatus
 
-__all__ = ["HistoryRow", "TuningResult", "Job", "WorkerSeen"]
+__all__ = ["HistoryRow", "TuningResult", "ValidationResult", "FrontPoint", "Job", "WorkerSeen"]
 
 
 class _Record(BaseModel):
@@ -24,13 +24,22 @@ class _Record(BaseModel):
 
 
 class HistoryRow(_Record):
-    """One generation of a job's GA (generation 1 is the initial population).
+    """One generation of a job's optimiser (generation 1 is the initial population).
 
-    evaluations: individuals simulated so far; best_cost: best J so far (elitism: never rises);
-    mean_cost, median_cost: over this generation's simulated individuals that did not diverge
-    (null if all diverged); n_diverged: how many of them diverged; best_gains: the best gains so
-    far, name -> six per-joint SI values; elapsed_s [s]: compute time of the job so far, summed
-    over its attempts (the only field that differs between two runs of one spec).
+    The best so far is the individual the optimiser ranks first (feasible ones before infeasible
+    ones, then by objective; for a pareto job the front's point of lowest J). evaluations:
+    individuals simulated so far; best_cost: the best's J (Eq. 12, aggregated over a robust job's
+    scenarios; for the paper's objective it never rises); mean_cost, median_cost: J over this
+    generation's simulated individuals that did not diverge (null if all diverged); n_diverged:
+    how many of them diverged; best_gains: the best's gains, name -> six per-joint SI values;
+    elapsed_s [s]: compute time of the job so far, summed over its attempts (the only field that
+    differs between two runs of one spec).
+
+    objective_value: what the optimiser minimised, of the best (J; J + w·E for a weighted
+    objective; its J for a pareto job); validation_cost: the best's mean J over the validation
+    seeds (null without validation); front_size, hypervolume, best_effort: for a pareto job, the
+    non-dominated front's size, its hypervolume (pymoo's, against the spec's
+    `objective.reference_point`) and its lowest E (null for other jobs).
     """
 
     generation: int
@@ -41,12 +50,39 @@ class HistoryRow(_Record):
     n_diverged: int
     best_gains: dict[str, list[float]]
     elapsed_s: float
+    objective_value: float
+    validation_cost: float | None
+    front_size: int | None
+    hypervolume: float | None
+    best_effort: float | None
+
+
+class ValidationResult(_Record):
+    """The best individual re-simulated on the validation seeds (nominal plant): noise_seeds; costs,
+    J (Eq. 12) on each [SI]; mean: their mean; gap: mean − the tuning cost (positive: worse on
+    noise it was not tuned on)."""
+
+    noise_seeds: list[int]
+    costs: list[float]
+    mean: float
+    gap: float
 
 
 class TuningResult(_Record):
-    """A finished job's best individual: cost J (Eq. 12) [SI]; e_ms (Eq. 13) [deg²], null if it
-    diverged; gains: name -> six per-joint SI values; torque_peak, torque_rms: (6,) [N·m];
-    at_bound: variables that ended within 1 % of the box width of a bound; engine; spec_hash."""
+    """A finished job's best individual (the best of `HistoryRow`).
+
+    cost: J (Eq. 12) [SI], aggregated over a robust job's scenarios; e_ms (Eq. 13) [deg²],
+    aggregated alike, null if it diverged; diverged: on any scenario; gains: name -> six per-joint
+    SI values; torque_peak, torque_rms: (6,) [N·m], each joint's worst scenario; at_bound:
+    variables that ended within 1 % of the box width of a bound; engine; spec_hash.
+
+    effort: E, the mean squared applied torque over τ_ref, aggregated (null if it diverged or τ_ref
+    is undefined); saturation: the share of samples with a clipped joint, worst scenario (null
+    where not computed); objective_value: what the optimiser minimised (J, J + w·E, or J of a
+    pareto job); feasible: every constraint met (true without constraints); constraint_violation:
+    name -> max(0, value − limit) in the constraint's unit (null where not finite); scenario_costs:
+    J on each tuning scenario, in the order of the scenario set; validation: null when off.
+    """
 
     cost: float
     e_ms: float | None
@@ -57,6 +93,45 @@ class TuningResult(_Record):
     at_bound: list[str]
     engine: str
     spec_hash: str
+    effort: float | None
+    saturation: float | None
+    objective_value: float
+    feasible: bool
+    constraint_violation: dict[str, float | None]
+    scenario_costs: list[float]
+    validation: ValidationResult | None
+
+    @classmethod
+    def from_stored(cls, data: dict) -> TuningResult:
+        """A result as stored, also one stored before spec version 2 (its job had the paper's
+        objective, one scenario, no constraints and no validation; effort and saturation were not
+        computed)."""
+        if "objective_value" not in data:
+            data = {
+                **data,
+                "effort": None,
+                "saturation": None,
+                "objective_value": data["cost"],
+                "feasible": True,
+                "constraint_violation": {},
+                "scenario_costs": [data["cost"]],
+                "validation": None,
+            }
+        return cls.model_validate(data)
+
+
+class FrontPoint(_Record):
+    """A point of a pareto job's non-dominated front: cost J [SI] and effort E of its gains, e_ms
+    [deg²], gains (name -> six per-joint SI values), torque_peak and torque_rms (6,) [N·m], the
+    worst scenario's, saturation (null where not computed)."""
+
+    cost: float
+    effort: float
+    e_ms: float | None
+    gains: dict[str, list[float]]
+    torque_peak: list[float]
+    torque_rms: list[float]
+    saturation: float | None
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)

@@ -2,7 +2,16 @@
 
 Its JSON shape is a public contract (the REST API takes it as is). Every field is optional and an
 empty spec `{}` is the default job: the model-based controller on the spiral with σ = 1e-3 rad,
-one shared value per gain, the default bounds of docs/model.md, population 100 for 20 generations.
+one shared value per gain, the default bounds of docs/model.md, population 100 for 20 generations
+of the paper's GA minimising the paper's J (Eq. 12).
+
+Versions. `{}` is a version-2 spec: besides the version-1 fields it has `objective`,
+`constraints`, `robust`, `validation` (`workers.goals`) and `algorithm` (`workers.algorithms`),
+and its validation seeds default to four held-out seeds, drawn at submission like `ga.seed` (its
+tuning runs exactly as a version-1 spec's; the validation re-simulates each generation's best). A
+version-1 spec (`"spec_version": 1`, and every spec stored before version 2) keeps its meaning:
+the paper's objective, one scenario, no validation; it may not set the new fields, and they stay
+out of its canonical JSON, so its spec hash is what it always was.
 The names of the plant's choices (controllers, trajectories, engines, feedforwards, FIC forms, each
 controller's gains) are `sim.names`' lists, so the spec's JSON schema lists exactly what sim runs.
 
@@ -19,13 +28,19 @@ import json
 import math
 from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+from pydantic import AfterValidator, Field, ValidationInfo, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from sim.names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, GAINS, TRAJECTORIES
 
+from .algorithms import AlgorithmSpec, GAAlgorithm, default_algorithm
+from .goals import ConstraintsSpec, ObjectiveSpec, RobustSpec, ValidationSpec
+from .spec_base import SEED_MAX, SpecModel
+
 __all__ = [
     "SPEC_VERSION",
+    "SPEC_VERSIONS",
+    "VERSION_2_FIELDS",
     "JOINT_SLOTS",
     "LAYOUTS",
     "LOG10_RANGE",
@@ -35,12 +50,19 @@ __all__ = [
     "JobSpec",
     "ScenarioSpec",
     "GASpec",
+    "stored_json",
     "canonical_json",
     "spec_hash",
 ]
 
-SPEC_VERSION = 1
-"""The version of the spec's JSON shape this code reads and writes."""
+SPEC_VERSION = 2
+"""The version of the spec's JSON shape this code writes by default."""
+
+SPEC_VERSIONS = (1, 2)
+"""The versions this code reads: 1 (before objectives, robustness, validation and optimisers) and 2."""
+
+VERSION_2_FIELDS = ("objective", "constraints", "robust", "validation", "algorithm")
+"""The fields a version-1 spec does not have (they stay out of its canonical JSON)."""
 
 JOINT_SLOTS = {
     "shared": (0, 0, 0, 0, 0, 0),  # one value per gain for all six joints
@@ -57,8 +79,6 @@ LOG10_RANGE = (-6.0, 12.0)
 
 MAX_DURATION = 60.0
 """[s] longest simulated path a job may ask for (so a typo cannot ask for a day of compute)."""
-
-_SEED_MAX = 2**32 - 1
 
 # The default boxes (log10 SI) of docs/model.md, found on the spiral with σ = 1e-3 rad. The FIC's
 # two forms differ: the incremental form is a fuzzy PI and needs other scale gains than the positional PD.
@@ -122,12 +142,7 @@ Bound = Annotated[tuple[Log10, Log10], AfterValidator(_ordered)]
 Value = Annotated[Any, AfterValidator(_json_value)]
 
 
-class _Model(BaseModel):
-    # unknown keys are errors, not silently dropped: a typo must not run the default job
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class ScenarioSpec(_Model):
+class ScenarioSpec(SpecModel):
     """The closed loop every individual is simulated on (see `sim.Scenario`).
 
     trajectory: a path kind; trajectory_params: its parameters (SI, angles in rad; the random
@@ -143,7 +158,7 @@ class ScenarioSpec(_Model):
     duration: float | None = Field(None, gt=0.0, le=MAX_DURATION, allow_inf_nan=False)
     sample_time: float = Field(1e-3, ge=1e-4, le=0.1, allow_inf_nan=False)
     noise_std: float = Field(1e-3, ge=0.0, le=0.1, allow_inf_nan=False)
-    seed: int = Field(0, ge=0, le=_SEED_MAX)
+    seed: int = Field(0, ge=0, le=SEED_MAX)
     feedforward: Literal[FEEDFORWARD] = "gravity"
     fic_form: Literal[FIC_FORMS] = "positional"
     engine: Literal[ENGINES] = "compiled"
@@ -151,26 +166,49 @@ class ScenarioSpec(_Model):
     model_robot: dict[str, Value] | None = None
 
 
-class GASpec(_Model):
-    """GA settings: population size, generations (the initial population is generation 1),
-    SBX crossover probability, and the seed of the GA's generator (null: drawn at submission)."""
+GA_CROSSOVER_PROB = 0.8
+"""The GA's default crossover probability, which only the GA has."""
+
+
+class GASpec(SpecModel):
+    """The optimiser's sizes and seed, whatever the `algorithm`: population size (λ for CMA-ES),
+    generations (the initial population is generation 1), the seed of the optimiser's generator
+    (null: drawn at submission); and the GA's own SBX crossover probability."""
 
     population: int = Field(100, ge=4, le=1000)
     generations: int = Field(20, ge=1, le=200)
-    crossover_prob: float = Field(0.8, ge=0.0, le=1.0, allow_inf_nan=False)
-    seed: int | None = Field(None, ge=0, le=_SEED_MAX)
+    crossover_prob: float = Field(GA_CROSSOVER_PROB, ge=0.0, le=1.0, allow_inf_nan=False)
+    seed: int | None = Field(None, ge=0, le=SEED_MAX)
 
 
-class JobSpec(_Model):
-    """A tuning job. bounds: gain name -> [lo, hi], log10 of the SI gain, lo < hi, within LOG10_RANGE."""
+# what a version-1 spec's version-2 fields must be (left out, or at these values)
+_VERSION_1_VALUES = {
+    "objective": ObjectiveSpec(),
+    "constraints": ConstraintsSpec(),
+    "robust": RobustSpec(),
+    "algorithm": GAAlgorithm(),
+}
 
-    spec_version: Literal[1] = SPEC_VERSION
+
+class JobSpec(SpecModel):
+    """A tuning job. bounds: gain name -> [lo, hi], log10 of the SI gain, lo < hi, within LOG10_RANGE.
+
+    objective, constraints, robust, validation: `workers.goals`; algorithm: `workers.algorithms`
+    (default: ga, or nsga2 for a pareto objective). Version 1 has none of these five.
+    """
+
+    spec_version: Literal[SPEC_VERSIONS] = SPEC_VERSION
     controller: Literal[CONTROLLERS] = "model_based"
     layout: Literal[LAYOUTS] = "shared"
     bounds: dict[str, Bound] = Field(default_factory=dict)
     scenario: ScenarioSpec = Field(default_factory=ScenarioSpec)
     ga: GASpec = Field(default_factory=GASpec)
     priority: int = Field(0, ge=-1000, le=1000, description="higher runs first; ties run oldest first")
+    objective: ObjectiveSpec = Field(default_factory=ObjectiveSpec)
+    constraints: ConstraintsSpec = Field(default_factory=ConstraintsSpec)
+    robust: RobustSpec = Field(default_factory=RobustSpec)
+    validation: ValidationSpec = Field(default_factory=ValidationSpec)
+    algorithm: AlgorithmSpec = Field(default_factory=GAAlgorithm)
 
     @field_validator("bounds")
     @classmethod
@@ -199,18 +237,54 @@ class JobSpec(_Model):
         object.__setattr__(self, "bounds", completed)
         return self
 
+    @model_validator(mode="after")
+    def _versioned_fields(self) -> JobSpec:
+        if self.spec_version == 1:
+            for name, unset in _VERSION_1_VALUES.items():
+                if getattr(self, name) != unset:
+                    raise _field_error("version_2_field", name, "needs spec_version 2; a version-1 spec has none")
+            if self.validation.noise_seeds:
+                raise _field_error("version_2_field", "validation", "needs spec_version 2; a version-1 spec has none")
+            # a version-1 spec never validates: its meaning is the one it was stored with
+            object.__setattr__(self, "validation", ValidationSpec(noise_seeds=[]))
+            return self
+        if "algorithm" not in self.model_fields_set:
+            object.__setattr__(self, "algorithm", default_algorithm(self.objective.kind))
+        pareto, optimiser = self.objective.kind == "pareto", self.algorithm.objectives == "pareto"
+        if pareto != optimiser:
+            wanted = "nsga2" if pareto else "one of the single-objective optimisers (ga, de, cmaes, pso)"
+            raise _field_error(
+                "objective_algorithm", "algorithm.name", f"a {self.objective.kind} objective needs {wanted}"
+            )
+        if self.algorithm.name != "ga" and self.ga.crossover_prob != GA_CROSSOVER_PROB:
+            raise _field_error(
+                "ga_only", "ga.crossover_prob", f"is the GA's own option; the {self.algorithm.name} optimiser has none"
+            )
+        return self
+
     @property
     def gain_names(self) -> tuple[str, ...]:
         """The gains this job tunes, in canonical order."""
         return tuple(self.bounds)
 
 
+def _field_error(kind: str, field: str, message: str) -> PydanticCustomError:
+    """An error of the nested field `field` (dotted), raised by a validator of the whole spec."""
+    return PydanticCustomError(kind, message, {"key": field})
+
+
+def stored_json(spec: JobSpec) -> dict:
+    """The spec's JSON fields as stored and hashed: a version-1 spec without the version-2 fields."""
+    exclude = set(VERSION_2_FIELDS) if spec.spec_version == 1 else None
+    return spec.model_dump(mode="json", exclude=exclude)
+
+
 def canonical_json(spec: JobSpec) -> str:
-    """The spec as compact JSON with sorted keys: equal specs give equal text."""
-    data: Any = spec.model_dump(mode="json")
+    """`stored_json(spec)` as compact JSON with sorted keys: equal specs give equal text."""
+    data: Any = stored_json(spec)
     return json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
 def spec_hash(spec: JobSpec) -> str:
-    """SHA-256 (hex) of `canonical_json(spec)`; take it after `ga.seed` is set."""
+    """SHA-256 (hex) of `canonical_json(spec)`; take it after `ga.seed` and the validation seeds are set."""
     return hashlib.sha256(canonical_json(spec).encode()).hexdigest()

@@ -1,18 +1,20 @@
-"""The GA of one job, one generation at a time: pymoo's ask/tell loop with a checkpoint after each.
+"""The optimiser of one job, one generation at a time, with a checkpoint after each.
 
-Determinism. A run is fixed by its spec: the GA's generator is seeded from `ga.seed`, the sensor
-noise from `scenario.seed`, and the engines are batch invariant (an individual's cost does not
-depend on the others in its batch). To resume bit for bit, the checkpoint holds the algorithm's
-state between generations: the population (decision vectors, costs and the per-individual
-figures, packed as arrays by `workers._checkpoint`), the generation and evaluation counters, and
-the generator's exact bit state; the current optimum is recomputed from the population as
-pymoo's `tell()` computes it. A resume builds the algorithm afresh from the spec, calls pymoo's `setup()` (which
-re-seeds the generator from `ga.seed`: the trap of a naive resume) and then overwrites the
-generator's state with the checkpointed one, so the random stream continues where it stopped.
-`minimize()` is never used: it would call `setup()` again.
+A `Tuner` builds the job's scenarios (`workers.scenarios`), its problem (`workers.problem`) and its
+optimiser (`workers.optimisers`). `step()` runs one generation, re-simulates the best so far on the
+validation seeds when it changed, and returns the generation's history row; `result()` is the
+best as a finished job reports it and `front()` a pareto job's non-dominated front.
 
-Checkpoints are pickles of pymoo and numpy objects. They are read only from the job store,
-which is trusted like the code itself, and only by the same software versions that wrote them.
+Determinism. A run is fixed by its spec: the optimiser's generator is seeded from `ga.seed`, the
+sensor noise from each scenario's seed, and the engines are batch invariant (an individual's
+figures do not depend on the others in its batch). To resume bit for bit, the checkpoint holds
+the optimiser's state between generations (`state()` of `workers.optimisers`), the generation
+counter, the validation of the best so far, and the compute time so far.
+
+Checkpoints are pickles of pymoo, cma and numpy objects. They are read only from the job store,
+which is trusted like the code itself, and only by the same software versions that wrote them:
+another version, format or spec raises `IncompatibleCheckpoint`, and `Tuner.resume` then starts
+the job afresh (its numbers would not be the same otherwise).
 """
 
 from __future__ import annotations
@@ -24,25 +26,21 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-from pymoo.algorithms.soo.nonconvex.ga import GA, FitnessSurvival, comp_by_cv_and_fitness
-from pymoo.core.termination import NoTermination
-from pymoo.operators.crossover.sbx import SBX
-from pymoo.operators.mutation.pm import PM
-from pymoo.operators.sampling.rnd import FloatRandomSampling
-from pymoo.operators.selection.tournament import TournamentSelection
-from pymoo.util.optimum import filter_optimum
+from pymoo.indicators.hv import HV
 
-from ._checkpoint import pack_population, unpack_population
+from ._sim import evaluate_scenarios
 from .errors import IncompatibleCheckpoint, InvalidSpec
+from .figures import Figures
+from .optimisers import make_algorithm, make_optimiser
 from .problem import GainLayout, TuningProblem
-from .records import HistoryRow, TuningResult
-from .spec import GASpec, JobSpec, spec_hash
-from .validation import build_scenario
+from .records import FrontPoint, HistoryRow, TuningResult, ValidationResult
+from .scenarios import build_scenario, build_scenarios, build_validation_scenarios
+from .spec import JobSpec, spec_hash
 from .versions import PACKAGE, distribution_version
 
 __all__ = ["Tuner", "run", "make_algorithm", "software_versions", "provenance"]
 
-_CHECKPOINT_FORMAT = 1
+_CHECKPOINT_FORMAT = 2  # 1: before spec version 2 (a GA population without constraint values)
 
 
 def software_versions() -> dict[str, str]:
@@ -53,7 +51,8 @@ def software_versions() -> dict[str, str]:
 @functools.lru_cache(maxsize=1)
 def _software_versions() -> tuple[tuple[str, str], ...]:
     # importlib.metadata takes milliseconds; the versions cannot change while the process runs
-    return tuple((name, distribution_version(name)) for name in (PACKAGE, "numpy", "pymoo", "numba", "scipy"))
+    names = (PACKAGE, "numpy", "pymoo", "cma", "numba", "scipy")
+    return tuple((name, distribution_version(name)) for name in names)
 
 
 def provenance(spec: JobSpec) -> dict:
@@ -68,31 +67,22 @@ def provenance(spec: JobSpec) -> dict:
     }
 
 
-def make_algorithm(ga: GASpec) -> GA:
-    """pymoo's GA with the spec's sizes: SBX crossover with probability `crossover_prob`, pymoo's
-    polynomial mutation with its defaults, tournament selection, elitist (μ + λ) survival, duplicates
-    eliminated. Fresh operators each time: pymoo's GA default arguments are shared instances."""
-    return GA(
-        pop_size=ga.population,
-        sampling=FloatRandomSampling(),
-        selection=TournamentSelection(func_comp=comp_by_cv_and_fitness),
-        crossover=SBX(prob=ga.crossover_prob),
-        mutation=PM(),
-        survival=FitnessSurvival(),
-        eliminate_duplicates=True,
-    )
-
-
 def _gains_dict(names: tuple[str, ...], gains: np.ndarray) -> dict[str, list[float]]:
     """{name: six per-joint values} of one individual's gains (G, 6)."""
     return {name: [float(v) for v in gains[i]] for i, name in enumerate(names)}
 
 
-class Tuner:
-    """The GA of one job. `step()` runs one generation and returns its history row; `checkpoint()`
-    is the state to store after it; a `Tuner` built with that checkpoint continues bit for bit.
+def _finite(value: float) -> float | None:
+    return value if np.isfinite(value) else None
 
-    The spec must have `ga.seed` set (`workers.validate_spec` draws one).
+
+class Tuner:
+    """The optimiser of one job. `step()` runs one generation and returns its history row;
+    `checkpoint()` is the state to store after it; a `Tuner` built with that checkpoint continues
+    bit for bit.
+
+    The spec must be validated (`workers.validate_spec` sets `ga.seed` and the validation seeds).
+    `scenario` is the spec's own (nominal) scenario, `scenarios` the tuning set.
     """
 
     def __init__(self, spec: JobSpec, *, checkpoint: bytes | None = None):
@@ -101,16 +91,29 @@ class Tuner:
         self.spec = spec
         self.spec_hash = spec_hash(spec)
         self.layout = GainLayout.from_spec(spec)
-        self.scenario = build_scenario(spec)
-        self.problem = TuningProblem(self.layout, self.scenario)
-        self.algorithm = make_algorithm(spec.ga)
-        # setup() seeds the generator from ga.seed; a resume overwrites its state just below
-        self.algorithm.setup(self.problem, termination=NoTermination(), seed=spec.ga.seed)
+        self.scenarios = build_scenarios(spec)
+        self.scenario = self.scenarios[0] if spec.robust.is_nominal else build_scenario(spec)
+        self.validation_scenarios = build_validation_scenarios(spec)
+        self.figures = Figures(spec, self.scenarios)
+        self.problem = TuningProblem(self.layout, self.figures, self.scenarios)
+        self.optimiser = make_optimiser(spec, self.problem)
         self.generation = 0
+        self._validated: tuple[bytes, tuple[float, ...]] | None = None  # (gains bytes, costs) of the best
         self._elapsed_before = 0.0
         if checkpoint is not None:
             self._restore(checkpoint)
         self._clock = time.perf_counter()
+
+    @classmethod
+    def resume(cls, spec: JobSpec, checkpoint: bytes | None) -> tuple[Tuner, bool]:
+        """(a Tuner, whether it resumed the checkpoint): a checkpoint this code cannot continue
+        bit for bit (another format, spec or software version) gives a fresh Tuner instead."""
+        if checkpoint is None:
+            return cls(spec), False
+        try:
+            return cls(spec, checkpoint=checkpoint), True
+        except IncompatibleCheckpoint:
+            return cls(spec), False
 
     @property
     def done(self) -> bool:
@@ -122,76 +125,139 @@ class Tuner:
         """[s] compute time of this job so far, over all its attempts."""
         return self._elapsed_before + (time.perf_counter() - self._clock)
 
+    @property
+    def pareto(self) -> bool:
+        return self.spec.objective.kind == "pareto"
+
     def step(self) -> HistoryRow:
         """Run one generation (the first is the initial population) and return its history row."""
         if self.done:
             raise RuntimeError(f"all {self.spec.ga.generations} generations have run")
-        algorithm = self.algorithm
-        offspring = algorithm.ask()
-        if offspring is not None and len(offspring) > 0:
-            # ask() gives new individuals only, so the evaluator simulates every one of them
-            algorithm.evaluator.eval(self.problem, offspring, algorithm=algorithm)
-        else:  # mating found no new distinct individual: the population carries over unchanged
-            offspring = None
-        algorithm.tell(infills=offspring)
+        simulated = self.optimiser.step()
         self.generation += 1
-        return self._row(offspring)
+        self._validate_best()
+        return self._row(simulated)
 
-    def _best(self):
-        return self.algorithm.opt[0]
+    # ------------------------------------------------------------------ validation
+    def _validate_best(self) -> None:
+        """Re-simulate the best on the validation seeds, if it is not the one validated already."""
+        if not self.validation_scenarios:
+            return
+        gains = self.figures.gains(self.optimiser.best()[0])
+        key = gains.tobytes()
+        if self._validated is not None and self._validated[0] == key:
+            return
+        results = evaluate_scenarios(self.validation_scenarios, self.layout.as_dict(gains[None]))
+        self._validated = (key, tuple(float(r.cost[0]) for r in results))
 
-    def _row(self, offspring) -> HistoryRow:
-        """The history row after a generation whose simulated individuals are `offspring` (None: none)."""
-        figures = self.problem.figures
-        if offspring is None:
+    @property
+    def _validation_costs(self) -> tuple[float, ...] | None:
+        return None if self._validated is None else self._validated[1]
+
+    # ------------------------------------------------------------------ rows, result, front
+    def _front_figures(self) -> tuple[int, float, float] | tuple[None, None, None]:
+        """(front size, hypervolume, lowest E) of a pareto job's front; Nones for other jobs."""
+        if not self.pareto:
+            return None, None, None
+        F, feasible = self.optimiser.front_objectives()
+        vectors = self.optimiser.front()
+        stable = ~self.figures.diverged(vectors)
+        points = F[stable] if feasible else F[:0]
+        volume = float(HV(ref_point=np.array(self.spec.objective.reference_point))(points)) if len(points) else 0.0
+        effort = self.figures.effort(vectors[stable])
+        return len(vectors), volume, float(effort.min()) if effort.size else None
+
+    def _row(self, simulated: np.ndarray | None) -> HistoryRow:
+        """The history row after a generation whose simulated individuals' figures are `simulated`."""
+        figures = self.figures
+        if simulated is None:
             costs, diverged = np.empty(0), np.empty(0, dtype=bool)
-        else:  # in the order they were simulated: F (N, 1) and the figures (N, width) of each
-            costs = offspring.get("F")[:, 0]
-            diverged = figures.diverged(offspring.get("figures"))
+        else:  # in the order they were simulated
+            costs, diverged = figures.cost(simulated), figures.diverged(simulated)
         stable = costs[~diverged]
-        best = self._best()
+        best = self.optimiser.best()[0]
+        validation = self._validation_costs
+        front_size, hypervolume, best_effort = self._front_figures()
         return HistoryRow(
             generation=self.generation,
-            evaluations=int(self.algorithm.evaluator.n_eval),
-            best_cost=float(best.F[0]),
+            evaluations=int(self.optimiser.n_eval),
+            best_cost=float(figures.cost(best)),
             mean_cost=float(np.mean(stable)) if stable.size else None,
             median_cost=float(np.median(stable)) if stable.size else None,
             n_diverged=int(diverged.sum()),
-            best_gains=_gains_dict(self.layout.names, figures.gains(best.get("figures"))),
+            best_gains=_gains_dict(self.layout.names, figures.gains(best)),
             elapsed_s=self.elapsed_s,
+            objective_value=figures.objective_value(best),
+            validation_cost=None if validation is None else float(np.mean(validation)),
+            front_size=front_size,
+            hypervolume=hypervolume,
+            best_effort=best_effort,
         )
 
     def result(self) -> TuningResult:
         """The best individual so far, as a finished job reports it."""
-        best, figures = self._best(), self.problem.figures
-        vector = best.get("figures")
-        e_ms = figures.e_ms(vector)
+        vector, x = self.optimiser.best()
+        figures = self.figures
+        cost = float(figures.cost(vector))
+        validation = None
+        if self._validation_costs is not None:
+            costs = list(self._validation_costs)
+            mean = float(np.mean(costs))
+            validation = ValidationResult(
+                noise_seeds=list(self.spec.validation.noise_seeds), costs=costs, mean=mean, gap=mean - cost
+            )
         return TuningResult(
-            cost=float(best.F[0]),
-            e_ms=e_ms if np.isfinite(e_ms) else None,
+            cost=cost,
+            e_ms=_finite(figures.e_ms(vector)),
             diverged=bool(figures.diverged(vector)),
             gains=_gains_dict(self.layout.names, figures.gains(vector)),
             torque_peak=[float(v) for v in figures.torque_peak(vector)],
             torque_rms=[float(v) for v in figures.torque_rms(vector)],
-            at_bound=self.layout.at_bound(best.X),
+            at_bound=self.layout.at_bound(x),
             engine=self.scenario.engine,
             spec_hash=self.spec_hash,
+            effort=_finite(float(figures.effort(vector))),
+            saturation=_finite(figures.saturation(vector)),
+            objective_value=figures.objective_value(vector),
+            feasible=figures.feasible(vector),
+            constraint_violation={name: _finite(v) for name, v in figures.violations(vector).items()},
+            scenario_costs=[float(v) for v in figures.scenario_costs(vector)],
+            validation=validation,
         )
+
+    def front(self) -> list[FrontPoint] | None:
+        """A pareto job's non-dominated front so far, stable points only, sorted by J (None for
+        other jobs)."""
+        if not self.pareto:
+            return None
+        figures = self.figures
+        vectors = self.optimiser.front()
+        vectors = vectors[~figures.diverged(vectors)]
+        points = [
+            FrontPoint(
+                cost=float(figures.cost(v)),
+                effort=float(figures.effort(v)),
+                e_ms=_finite(figures.e_ms(v)),
+                gains=_gains_dict(self.layout.names, figures.gains(v)),
+                torque_peak=[float(t) for t in figures.torque_peak(v)],
+                torque_rms=[float(t) for t in figures.torque_rms(v)],
+                saturation=_finite(figures.saturation(v)),
+            )
+            for v in vectors
+        ]
+        return sorted(points, key=lambda point: (point.cost, point.effort))
 
     # ------------------------------------------------------------------ checkpoints
     def checkpoint(self) -> bytes:
         """The state after the last generation, for `Tuner(spec, checkpoint=...)`."""
-        algorithm = self.algorithm
         state = {
             "format": _CHECKPOINT_FORMAT,
             "versions": software_versions(),
             "spec_hash": self.spec_hash,
             "generation": self.generation,
             "elapsed_s": self.elapsed_s,
-            "pop": pack_population(algorithm.pop),
-            "n_iter": algorithm.n_iter,
-            "n_eval": algorithm.evaluator.n_eval,
-            "rng_state": algorithm.random_state.bit_generator.state,
+            "optimiser": self.optimiser.state(),
+            "validated": self._validated,
         }
         return pickle.dumps(state, protocol=5)
 
@@ -214,14 +280,9 @@ class Tuner:
             raise IncompatibleCheckpoint(
                 f"the checkpoint was written by other software versions ({changed}); resubmit the spec to rerun it"
             )
-        algorithm = self.algorithm
-        algorithm.pop = unpack_population(state["pop"])
-        algorithm.opt = filter_optimum(algorithm.pop, least_infeasible=True)  # what tell() had set
-        algorithm.n_iter = state["n_iter"]
-        algorithm.evaluator.n_eval = state["n_eval"]
-        algorithm.is_initialized = True
-        algorithm.random_state.bit_generator.state = state["rng_state"]
+        self.optimiser.restore(state["optimiser"])
         self.generation = state["generation"]
+        self._validated = state["validated"]
         self._elapsed_before = state["elapsed_s"]
 
 

@@ -1,9 +1,13 @@
 """The submission boundary: a spec is parsed, checked against the plant and completed here, once.
 
-`validate_spec` is what `workers.submit` calls before anything is stored; the inside (the GA, the
-worker) trusts a spec that passed it. Besides the pydantic checks of `workers.spec`, it builds the
-`sim.Scenario` the job will run and touches its reference path, so an unknown trajectory
-parameter, a bad robot override or a path out of reach is rejected with the field that caused it.
+`validate_spec` is what `workers.submit` calls before anything is stored; the inside (the
+optimiser, the worker) trusts a spec that passed it. Besides the pydantic checks of
+`workers.spec`, it builds the `sim.Scenario`s the job will run and touches their reference path,
+so an unknown trajectory parameter, a bad robot override or a path out of reach is rejected with
+the field that caused it, and it checks what needs the plant: τ_ref defined where the effort is
+optimised, validation seeds disjoint from the tuning seeds, the job's size. It completes the spec
+with what makes its run reproducible: `ga.seed`, the validation seeds of a version-2 spec that
+names none, and a pareto job's hypervolume reference point.
 """
 
 from __future__ import annotations
@@ -18,13 +22,17 @@ import pydantic
 import sim
 
 from .errors import InvalidSpec
+from .goals import default_validation_seeds
+from .scenarios import build_scenario, build_scenarios, build_validation_scenarios, hold_cost, tuning_seeds
 from .spec import MAX_DURATION, JobSpec
+from .spec_base import SEED_MAX
 
 __all__ = ["MAX_SAMPLES", "validate_spec", "parse_spec", "build_scenario", "check_scenario"]
 
 MAX_SAMPLES = 100_000_000
-"""Most simulated samples a job may ask for, population × generations × samples per run: 25 times
-the default job (100 × 20 × 2,000), so a typo cannot ask for a day of compute."""
+"""Most simulated samples a job may ask for, population × generations × samples per run × tuning
+scenarios (plus the validation runs): 25 times the default job (100 × 20 × 2,000), so a typo
+cannot ask for a day of compute."""
 
 
 def parse_spec(spec: JobSpec | Mapping[str, Any] | str | bytes | None) -> JobSpec:
@@ -44,40 +52,6 @@ def parse_spec(spec: JobSpec | Mapping[str, Any] | str | bytes | None) -> JobSpe
     except pydantic.ValidationError as exc:
         raise InvalidSpec.from_pydantic(exc) from exc
     raise InvalidSpec([("", f"a job spec must be a JobSpec, a mapping or JSON text, got {type(spec).__name__}")])
-
-
-def _robot(overrides: Mapping[str, Any], field: str) -> sim.Robot:
-    try:
-        return sim.Robot.from_dict(overrides)
-    except sim.InvalidParameter as exc:
-        raise InvalidSpec([(f"{field}.{exc.field}", exc.message)]) from exc
-
-
-def build_scenario(spec: JobSpec) -> sim.Scenario:
-    """The `sim.Scenario` of a spec. Raises `InvalidSpec` (with the spec's field) for what sim rejects.
-
-    The reference path is not built here (it is lazy in `sim.Scenario`); `validate_spec` builds it.
-    """
-    s = spec.scenario
-    robot = _robot(s.robot, "scenario.robot")
-    model_robot = None if s.model_robot is None else _robot(s.model_robot, "scenario.model_robot")
-    try:
-        return sim.Scenario(
-            controller=spec.controller,
-            trajectory=s.trajectory,
-            trajectory_params=s.trajectory_params,
-            duration=s.duration,
-            noise_std=s.noise_std,
-            seed=s.seed,
-            sample_time=s.sample_time,
-            engine=s.engine,
-            feedforward=s.feedforward,
-            fic_form=s.fic_form,
-            robot=robot,
-            model_robot=model_robot,
-        )
-    except sim.InvalidParameter as exc:
-        raise InvalidSpec([(f"scenario.{exc.field}", exc.message)]) from exc
 
 
 def _check_path_length(spec: JobSpec) -> None:
@@ -113,28 +87,89 @@ def check_scenario(spec: JobSpec) -> sim.Scenario:
     return scenario
 
 
+def _checked_paths(spec: JobSpec, scenarios) -> None:
+    """Build every scenario's reference path (a varied plant is checked for reach too)."""
+    for scenario in scenarios:
+        try:
+            scenario.reference  # noqa: B018 - built here, so its errors are the spec's
+        except sim.OutOfReach as exc:
+            raise InvalidSpec(
+                [("robust", f"a varied plant cannot follow the {spec.scenario.trajectory} path: {exc}")]
+            ) from exc
+
+
+def _check_seeds(spec: JobSpec) -> None:
+    count = spec.robust.noise_seed_count
+    if count is not None and spec.scenario.seed + count - 1 > SEED_MAX:
+        raise InvalidSpec([("robust.noise_seed_count", f"makes seeds beyond {SEED_MAX} from scenario.seed")])
+    overlap = sorted(set(spec.validation.noise_seeds or ()) & set(tuning_seeds(spec)))
+    if overlap:
+        seeds = ", ".join(map(str, overlap))
+        raise InvalidSpec([("validation.noise_seeds", f"must be disjoint from the tuning seeds; {seeds} tune too")])
+
+
+def _torque_ref(spec: JobSpec, nominal: sim.Scenario) -> float | None:
+    """τ_ref of the effort, or None where it is undefined (τ_max infinite and no torque_ref)."""
+    ref = spec.objective.torque_ref
+    tau_max = nominal.robot.tau_max
+    if ref is None and math.isfinite(tau_max):
+        return tau_max
+    return ref
+
+
+def _completed_objective(spec: JobSpec, nominal: sim.Scenario):
+    objective = spec.objective
+    ref = _torque_ref(spec, nominal)
+    if objective.uses_effort and ref is None:
+        raise InvalidSpec(
+            [("objective.torque_ref", "is required: the robot's tau_max is infinite, so the effort has no scale")]
+        )
+    if objective.kind != "pareto" or objective.reference_point is not None:
+        return objective
+    tau_max = nominal.robot.tau_max
+    if not math.isfinite(tau_max):
+        raise InvalidSpec(
+            [("objective.reference_point", "is required: with an infinite tau_max the effort has no upper bound")]
+        )
+    # the hypervolume's box: J of holding the first pose, and the effort of a torque clipped at
+    # τ_max on every sample and joint, the largest there is
+    point = (hold_cost(nominal), (tau_max / ref) ** 2)
+    return objective.model_copy(update={"reference_point": point})
+
+
 def validate_spec(spec: JobSpec | Mapping[str, Any] | str | bytes | None = None) -> JobSpec:
-    """Check a spec for submission and return the spec to store: complete, with `ga.seed` set.
+    """Check a spec for submission and return the spec to store: complete, with its seeds set.
 
     Raises `InvalidSpec` naming the field for: pydantic errors (types, ranges, unknown keys, bounds
     with lo >= hi, non-finite or outside LOG10_RANGE, a gain the controller does not take, GA sizes
-    out of range); what sim rejects (trajectory parameters, robot overrides, a duration that is not
-    a whole number of samples or longer than the path); a path out of reach; a job larger than
-    MAX_SAMPLES simulated samples.
+    out of range, a bad combination of objective, constraints, robust set and algorithm); what sim
+    rejects (trajectory parameters, robot overrides, a duration that is not a whole number of
+    samples or longer than the path); a path out of reach; τ_ref undefined where the effort is
+    optimised; validation seeds that also tune; a job larger than MAX_SAMPLES simulated samples.
     """
     spec = parse_spec(spec)
-    samples = check_scenario(spec).reference.t.shape[0]
-    work = spec.ga.population * spec.ga.generations * samples
+    nominal = check_scenario(spec)
+    if spec.spec_version >= 2 and spec.validation.noise_seeds is None:
+        seeds = default_validation_seeds(tuning_seeds(spec))
+        spec = spec.model_copy(update={"validation": spec.validation.model_copy(update={"noise_seeds": seeds})})
+    _check_seeds(spec)
+    scenarios = build_scenarios(spec)
+    _checked_paths(spec, scenarios)
+    samples = nominal.reference.t.shape[0]
+    runs = spec.ga.population * len(scenarios) + len(build_validation_scenarios(spec))
+    work = runs * spec.ga.generations * samples
     if work > MAX_SAMPLES:
         raise InvalidSpec(
             [
                 (
                     "ga",
-                    f"population × generations × samples = {spec.ga.population} × {spec.ga.generations} × {samples} "
-                    f"= {work:.3g} simulated samples, more than the limit {MAX_SAMPLES:.3g}",
+                    f"(population × scenarios + validation seeds) × generations × samples = {runs} × "
+                    f"{spec.ga.generations} × {samples} = {work:.3g} simulated samples, more than the limit "
+                    f"{MAX_SAMPLES:.3g}",
                 )
             ]
         )
+    updates = {"objective": _completed_objective(spec, nominal)}
     if spec.ga.seed is None:
-        spec = spec.model_copy(update={"ga": spec.ga.model_copy(update={"seed": secrets.randbelow(2**32)})})
-    return spec
+        updates["ga"] = spec.ga.model_copy(update={"seed": secrets.randbelow(2**32)})
+    return spec.model_copy(update=updates)

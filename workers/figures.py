@@ -1,0 +1,185 @@
+"""The per-individual figures of a job: aggregated over its scenarios, packed in one float64 vector.
+
+`aggregate` turns per-scenario values (N, S) into one per individual (mean, max, or CVaR: the
+mean of the worst α share). `Figures.compute` makes, from the per-scenario `sim.Result`s of a
+batch, every figure a history row, a result and a front point report, and the objective and
+constraint values the optimiser sees (docs/model.md, "Tuning goals"):
+
+- J = the aggregate of the scenarios' costs (Eq. 12), E = the aggregate of their efforts, e_MS the
+  aggregate of theirs; the torque figures and the saturated share are the worst scenario's;
+- the objective: J (eq12), J + w·E (weighted), or (J, E) (pareto); for a diverged individual E is
+  replaced by 2 (τ_max/τ_ref)², above any stable run's (1e12 where τ_max is infinite);
+- a constraint g = (value − limit)/scale ≤ 0 (scale: the limit for torques, 1 for the share), and
+  at least 1 for a diverged individual; the reported violation is max(0, value − limit) in the
+  constraint's unit.
+
+pymoo keeps one Python object per individual and copies every attribute in and out of it one by
+one; one vector instead of a dozen attributes keeps that bookkeeping small beside the simulation.
+The vectors are checkpointed with the population and never recomputed, so a reported figure is
+the simulated one, bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+import sim
+
+from ._sim import torque_ref
+from .spec import JobSpec
+
+__all__ = ["aggregate", "Figures", "Computed"]
+
+
+def aggregate(values: np.ndarray, how: str, alpha: float | None = None) -> np.ndarray:
+    """One value per row of `values` (N, S): the mean, the max, or CVaR_α, the mean of the worst α
+    share, (1/(αS)) (Σ_{i<m} x_(i) + (αS − m) x_(m)), x sorted worst first, m = ⌊αS⌋. A row's value
+    does not depend on the other rows. One scenario: its values as they are."""
+    values = np.asarray(values, dtype=float)
+    if values.shape[1] == 1:
+        return values[:, 0].copy()
+    if how == "mean":
+        return values.mean(axis=1)
+    if how == "max":
+        return values.max(axis=1)
+    if how != "cvar" or alpha is None:
+        raise ValueError(f"unknown aggregate {how!r} (alpha {alpha})")
+    n = values.shape[1]
+    share = alpha * n
+    whole = min(int(math.floor(share)), n)
+    worst = -np.sort(-values, axis=1)  # (N, S), the worst first; inf stays inf
+    weights = np.zeros(n)
+    weights[:whole] = 1.0
+    if whole < n:
+        weights[whole] = share - whole
+    used = weights > 0.0  # 0 · inf would be NaN: leave the scenarios with no weight out
+    return (worst[:, used] * weights[used]).sum(axis=1) / share
+
+
+class Computed:
+    """What `Figures.compute` returns for a batch: F (N, n_obj), G (N, C) or None, and the packed
+    figure vectors (N, width)."""
+
+    def __init__(self, F: np.ndarray, G: np.ndarray | None, vectors: np.ndarray):
+        self.F, self.G, self.vectors = F, G, vectors
+
+
+class Figures:
+    """The layout of an individual's figure vector (width G·6 + 18 + S + C):
+    gains (G, 6) [SI], exactly the values simulated; diverged (1.0 or 0.0, any scenario); e_ms
+    [deg², inf if diverged]; cost J [SI]; effort E [1, inf if diverged, NaN if τ_ref undefined];
+    saturation [share]; objective_value; torque_peak (6,) and torque_rms (6,) [N·m], the worst
+    scenario's; scenario_costs (S,) [SI]; violations (C,) of the constraints set, in their units.
+    """
+
+    def __init__(self, spec: JobSpec, scenarios: Sequence[sim.Scenario]):
+        self.n_gains = len(spec.gain_names)
+        self.n_scenarios = len(scenarios)
+        self.objective = spec.objective
+        self.robust = spec.robust
+        self.limits = spec.constraints.limits
+        self.constraint_names = tuple(self.limits)
+        caps = [(s.robot.tau_max / torque_ref(s)) ** 2 for s in scenarios]
+        self._effort_penalty = 2.0 * max(caps) if all(math.isfinite(c) for c in caps) else 1e12
+        g = 6 * self.n_gains
+        self._gains = slice(0, g)
+        self._diverged, self._e_ms, self._cost, self._effort, self._saturation, self._objective = range(g, g + 6)
+        self._peak, self._rms = slice(g + 6, g + 12), slice(g + 12, g + 18)
+        self._scenario_costs = slice(g + 18, g + 18 + self.n_scenarios)
+        self._violations = slice(self._scenario_costs.stop, self._scenario_costs.stop + len(self.limits))
+        self.width = self._violations.stop
+
+    @property
+    def n_obj(self) -> int:
+        return self.objective.n_objectives
+
+    def _aggregate(self, values: np.ndarray) -> np.ndarray:
+        return aggregate(values, self.robust.aggregate, self.robust.cvar_alpha)
+
+    def compute(self, gains: np.ndarray, results: Sequence[sim.Result]) -> Computed:
+        """F, G and the figure vectors of gains (N, G, 6) from the batch's per-scenario results."""
+        n = gains.shape[0]
+        costs = np.stack([r.cost for r in results], axis=1)  # (N, S)
+        diverged = np.any(np.stack([r.diverged for r in results], axis=1), axis=1)
+        with np.errstate(invalid="ignore"):  # NaN efforts (τ_ref undefined) stay NaN
+            effort = self._aggregate(np.stack([r.effort for r in results], axis=1))
+        out = np.empty((n, self.width))
+        out[:, self._gains] = gains.reshape(n, -1)
+        out[:, self._diverged] = diverged
+        out[:, self._e_ms] = self._aggregate(np.stack([r.e_ms for r in results], axis=1))
+        out[:, self._cost] = cost = self._aggregate(costs)
+        out[:, self._effort] = effort
+        out[:, self._saturation] = np.max(np.stack([r.saturation for r in results], axis=1), axis=1)
+        out[:, self._peak] = np.max(np.stack([r.torque_peak for r in results], axis=1), axis=1)
+        out[:, self._rms] = np.max(np.stack([r.torque_rms for r in results], axis=1), axis=1)
+        out[:, self._scenario_costs] = costs
+        effort_objective = np.where(diverged, self._effort_penalty, effort)
+        if self.objective.kind == "weighted":
+            objective = cost + self.objective.torque_weight * effort_objective
+        else:
+            objective = cost
+        out[:, self._objective] = objective
+        F = np.stack([cost, effort_objective], axis=1) if self.n_obj == 2 else objective[:, None]
+        G = None
+        if self.limits:
+            values = {
+                "torque_peak_max": out[:, self._peak].max(axis=1),
+                "torque_rms_max": out[:, self._rms].max(axis=1),
+                "saturation_max": out[:, self._saturation],
+            }
+            amounts, G = [], []
+            for name, limit in self.limits.items():
+                excess = values[name] - limit
+                amounts.append(np.maximum(np.nan_to_num(excess, nan=np.inf), 0.0))
+                g = np.nan_to_num(excess / (1.0 if name == "saturation_max" else limit), nan=1.0, posinf=1.0)
+                G.append(np.where(diverged, np.maximum(g, 1.0), g))
+            out[:, self._violations] = np.stack(amounts, axis=1)
+            G = np.stack(G, axis=1)
+        return Computed(F, G, out)
+
+    # ------------------------------------------------------------------ reading one vector
+    def gains(self, vector: np.ndarray) -> np.ndarray:
+        """(G, 6) [SI]"""
+        return vector[self._gains].reshape(self.n_gains, 6)
+
+    def diverged(self, vectors: np.ndarray) -> np.ndarray:
+        """bool of (…, width) vectors"""
+        return vectors[..., self._diverged] != 0.0
+
+    def cost(self, vectors: np.ndarray) -> np.ndarray:
+        """J of (…, width) vectors"""
+        return vectors[..., self._cost]
+
+    def effort(self, vectors: np.ndarray) -> np.ndarray:
+        return vectors[..., self._effort]
+
+    def e_ms(self, vector: np.ndarray) -> float:
+        return float(vector[self._e_ms])
+
+    def saturation(self, vector: np.ndarray) -> float:
+        return float(vector[self._saturation])
+
+    def objective_value(self, vector: np.ndarray) -> float:
+        return float(vector[self._objective])
+
+    def torque_peak(self, vector: np.ndarray) -> np.ndarray:
+        return vector[self._peak]
+
+    def torque_rms(self, vector: np.ndarray) -> np.ndarray:
+        return vector[self._rms]
+
+    def scenario_costs(self, vector: np.ndarray) -> np.ndarray:
+        return vector[self._scenario_costs]
+
+    def violations(self, vector: np.ndarray) -> dict[str, float]:
+        """name -> max(0, value − limit) in the constraint's unit, in the order of CONSTRAINTS."""
+        return dict(zip(self.constraint_names, (float(v) for v in vector[self._violations]), strict=True))
+
+    def feasible(self, vector: np.ndarray) -> bool:
+        """No constraint, or every one met by a stable run."""
+        if not self.limits:
+            return True
+        return not self.diverged(vector) and all(v == 0.0 for v in vector[self._violations])

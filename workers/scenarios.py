@@ -1,0 +1,108 @@
+"""The `sim.Scenario`s of a spec: its own (nominal) one, the robust tuning set and the validation set.
+
+The tuning set is `robust`'s product of noise seeds, payload factors and frictions, in that order
+(`RobustSpec.combinations`); a job without `robust` has one scenario, the nominal one, built
+exactly as a version-1 job's. A varied plant keeps the nominal robot as the feedforward's model
+(or the spec's `model_robot`), so the controller does not know the change. The validation set is
+the nominal plant with each validation seed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+import sim
+from sim.cost import sample_cost
+
+from ._sim import make_scenario
+from .errors import InvalidSpec
+from .spec import JobSpec
+
+__all__ = ["build_scenario", "build_scenarios", "build_validation_scenarios", "tuning_seeds", "hold_cost"]
+
+
+def _robot(overrides: Mapping[str, Any], field: str) -> sim.Robot:
+    try:
+        return sim.Robot.from_dict(overrides)
+    except sim.InvalidParameter as exc:
+        raise InvalidSpec([(f"{field}.{exc.field}", exc.message)]) from exc
+
+
+def _scenario(spec: JobSpec, *, seed: int, robot: sim.Robot, model_robot: sim.Robot | None) -> sim.Scenario:
+    s = spec.scenario
+    try:
+        return make_scenario(
+            controller=spec.controller,
+            trajectory=s.trajectory,
+            trajectory_params=s.trajectory_params,
+            duration=s.duration,
+            noise_std=s.noise_std,
+            seed=seed,
+            sample_time=s.sample_time,
+            engine=s.engine,
+            feedforward=s.feedforward,
+            fic_form=s.fic_form,
+            robot=robot,
+            model_robot=model_robot,
+            torque_ref=spec.objective.torque_ref,
+        )
+    except sim.InvalidParameter as exc:
+        raise InvalidSpec([(f"scenario.{exc.field}", exc.message)]) from exc
+
+
+def _plants(spec: JobSpec) -> tuple[sim.Robot, sim.Robot | None]:
+    """The nominal plant and the spec's feedforward model (None: the plant itself)."""
+    s = spec.scenario
+    robot = _robot(s.robot, "scenario.robot")
+    model = None if s.model_robot is None else _robot(s.model_robot, "scenario.model_robot")
+    return robot, model
+
+
+def build_scenario(spec: JobSpec) -> sim.Scenario:
+    """The spec's own scenario: its seed on its plant. Raises `InvalidSpec` (with the spec's
+    field) for what sim rejects. The reference path is not built here (it is lazy in
+    `sim.Scenario`); `workers.validation.check_scenario` builds it."""
+    robot, model = _plants(spec)
+    return _scenario(spec, seed=spec.scenario.seed, robot=robot, model_robot=model)
+
+
+def tuning_seeds(spec: JobSpec) -> tuple[int, ...]:
+    """The noise seeds of the tuning scenarios."""
+    return spec.robust.seeds(spec.scenario.seed)
+
+
+def build_scenarios(spec: JobSpec) -> tuple[sim.Scenario, ...]:
+    """The tuning scenarios, in the order of the scenario set (what `scenario_costs` lists)."""
+    if spec.robust.is_nominal:
+        return (build_scenario(spec),)
+    nominal, model = _plants(spec)
+    out = []
+    for seed, payload, friction in spec.robust.combinations(spec.scenario.seed, nominal.b):
+        plant = nominal
+        if payload != 1.0:
+            plant = plant.replace(m_p=nominal.m_p * payload, platform_inertia=nominal.platform_inertia * payload)
+        if friction != nominal.b:
+            plant = plant.replace(b=friction)
+        # the feedforward believes the nominal plant (or the spec's model), not the varied one
+        believed = model if model is not None or plant is nominal else nominal
+        out.append(_scenario(spec, seed=seed, robot=plant, model_robot=believed))
+    return tuple(out)
+
+
+def build_validation_scenarios(spec: JobSpec) -> tuple[sim.Scenario, ...]:
+    """The nominal plant with each validation seed (none when validation is off or not yet drawn)."""
+    seeds = spec.validation.noise_seeds or ()
+    nominal, model = _plants(spec)
+    return tuple(_scenario(spec, seed=seed, robot=nominal, model_robot=model) for seed in seeds)
+
+
+def hold_cost(scenario: sim.Scenario) -> float:
+    """J (Eq. 12) of a robot that holds its first pose for the whole path [SI]: the cost of doing
+    nothing, the default J of a pareto job's hypervolume reference point."""
+    prepared = scenario.prepared
+    joint = prepared.psi_ref - prepared.psi_ref[0]
+    pose = prepared.X_ref - prepared.X_ref[0]
+    return float(np.sum(sample_cost(joint, pose)))
