@@ -1,15 +1,18 @@
-"""The GA tuning workers and the job store; knows nothing of HTTP.
+"""The tuning workers and the job store; knows nothing of HTTP.
 
 Data flows one way: a spec (`JobSpec`, validated by `validate_spec`) → a stored job
 (`workers.store`) → a claimed job (`workers.queue`) → generations (`workers.tuning`, one batched
-`sim.evaluate` per generation) → history rows and a result, read back with `get` and `history`.
+evaluation of the population on all its scenarios per generation) → history rows, a result and
+a pareto job's front, read back with `get`, `history` and `front`.
 
 Library API (what the HTTP service calls): `submit(spec) -> job id`, `get(job_id)`,
-`history(job_id)`, `cancel(job_id)`, and for the service `submit_once(spec, key=...)`,
-`list_jobs(status=, limit=, offset=)`, `delete(job_id)`, `list_workers()`; each with a keyword-only
-`store=` or `session=`. A new store gets its schema from `upgrade(store)` (`workers.migrate`,
-`hexarot-tune db upgrade`). Workers: `hexarot-tune worker` (`workers.process.run_pool`) or
-`Worker(store).run()` in-process.
+`history(job_id)`, `front(job_id)` (a pareto job's), `cancel(job_id)`, and for the service
+`submit_once(spec, key=...)`, `list_jobs(status=, limit=, offset=)`, `delete(job_id)`,
+`list_workers()`; each with a keyword-only `store=` or `session=`. Without a store:
+`algorithms()` (the optimisers and their options) and `reevaluate(spec, gains)` (a job's figures
+of given gains, re-simulated as the job simulated them, for `verify`). A new store gets its
+schema from `upgrade(store)` (`workers.migrate`, `hexarot-tune db upgrade`). Workers:
+`hexarot-tune worker` (`workers.process.run_pool`) or `Worker(store).run()` in-process.
 
 Gains are per joint, in SI units (name -> six values, joints 1…6); bounds are log10 of the SI
 gain. Errors are `WorkersError` subclasses, each also the built-in it refines.
@@ -26,10 +29,14 @@ from . import errors  # the standard library only; its names are listed once, in
 __getattr__, __dir__, __all__ = lazy_loader.attach(
     __name__,
     submod_attrs={
-        "api": ["submit", "submit_once", "get", "list_jobs", "history", "cancel", "delete", "list_workers"],
+        "api": ["submit", "submit_once", "get", "list_jobs", "history", "front", "cancel", "delete", "list_workers"],
         "spec": ["JobSpec", "ScenarioSpec", "GASpec", "spec_hash", "default_bounds"],
+        "goals": ["ObjectiveSpec", "ConstraintsSpec", "RobustSpec", "ValidationSpec"],
+        "algorithms": ["algorithms", "AlgorithmInfo", "AlgorithmOption"],
         "validation": ["validate_spec"],
-        "records": ["Job", "HistoryRow", "TuningResult", "WorkerSeen"],
+        "scenarios": ["build_scenarios", "build_validation_scenarios"],
+        "reevaluate": ["reevaluate", "Reevaluation"],
+        "records": ["Job", "HistoryRow", "TuningResult", "ValidationResult", "FrontPoint", "WorkerSeen"],
         "states": ["JobStatus"],
         "tuning": ["Tuner", "run"],
         "store": ["Store", "get_store"],

@@ -1,5 +1,6 @@
 """The library API the HTTP service (and anyone in Python) calls: submit, get, history, cancel;
-for the service also submit_once (idempotent submission), list_jobs, delete and list_workers.
+for the service also submit_once (idempotent submission), list_jobs, delete, list_workers, and a
+pareto job's front (`front`).
 
 Each function takes the store by keyword (default: `get_store()`, from `HEXAROT_DATABASE_URL`),
 or a `session` the caller opened and will commit (writes need `Store.write()`'s kind on SQLite).
@@ -19,7 +20,7 @@ from sqlalchemy.orm import Session
 
 from .errors import IdempotencyConflict
 from .migrate import check_schema
-from .records import HistoryRow, Job, WorkerSeen
+from .records import FrontPoint, HistoryRow, Job, WorkerSeen
 from .registry import load_workers
 from .spec import JobSpec, canonical_json
 from .states import JobStatus
@@ -30,6 +31,7 @@ from .store import (
     get_store,
     insert_idempotency_key,
     insert_job,
+    load_front,
     load_history,
     load_job,
     load_jobs,
@@ -37,7 +39,7 @@ from .store import (
 )
 from .validation import parse_spec, validate_spec
 
-__all__ = ["submit", "submit_once", "get", "list_jobs", "history", "cancel", "delete", "list_workers"]
+__all__ = ["submit", "submit_once", "get", "list_jobs", "history", "front", "cancel", "delete", "list_workers"]
 
 
 @contextlib.contextmanager
@@ -124,6 +126,14 @@ def history(job_id: int, *, store: Store | None = None, session: Session | None 
     """The job's history rows so far, generation 1 first. Raises `JobNotFound`."""
     with _session(store, session, write=False) as s:
         return load_history(s, job_id)
+
+
+def front(job_id: int, *, store: Store | None = None, session: Session | None = None) -> list[FrontPoint]:
+    """A pareto job's non-dominated front, sorted by cost: after its last finished generation while
+    it runs (empty before its first), its final front once it has finished. Raises `JobNotFound`,
+    or `JobNotPareto` for a job whose objective is not pareto."""
+    with _session(store, session, write=False) as s:
+        return load_front(s, job_id)
 
 
 def cancel(job_id: int, *, store: Store | None = None, session: Session | None = None) -> Job:

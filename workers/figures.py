@@ -178,8 +178,30 @@ class Figures:
         """name -> max(0, value − limit) in the constraint's unit, in the order of CONSTRAINTS."""
         return dict(zip(self.constraint_names, (float(v) for v in vector[self._violations]), strict=True))
 
+    def reported(self, vector: np.ndarray) -> dict:
+        """The simulated figures of one individual as a result reports them (JSON-able, null for a
+        non-finite value): cost, e_ms, diverged, effort, saturation, objective_value, feasible,
+        constraint_violation, scenario_costs, torque_peak, torque_rms."""
+        return {
+            "cost": float(self.cost(vector)),
+            "e_ms": _finite(self.e_ms(vector)),
+            "diverged": bool(self.diverged(vector)),
+            "effort": _finite(self.effort(vector)),
+            "saturation": _finite(self.saturation(vector)),
+            "objective_value": self.objective_value(vector),
+            "feasible": self.feasible(vector),
+            "constraint_violation": {name: _finite(v) for name, v in self.violations(vector).items()},
+            "scenario_costs": [float(v) for v in self.scenario_costs(vector)],
+            "torque_peak": [float(v) for v in self.torque_peak(vector)],
+            "torque_rms": [float(v) for v in self.torque_rms(vector)],
+        }
+
     def feasible(self, vector: np.ndarray) -> bool:
         """No constraint, or every one met by a stable run."""
         if not self.limits:
             return True
         return not self.diverged(vector) and all(v == 0.0 for v in vector[self._violations])
+
+
+def _finite(value) -> float | None:
+    return float(value) if np.isfinite(value) else None

@@ -8,6 +8,9 @@
 - idempotency_keys: a client's key for a submission, the hash of what it submitted and the job it
   made (revision 0002), so a repeated request finds its job across service restarts and processes.
 - workers: one row per live worker process, touched at every claim and heartbeat (revision 0002).
+- fronts: a pareto job's non-dominated front after its last finished generation, written in the
+  same transaction as that generation's row (revision 0003, with the generations' objective value,
+  validation cost, front size, hypervolume and lowest effort).
 Times are stored as naive UTC (the same on SQLite and PostgreSQL) and read back as aware UTC.
 """
 
@@ -42,6 +45,7 @@ __all__ = [
     "CheckpointRow",
     "IdempotencyKeyRow",
     "WorkerRow",
+    "FrontRow",
     "UTCDateTime",
     "Transition",
 ]
@@ -140,6 +144,12 @@ class GenerationRow(Base):
     best_gains: Mapped[dict] = mapped_column(JSON, nullable=False)
     elapsed_s: Mapped[float] = mapped_column(Double, nullable=False)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), nullable=False)
+    # revision 0003; a row written before it had the paper's objective: its objective value is its best cost
+    objective_value: Mapped[float] = mapped_column(Double, nullable=False)
+    validation_cost: Mapped[float | None] = mapped_column(Double)
+    front_size: Mapped[int | None] = mapped_column(Integer)
+    hypervolume: Mapped[float | None] = mapped_column(Double)
+    best_effort: Mapped[float | None] = mapped_column(Double)
 
 
 class CheckpointRow(Base):
@@ -170,3 +180,13 @@ class WorkerRow(Base):
     last_heartbeat_at: Mapped[datetime] = mapped_column(UTCDateTime(), nullable=False)
     # the job it holds; a job is deleted only when finished, and then no worker should point at it
     job_id: Mapped[int | None] = mapped_column(ForeignKey("jobs.id", ondelete="SET NULL"))
+
+
+class FrontRow(Base):
+    __tablename__ = "fronts"
+
+    job_id: Mapped[int] = mapped_column(ForeignKey("jobs.id", ondelete="CASCADE"), primary_key=True)
+    generation: Mapped[int] = mapped_column(Integer, nullable=False)
+    attempt: Mapped[int] = mapped_column(Integer, nullable=False)
+    points: Mapped[list] = mapped_column(JSON, nullable=False)  # `workers.records.FrontPoint`s, sorted by cost
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), nullable=False)

@@ -28,12 +28,12 @@ from __future__ import annotations
 import dataclasses
 from datetime import datetime, timedelta
 
-from sqlalchemy import and_, func, insert, literal, or_, select, update
+from sqlalchemy import and_, delete, func, insert, literal, or_, select, update
 from sqlalchemy.orm import Session, aliased
 
 from .errors import LeaseLost
-from .models import CheckpointRow, GenerationRow, JobRow, Transition, UTCDateTime
-from .records import HistoryRow, TuningResult
+from .models import CheckpointRow, FrontRow, GenerationRow, JobRow, Transition, UTCDateTime
+from .records import FrontPoint, HistoryRow, TuningResult
 from .spec import JobSpec
 from .states import JobStatus
 from .store import utcnow
@@ -45,6 +45,7 @@ __all__ = [
     "record_provenance",
     "record_generation",
     "load_checkpoint",
+    "discard_progress",
     "finish",
     "release",
 ]
@@ -196,10 +197,12 @@ def record_generation(
     row: HistoryRow,
     state: bytes,
     lease_seconds: float,
+    front: list[FrontPoint] | None = None,
     now: datetime | None = None,
 ) -> bool:
-    """Write a generation's row and the checkpoint after it, renewing the lease, in the caller's
-    transaction. Returns whether a cancel was requested. Raises `LeaseLost` (nothing is written).
+    """Write a generation's row and the checkpoint after it (and a pareto job's front), renewing
+    the lease, in the caller's transaction. Returns whether a cancel was requested. Raises
+    `LeaseLost` (nothing is written).
 
     The (job, generation) key makes a second write of the same generation an integrity error.
     """
@@ -218,7 +221,34 @@ def record_generation(
     )
     if replaced.rowcount == 0:
         session.execute(insert(CheckpointRow).values(job_id=claim.job_id, **checkpoint))
+    if front is not None:
+        _upsert_front(session, claim, generation=row.generation, front=front, now=now)
     return cancel
+
+
+def _upsert_front(session: Session, claim: Claim, *, generation: int, front: list[FrontPoint], now: datetime) -> None:
+    values = {
+        "generation": generation,
+        "attempt": claim.attempt,
+        "points": [point.model_dump(mode="json") for point in front],
+        "created_at": now,
+    }
+    replaced = session.execute(
+        update(FrontRow)
+        .where(FrontRow.job_id == claim.job_id)
+        .values(**values)
+        .execution_options(synchronize_session=False)
+    )
+    if replaced.rowcount == 0:
+        session.execute(insert(FrontRow).values(job_id=claim.job_id, **values))
+
+
+def discard_progress(session: Session, claim: Claim) -> None:
+    """Delete the job's generations, checkpoint and front, so that it starts again from its first
+    generation (its checkpoint cannot be resumed bit for bit). Raises `LeaseLost` (nothing is deleted)."""
+    _fence(session, claim, values={"lease_owner": claim.owner})
+    for table in (GenerationRow, CheckpointRow, FrontRow):
+        session.execute(delete(table).where(table.job_id == claim.job_id).execution_options(synchronize_session=False))
 
 
 def load_checkpoint(session: Session, job_id: int) -> tuple[int, bytes] | None:

@@ -26,11 +26,11 @@ from sqlalchemy.engine import make_url
 from sqlalchemy.exc import DBAPIError
 from sqlalchemy.orm import Session, aliased, sessionmaker
 
-from .errors import JobFinished, JobNotFinished, JobNotFound, StoreError
-from .models import GenerationRow, IdempotencyKeyRow, JobRow, Transition
-from .records import HistoryRow, Job, TuningResult
+from .errors import JobFinished, JobNotFinished, JobNotFound, JobNotPareto, StoreError
+from .models import FrontRow, GenerationRow, IdempotencyKeyRow, JobRow, Transition
+from .records import FrontPoint, HistoryRow, Job, TuningResult
 from .settings import Settings, get_settings
-from .spec import JobSpec, spec_hash
+from .spec import JobSpec, spec_hash, stored_json
 from .states import JobStatus
 
 __all__ = [
@@ -42,6 +42,7 @@ __all__ = [
     "load_job",
     "load_jobs",
     "load_history",
+    "load_front",
     "request_cancel",
     "delete_job",
     "find_idempotency_key",
@@ -171,7 +172,7 @@ def insert_job(session: Session, *, spec: JobSpec, now: datetime | None = None) 
     if spec.ga.seed is None:
         raise ValueError("insert_job needs a validated spec with ga.seed set (workers.validate_spec)")
     row = JobRow(
-        spec=spec.model_dump(mode="json"),
+        spec=stored_json(spec),
         spec_hash=spec_hash(spec),
         status=JobStatus.QUEUED.value,
         priority=spec.priority,
@@ -195,6 +196,11 @@ def _history_row(r: GenerationRow) -> HistoryRow:
         n_diverged=r.n_diverged,
         best_gains=r.best_gains,
         elapsed_s=r.elapsed_s,
+        objective_value=r.objective_value,
+        validation_cost=r.validation_cost,
+        front_size=r.front_size,
+        hypervolume=r.hypervolume,
+        best_effort=r.best_effort,
     )
 
 
@@ -228,7 +234,7 @@ def _job(row: JobRow, latest: HistoryRow | None) -> Job:
         lease_owner=row.lease_owner,
         lease_expires_at=row.lease_expires_at,
         error=row.error,
-        result=None if row.result is None else TuningResult.model_validate(row.result),
+        result=None if row.result is None else TuningResult.from_stored(row.result),
         provenance=row.provenance,
         latest=latest,
     )
@@ -270,6 +276,19 @@ def load_history(session: Session, job_id: int) -> list[HistoryRow]:
         select(GenerationRow).where(GenerationRow.job_id == job_id).order_by(GenerationRow.generation)
     ).all()
     return [_history_row(r) for r in rows]
+
+
+def load_front(session: Session, job_id: int) -> list[FrontPoint]:
+    """A pareto job's front after its last finished generation, sorted by cost (empty before its
+    first). Raises `JobNotFound`, or `JobNotPareto` for a job whose objective is not pareto."""
+    row = session.get(JobRow, job_id, populate_existing=True)
+    if row is None:
+        raise JobNotFound(job_id)
+    kind = JobSpec.model_validate(row.spec).objective.kind
+    if kind != "pareto":
+        raise JobNotPareto(job_id, kind)
+    front = session.get(FrontRow, job_id, populate_existing=True)
+    return [] if front is None else [FrontPoint.model_validate(point) for point in front.points]
 
 
 def request_cancel(session: Session, job_id: int, *, now: datetime | None = None) -> Job:

@@ -72,10 +72,6 @@ def _gains_dict(names: tuple[str, ...], gains: np.ndarray) -> dict[str, list[flo
     return {name: [float(v) for v in gains[i]] for i, name in enumerate(names)}
 
 
-def _finite(value: float) -> float | None:
-    return value if np.isfinite(value) else None
-
-
 class Tuner:
     """The optimiser of one job. `step()` runs one generation and returns its history row;
     `checkpoint()` is the state to store after it; a `Tuner` built with that checkpoint continues
@@ -197,32 +193,22 @@ class Tuner:
     def result(self) -> TuningResult:
         """The best individual so far, as a finished job reports it."""
         vector, x = self.optimiser.best()
-        figures = self.figures
-        cost = float(figures.cost(vector))
-        validation = None
-        if self._validation_costs is not None:
-            costs = list(self._validation_costs)
-            mean = float(np.mean(costs))
-            validation = ValidationResult(
-                noise_seeds=list(self.spec.validation.noise_seeds), costs=costs, mean=mean, gap=mean - cost
-            )
+        figures, costs = self.figures, self._validation_costs
+        reported = figures.reported(vector)
         return TuningResult(
-            cost=cost,
-            e_ms=_finite(figures.e_ms(vector)),
-            diverged=bool(figures.diverged(vector)),
+            **reported,
             gains=_gains_dict(self.layout.names, figures.gains(vector)),
-            torque_peak=[float(v) for v in figures.torque_peak(vector)],
-            torque_rms=[float(v) for v in figures.torque_rms(vector)],
             at_bound=self.layout.at_bound(x),
             engine=self.scenario.engine,
             spec_hash=self.spec_hash,
-            effort=_finite(float(figures.effort(vector))),
-            saturation=_finite(figures.saturation(vector)),
-            objective_value=figures.objective_value(vector),
-            feasible=figures.feasible(vector),
-            constraint_violation={name: _finite(v) for name, v in figures.violations(vector).items()},
-            scenario_costs=[float(v) for v in figures.scenario_costs(vector)],
-            validation=validation,
+            validation=None
+            if costs is None
+            else ValidationResult(
+                noise_seeds=list(self.spec.validation.noise_seeds),
+                costs=list(costs),
+                mean=float(np.mean(costs)),
+                gap=float(np.mean(costs)) - reported["cost"],
+            ),
         )
 
     def front(self) -> list[FrontPoint] | None:
@@ -233,18 +219,12 @@ class Tuner:
         figures = self.figures
         vectors = self.optimiser.front()
         vectors = vectors[~figures.diverged(vectors)]
-        points = [
-            FrontPoint(
-                cost=float(figures.cost(v)),
-                effort=float(figures.effort(v)),
-                e_ms=_finite(figures.e_ms(v)),
-                gains=_gains_dict(self.layout.names, figures.gains(v)),
-                torque_peak=[float(t) for t in figures.torque_peak(v)],
-                torque_rms=[float(t) for t in figures.torque_rms(v)],
-                saturation=_finite(figures.saturation(v)),
-            )
-            for v in vectors
-        ]
+        keys = ("cost", "effort", "e_ms", "torque_peak", "torque_rms", "saturation")
+        points = []
+        for v in vectors:
+            reported = figures.reported(v)
+            fields = {key: reported[key] for key in keys}
+            points.append(FrontPoint(**fields, gains=_gains_dict(self.layout.names, figures.gains(v))))
         return sorted(points, key=lambda point: (point.cost, point.effort))
 
     # ------------------------------------------------------------------ checkpoints

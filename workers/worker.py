@@ -20,7 +20,17 @@ import socket
 import threading
 
 from .errors import LeaseLost, StoreError
-from .queue import Claim, claim_next, finish, load_checkpoint, record_generation, record_provenance, release, renew
+from .queue import (
+    Claim,
+    claim_next,
+    discard_progress,
+    finish,
+    load_checkpoint,
+    record_generation,
+    record_provenance,
+    release,
+    renew,
+)
 from .registry import remove_worker, touch_worker
 from .settings import Settings, get_settings
 from .states import JobStatus
@@ -181,9 +191,13 @@ class Worker:
     def _run(self, claim: Claim, heartbeat: Heartbeat) -> Outcome:
         with self.store.read() as session:
             checkpoint = load_checkpoint(session, claim.job_id)
-        tuner = Tuner(claim.spec, checkpoint=None if checkpoint is None else checkpoint[1])
-        if checkpoint is not None:
+        tuner, resumed = Tuner.resume(claim.spec, None if checkpoint is None else checkpoint[1])
+        if resumed:
             log.info("job %d: resuming after generation %d", claim.job_id, checkpoint[0])
+        elif checkpoint is not None:  # written by another version: its numbers would differ, start again
+            log.info("job %d: its checkpoint cannot be resumed here; starting from generation 1", claim.job_id)
+            with self.store.write() as session:
+                discard_progress(session, claim)
         with self.store.write() as session:
             record_provenance(session, claim, provenance=provenance(claim.spec))
         while not tuner.done:
@@ -199,7 +213,12 @@ class Worker:
             row = tuner.step()
             with self.store.write() as session:
                 cancel = record_generation(
-                    session, claim, row=row, state=tuner.checkpoint(), lease_seconds=self.settings.lease_seconds
+                    session,
+                    claim,
+                    row=row,
+                    state=tuner.checkpoint(),
+                    lease_seconds=self.settings.lease_seconds,
+                    front=tuner.front(),
                 )
             log.info(
                 "job %d: generation %d/%d, best cost %.6g",

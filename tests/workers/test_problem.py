@@ -5,10 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import sim
 import workers
 from workers import problem as problem_module
-from workers.problem import JOINT_SLOTS, GainLayout, TuningProblem
+from workers.problem import JOINT_SLOTS, GainLayout
 from workers.spec import JobSpec
 
 from .conftest import spec_dict
@@ -63,26 +62,35 @@ def test_at_bound_reports_variables_within_one_percent_of_the_box():
     assert gl.at_bound(x) == ["K_P", "L_P"]
 
 
-def test_the_problem_is_vectorised():
-    spec = workers.validate_spec(spec_dict())
-    problem = TuningProblem(GainLayout.from_spec(spec), workers.Tuner(spec).scenario)
+@pytest.mark.parametrize(
+    ("extra", "n_obj", "n_constr"),
+    [
+        ({}, 1, 0),
+        ({"objective": {"kind": "weighted", "torque_weight": 0.1}}, 1, 0),
+        ({"objective": {"kind": "pareto"}, "constraints": {"torque_rms_max": 500, "saturation_max": 0.2}}, 2, 2),
+    ],
+)
+def test_the_problem_is_vectorised_with_the_specs_objectives_and_constraints(extra, n_obj, n_constr):
+    problem = workers.Tuner(workers.validate_spec({**spec_dict(), **extra})).problem
     assert problem.elementwise is False
-    assert problem.n_var == 4 and problem.n_obj == 1
+    assert (problem.n_var, problem.n_obj, problem.n_ieq_constr) == (4, n_obj, n_constr)
 
 
-def test_each_generation_is_one_batched_sim_evaluate(monkeypatch):
+@pytest.mark.parametrize("seeds", [1, 3])
+def test_each_generation_is_one_batched_evaluation_of_all_scenarios(monkeypatch, seeds):
     calls = []
-    real = sim.evaluate
+    real = problem_module.evaluate_scenarios
 
-    def counting(scenario, gains, **kwargs):
-        calls.append({name: np.shape(value) for name, value in gains.items()})
-        return real(scenario, gains, **kwargs)
+    def counting(scenarios, gains, **kwargs):
+        calls.append((len(scenarios), {name: np.shape(value) for name, value in gains.items()}))
+        return real(scenarios, gains, **kwargs)
 
-    monkeypatch.setattr(problem_module.sim, "evaluate", counting)
-    spec = workers.validate_spec(spec_dict(population=8, generations=3, duration=0.05))
-    tuner = workers.Tuner(spec)
+    monkeypatch.setattr(problem_module, "evaluate_scenarios", counting)
+    spec = {**spec_dict(population=8, generations=3, duration=0.05), "validation": {"noise_seeds": []}}
+    spec["robust"] = {"noise_seed_count": seeds}
+    tuner = workers.Tuner(workers.validate_spec(spec))
     for generation in (1, 2, 3):
         row = tuner.step()
-        assert len(calls) == generation  # one call per generation, never one per individual
-        assert all(shape == (8, 6) for shape in calls[-1].values())
+        assert len(calls) == generation  # one call per generation, never one per individual or scenario
+        assert calls[-1][0] == seeds and all(shape == (8, 6) for shape in calls[-1][1].values())
         assert row.evaluations == 8 * generation

@@ -38,6 +38,11 @@ def _generation(store, claim, generation, cost):
         n_diverged=0,
         best_gains={"K_P": [float(generation)] * 6},
         elapsed_s=0.1,
+        objective_value=cost,
+        validation_cost=None,
+        front_size=3,
+        hypervolume=2.5,
+        best_effort=0.125,
     )
     with store.write() as session:
         queue.record_generation(session, claim, row=row, state=b"s", lease_seconds=30.0)

@@ -10,13 +10,22 @@ import sim
 from sim import names as sim_names
 from workers import spec as spec_module
 from workers.errors import InvalidSpec
-from workers.spec import DEFAULT_BOUNDS, JOINT_SLOTS, LAYOUTS, JobSpec, canonical_json, default_bounds, spec_hash
+from workers.spec import (
+    DEFAULT_BOUNDS,
+    JOINT_SLOTS,
+    LAYOUTS,
+    JobSpec,
+    canonical_json,
+    default_bounds,
+    spec_hash,
+    stored_json,
+)
 from workers.validation import parse_spec
 
 from .conftest import loaded_by
 
 # a spec with every field spelled out (docs/api.md, "The job spec"): the REST API takes this shape as is
-FULL_SPEC = """
+VERSION_1_SPEC = """
 {"spec_version": 1, "controller": "model_based", "layout": "shared",
  "bounds": {"K_P": [4.5, 5.8], "K_D": [2, 3.5], "L_P": [5, 6.5], "L_D": [2.5, 3.45]},
  "scenario": {"trajectory": "spiral", "trajectory_params": {}, "duration": 2.0, "sample_time": 0.001,
@@ -25,6 +34,28 @@ FULL_SPEC = """
  "ga": {"population": 100, "generations": 20, "crossover_prob": 0.8, "seed": 1},
  "priority": 0}
 """
+FULL_SPEC = """
+{"spec_version": 2, "controller": "model_based", "layout": "shared",
+ "bounds": {"K_P": [4.5, 5.8], "K_D": [2, 3.5], "L_P": [5, 6.5], "L_D": [2.5, 3.45]},
+ "scenario": {"trajectory": "spiral", "trajectory_params": {}, "duration": 2.0, "sample_time": 0.001,
+              "noise_std": 0.001, "seed": 0, "feedforward": "gravity", "fic_form": "positional",
+              "engine": "compiled", "robot": {}, "model_robot": null},
+ "ga": {"population": 100, "generations": 20, "crossover_prob": 0.8, "seed": 1},
+ "priority": 0,
+ "objective": {"kind": "eq12", "torque_weight": null, "torque_ref": null, "reference_point": null},
+ "constraints": {"torque_peak_max": null, "torque_rms_max": null, "saturation_max": null},
+ "robust": {"noise_seeds": null, "noise_seed_count": null, "payload_scale": [1.0], "viscous_friction": null,
+            "aggregate": "mean", "cvar_alpha": null},
+ "validation": {"noise_seeds": null},
+ "algorithm": {"name": "ga"}}
+"""
+# spec hashes as every release before spec version 2 computed them
+VERSION_1_HASHES = {
+    VERSION_1_SPEC: "f1d335adf0a063e4a23f8c7245aa5c71835c4fdf8d11d3a7849ad0e8ce70d2e1",
+    '{"ga": {"seed": 7}, "controller": "pid", "scenario": {"robot": {"b": 3.0}}}': (
+        "1842838bd150142c082861723c13e03d5820a0dd9e6184eec8eabf49f2d721ce"
+    ),
+}
 
 
 def _keys(data, prefix=""):
@@ -34,6 +65,22 @@ def _keys(data, prefix=""):
         if isinstance(value, dict) and key not in ("bounds", "trajectory_params", "robot"):
             out |= _keys(value, prefix + key + ".")
     return out
+
+
+@pytest.mark.parametrize(
+    ("name", "options"),
+    [
+        ("ga", set()),
+        ("de", {"variant", "F", "CR", "jitter"}),
+        ("cmaes", {"sigma"}),
+        ("pso", {"w", "c1", "c2", "adaptive", "initial_velocity", "max_velocity_rate", "perturb_best"}),
+        ("nsga2", {"crossover_prob", "crossover_eta", "mutation_eta"}),
+    ],
+)
+def test_each_algorithm_has_its_documented_options(name, options):
+    objective = {"kind": "pareto"} if name == "nsga2" else {}
+    dumped = JobSpec.model_validate({"algorithm": {"name": name}, "objective": objective}).model_dump(mode="json")
+    assert set(dumped["algorithm"]) == {"name"} | options
 
 
 def test_the_json_shape_has_exactly_the_documented_names():
@@ -52,7 +99,9 @@ def test_the_full_spec_parses_and_round_trips():
 def test_an_empty_spec_is_the_default_job():
     spec = parse_spec({})
     assert spec == parse_spec(None) == JobSpec()
-    assert spec.spec_version == spec_module.SPEC_VERSION == 1
+    assert spec.spec_version == spec_module.SPEC_VERSION == 2
+    assert spec.objective.kind == "eq12" and spec.algorithm.name == "ga" and spec.constraints.limits == {}
+    assert spec.robust.is_nominal and spec.validation.noise_seeds is None  # drawn at submission
     assert spec.controller == "model_based" and spec.layout == "shared"
     assert spec.scenario.trajectory == "spiral" and spec.scenario.noise_std == 1e-3
     assert spec.scenario.engine == "compiled" and spec.scenario.seed == 0
@@ -131,7 +180,7 @@ def test_specs_are_immutable():
 @pytest.mark.parametrize(
     ("data", "field"),
     [
-        ({"spec_version": 2}, "spec_version"),
+        ({"spec_version": 3}, "spec_version"),
         ({"controler": "pid"}, "controler"),  # a typo is an error, not the default job
         ({"scenario": {"noise": 0.1}}, "scenario.noise"),
         ({"layout": "mirror"}, "layout"),
@@ -154,3 +203,32 @@ def test_json_text_is_accepted():
 
 def test_the_spec_and_its_lists_from_sim_load_no_numpy():
     assert loaded_by("import workers.spec", of=("numpy", "sqlalchemy", "pymoo")) == []
+
+
+@pytest.mark.parametrize("text", list(VERSION_1_HASHES))
+def test_a_version_1_spec_keeps_its_hash_and_its_shape(text):
+    data = json.loads(text)
+    spec = parse_spec({**data, "spec_version": 1})
+    assert spec_hash(spec) == VERSION_1_HASHES[text]
+    assert set(stored_json(spec)) == set(json.loads(VERSION_1_SPEC))  # no version-2 field stored
+    assert spec.validation.noise_seeds == [] and spec.objective.kind == "eq12" and spec.algorithm.name == "ga"
+    # its version-2 fields at their values may be spelled out (as the service shows them) and change nothing
+    assert spec_hash(parse_spec(spec.model_dump(mode="json"))) == VERSION_1_HASHES[text]
+    assert spec_hash(parse_spec({**data, "spec_version": 2})) != VERSION_1_HASHES[text]
+
+
+@pytest.mark.parametrize(
+    "field",
+    [
+        {"objective": {"kind": "weighted", "torque_weight": 1.0}},
+        {"constraints": {"torque_rms_max": 400.0}},
+        {"robust": {"noise_seed_count": 3}},
+        {"validation": {"noise_seeds": [5]}},
+        {"algorithm": {"name": "de"}},
+    ],
+)
+def test_a_version_1_spec_cannot_ask_for_version_2_fields(field):
+    with pytest.raises(InvalidSpec) as caught:
+        parse_spec({"spec_version": 1, **field})
+    [(name, message)] = caught.value.errors
+    assert name == next(iter(field)) and "spec_version 2" in message

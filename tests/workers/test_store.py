@@ -40,6 +40,11 @@ def _row(generation, cost=1.0) -> HistoryRow:
         n_diverged=4,
         best_gains={"K_P": [0.1 + 0.2] * 6},
         elapsed_s=0.5,
+        objective_value=cost + 0.25,
+        validation_cost=1.0 / 3.0,
+        front_size=None,
+        hypervolume=None,
+        best_effort=None,
     )
 
 
@@ -217,6 +222,13 @@ def test_finishing_stores_the_result_and_clears_the_lease(store):
         at_bound=["K_P"],
         engine="numpy",
         spec_hash="x" * 64,
+        effort=0.7,
+        saturation=1.0,
+        objective_value=0.5,
+        feasible=False,
+        constraint_violation={"torque_rms_max": 12.5, "saturation_max": None},
+        scenario_costs=[0.25, 0.1 + 0.2],
+        validation={"noise_seeds": [4, 5], "costs": [0.5, 0.75], "mean": 0.625, "gap": 0.625 - 0.3},
     )
     with store.write() as session:
         queue.record_provenance(session, claim, provenance={"numpy": "1"})

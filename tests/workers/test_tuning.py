@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import pickle
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,8 +26,30 @@ HISTORY_FIELDS = [
     "n_diverged",
     "best_gains",
     "elapsed_s",
+    "objective_value",
+    "validation_cost",
+    "front_size",
+    "hypervolume",
+    "best_effort",
 ]
-RESULT_FIELDS = ["cost", "e_ms", "diverged", "gains", "torque_peak", "torque_rms", "at_bound", "engine", "spec_hash"]
+RESULT_FIELDS = [
+    "cost",
+    "e_ms",
+    "diverged",
+    "gains",
+    "torque_peak",
+    "torque_rms",
+    "at_bound",
+    "engine",
+    "spec_hash",
+    "effort",
+    "saturation",
+    "objective_value",
+    "feasible",
+    "constraint_violation",
+    "scenario_costs",
+    "validation",
+]
 
 
 def test_history_rows_and_results_keep_their_public_names(reference_small):
@@ -97,7 +121,7 @@ def test_a_naive_resume_would_restart_the_random_stream(reference_small):
     tuner.step()
     resumed = Tuner(spec, checkpoint=tuner.checkpoint())
     naive = Tuner(spec, checkpoint=tuner.checkpoint())
-    naive.algorithm.random_state = np.random.default_rng(spec.ga.seed)  # what setup() would leave
+    naive.optimiser.algorithm.random_state = np.random.default_rng(spec.ga.seed)  # what setup() would leave
     assert resumed.step().model_dump(exclude={"elapsed_s"}) == reference_small[0][1].model_dump(exclude={"elapsed_s"})
     assert naive.step().model_dump(exclude={"elapsed_s"}) != reference_small[0][1].model_dump(exclude={"elapsed_s"})
 
@@ -144,3 +168,36 @@ def test_paper_and_per_joint_layouts_run():
         if layout == "paper":
             assert joints == [joints[0], joints[1], joints[2], joints[2], joints[1], joints[0]]
         assert len(history) == 2
+
+
+HISTORIES_V1 = json.loads((Path(__file__).parent / "data" / "histories_v1.json").read_text())["jobs"]
+
+
+def _hex(row: HistoryRow) -> dict:
+    """The fields a history row had before spec version 2, floats as float.hex()."""
+    out = {}
+    for key, value in row.model_dump(include=set(HISTORY_FIELDS[:7])).items():
+        if isinstance(value, float):
+            value = value.hex()
+        elif isinstance(value, dict):
+            value = {name: [v.hex() for v in values] for name, values in value.items()}
+        out[key] = value
+    return out
+
+
+@pytest.mark.parametrize("name", list(HISTORIES_V1))
+@pytest.mark.parametrize("version", [1, 2])
+def test_the_paper_s_job_runs_bit_for_bit_as_before_spec_version_2(name, version):
+    """The GA is exactly the one before spec version 2: a version-1 spec and the same spec as
+    version 2 (with its default validation seeds) give the recorded histories to the last bit."""
+    recorded = HISTORIES_V1[name]
+    spec = workers.validate_spec({**recorded["spec"], "spec_version": version})
+    history, _ = workers.run(spec)
+    assert [_hex(row) for row in history] == recorded["history"]
+    if version == 1:
+        assert workers.spec_hash(spec) == recorded["spec_hash_version_1"]
+        assert all(row.validation_cost is None for row in history)
+    else:
+        assert spec.validation.noise_seeds == [1, 2, 3, 4]  # above the tuning seed 0
+        assert all(row.validation_cost is not None for row in history)
+    assert all(row.objective_value == row.best_cost for row in history)

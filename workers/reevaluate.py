@@ -1,0 +1,65 @@
+"""A job's figures of given gains, re-simulated exactly as the job simulated them (for `verify`).
+
+`reevaluate(spec, gains)` builds the job's tuning and validation scenarios from its stored spec,
+simulates each set of gains on them and computes the figures with the job's own aggregation,
+objective and constraints (`workers.figures`), so that a stored result, history row or front
+point can be compared with a fresh simulation of its gains: the engines are batch invariant, so
+on the same machine and software the numbers agree bit for bit.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from ._sim import evaluate_scenarios
+from .figures import Figures
+from .records import _Record
+from .scenarios import build_scenarios, build_validation_scenarios
+from .spec import JobSpec
+
+__all__ = ["Reevaluation", "reevaluate"]
+
+
+class Reevaluation(_Record):
+    """One set of gains re-simulated as its job simulates: the fields of `TuningResult` that come
+    from the simulation (cost, e_ms, diverged, effort, saturation, objective_value, feasible,
+    constraint_violation, scenario_costs, torque_peak, torque_rms, in their units there), and
+    validation_costs, J on each validation seed (null without validation)."""
+
+    cost: float
+    e_ms: float | None
+    diverged: bool
+    effort: float | None
+    saturation: float | None
+    objective_value: float
+    feasible: bool
+    constraint_violation: dict[str, float | None]
+    scenario_costs: list[float]
+    torque_peak: list[float]
+    torque_rms: list[float]
+    validation_costs: list[float] | None
+
+
+def reevaluate(spec: JobSpec, gains: Mapping[str, Any]) -> list[Reevaluation]:
+    """The figures of each individual of `gains` (name -> (N, 6) or (6,) per-joint SI values; every
+    gain of the spec's controller) under the validated spec `spec`, in order."""
+    names = spec.gain_names
+    stacked = np.stack([np.atleast_2d(np.asarray(gains[name], dtype=float)) for name in names], axis=1)  # (N, G, 6)
+    scenarios = build_scenarios(spec)
+    figures = Figures(spec, scenarios)
+    as_dict = {name: stacked[:, i, :] for i, name in enumerate(names)}
+    vectors = figures.compute(stacked, evaluate_scenarios(scenarios, as_dict)).vectors
+    validation = build_validation_scenarios(spec)
+    held_out = None
+    if validation:
+        held_out = np.stack([r.cost for r in evaluate_scenarios(validation, as_dict)], axis=1)  # (N, V)
+    return [
+        Reevaluation(
+            **figures.reported(v),
+            validation_costs=None if held_out is None else [float(c) for c in held_out[i]],
+        )
+        for i, v in enumerate(vectors)
+    ]
