@@ -82,8 +82,10 @@ def _evaluate(scenario: sim.Scenario, gains: Mapping[str, Any], *, series: bool)
     tau_max, ref = scenario.robot.tau_max, torque_ref(scenario)
     if math.isfinite(ref):
         with np.errstate(invalid="ignore"):
-            effort = np.sum(np.where(simulated[:, :, None], (tau / ref) ** 2, 0.0), axis=(0, 2)) / (6 * result.samples)
-        effort = np.where(result.diverged, np.inf, effort)
+            squares = np.where(simulated[:, :, None], (tau / ref) ** 2, 0.0)  # (K, N, 6)
+        # one contiguous row per individual: its sum does not depend on the batch (batch invariance)
+        rows = np.ascontiguousarray(np.moveaxis(squares, 1, 0)).reshape(squares.shape[1], -1)
+        effort = np.where(result.diverged, np.inf, rows.sum(axis=1) / (6 * result.samples))
     else:
         effort = np.full(result.cost.shape, np.nan)
     if math.isfinite(tau_max):

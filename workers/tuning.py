@@ -217,6 +217,8 @@ class Tuner:
         if not self.pareto:
             return None
         figures = self.figures
+        if self.generation == 0:
+            return []
         vectors = self.optimiser.front()
         vectors = vectors[~figures.diverged(vectors)]
         keys = ("cost", "effort", "e_ms", "torque_peak", "torque_rms", "saturation")

@@ -16,6 +16,7 @@ from workers import migrate
 from workers.models import GenerationRow
 from workers.states import JobStatus
 from workers.store import Store
+from workers.tuning import Tuner
 
 from .conftest import ENGINE, SMALL, TINY, log_text, spec_dict, wait_until, without_elapsed
 
@@ -25,11 +26,29 @@ pytestmark = pytest.mark.processes
 # much faster compiled engine, more generations of the whole 2 s spiral.
 CRASH = SMALL if ENGINE == "numpy" else spec_dict(population=20, generations=40, duration=2.0)
 CLAIMED = re.compile(r"job (\d+): claimed \(attempt (\d+)\) by (\S+)")
+# each optimiser, and a pareto job whose front is stored with each generation
+OPTIMISERS = {
+    "ga": {},
+    "de": {"algorithm": {"name": "de"}},
+    "cmaes": {"algorithm": {"name": "cmaes"}},
+    "pso": {"algorithm": {"name": "pso"}, "constraints": {"torque_rms_max": 900}},
+    "nsga2-pareto": {"objective": {"kind": "pareto"}, "robust": {"noise_seed_count": 2}},
+}
 
 
 @pytest.fixture(scope="module")
 def reference_crash():
     return workers.run(workers.validate_spec(CRASH))
+
+
+@pytest.fixture(scope="module", params=list(OPTIMISERS))
+def crash_job(request):
+    """(spec, the history, result and front of its uninterrupted run) of CRASH with each optimiser."""
+    spec = {**CRASH, **OPTIMISERS[request.param]}
+    tuner, history = Tuner(workers.validate_spec(spec)), []
+    while not tuner.done:
+        history.append(tuner.step())
+    return spec, (history, tuner.result(), tuner.front())
 
 
 def _job(store, job_id):
@@ -51,9 +70,10 @@ def _stop(process, *, timeout=60.0) -> int:
     return process.wait(timeout=timeout)
 
 
-def test_a_killed_worker_job_is_resumed_by_another_bit_for_bit(sqlite_store, spawn_worker, reference_crash):
-    job_id = workers.submit(CRASH, store=sqlite_store)
-    total = workers.validate_spec(CRASH).ga.generations
+def test_a_killed_worker_job_is_resumed_by_another_bit_for_bit(sqlite_store, spawn_worker, crash_job):
+    spec, reference_crash = crash_job
+    job_id = workers.submit(spec, store=sqlite_store)
+    total = workers.validate_spec(spec).ga.generations
     first = spawn_worker(sqlite_store.url)
     wait_until(lambda: _job(sqlite_store, job_id).generations >= 2, timeout=120, what="two generations")
     first.send_signal(signal.SIGKILL)
@@ -71,6 +91,8 @@ def test_a_killed_worker_job_is_resumed_by_another_bit_for_bit(sqlite_store, spa
     history = workers.history(job_id, store=sqlite_store)
     assert without_elapsed(history) == without_elapsed(reference_crash[0])
     assert job.result == reference_crash[1]
+    if job.spec.objective.kind == "pareto":
+        assert workers.front(job_id, store=sqlite_store) == reference_crash[2]
     # no generation lost or written twice; the first attempt's rows were kept, the second wrote the rest
     k = at_kill.generations
     assert _attempts_by_generation(sqlite_store, job_id) == [(g, 1 if g <= k else 2) for g in range(1, total + 1)]

@@ -1,0 +1,62 @@
+"""The issue's robust, constrained job: RMS torque at most 400 N·m over ten noise seeds on the spiral.
+
+Tuned on seeds 0…9 (the whole 2 s spiral, σ = 1e-3 rad), the job must end feasible, and its gains
+must keep every joint's RMS torque under 400 N·m on each of those seeds and on the four validation
+seeds it never saw (10…13). The unconstrained job's best needs about three times that torque.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import sim
+import workers
+from workers.scenarios import build_scenarios, build_validation_scenarios
+from workers.settings import Settings
+from workers.worker import Worker
+
+from .conftest import ENGINE
+
+ROBUST = {"robust": {"noise_seed_count": 10}, "scenario": {"engine": ENGINE}}
+CONSTRAINED = {
+    **ROBUST,
+    "constraints": {"torque_rms_max": 400.0},
+    "ga": {"population": 30, "generations": 8, "seed": 1},
+}
+
+
+@pytest.fixture(scope="module")
+def constrained(tmp_path_factory):
+    """The job run by a worker from a store, as the service runs it."""
+    url = f"sqlite:///{tmp_path_factory.mktemp('robust') / 'jobs.db'}"
+    store = workers.Store(url)
+    workers.upgrade(store)
+    job_id = workers.submit(CONSTRAINED, store=store)
+    Worker(store, settings=Settings(database_url=url, lease_seconds=600, heartbeat_seconds=300)).run(once=True)
+    job = workers.get(job_id, store=store)
+    history = workers.history(job_id, store=store)
+    store.dispose()
+    return job, history
+
+
+def test_the_job_ends_feasible_under_400_n_m_on_its_ten_seeds_and_on_the_validation_seeds(constrained):
+    job, history = constrained
+    result = job.result
+    assert job.status is workers.JobStatus.SUCCEEDED, job.error
+    assert result.feasible and result.constraint_violation == {"torque_rms_max": 0.0}
+    assert max(result.torque_rms) < 400.0 and len(result.scenario_costs) == 10
+    assert job.spec.validation.noise_seeds == [10, 11, 12, 13]
+    gains = {name: np.array(values) for name, values in result.gains.items()}
+    scenarios = build_scenarios(job.spec) + build_validation_scenarios(job.spec)
+    assert [s.seed for s in scenarios] == list(range(14))
+    for scenario in scenarios:
+        again = sim.evaluate(scenario, gains)
+        assert not again.diverged[0] and again.torque_rms[0].max() < 400.0, scenario.seed
+    assert result.validation.costs == [sim.evaluate(s, gains).cost[0] for s in scenarios[10:]]
+    assert history[-1].validation_cost == result.validation.mean
+
+
+def test_the_aggregate_is_the_mean_over_the_ten_seeds(constrained):
+    result = constrained[0].result
+    assert result.cost == pytest.approx(np.mean(result.scenario_costs), rel=1e-15)
