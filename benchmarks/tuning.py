@@ -1,17 +1,28 @@
-"""The default tuning job in-process, through the store: where the wall time goes. Asserts nothing.
+"""Tuning jobs in-process: where the default job's wall time goes, what its validation costs, and a
+robust job on 8 scenarios beside the same job on one. Asserts nothing.
 
-Workload: the default job (model_based on the 2 s spiral, σ = 1e-3 rad, population 100,
-20 generations, seed 1) submitted to a fresh SQLite store (or `--database-url`) and run by an
-in-process worker, exactly as `hexarot-tune worker` runs it. Prints the wall time of the job,
-the time inside `sim.evaluate`, and the overhead outside it (the GA, the history rows, the
-checkpoints and the store writes), with the target: overhead under 5 % of the wall time.
+1. The default job (`{}` with `ga.seed` 1: model_based on the 2 s spiral, σ = 1e-3 rad, population
+   100, 20 generations, four validation seeds) submitted to a fresh SQLite store (or
+   `--database-url`) and run by an in-process worker, exactly as `hexarot-tune worker` runs it.
+   Printed: the wall time, the time inside the simulation (the generations' batched calls and the
+   validation re-simulations apart), pymoo's bookkeeping split by call (ask, the evaluator around
+   the simulation, tell), the history rows, the checkpoints and the store writes, against the
+   target: GA and store overhead under 5 % of the wall time. Then the same job as a version-1
+   spec (no validation), for the wall-time cost of the validation.
+2. The robust job: the default job with `robust` = 2 noise seeds × payload factors 1.0, 1.2 ×
+   frictions 0, 20 N·m·s/rad (8 scenarios), beside the default job (1 scenario), both without
+   validation, population 100, 20 generations, each run `--repeat` times alternately; the ratio of
+   the median wall times, against the target: at most 8.5.
 
 The engine is the spec's default, `compiled`, or `--engine numpy`; the compiled kernel is
-compiled (or loaded from the numba cache) before timing. Heartbeats are disabled by a long
-lease so that they do not compete with the measured writes.
+compiled (or loaded from the numba cache) before timing. Heartbeats are disabled by a long lease
+so that they do not compete with the measured writes. Until sim evaluates several scenarios in
+one call, workers goes through its stand-in (`workers._sim`), which runs one `sim.evaluate` per
+scenario and records the time series for the saturated share: its simulation times are longer
+than sim's will be, and the 8-scenario ratio is that of eight calls.
 
-Run: `python benchmarks/tuning.py` from the repository root (a few seconds with the compiled
-engine, about two and a half minutes with numpy).
+Run: `python benchmarks/tuning.py` from the repository root (about a minute with the compiled
+engine; `--skip-robust` for part 1 alone).
 """
 
 from __future__ import annotations
@@ -22,29 +33,54 @@ import sys
 import tempfile
 import threading
 import time
+from collections import defaultdict
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from pymoo.core.algorithm import Algorithm  # noqa: E402
+from pymoo.core.evaluator import Evaluator  # noqa: E402
 
 import sim  # noqa: E402
 import workers  # noqa: E402
 from workers import migrate  # noqa: E402
 from workers import problem as problem_module  # noqa: E402
+from workers import tuning as tuning_module  # noqa: E402
 from workers.settings import Settings  # noqa: E402
 from workers.store import Store  # noqa: E402
 from workers.tuning import Tuner  # noqa: E402
 from workers.worker import Worker  # noqa: E402
 
 TARGET = 0.05
+ROBUST_TARGET = 8.5
+ROBUST = {"noise_seed_count": 2, "payload_scale": [1.0, 1.2], "viscous_friction": [0.0, 20.0]}
 
 
 class _Clock:
-    """Seconds spent inside sim.evaluate, inside the GA's steps, and in the main thread's store writes."""
+    """Seconds per bucket, measured in the main thread."""
 
     def __init__(self):
-        self.evaluate = 0.0
-        self.steps = 0.0
-        self.writes = 0.0
+        self.seconds: dict[str, float] = defaultdict(float)
+
+    @contextlib.contextmanager
+    def timing(self, bucket: str):
+        start = time.perf_counter()
+        try:
+            yield
+        finally:
+            if threading.current_thread() is threading.main_thread():
+                self.seconds[bucket] += time.perf_counter() - start
+
+    def wrap(self, owner, name: str, bucket: str):
+        """Patch `owner.name` to time its calls; returns a function that puts it back."""
+        real = getattr(owner, name)
+
+        def timed(*args, **kwargs):
+            with self.timing(bucket):
+                return real(*args, **kwargs)
+
+        setattr(owner, name, timed)
+        return lambda: setattr(owner, name, real)
 
 
 class _TimedStore(Store):
@@ -54,37 +90,27 @@ class _TimedStore(Store):
 
     @contextlib.contextmanager
     def write(self):
-        start = time.perf_counter()
-        with super().write() as session:
+        with self.clock.timing("store writes"), super().write() as session:
             yield session
-        if threading.current_thread() is threading.main_thread():
-            self.clock.writes += time.perf_counter() - start
 
 
 @contextlib.contextmanager
-def _timing(clock: _Clock):
-    """Time sim.evaluate (as the GA's problem calls it) and Tuner.step, then put them back."""
-    evaluate, step = sim.evaluate, Tuner.step
-
-    def timed_evaluate(*args, **kwargs):
-        start = time.perf_counter()
-        try:
-            return evaluate(*args, **kwargs)
-        finally:
-            clock.evaluate += time.perf_counter() - start
-
-    def timed_step(self):
-        start = time.perf_counter()
-        try:
-            return step(self)
-        finally:
-            clock.steps += time.perf_counter() - start
-
-    problem_module.sim.evaluate, Tuner.step = timed_evaluate, timed_step
+def _instrumented(clock: _Clock):
+    """Time the simulation, pymoo's calls and the tuner's own work, then put them back."""
+    restore = [
+        clock.wrap(problem_module, "evaluate_scenarios", "simulation: generations"),
+        clock.wrap(tuning_module, "evaluate_scenarios", "simulation: validation"),
+        clock.wrap(Algorithm, "ask", "pymoo ask"),
+        clock.wrap(Evaluator, "eval", "pymoo evaluator"),  # includes the generations' simulation
+        clock.wrap(Algorithm, "tell", "pymoo tell"),
+        clock.wrap(Tuner, "_row", "history rows"),
+        clock.wrap(Tuner, "checkpoint", "checkpoints"),
+    ]
     try:
         yield
     finally:
-        problem_module.sim.evaluate, Tuner.step = evaluate, step
+        for put_back in reversed(restore):
+            put_back()
 
 
 def run_once(url: str, spec: dict) -> tuple[float, _Clock, workers.Job]:
@@ -95,8 +121,8 @@ def run_once(url: str, spec: dict) -> tuple[float, _Clock, workers.Job]:
     settings = Settings(database_url=url, lease_seconds=3600, heartbeat_seconds=1800)
     worker = Worker(store, settings=settings)
     claim = worker.claim()
-    clock.writes = 0.0  # the submission and the claim are not part of the job's run
-    with _timing(clock):
+    clock.seconds.clear()  # the submission and the claim are not part of the job's run
+    with _instrumented(clock):
         start = time.perf_counter()
         worker.run_claim(claim)
         wall = time.perf_counter() - start
@@ -106,45 +132,90 @@ def run_once(url: str, spec: dict) -> tuple[float, _Clock, workers.Job]:
 
 
 def _line(label: str, seconds: float, wall: float) -> str:
-    return f"  {label:<40} {seconds:7.3f} s {seconds / wall:7.1%}"
+    return f"  {label:<46} {seconds:7.3f} s {seconds / wall:7.1%}"
+
+
+def _median_run(urls, spec, repeat):
+    runs = sorted((run_once(next(urls), spec) for _ in range(repeat)), key=lambda run: run[0])
+    return runs, runs[len(runs) // 2]
+
+
+def report_default(args, urls) -> None:
+    spec = {"scenario": {"engine": args.engine}, "ga": {"seed": 1}}
+    checked = workers.validate_spec(spec)
+    runs, (wall, clock, job) = _median_run(urls, spec, args.repeat)
+    s = clock.seconds
+    generations, validation = s["simulation: generations"], s["simulation: validation"]
+    pymoo = s["pymoo ask"] + (s["pymoo evaluator"] - generations) + s["pymoo tell"]
+    overhead = wall - generations - validation
+    result = job.result
+    print(
+        f"default job: {checked.controller} on the {checked.scenario.trajectory}, population {checked.ga.population}, "
+        f"{checked.ga.generations} generations, validation seeds {checked.validation.noise_seeds}, engine {args.engine}"
+    )
+    gap = result.validation.gap
+    print(f"job {job.status}: best cost {result.cost:.6g}, e_ms {result.e_ms:.4g} deg², validation gap {gap:+.3g}")
+    print(f"{args.repeat} runs, wall times {', '.join(f'{run[0]:.3f}' for run in runs)} s; the median run:")
+    print(_line("wall time", wall, wall))
+    print(_line("simulation: the generations' batched calls", generations, wall))
+    print(_line("simulation: validation of each new best", validation, wall))
+    print(_line(f"overhead (GA + store), target < {TARGET:.0%}", overhead, wall))
+    print(_line("  pymoo: ask (mating, duplicates)", s["pymoo ask"], wall))
+    print(_line("  pymoo: the evaluator around the simulation", s["pymoo evaluator"] - generations, wall))
+    print(_line("  pymoo: tell (survival, optimum)", s["pymoo tell"], wall))
+    print(_line("  history rows", s["history rows"], wall))
+    print(_line("  checkpoints (pickling)", s["checkpoints"], wall))
+    print(_line("  store writes (rows, checkpoints, result)", s["store writes"] - s["checkpoints"], wall))
+    rest = overhead - pymoo - s["history rows"] - (s["store writes"])
+    print(_line("  the rest (tuner set-up, checkpoint load)", rest, wall))
+    print(f"  overhead per generation: {overhead / checked.ga.generations * 1e3:.1f} ms")
+    v1_runs, (v1_wall, _, _) = _median_run(urls, {**spec, "spec_version": 1}, args.repeat)
+    print(
+        f"the same job as a version-1 spec (no validation): median wall {v1_wall:.3f} s; the validation costs "
+        f"{wall - v1_wall:+.3f} s ({(wall - v1_wall) / v1_wall:+.1%})"
+    )
+
+
+def report_robust(args) -> None:
+    one = workers.validate_spec(
+        {"scenario": {"engine": args.engine}, "ga": {"seed": 1}, "validation": {"noise_seeds": []}}
+    )
+    eight = one.model_copy(update={"robust": workers.RobustSpec(**ROBUST)})
+    times: dict[str, list[float]] = {"1 scenario": [], "8 scenarios": []}
+    for _ in range(args.repeat):  # alternately, so that a change of the machine's load touches both
+        for label, spec in (("1 scenario", one), ("8 scenarios", eight)):
+            start = time.perf_counter()
+            workers.run(spec)
+            times[label].append(time.perf_counter() - start)
+    medians = {label: sorted(values)[len(values) // 2] for label, values in times.items()}
+    print(
+        f"robust job ({len(workers.build_scenarios(eight))} scenarios: {ROBUST}) beside the 1-scenario job, in-process:"
+    )
+    for label, values in times.items():
+        print(f"  {label:<12} wall times {', '.join(f'{v:.3f}' for v in values)} s, median {medians[label]:.3f} s")
+    ratio = medians["8 scenarios"] / medians["1 scenario"]
+    print(f"  ratio {ratio:.2f} (target at most {ROBUST_TARGET})")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--engine", choices=sim.ENGINES, default="compiled")
-    parser.add_argument("--database-url", help="store to use (default: a fresh SQLite file); it is migrated")
-    parser.add_argument("--repeat", type=int, default=3, help="runs; the median run is reported")
+    parser.add_argument("--database-url", help="store to use (default: a fresh SQLite file per run); it is migrated")
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each job; the median run is reported")
+    parser.add_argument("--skip-robust", action="store_true", help="only the default job")
     args = parser.parse_args()
 
-    spec = {"scenario": {"engine": args.engine}, "ga": {"seed": 1}}
-    checked = workers.validate_spec(spec)
-    # compile (or load from the numba cache) and build the trajectory caches outside the timing
-    workers.run(checked.model_copy(update={"ga": checked.ga.model_copy(update={"population": 4, "generations": 1})}))
-
-    runs = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for i in range(args.repeat):
-            url = args.database_url or f"sqlite:///{Path(tmp) / f'bench-{i}.db'}"
-            runs.append(run_once(url, spec))
-    runs.sort(key=lambda run: run[0])
-    wall, clock, job = runs[len(runs) // 2]
-    overhead = wall - clock.evaluate
-    ga = clock.steps - clock.evaluate
-    backend = "sqlite" if args.database_url is None else args.database_url.split(":", 1)[0]
-    result = job.result
-    print(
-        f"default job: {checked.controller} on the {checked.scenario.trajectory}, population {checked.ga.population}, "
-        f"{checked.ga.generations} generations, engine {args.engine}, store {backend}"
+    warm = workers.validate_spec(
+        {"scenario": {"engine": args.engine}, "ga": {"seed": 1, "population": 4, "generations": 1}}
     )
-    print(f"job {job.status}: best cost {result.cost:.6g}, e_ms {result.e_ms:.4g} deg², at bound {result.at_bound}")
-    print(f"{args.repeat} runs, wall times {', '.join(f'{run[0]:.3f}' for run in runs)} s; the median run:")
-    print(_line("wall time", wall, wall))
-    print(_line("inside sim.evaluate", clock.evaluate, wall))
-    print(_line(f"overhead (GA + store), target < {TARGET:.0%}", overhead, wall))
-    print(_line("  the GA: pymoo ask/tell, history rows", ga, wall))
-    print(_line("  store writes, with the checkpoints", clock.writes, wall))
-    print(_line("  the rest (checkpoint load, result)", overhead - ga - clock.writes, wall))
-    print(f"  overhead per generation: {overhead / checked.ga.generations * 1e3:.1f} ms")
+    workers.run(warm)  # compile (or load from the numba cache) and build the trajectory caches outside the timing
+
+    with tempfile.TemporaryDirectory() as tmp:
+        counter = iter(range(1_000_000))
+        urls = (args.database_url or f"sqlite:///{Path(tmp) / f'bench-{i}.db'}" for i in counter)
+        report_default(args, urls)
+    if not args.skip_robust:
+        report_robust(args)
 
 
 if __name__ == "__main__":

@@ -25,7 +25,16 @@ JOB_KEYS = {
     "attempts",
     "links",
 }
-RESULT_KEYS = {"cost", "e_ms", "diverged", "gains", "torque_peak", "torque_rms", "at_bound", "engine", "spec_hash"}
+RESULT_KEYS = {"cost", "e_ms", "diverged", "gains", "torque_peak", "torque_rms", "at_bound", "engine", "spec_hash"} | {
+    # spec version 2 (workers.TuningResult)
+    "effort",
+    "saturation",
+    "objective_value",
+    "feasible",
+    "constraint_violation",
+    "scenario_costs",
+    "validation",
+}
 ROW_KEYS = {
     "generation",
     "evaluations",
@@ -35,6 +44,12 @@ ROW_KEYS = {
     "n_diverged",
     "best_gains",
     "elapsed_s",
+    # spec version 2 (workers.HistoryRow)
+    "objective_value",
+    "validation_cost",
+    "front_size",
+    "hypervolume",
+    "best_effort",
 }
 
 
