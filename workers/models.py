@@ -144,8 +144,9 @@ class GenerationRow(Base):
     best_gains: Mapped[dict] = mapped_column(JSON, nullable=False)
     elapsed_s: Mapped[float] = mapped_column(Double, nullable=False)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), nullable=False)
-    # revision 0003; a row written before it had the paper's objective: its objective value is its best cost
-    objective_value: Mapped[float] = mapped_column(Double, nullable=False)
+    # revision 0003: always written (the migration filled older rows with their best cost, the
+    # paper's objective); nullable only so that SQLite adds the column without rebuilding the table
+    objective_value: Mapped[float | None] = mapped_column(Double)
     validation_cost: Mapped[float | None] = mapped_column(Double)
     front_size: Mapped[int | None] = mapped_column(Integer)
     hypervolume: Mapped[float | None] = mapped_column(Double)

@@ -28,7 +28,7 @@ from __future__ import annotations
 import dataclasses
 from datetime import datetime, timedelta
 
-from sqlalchemy import and_, delete, func, insert, literal, or_, select, update
+from sqlalchemy import and_, delete, func, insert, literal, null, or_, select, update
 from sqlalchemy.orm import Session, aliased
 
 from .errors import LeaseLost
@@ -212,41 +212,29 @@ def record_generation(
     session.execute(
         insert(GenerationRow).values(job_id=claim.job_id, attempt=claim.attempt, created_at=now, **row.model_dump())
     )
-    checkpoint = {"generation": row.generation, "attempt": claim.attempt, "state": state, "created_at": now}
-    replaced = session.execute(
-        update(CheckpointRow)
-        .where(CheckpointRow.job_id == claim.job_id)
-        .values(**checkpoint)
-        .execution_options(synchronize_session=False)
-    )
-    if replaced.rowcount == 0:
-        session.execute(insert(CheckpointRow).values(job_id=claim.job_id, **checkpoint))
+    written = {"generation": row.generation, "attempt": claim.attempt, "created_at": now}
+    _replace(session, CheckpointRow, job_id=claim.job_id, values={**written, "state": state})
     if front is not None:
-        _upsert_front(session, claim, generation=row.generation, front=front, now=now)
+        points = [point.model_dump(mode="json") for point in front]
+        _replace(session, FrontRow, job_id=claim.job_id, values={**written, "points": points})
     return cancel
 
 
-def _upsert_front(session: Session, claim: Claim, *, generation: int, front: list[FrontPoint], now: datetime) -> None:
-    values = {
-        "generation": generation,
-        "attempt": claim.attempt,
-        "points": [point.model_dump(mode="json") for point in front],
-        "created_at": now,
-    }
+def _replace(session: Session, table, *, job_id: int, values: dict) -> None:
+    """Set the job's one row of `table` (its checkpoint, its front) to `values`; insert it if there is none."""
     replaced = session.execute(
-        update(FrontRow)
-        .where(FrontRow.job_id == claim.job_id)
-        .values(**values)
-        .execution_options(synchronize_session=False)
+        update(table).where(table.job_id == job_id).values(**values).execution_options(synchronize_session=False)
     )
     if replaced.rowcount == 0:
-        session.execute(insert(FrontRow).values(job_id=claim.job_id, **values))
+        session.execute(insert(table).values(job_id=job_id, **values))
 
 
 def discard_progress(session: Session, claim: Claim) -> None:
-    """Delete the job's generations, checkpoint and front, so that it starts again from its first
-    generation (its checkpoint cannot be resumed bit for bit). Raises `LeaseLost` (nothing is deleted)."""
-    _fence(session, claim, values={"lease_owner": claim.owner})
+    """Delete the job's generations, checkpoint and front, and forget its provenance, so that it
+    starts again from its first generation under this software (its checkpoint cannot be resumed
+    bit for bit). Raises `LeaseLost` (nothing is deleted)."""
+    # SQL NULL, not JSON's null: `record_provenance` then records this attempt's
+    _fence(session, claim, values={"lease_owner": claim.owner, "provenance": null()})
     for table in (GenerationRow, CheckpointRow, FrontRow):
         session.execute(delete(table).where(table.job_id == claim.job_id).execution_options(synchronize_session=False))
 

@@ -16,7 +16,7 @@ from pydantic import BaseModel, ConfigDict
 from .spec import JobSpec
 from .states import JobStatus
 
-__all__ = ["HistoryRow", "TuningResult", "ValidationResult", "FrontPoint", "Job", "WorkerSeen"]
+__all__ = ["HistoryRow", "SimulatedFigures", "TuningResult", "ValidationResult", "FrontPoint", "Job", "WorkerSeen"]
 
 
 class _Record(BaseModel):
@@ -68,37 +68,41 @@ class ValidationResult(_Record):
     gap: float
 
 
-class TuningResult(_Record):
-    """A finished job's best individual (the best of `HistoryRow`).
+class SimulatedFigures(_Record):
+    """What the simulation of one individual gives under its job's spec (docs/model.md, "Tuning goals").
 
     cost: J (Eq. 12) [SI], aggregated over a robust job's scenarios; e_ms (Eq. 13) [deg²],
-    aggregated alike, null if it diverged; diverged: on any scenario; gains: name -> six per-joint
-    SI values; torque_peak, torque_rms: (6,) [N·m], each joint's worst scenario; at_bound:
-    variables that ended within 1 % of the box width of a bound; engine; spec_hash.
-
-    effort: E, the mean squared applied torque over τ_ref, aggregated (null if it diverged or τ_ref
-    is undefined); saturation: the share of samples with a clipped joint, worst scenario (null
-    where not computed); objective_value: what the optimiser minimised (J, J + w·E, or J of a
-    pareto job); feasible: every constraint met (true without constraints); constraint_violation:
-    name -> max(0, value − limit) in the constraint's unit (null where not finite); scenario_costs:
-    J on each tuning scenario, in the order of the scenario set; validation: null when off.
+    aggregated alike, null if it diverged; diverged: on any scenario; torque_peak, torque_rms: (6,)
+    [N·m], each joint's worst scenario; effort: E, the mean squared applied torque over τ_ref,
+    aggregated (null if it diverged or τ_ref is undefined); saturation: the share of samples with
+    a clipped joint, worst scenario (null where not computed); objective_value: what the optimiser
+    minimised (J, J + w·E, or J of a pareto job); feasible: every constraint met (true without
+    constraints); constraint_violation: name -> max(0, value − limit) in the constraint's unit
+    (null where not finite); scenario_costs: J on each tuning scenario, in the order of the set.
     """
 
     cost: float
     e_ms: float | None
     diverged: bool
-    gains: dict[str, list[float]]
     torque_peak: list[float]
     torque_rms: list[float]
-    at_bound: list[str]
-    engine: str
-    spec_hash: str
     effort: float | None
     saturation: float | None
     objective_value: float
     feasible: bool
     constraint_violation: dict[str, float | None]
     scenario_costs: list[float]
+
+
+class TuningResult(SimulatedFigures):
+    """A finished job's best individual (the best of `HistoryRow`): its `SimulatedFigures` and
+    gains: name -> six per-joint SI values; at_bound: variables that ended within 1 % of the box
+    width of a bound; engine; spec_hash; validation: its validation (null when off)."""
+
+    gains: dict[str, list[float]]
+    at_bound: list[str]
+    engine: str
+    spec_hash: str
     validation: ValidationResult | None
 
     @classmethod

@@ -16,30 +16,17 @@ import numpy as np
 
 from ._sim import evaluate_scenarios
 from .figures import Figures
-from .records import _Record
+from .records import SimulatedFigures
 from .scenarios import build_scenarios, build_validation_scenarios
 from .spec import JobSpec
 
 __all__ = ["Reevaluation", "reevaluate"]
 
 
-class Reevaluation(_Record):
+class Reevaluation(SimulatedFigures):
     """One set of gains re-simulated as its job simulates: the fields of `TuningResult` that come
-    from the simulation (cost, e_ms, diverged, effort, saturation, objective_value, feasible,
-    constraint_violation, scenario_costs, torque_peak, torque_rms, in their units there), and
-    validation_costs, J on each validation seed (null without validation)."""
+    from the simulation, and validation_costs, J on each validation seed (null without validation)."""
 
-    cost: float
-    e_ms: float | None
-    diverged: bool
-    effort: float | None
-    saturation: float | None
-    objective_value: float
-    feasible: bool
-    constraint_violation: dict[str, float | None]
-    scenario_costs: list[float]
-    torque_peak: list[float]
-    torque_rms: list[float]
     validation_costs: list[float] | None
 
 

@@ -187,21 +187,7 @@ def insert_job(session: Session, *, spec: JobSpec, now: datetime | None = None) 
 
 
 def _history_row(r: GenerationRow) -> HistoryRow:
-    return HistoryRow(
-        generation=r.generation,
-        evaluations=r.evaluations,
-        best_cost=r.best_cost,
-        mean_cost=r.mean_cost,
-        median_cost=r.median_cost,
-        n_diverged=r.n_diverged,
-        best_gains=r.best_gains,
-        elapsed_s=r.elapsed_s,
-        objective_value=r.objective_value,
-        validation_cost=r.validation_cost,
-        front_size=r.front_size,
-        hypervolume=r.hypervolume,
-        best_effort=r.best_effort,
-    )
+    return HistoryRow.model_validate(r, from_attributes=True)  # the row's fields by name; its keys left out
 
 
 def _latest_rows(session: Session, job_ids: list[int]) -> dict[int, HistoryRow]:

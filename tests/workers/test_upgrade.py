@@ -50,9 +50,13 @@ def _old_store(url: str) -> Store:
     with store.write() as session:
         for model in (JobRow, GenerationRow, CheckpointRow):
             for row in FIXTURE["tables"][model.__tablename__]:
-                values = {column: _value(column, value) for column, value in row.items()}
+                # a null left out stays SQL NULL (a JSON column would store JSON's null)
+                values = {column: _value(column, value) for column, value in row.items() if value is not None}
                 if model is JobRow and values["status"] == "running":
                     values["lease_expires_at"] = datetime(2000, 1, 1, tzinfo=UTC)  # its worker was killed
+                    values["provenance"] = _value(
+                        "provenance", FIXTURE["tables"]["jobs"][0]["provenance"]
+                    )  # and had recorded
                 session.execute(insert(model).values(**values))
     return store
 
@@ -100,6 +104,8 @@ def test_queued_and_half_run_jobs_run_after_the_upgrade_with_the_old_numbers(upg
         assert _old_fields(workers.history(job_id, store=upgraded)) == reference["history"]
         assert job.result.model_dump(mode="json", include=OLD_RESULT_FIELDS) == reference["result"]
     # the half-run job's format-1 checkpoint could not be resumed: its second attempt ran it all again
-    assert workers.get(HALF, store=upgraded).attempts == 2
+    half = workers.get(HALF, store=upgraded)
+    assert half.attempts == 2 and half.provenance == workers.get(QUEUED, store=upgraded).provenance  # this software's
+    assert "cma" in half.provenance and "cma" not in workers.get(DONE, store=upgraded).provenance
     assert _attempts(upgraded, HALF) == [2, 2, 2, 2]
     assert _attempts(upgraded, QUEUED) == [1, 1, 1, 1]
