@@ -14,7 +14,7 @@ from pymoo.algorithms.soo.nonconvex.pso import PSO
 import workers
 from workers.tuning import Tuner
 
-from .conftest import spec_dict, without_elapsed
+from .conftest import loaded_by, spec_dict, without_elapsed
 
 BASE = spec_dict(population=10, generations=4, duration=0.1, seed=5)
 CASES = {
@@ -157,3 +157,8 @@ def test_the_algorithms_are_listed_with_pymoo_s_defaults():
         assert pso[name] == defaults[name].default
     assert pso["perturb_best"] == defaults["pertube_best"].default
     assert [option.name for option in listing["cmaes"].options] == ["sigma"]
+
+
+def test_the_listing_loads_no_numpy_pymoo_or_sim():
+    """`hexarot-tune algorithms` can list the optimisers without the numerical stack."""
+    assert loaded_by("import workers; workers.algorithms()", of=("numpy", "pymoo", "sim", "cma", "sqlalchemy")) == []
