@@ -17,6 +17,7 @@ on, and `restore(state)` on an optimiser built afresh from the same spec continu
 
 from __future__ import annotations
 
+import io
 import pickle
 
 import numpy as np
@@ -25,6 +26,7 @@ from pymoo.algorithms.soo.nonconvex.de import DE
 from pymoo.algorithms.soo.nonconvex.ga import GA, FitnessSurvival, comp_by_cv_and_fitness
 from pymoo.algorithms.soo.nonconvex.pso import PSO
 from pymoo.core.algorithm import Algorithm
+from pymoo.core.individual import Individual
 from pymoo.core.termination import NoTermination
 from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.mutation.pm import PM
@@ -109,6 +111,38 @@ def lexicographic_best(F: np.ndarray, CV: np.ndarray) -> int:
 # what a pymoo algorithm holds that the spec rebuilds (or that is no state of the search)
 _REBUILT = frozenset({"problem", "evaluator", "termination", "display", "callback", "output", "history", "start_time"})
 
+# An Individual's attributes; derivatives stay empty here (the problem gives none), and a
+# dozen empty arrays and a config dict per individual are most of the time of pickling it.
+_KEPT = ("_X", "_F", "_G", "_H", "_CV", "evaluated", "data")
+_EMPTY = ("_dF", "_dG", "_dH", "_ddF", "_ddG", "_ddH")
+
+
+def _individual(config, kept: tuple) -> Individual:
+    individual = Individual.__new__(Individual)
+    state = dict(zip(_KEPT, kept, strict=True))
+    state.update({name: np.array([]) for name in _EMPTY})
+    state["config"] = Individual.default_config() if config is None else config
+    vars(individual).update(state)
+    return individual
+
+
+class _StatePickler(pickle.Pickler):
+    """Pickles an Individual as its evaluated attributes (identity kept: shared ones stay shared)."""
+
+    def reducer_override(self, obj):
+        if type(obj) is not Individual or set(vars(obj)) != {*_KEPT, *_EMPTY, "config"}:
+            return NotImplemented
+        if any(getattr(obj, name).size for name in _EMPTY):
+            return NotImplemented
+        config = None if obj.config == Individual.default_config() else obj.config
+        return _individual, (config, tuple(getattr(obj, name) for name in _KEPT))
+
+
+def _dumps(value) -> bytes:
+    buffer = io.BytesIO()
+    _StatePickler(buffer, protocol=5).dump(value)
+    return buffer.getvalue()
+
 
 class PymooOptimiser:
     """A pymoo algorithm set up on the problem with `seed`. packed: checkpoint the population as
@@ -162,7 +196,7 @@ class PymooOptimiser:
                 "rng_state": algorithm.random_state.bit_generator.state,
             }
         attributes = {key: value for key, value in vars(algorithm).items() if key not in _REBUILT}
-        return {"algorithm": pickle.dumps(attributes, protocol=5), "n_eval": algorithm.evaluator.n_eval}
+        return {"algorithm": _dumps(attributes), "n_eval": algorithm.evaluator.n_eval}
 
     def restore(self, state: dict) -> None:
         algorithm = self.algorithm
