@@ -28,12 +28,12 @@ from __future__ import annotations
 import dataclasses
 from datetime import datetime, timedelta
 
-from sqlalchemy import and_, func, insert, literal, or_, select, update
+from sqlalchemy import and_, delete, func, insert, literal, null, or_, select, update
 from sqlalchemy.orm import Session, aliased
 
 from .errors import LeaseLost
-from .models import CheckpointRow, GenerationRow, JobRow, Transition, UTCDateTime
-from .records import HistoryRow, TuningResult
+from .models import CheckpointRow, FrontRow, GenerationRow, JobRow, Transition, UTCDateTime
+from .records import FrontPoint, HistoryRow, TuningResult
 from .spec import JobSpec
 from .states import JobStatus
 from .store import utcnow
@@ -45,6 +45,7 @@ __all__ = [
     "record_provenance",
     "record_generation",
     "load_checkpoint",
+    "discard_progress",
     "finish",
     "release",
 ]
@@ -196,10 +197,12 @@ def record_generation(
     row: HistoryRow,
     state: bytes,
     lease_seconds: float,
+    front: list[FrontPoint] | None = None,
     now: datetime | None = None,
 ) -> bool:
-    """Write a generation's row and the checkpoint after it, renewing the lease, in the caller's
-    transaction. Returns whether a cancel was requested. Raises `LeaseLost` (nothing is written).
+    """Write a generation's row and the checkpoint after it (and a pareto job's front), renewing
+    the lease, in the caller's transaction. Returns whether a cancel was requested. Raises
+    `LeaseLost` (nothing is written).
 
     The (job, generation) key makes a second write of the same generation an integrity error.
     """
@@ -209,16 +212,31 @@ def record_generation(
     session.execute(
         insert(GenerationRow).values(job_id=claim.job_id, attempt=claim.attempt, created_at=now, **row.model_dump())
     )
-    checkpoint = {"generation": row.generation, "attempt": claim.attempt, "state": state, "created_at": now}
+    written = {"generation": row.generation, "attempt": claim.attempt, "created_at": now}
+    _replace(session, CheckpointRow, job_id=claim.job_id, values={**written, "state": state})
+    if front is not None:
+        points = [point.model_dump(mode="json") for point in front]
+        _replace(session, FrontRow, job_id=claim.job_id, values={**written, "points": points})
+    return cancel
+
+
+def _replace(session: Session, table, *, job_id: int, values: dict) -> None:
+    """Set the job's one row of `table` (its checkpoint, its front) to `values`; insert it if there is none."""
     replaced = session.execute(
-        update(CheckpointRow)
-        .where(CheckpointRow.job_id == claim.job_id)
-        .values(**checkpoint)
-        .execution_options(synchronize_session=False)
+        update(table).where(table.job_id == job_id).values(**values).execution_options(synchronize_session=False)
     )
     if replaced.rowcount == 0:
-        session.execute(insert(CheckpointRow).values(job_id=claim.job_id, **checkpoint))
-    return cancel
+        session.execute(insert(table).values(job_id=job_id, **values))
+
+
+def discard_progress(session: Session, claim: Claim) -> None:
+    """Delete the job's generations, checkpoint and front, and forget its provenance, so that it
+    starts again from its first generation under this software (its checkpoint cannot be resumed
+    bit for bit). Raises `LeaseLost` (nothing is deleted)."""
+    # SQL NULL, not JSON's null: `record_provenance` then records this attempt's
+    _fence(session, claim, values={"lease_owner": claim.owner, "provenance": null()})
+    for table in (GenerationRow, CheckpointRow, FrontRow):
+        session.execute(delete(table).where(table.job_id == claim.job_id).execution_options(synchronize_session=False))
 
 
 def load_checkpoint(session: Session, job_id: int) -> tuple[int, bytes] | None:
