@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import sim
 import workers
-from workers import problem as problem_module
 from workers.problem import JOINT_SLOTS, GainLayout
 from workers.spec import JobSpec
 
@@ -79,13 +79,13 @@ def test_the_problem_is_vectorised_with_the_specs_objectives_and_constraints(ext
 @pytest.mark.parametrize("seeds", [1, 3])
 def test_each_generation_is_one_batched_evaluation_of_all_scenarios(monkeypatch, seeds):
     calls = []
-    real = problem_module.evaluate_scenarios
+    real = sim.evaluate_scenarios
 
     def counting(scenarios, gains, **kwargs):
         calls.append((len(scenarios), {name: np.shape(value) for name, value in gains.items()}))
         return real(scenarios, gains, **kwargs)
 
-    monkeypatch.setattr(problem_module, "evaluate_scenarios", counting)
+    monkeypatch.setattr(sim, "evaluate_scenarios", counting)
     spec = {**spec_dict(population=8, generations=3, duration=0.05), "validation": {"noise_seeds": []}}
     spec["robust"] = {"noise_seed_count": seeds}
     tuner = workers.Tuner(workers.validate_spec(spec))

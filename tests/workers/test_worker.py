@@ -9,7 +9,6 @@ import numpy as np
 import sim
 import workers
 import workers.worker as worker_module
-from workers import problem as problem_module
 from workers import queue
 from workers.models import JobRow
 from workers.settings import Settings
@@ -46,16 +45,16 @@ def test_a_job_runs_to_success_and_its_stored_figures_are_exact(sqlite_store, re
 
 
 def test_a_failing_job_stores_its_error_and_the_worker_goes_on(sqlite_store, monkeypatch):
-    real = sim.evaluate
+    real = sim.evaluate_scenarios
     calls = {"n": 0}
 
-    def flaky(scenario, gains, **kwargs):
+    def flaky(scenarios, gains, **kwargs):
         calls["n"] += 1
         if calls["n"] == 1:
             raise RuntimeError("the plant caught fire")
-        return real(scenario, gains, **kwargs)
+        return real(scenarios, gains, **kwargs)
 
-    monkeypatch.setattr(problem_module.sim, "evaluate", flaky)
+    monkeypatch.setattr(sim, "evaluate_scenarios", flaky)
     failing = workers.submit(TINY, store=sqlite_store)
     fine = workers.submit(TINY, store=sqlite_store)
     assert _worker(sqlite_store).run(once=True) == 2
@@ -128,14 +127,14 @@ def test_a_worker_that_lost_its_lease_writes_nothing_more(sqlite_store):
 
 
 def test_the_heartbeat_keeps_a_long_generation_leased(sqlite_store, monkeypatch):
-    real = sim.evaluate
+    real = sim.evaluate_scenarios
     stall = threading.Event()
 
-    def slow(scenario, gains, **kwargs):
+    def slow(scenarios, gains, **kwargs):
         stall.wait(1.2)  # a generation three times longer than the lease
-        return real(scenario, gains, **kwargs)
+        return real(scenarios, gains, **kwargs)
 
-    monkeypatch.setattr(problem_module.sim, "evaluate", slow)
+    monkeypatch.setattr(sim, "evaluate_scenarios", slow)
     job_id = workers.submit(spec_dict(population=4, generations=1, duration=0.05), store=sqlite_store)
     worker = _worker(sqlite_store, lease_seconds=0.4, heartbeat_seconds=0.1)
     assert worker.run(once=True) == 1
