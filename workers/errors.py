@@ -16,6 +16,7 @@ __all__ = [
     "JobFinished",
     "IdempotencyConflict",
     "StoreError",
+    "StoreUnavailable",
     "SchemaOutdated",
     "LeaseLost",
     "IncompatibleCheckpoint",
@@ -88,6 +89,11 @@ class IdempotencyConflict(WorkersError, ValueError):
 
 class StoreError(WorkersError, RuntimeError):
     """The job store failed; the message says what it was doing."""
+
+
+class StoreUnavailable(StoreError):
+    """The job store cannot take the request now (connection refused or dropped, server restart,
+    locked past the busy timeout, disk full, read-only): the same request may succeed later."""
 
 
 class SchemaOutdated(StoreError):

@@ -1,6 +1,7 @@
 """The job store's tables (SQLAlchemy 2.0 declarative models); the migrations create exactly these.
 
-- jobs: one row per submitted spec: its state, lease, counters, result and provenance.
+- jobs: one row per submitted spec: its state, lease, counters, result and provenance; the
+  counters of store faults and lost leases came with revision 0003.
 - generations: one row per finished generation of a job, (job_id, generation) unique, so a
   generation can never be written twice; `attempt` says which claim wrote it.
 - checkpoints: the GA state after a job's last finished generation, written in the same
@@ -94,6 +95,10 @@ class JobRow(Base):
     priority: Mapped[int] = mapped_column(Integer, nullable=False)
     attempts: Mapped[int] = mapped_column(Integer, nullable=False)  # claims so far; also the write fence
     releases: Mapped[int] = mapped_column(Integer, nullable=False)  # claims handed back at a clean shutdown
+    # claims a store fault interrupted: the job resumed from its checkpoint (no bound: `workers.faults`)
+    store_faults: Mapped[int] = mapped_column(Integer, nullable=False, server_default="0")
+    # claims whose lease expired before they ended (their worker died): bounded by max_attempts
+    lost_leases: Mapped[int] = mapped_column(Integer, nullable=False, server_default="0")
     cancel_requested: Mapped[bool] = mapped_column(Boolean, nullable=False)
     lease_owner: Mapped[str | None] = mapped_column(String(255))
     lease_expires_at: Mapped[datetime | None] = mapped_column(UTCDateTime())

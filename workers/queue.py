@@ -19,6 +19,13 @@ States. Every change of a job's state made here is a `Transition` (`workers.mode
 expired), reap (an expired running job → cancelled or failed), finish (running → a final state)
 and release (running → queued, or → cancelled when a cancel was requested).
 
+Counters. `attempts` counts claims. A claim ends in one of four ways, each counted apart: the
+job finishes; its worker hands it back at a clean shutdown (`releases`); a store fault interrupts
+it (`store_faults`: the worker hands the job back once the store answers, or notes the fault
+after another claim took it over); or its lease expires, its worker dead (`lost_leases`, counted
+when the job is claimed again or reaped). Only lost leases are bounded (`max_attempts`): a store
+outage of any length costs a job nothing but the generation it was running.
+
 All functions take a write session (`Store.write()`) first and the rest by keyword; `now` is
 aware UTC (tests pass their own clock).
 """
@@ -28,7 +35,7 @@ from __future__ import annotations
 import dataclasses
 from datetime import datetime, timedelta
 
-from sqlalchemy import and_, func, insert, literal, or_, select, update
+from sqlalchemy import and_, case, func, insert, literal, or_, select, update
 from sqlalchemy.orm import Session, aliased
 
 from .errors import LeaseLost
@@ -47,6 +54,9 @@ __all__ = [
     "load_checkpoint",
     "finish",
     "release",
+    "release_orphans",
+    "count_store_fault",
+    "has_queued",
 ]
 
 _RUNNING = JobStatus.RUNNING.value
@@ -70,7 +80,9 @@ class Claim:
     lease_expires_at: datetime
 
 
-def _claimable(table, now: datetime):
+def _claimable(table, now: datetime, *, reclaim_expired: bool = True):
+    if not reclaim_expired:
+        return _CLAIM.where(table)
     expired = and_(_RECLAIM.where(table), table.lease_expires_at < now)
     return or_(_CLAIM.where(table), expired)
 
@@ -90,22 +102,24 @@ def _expired_ids(now: datetime, move: Transition, condition):
 
 def _reap(session: Session, *, now: datetime, max_attempts: int) -> None:
     """Finish the expired jobs that must not run again: cancel requested, or out of attempts."""
-    done = {"finished_at": now, "lease_owner": None, "lease_expires_at": None}
+    done = {"finished_at": now, "lease_owner": None, "lease_expires_at": None, "lost_leases": JobRow.lost_leases + 1}
     session.execute(
         update(JobRow)
         .where(JobRow.id.in_(_expired_ids(now, _REAP_CANCELLED, lambda t: t.cancel_requested.is_(True))))
         .values(**_REAP_CANCELLED.values, **done)
         .execution_options(synchronize_session=False)
     )
-    # releases at a clean shutdown do not count against the bound: only claims whose lease ran out
+    # only claims whose lease ran out count against the bound, this one included; not releases at
+    # a clean shutdown, nor store faults
     session.execute(
         update(JobRow)
-        .where(JobRow.id.in_(_expired_ids(now, _REAP_FAILED, lambda t: (t.attempts - t.releases) >= max_attempts)))
+        .where(JobRow.id.in_(_expired_ids(now, _REAP_FAILED, lambda t: t.lost_leases + 1 >= max_attempts)))
         .values(
             **_REAP_FAILED.values,
             error=(
                 f"gave up after {max_attempts} attempts: each time, the lease expired before the job finished "
-                "(its worker died or lost the store); HEXAROT_MAX_ATTEMPTS sets the bound"
+                "(its worker died, or was cut off from the store for longer than the lease); "
+                "HEXAROT_MAX_ATTEMPTS sets the bound"
             ),
             **done,
         )
@@ -114,15 +128,26 @@ def _reap(session: Session, *, now: datetime, max_attempts: int) -> None:
 
 
 def claim_next(
-    session: Session, *, owner: str, lease_seconds: float, max_attempts: int, now: datetime | None = None
+    session: Session,
+    *,
+    owner: str,
+    lease_seconds: float,
+    max_attempts: int,
+    now: datetime | None = None,
+    reclaim_expired: bool = True,
 ) -> Claim | None:
-    """Claim the next job for `owner`, or None if none is ready. See the module docstring."""
+    """Claim the next job for `owner`, or None if none is ready. See the module docstring.
+
+    With `reclaim_expired` false, only queued jobs are claimed and expired leases are left alone
+    (a worker just back from a store outage: their workers may be alive and back too).
+    """
     now = now or utcnow()
-    _reap(session, now=now, max_attempts=max_attempts)
+    if reclaim_expired:
+        _reap(session, now=now, max_attempts=max_attempts)
     inner = aliased(JobRow)
     candidate = (
         select(inner.id)
-        .where(_claimable(inner, now))
+        .where(_claimable(inner, now, reclaim_expired=reclaim_expired))
         .order_by(inner.priority.desc(), inner.created_at, inner.id)
         .limit(1)
         .with_for_update(skip_locked=True)
@@ -131,10 +156,12 @@ def claim_next(
     expires = now + timedelta(seconds=lease_seconds)
     row = session.execute(
         update(JobRow)
-        .where(JobRow.id == candidate, _claimable(JobRow, now))
+        .where(JobRow.id == candidate, _claimable(JobRow, now, reclaim_expired=reclaim_expired))
         .values(
             **_CLAIM.values,  # the same as _RECLAIM's
             attempts=JobRow.attempts + 1,
+            # SET sees the row as it was: a running job here is one whose lease expired
+            lost_leases=JobRow.lost_leases + case((_RECLAIM.where(JobRow), 1), else_=0),
             lease_owner=owner,
             lease_expires_at=expires,
             started_at=func.coalesce(JobRow.started_at, literal(now, UTCDateTime())),
@@ -255,17 +282,48 @@ def finish(
     )
 
 
-def release(session: Session, claim: Claim) -> JobStatus:
-    """Hand the job back to the queue at a clean shutdown; the next claim resumes it. A job whose
+def release(session: Session, claim: Claim, *, store_fault: bool = False) -> JobStatus:
+    """Hand the job back to the queue, at a clean shutdown or (`store_fault`) once the store
+    answers again after a fault interrupted the claim; the next claim resumes it. A job whose
     cancel was requested is cancelled instead. Returns the job's new state. Raises `LeaseLost`."""
     # the first fenced write locks the row (PostgreSQL) or holds the write lock (SQLite), so no
     # cancel request can slip in between reading the flag and handing the job back
-    if _fence(session, claim, values={"lease_owner": claim.owner}):
+    fault = {"store_faults": JobRow.store_faults + 1} if store_fault else {}
+    if _fence(session, claim, values={"lease_owner": claim.owner, **fault}):
         finish(session, claim, status=JobStatus.CANCELLED)
         return JobStatus.CANCELLED
-    _fence(
-        session,
-        claim,
-        values={**_RELEASE.values, "lease_owner": None, "lease_expires_at": None, "releases": JobRow.releases + 1},
-    )
+    handed_back = {} if store_fault else {"releases": JobRow.releases + 1}
+    _fence(session, claim, values={**_RELEASE.values, "lease_owner": None, "lease_expires_at": None, **handed_back})
     return JobStatus.QUEUED
+
+
+def release_orphans(session: Session, *, owner: str) -> list[int]:
+    """Hand back the running jobs leased to `owner` that it does not know it holds: claims whose
+    commit went through while `owner` saw the store fail (the answer was lost). Each counts as a
+    store fault. Call it only while `owner` holds no claim; returns the ids handed back."""
+    rows = session.execute(
+        update(JobRow)
+        .where(_RELEASE.where(JobRow), JobRow.lease_owner == owner)
+        .values(**_RELEASE.values, lease_owner=None, lease_expires_at=None, store_faults=JobRow.store_faults + 1)
+        .returning(JobRow.id)
+        .execution_options(synchronize_session=False)
+    ).all()
+    return [row.id for row in rows]
+
+
+def count_store_fault(session: Session, claim: Claim) -> bool:
+    """Count a store fault that interrupted `claim` after another claim took the job over (its
+    lease expired meanwhile, and the takeover counted a lost lease): the lost lease becomes a
+    store fault. Returns whether the job was found so."""
+    moved = session.execute(
+        update(JobRow)
+        .where(JobRow.id == claim.job_id, JobRow.attempts > claim.attempt, JobRow.lost_leases > 0)
+        .values(store_faults=JobRow.store_faults + 1, lost_leases=JobRow.lost_leases - 1)
+        .execution_options(synchronize_session=False)
+    )
+    return moved.rowcount > 0
+
+
+def has_queued(session: Session) -> bool:
+    """Whether a job waits in the queue: one read an idle worker can afford every few milliseconds."""
+    return session.execute(select(JobRow.id).where(_CLAIM.where(JobRow)).limit(1)).first() is not None

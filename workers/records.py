@@ -62,6 +62,10 @@ class TuningResult(_Record):
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Job:
     """A job as stored. Times are UTC. `attempts` counts claims (a resumed job has more than one);
+    of them, `store_faults` were interrupted by a store fault (the job resumed from its checkpoint;
+    they are not bounded) and `lost_leases` ended with their lease expired, their worker dead
+    (bounded by HEXAROT_MAX_ATTEMPTS); the others were handed back at a worker's clean shutdown,
+    or are the one running or that ended the job.
     `generations` is the number of generations recorded so far and `latest` the last of their
     history rows (None before the first: its best cost and gains are the job's progress);
     `provenance` (package, numpy, pymoo and Python versions, robot digests) is set when a worker
@@ -84,6 +88,8 @@ class Job:
     result: TuningResult | None
     provenance: dict | None
     latest: HistoryRow | None = None
+    store_faults: int = 0
+    lost_leases: int = 0
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)

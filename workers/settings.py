@@ -41,8 +41,33 @@ class Settings(BaseSettings):
     )
     lease_seconds: float = Field(30.0, gt=0.0, le=86400.0, description="[s] a claimed job's lease")
     heartbeat_seconds: float = Field(5.0, gt=0.0, description="[s] period of lease renewal while a job runs")
-    max_attempts: int = Field(3, ge=1, le=100, description="claims of a job whose lease expired before it fails")
-    poll_seconds: float = Field(1.0, gt=0.0, le=60.0, description="[s] idle worker's wait between claims")
+    max_attempts: int = Field(
+        3,
+        ge=1,
+        le=100,
+        description="claims of a job whose lease expired (its worker died) before it fails; store faults do not count",
+    )
+    poll_seconds: float = Field(
+        1.0, gt=0.0, le=60.0, description="[s] idle worker's wait between claims (each also marks it alive)"
+    )
+    idle_check_seconds: float = Field(
+        0.05,
+        gt=0.0,
+        le=60.0,
+        description=(
+            "[s] how often an idle worker looks for a newly queued job between claims, with one cheap read "
+            "(on PostgreSQL it is notified instead, and reads only if it cannot listen)"
+        ),
+    )
+    store_retry_max_seconds: float = Field(
+        10.0,
+        gt=0.0,
+        le=600.0,
+        description=(
+            "[s] longest wait between a worker's tries to reach a failing store: the wait grows with the "
+            "outage, from 0.1 s up to this"
+        ),
+    )
     sqlite_busy_timeout_seconds: float = Field(30.0, gt=0.0, description="[s] SQLite busy timeout")
     log_level: str = Field("INFO", description="the worker process's logging level")
 

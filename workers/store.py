@@ -1,32 +1,31 @@
 """The job store: one SQLAlchemy engine per URL, its sessions, and the persistence of jobs.
 
-SQLite (the embedded default) gets WAL mode, a busy timeout and foreign keys on every connection.
-Its write transactions start with `BEGIN IMMEDIATE`: a deferred transaction that upgrades to a
-write fails at once with "database is locked" instead of waiting out the busy timeout, so every
-`Store.write()` takes the write lock up front. PostgreSQL (`postgresql+psycopg://…`) needs
-nothing special here; the queue's claim uses `FOR UPDATE SKIP LOCKED` there (`workers.queue`).
+The store's engine connects as `workers.connections.make_engine` says: SQLite with WAL mode,
+`BEGIN IMMEDIATE` write transactions and a bounded write-ahead log; PostgreSQL with a connect
+timeout and TCP keepalives. The queue's claim uses `FOR UPDATE SKIP LOCKED` there (`workers.queue`).
 
 Thread safety: a `Store` may be shared by threads (the engine pools connections); a `Session`
 from `read()` or `write()` belongs to the thread that opened it. Persistence functions take the
 session as their first argument and everything else by keyword, so the HTTP service can run them
-in its own sessions. Driver errors are re-raised as `StoreError`.
+in its own sessions. Driver errors are re-raised as `StoreError`, as `StoreUnavailable` when they
+may pass with time (`workers.faults.is_transient`: the one place that decides).
 """
 
 from __future__ import annotations
 
 import contextlib
 import functools
-import json
 from collections.abc import Iterator
 from datetime import UTC, datetime
-from pathlib import Path
 
-from sqlalchemy import Engine, create_engine, delete, event, func, insert, select, update
+from sqlalchemy import delete, func, insert, select, update
+from sqlalchemy import exc as sa_exc
 from sqlalchemy.engine import make_url
-from sqlalchemy.exc import DBAPIError
 from sqlalchemy.orm import Session, aliased, sessionmaker
 
-from .errors import JobFinished, JobNotFinished, JobNotFound, StoreError
+from .connections import IMMEDIATE, give_back_wal_space, is_full_disk, make_engine
+from .errors import JobFinished, JobNotFinished, JobNotFound
+from .faults import store_error
 from .models import GenerationRow, IdempotencyKeyRow, JobRow, Transition
 from .records import HistoryRow, Job, TuningResult
 from .settings import Settings, get_settings
@@ -48,7 +47,9 @@ __all__ = [
     "insert_idempotency_key",
 ]
 
-_IMMEDIATE = "hexarot_begin_immediate"
+# The driver's errors that `read()` and `write()` turn into `StoreError`s: the DBAPI's, and the
+# pool's own when it cannot hand out a connection
+_STORE_ERRORS = (sa_exc.DBAPIError, sa_exc.TimeoutError, sa_exc.DisconnectionError)
 
 # the one change of a job's state made here (a submitted job starts queued; see `JobStatus`)
 _CANCEL_QUEUED = Transition(JobStatus.QUEUED, JobStatus.CANCELLED)
@@ -57,46 +58,6 @@ _CANCEL_QUEUED = Transition(JobStatus.QUEUED, JobStatus.CANCELLED)
 def utcnow() -> datetime:
     """The current time, aware UTC (the store's clock is the workers' clock; keep hosts in sync)."""
     return datetime.now(UTC)
-
-
-def _configure_sqlite(engine: Engine, busy_timeout_seconds: float) -> None:
-    busy_ms = int(busy_timeout_seconds * 1000)
-
-    @event.listens_for(engine, "connect")
-    def _on_connect(dbapi_connection, _record):
-        # SQLAlchemy emits BEGIN itself (below), so the driver must not open transactions of its own
-        dbapi_connection.isolation_level = None
-        cursor = dbapi_connection.cursor()
-        cursor.execute(f"PRAGMA busy_timeout = {busy_ms}")
-        cursor.execute("PRAGMA foreign_keys = ON")
-        # WAL persists in the file; switching needs a lock, so only the first connection asks for it
-        if cursor.execute("PRAGMA journal_mode").fetchone()[0].lower() != "wal":
-            cursor.execute("PRAGMA journal_mode = WAL")
-        # In WAL mode, NORMAL syncs at checkpoints, not at every commit: a commit survives a killed
-        # process, and a power cut can lose only whole recent transactions. Each generation and its
-        # checkpoint commit together, so a lost commit is a generation to recompute, never a torn state.
-        cursor.execute("PRAGMA synchronous = NORMAL")
-        cursor.close()
-
-    @event.listens_for(engine, "begin")
-    def _on_begin(connection):
-        immediate = connection.get_execution_options().get(_IMMEDIATE, False)
-        connection.exec_driver_sql("BEGIN IMMEDIATE" if immediate else "BEGIN")
-
-
-def make_engine(url: str, *, busy_timeout_seconds: float = 30.0) -> Engine:
-    """An engine for `url` with the store's connection settings (see the module docstring)."""
-    parsed = make_url(url)
-    serializer = functools.partial(json.dumps, allow_nan=False)  # NaN is not JSON: fail loudly
-    if parsed.get_backend_name() == "sqlite":
-        database = parsed.database
-        if not database or database == ":memory:" or database.startswith("file:"):
-            raise StoreError(f"the job store needs an SQLite file shared by its processes, got {url!r}")
-        Path(database).expanduser().parent.mkdir(parents=True, exist_ok=True)
-        engine = create_engine(parsed, json_serializer=serializer, connect_args={"timeout": busy_timeout_seconds})
-        _configure_sqlite(engine, busy_timeout_seconds)
-        return engine
-    return create_engine(parsed, json_serializer=serializer, pool_pre_ping=True)
 
 
 class Store:
@@ -110,7 +71,7 @@ class Store:
         self.url = url
         self.engine = make_engine(url, busy_timeout_seconds=busy_timeout_seconds)
         self.backend = self.engine.dialect.name
-        write_engine = self.engine.execution_options(**{_IMMEDIATE: True}) if self.backend == "sqlite" else self.engine
+        write_engine = self.engine.execution_options(**{IMMEDIATE: True}) if self.backend == "sqlite" else self.engine
         self._read_sessions = sessionmaker(bind=self.engine, expire_on_commit=False)
         self._write_sessions = sessionmaker(bind=write_engine, expire_on_commit=False)
         self.write_engine = write_engine
@@ -131,21 +92,28 @@ class Store:
 
     @contextlib.contextmanager
     def read(self) -> Iterator[Session]:
-        """A session for reads; its transaction is rolled back at the end."""
+        """A session for reads; its transaction is rolled back at the end.
+
+        Raises `StoreUnavailable` for a fault that may pass (see `workers.faults`), else `StoreError`."""
         try:
             with self._read_sessions() as session:
                 yield session
-        except DBAPIError as exc:
-            raise StoreError(f"reading the job store {self.display_url} failed: {exc.orig}") from exc
+        except _STORE_ERRORS as exc:
+            raise store_error(exc, doing=f"reading the job store {self.display_url}") from exc
 
     @contextlib.contextmanager
     def write(self) -> Iterator[Session]:
-        """A session in one write transaction (BEGIN IMMEDIATE on SQLite), committed at the end."""
+        """A session in one write transaction (BEGIN IMMEDIATE on SQLite), committed at the end.
+
+        Raises `StoreUnavailable` for a fault that may pass (see `workers.faults`), else `StoreError`;
+        either way nothing of the transaction is written."""
         try:
             with self._write_sessions.begin() as session:
                 yield session
-        except DBAPIError as exc:
-            raise StoreError(f"writing to the job store {self.display_url} failed: {exc.orig}") from exc
+        except _STORE_ERRORS as exc:
+            if is_full_disk(exc):
+                give_back_wal_space(self.engine)
+            raise store_error(exc, doing=f"writing to the job store {self.display_url}") from exc
 
     def dispose(self) -> None:
         """Close the pooled connections (at exit, or before a process forks)."""
@@ -231,6 +199,8 @@ def _job(row: JobRow, latest: HistoryRow | None) -> Job:
         result=None if row.result is None else TuningResult.model_validate(row.result),
         provenance=row.provenance,
         latest=latest,
+        store_faults=row.store_faults,
+        lost_leases=row.lost_leases,
     )
 
 

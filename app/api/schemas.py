@@ -73,7 +73,11 @@ class JobLinks(_Public):
 
 
 class JobPublic(_Public):
-    """A job: its state, spec (as stored: complete, with its seed), progress and result."""
+    """A job: its state, spec (as stored: complete, with its seed), progress and result.
+
+    attempts: the claims of the job by workers so far; of them, store_faults were interrupted by a
+    fault of the job store (the job resumed from its last checkpoint; not bounded) and lost_leases
+    ended with their worker dead, its lease expired (bounded by HEXAROT_MAX_ATTEMPTS)."""
 
     id: int
     status: JobStatus
@@ -85,6 +89,8 @@ class JobPublic(_Public):
     started_at: datetime | None
     finished_at: datetime | None
     attempts: int
+    store_faults: int
+    lost_leases: int
     links: JobLinks
 
     @classmethod
@@ -107,6 +113,8 @@ class JobPublic(_Public):
             started_at=job.started_at,
             finished_at=job.finished_at,
             attempts=job.attempts,
+            store_faults=job.store_faults,
+            lost_leases=job.lost_leases,
             links=JobLinks(self=base, history=f"{base}/history", events=f"{base}/events", cancel=f"{base}/cancel"),
         )
 

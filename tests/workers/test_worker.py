@@ -8,9 +8,7 @@ import numpy as np
 
 import sim
 import workers
-import workers.worker as worker_module
 from workers import problem as problem_module
-from workers import queue
 from workers.models import JobRow
 from workers.settings import Settings
 from workers.states import JobStatus
@@ -96,15 +94,15 @@ def test_cancellation_stops_a_running_job_within_one_generation(sqlite_store):
 def test_a_stop_request_releases_the_job_at_a_generation_boundary(sqlite_store, reference_small, monkeypatch):
     job_id = workers.submit(SMALL, store=sqlite_store)
     first = _worker(sqlite_store)
-    real_record = queue.record_generation
+    real_step = Tuner.step
 
-    def record_then_stop(*args, **kwargs):  # as if SIGTERM came during generation 2
-        cancel = real_record(*args, **kwargs)
-        if kwargs["row"].generation == 2:
+    def step_then_stop(tuner):  # as if SIGTERM came while generation 2 simulated
+        row = real_step(tuner)
+        if row.generation == 2:
             first.stop.set()
-        return cancel
+        return row
 
-    monkeypatch.setattr(worker_module, "record_generation", record_then_stop)
+    monkeypatch.setattr(Tuner, "step", step_then_stop)
     assert first.run_claim(first.claim()) is Outcome.RELEASED
     job = workers.get(job_id, store=sqlite_store)
     assert job.status is JobStatus.QUEUED and job.generations == 2 and job.lease_owner is None

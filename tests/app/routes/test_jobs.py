@@ -23,6 +23,8 @@ JOB_KEYS = {
     "started_at",
     "finished_at",
     "attempts",
+    "store_faults",
+    "lost_leases",
     "links",
 }
 RESULT_KEYS = {"cost", "e_ms", "diverged", "gains", "torque_peak", "torque_rms", "at_bound", "engine", "spec_hash"}
@@ -61,6 +63,7 @@ def test_submit_poll_history_result(client):
     assert run_jobs(client) == 1
     done = client.get(job["links"]["self"]).json()
     assert done["status"] == "succeeded" and done["attempts"] == 1 and done["finished_at"] is not None
+    assert done["store_faults"] == 0 and done["lost_leases"] == 0
     assert set(done["result"]) == RESULT_KEYS
 
     history = client.get(job["links"]["history"]).json()

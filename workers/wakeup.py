@@ -1,0 +1,89 @@
+"""How an idle worker hears of a new job between its claims, without hammering the store.
+
+An idle worker claims every `poll_seconds` (which also marks it alive in the registry and finds
+jobs whose lease expired). In between it waits here for a sign that a job was queued:
+- on PostgreSQL, a notification: migration 0003's trigger sends `NOTIFY hexarot_jobs` whenever a
+  job becomes queued (submitted, or handed back), and the worker listens on a connection of its
+  own, so it claims within milliseconds and sends the store nothing while nothing happens;
+- elsewhere (SQLite), or while the listening connection cannot be had, one cheap read every
+  `check_seconds` (`queue.has_queued`: an indexed lookup, no write, no lock held).
+A store fault here is not reported: the claim that follows meets it and the worker rides it out.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+import time
+
+from sqlalchemy import Connection
+
+from .errors import StoreError
+from .queue import has_queued
+from .store import Store
+
+__all__ = ["CHANNEL", "Wakeup"]
+
+CHANNEL = "hexarot_jobs"
+"""The PostgreSQL channel migration 0003's trigger notifies when a job becomes queued."""
+
+# [s] longest block in the driver while listening: how soon a stop request is seen
+_LISTEN_SLICE = 0.25
+
+
+class Wakeup:
+    """Waits for a sign of a newly queued job in `store` (see the module docstring)."""
+
+    def __init__(self, store: Store, *, check_seconds: float):
+        self.store, self.check_seconds = store, check_seconds
+        self._listening: Connection | None = None
+
+    def wait(self, seconds: float, stop: threading.Event) -> bool:
+        """Return True as soon as a job may have been queued, False after `seconds` or once `stop` is set."""
+        deadline = time.monotonic() + seconds
+        if self.store.backend == "postgresql" and self._listen():
+            try:
+                return self._notified(deadline, stop)
+            except Exception:  # noqa: BLE001 - the connection broke (a restart): read until it is back
+                self.close()
+        return self._polled(deadline, stop)
+
+    def close(self) -> None:
+        """Close the listening connection, if any."""
+        if self._listening is not None:
+            with contextlib.suppress(Exception):  # a broken connection may fail to close: it is gone anyway
+                self._listening.close()
+            self._listening = None
+
+    def _listen(self) -> bool:
+        if self._listening is None:
+            try:
+                connection = self.store.engine.connect().execution_options(isolation_level="AUTOCOMMIT")
+                connection.exec_driver_sql(f"LISTEN {CHANNEL}")
+            except Exception:  # noqa: BLE001 - no server now, or a pooler without LISTEN: read instead
+                return False
+            self._listening = connection
+        return True
+
+    def _notified(self, deadline: float, stop: threading.Event) -> bool:
+        driver = self._listening.connection.driver_connection
+        while not stop.is_set():
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                return False
+            for _notification in driver.notifies(timeout=min(_LISTEN_SLICE, remaining), stop_after=1):
+                return True
+        return False
+
+    def _polled(self, deadline: float, stop: threading.Event) -> bool:
+        while not stop.is_set():
+            try:
+                with self.store.read() as session:
+                    if has_queued(session):
+                        return True
+            except StoreError:
+                return False  # the claim meets the fault and reports it
+            remaining = deadline - time.monotonic()
+            if remaining <= 0 or stop.wait(min(self.check_seconds, remaining)):
+                return False
+        return False

@@ -1,0 +1,116 @@
+"""The generation writer: a job's rows and checkpoints written while its next generation simulates.
+
+The compiled engine releases the GIL, so a thread of the worker's can write generation g (its
+history row and the checkpoint after it, in one fenced transaction: `queue.record_generation`)
+while the main thread simulates generation g + 1. At most one generation is in flight: `put()`
+hands a generation over only once the one before is written, so a job's stored state is never
+more than one generation behind its simulation, and what a fault loses is that one generation.
+
+A write that fails ends the writer: the error (a `StoreError`, `LeaseLost`, or anything else)
+is raised to the main thread by its next `put()` or `drain()`, and nothing more is written, so
+the job resumes from the last checkpoint that was written, bit for bit. A cancel request seen
+by a write makes the next `put()` refuse its generation (returns False).
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+
+from .faults import StoreHealth
+from .queue import Claim, record_generation
+from .records import HistoryRow
+from .store import Store
+
+__all__ = ["GenerationWriter"]
+
+log = logging.getLogger(__name__)
+
+
+class GenerationWriter:
+    """Writes the generations of one claim, one at a time, in a thread of its own (a context manager).
+
+    `written` is the last generation whose write committed (0 before the first); `generations`,
+    the job's total, only for the log.
+    """
+
+    def __init__(self, store: Store, claim: Claim, *, lease_seconds: float, health: StoreHealth, generations: int):
+        self.store, self.claim = store, claim
+        self.lease_seconds, self.health, self.generations = lease_seconds, health, generations
+        self.written = 0
+        self.cancel_requested = False
+        self._error: BaseException | None = None
+        self._pending: tuple[HistoryRow, bytes] | None = None
+        self._busy = False  # a write is running
+        self._closing = False
+        self._ready = threading.Condition()
+        self._thread = threading.Thread(target=self._work, name=f"writer-job-{claim.job_id}", daemon=True)
+
+    def __enter__(self) -> GenerationWriter:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        # a generation handed over is still written (its write is fenced): then the thread ends
+        with self._ready:
+            self._closing = True
+            self._ready.notify_all()
+        self._thread.join()
+
+    def _idle(self) -> None:
+        """Wait (holding `_ready`) until no generation is pending or being written."""
+        self._ready.wait_for(lambda: self._pending is None and not self._busy)
+
+    def put(self, row: HistoryRow, state: bytes) -> bool:
+        """Hand over generation `row` with the checkpoint after it, once the one before is written.
+
+        Returns False, handing nothing over, if a write saw a cancel request. Raises the error of
+        the write before, if it failed.
+        """
+        with self._ready:
+            self._idle()
+            if self._error is not None:
+                raise self._error
+            if self.cancel_requested:
+                return False
+            self._pending = (row, state)
+            self._ready.notify_all()
+        return True
+
+    def drain(self) -> None:
+        """Wait until every generation handed over is written; raises the error of a failed write."""
+        with self._ready:
+            self._idle()
+            if self._error is not None:
+                raise self._error
+
+    def _work(self) -> None:
+        while True:
+            with self._ready:
+                self._ready.wait_for(lambda: self._pending is not None or self._closing)
+                if self._pending is None:
+                    return
+                row, state = self._pending
+                self._pending, self._busy = None, True
+            try:
+                with self.store.write() as session:
+                    cancel = record_generation(
+                        session, self.claim, row=row, state=state, lease_seconds=self.lease_seconds
+                    )
+            except BaseException as exc:  # noqa: BLE001 - handed to the main thread, which decides
+                with self._ready:
+                    self._error, self._busy = exc, False
+                    self._ready.notify_all()
+                return
+            self.health.answered()
+            log.info(
+                "job %d: generation %d/%d, best cost %.6g",
+                self.claim.job_id,
+                row.generation,
+                self.generations,
+                row.best_cost,
+            )
+            with self._ready:
+                self.written, self._busy = row.generation, False
+                self.cancel_requested = self.cancel_requested or cancel
+                self._ready.notify_all()
