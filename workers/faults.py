@@ -76,10 +76,11 @@ def is_transient(exc: BaseException) -> bool:
 
 
 def fault_text(exc: BaseException) -> str:
-    """The fault in one line, without the store's address: `OperationalError: database or disk is full`."""
+    """The fault in one line, its driver's class and the first line of its message (the rest is
+    hints and context): `OperationalError: database or disk is full`."""
     driver = _driver_error(exc.__cause__ if isinstance(exc, StoreError) and exc.__cause__ else exc)
-    message = " ".join(str(driver).split()) or type(driver).__name__
-    return f"{type(driver).__name__}: {message}"
+    lines = [line.strip() for line in str(driver).splitlines() if line.strip()]
+    return f"{type(driver).__name__}: {lines[0]}" if lines else type(driver).__name__
 
 
 def store_error(exc: BaseException, *, doing: str) -> StoreError:

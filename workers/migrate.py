@@ -24,6 +24,7 @@ from sqlalchemy.exc import DBAPIError, SQLAlchemyError
 import migrations
 
 from .errors import SchemaOutdated, StoreError
+from .faults import store_error
 from .store import Store
 
 __all__ = ["alembic_config", "upgrade", "downgrade", "current_revision", "head_revision", "check_schema"]
@@ -56,7 +57,7 @@ def upgrade(store: Store, revision: str = "head") -> None:
     except CommandError as exc:  # e.g. a revision this code does not know: a newer schema
         raise StoreError(f"migrating the job store {store.display_url} failed: {exc}") from exc
     except DBAPIError as exc:
-        raise StoreError(f"migrating the job store {store.display_url} failed: {exc.orig}") from exc
+        raise store_error(exc, doing=f"migrating the job store {store.display_url}") from exc
 
 
 def downgrade(store: Store, revision: str) -> None:
@@ -81,7 +82,7 @@ def current_revision(store: Store) -> str | None:
         with store.engine.connect() as connection:
             return MigrationContext.configure(connection).get_current_revision()
     except SQLAlchemyError as exc:
-        raise StoreError(f"reading the schema revision of the job store {store.display_url} failed: {exc}") from exc
+        raise store_error(exc, doing=f"reading the schema revision of the job store {store.display_url}") from exc
 
 
 def check_schema(store: Store) -> None:

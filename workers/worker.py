@@ -141,6 +141,9 @@ class Worker:
         self._wakeup = Wakeup(store, check_seconds=self.settings.idle_check_seconds)
         # a claim's transaction failed: its commit may have gone through unseen (see `claim`)
         self._orphans_possible = False
+        # jobs interrupted in a row without a generation written (a disk full for all but small
+        # writes): the worker waits longer before each next claim, as it does in an outage
+        self._interruptions = 0
 
     def run(self, *, once: bool = False) -> int:
         """Claim and run jobs until `stop` is set, or with `once` until no job is ready to claim.
@@ -175,7 +178,9 @@ class Worker:
                 self._wakeup.wait(self.settings.poll_seconds, self.stop)
                 continue
             held += 1
-            self.run_claim(claim)
+            if self.run_claim(claim) is Outcome.INTERRUPTED:
+                self._interruptions += 1
+                self.stop.wait(min(self.health.retry_max, self.health.first * 2 ** (self._interruptions - 1)))
         return held
 
     def claim(self) -> Claim | None:
@@ -225,6 +230,9 @@ class Worker:
         except Exception as exc:  # noqa: BLE001 - any other failure of a job is the job's, not the worker's
             log.exception("job %d: failed", claim.job_id)
             return self._fail(claim, f"{type(exc).__name__}: {exc}")
+        finally:
+            if writer.written:  # the job made progress: a fault from here on starts a new series
+                self._interruptions = 0
         log.info("job %d: %s", claim.job_id, outcome)
         return outcome
 

@@ -7,7 +7,9 @@
   `workers.JobFinished`)
   and an idempotency key reused with another spec (`workers.IdempotencyConflict`) → 409;
 - the store failing (`workers.StoreError`, `workers.SchemaOutdated`) → 503: the request may work
-  later, and the log has the detail (the answer does not name the store's address).
+  later, and the log has the detail (the answer does not name the store's address); a fault that
+  passes with time (`workers.StoreUnavailable`: the server down or restarting, a dropped
+  connection, a full disk, locked) says when to try again (`Retry-After`).
 Other errors are `{"detail": "one line"}`; a 405 lists in `Allow` every method of the path.
 Bodies never hold NaN or infinity (JSON has neither).
 """
@@ -34,6 +36,7 @@ from workers.errors import (
     JobNotFound,
     SchemaOutdated,
     StoreError,
+    StoreUnavailable,
 )
 from workers.jsonable import finite_json
 
@@ -42,6 +45,9 @@ from .schemas import ErrorPublic
 __all__ = ["RefusedToListen", "install_handlers", "error_responses"]
 
 log = logging.getLogger(__name__)
+
+RETRY_AFTER_SECONDS = 5
+"""What a 503 for a store fault that passes with time tells the client to wait before trying again."""
 
 
 class RefusedToListen(ValueError):
@@ -88,7 +94,8 @@ async def _store_failed(request: Request, exc: StoreError) -> JSONResponse:
         detail = "the job store's schema is not this service's: run `hexarot-tune db upgrade`, then retry"
     else:
         detail = "the job store is unavailable; retry later (the service's log says why)"
-    return JSONResponse(status_code=status.HTTP_503_SERVICE_UNAVAILABLE, content={"detail": detail})
+    headers = {"Retry-After": str(RETRY_AFTER_SECONDS)} if isinstance(exc, StoreUnavailable) else None
+    return JSONResponse(status_code=status.HTTP_503_SERVICE_UNAVAILABLE, content={"detail": detail}, headers=headers)
 
 
 def _path_pattern(template: str) -> re.Pattern:
