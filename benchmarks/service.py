@@ -115,9 +115,9 @@ def main() -> None:
             # compile (or load) the kernel in the worker and here, outside the timing
             _submit_wait(url, env, "--population", "4", "--generations", "1")
             in_process(f"sqlite:///{Path(tmp) / 'warm.db'}")
+            status = [*CLI, "status", "1", "--url", url]
             startup = statistics.median(
-                _timed(lambda: subprocess.run([*CLI, "--help"], cwd=REPO, env=env, capture_output=True))
-                for _ in range(3)
+                _timed(lambda: subprocess.run(status, cwd=REPO, env=env, capture_output=True)) for _ in range(3)
             )
             store = Store(service_url)
             local, remote, queued, running = [], [], [], []
@@ -137,17 +137,22 @@ def main() -> None:
             log.close()
 
     backend = service_url.split(":", 1)[0]
-    local_median, remote_median = statistics.median(local), statistics.median(remote)
+    differences = [r - t for r, t in zip(remote, local, strict=True)]
+    rest = [r - q - w for r, q, w in zip(remote, queued, running, strict=True)]
     print(f"default job (population 100, 20 generations, compiled), store {backend}, {args.repeat} runs each")
-    print(f"  in-process, claim to end           {local_median:6.3f} s  ({', '.join(f'{t:.3f}' for t in local)})")
-    print(f"  submit --wait through the service  {remote_median:6.3f} s  ({', '.join(f'{t:.3f}' for t in remote)})")
-    print(f"  difference, target < {TARGET:g} s          {remote_median - local_median:6.3f} s")
+    print(f"  in-process, claim to end               {statistics.median(local):6.3f} s  ({_list(local)})")
+    print(f"  submit --wait through the service      {statistics.median(remote):6.3f} s  ({_list(remote)})")
+    print(f"  difference, run by run                 {statistics.median(differences):6.3f} s  ({_list(differences)})")
+    print(f"    target: under {TARGET:g} s")
     print("  the service's run, medians:")
-    print(f"    CLI start (hexarot-tune --help)  {startup:6.3f} s")
-    print(f"    submitted -> claimed             {statistics.median(queued):6.3f} s")
-    print(f"    claimed -> finished (worker)     {statistics.median(running):6.3f} s")
-    rest = remote_median - startup - statistics.median(queued) - statistics.median(running)
-    print(f"    the rest (HTTP, result to CLI)   {rest:6.3f} s")
+    print(f"    submitted -> claimed                 {statistics.median(queued):6.3f} s")
+    print(f"    claimed -> finished (the worker)     {statistics.median(running):6.3f} s")
+    print(f"    the rest: the CLI, HTTP, the stream  {statistics.median(rest):6.3f} s")
+    print(f"      of it, `hexarot-tune status` alone {startup:6.3f} s (start, one request, exit)")
+
+
+def _list(values) -> str:
+    return ", ".join(f"{value:.3f}" for value in values)
 
 
 def _timed(call) -> float:

@@ -32,7 +32,13 @@ class ApiSettings(Settings):
         description="declare the network trusted: listen on a non-loopback address without a token",
     )
     events_poll_seconds: float = Field(
-        0.5, gt=0.0, le=60.0, description="[s] how often an event stream of a running job reads the store"
+        0.1,
+        gt=0.0,
+        le=60.0,
+        description=(
+            "[s] how often an event stream of a running job reads the store (a job's end reaches "
+            "`submit --wait` at most this late)"
+        ),
     )
     evaluate_max_samples: int = Field(
         60_000,

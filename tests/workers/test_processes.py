@@ -68,6 +68,7 @@ def test_a_killed_worker_job_is_resumed_by_another_bit_for_bit(sqlite_store, spa
 
     job = _job(sqlite_store, job_id)
     assert job.status is JobStatus.SUCCEEDED and job.attempts == 2, job.error
+    assert (job.lost_leases, job.store_faults) == (1, 0)  # a dead worker: a lost lease, not a store fault
     history = workers.history(job_id, store=sqlite_store)
     assert without_elapsed(history) == without_elapsed(reference_crash[0])
     assert job.result == reference_crash[1]

@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import sqlite3
 import threading
 
 import numpy as np
 
 import sim
 import workers
+from workers import migrate
 from workers import problem as problem_module
 from workers.models import JobRow
 from workers.settings import Settings
 from workers.states import JobStatus
+from workers.store import Store
 from workers.tuning import Tuner
 from workers.worker import Outcome, Worker
 
@@ -139,3 +142,41 @@ def test_the_heartbeat_keeps_a_long_generation_leased(sqlite_store, monkeypatch)
     assert worker.run(once=True) == 1
     job = workers.get(job_id, store=sqlite_store)
     assert job.status is JobStatus.SUCCEEDED and job.attempts == 1
+
+
+def test_the_ga_runs_at_most_one_generation_ahead_of_its_writes(sqlite_url, monkeypatch):
+    """While the store holds the writer up (another program has the write lock; the busy timeout
+    is long, so the write waits rather than fails), the GA finishes the generation it is running
+    and waits: one generation being written, one handed over next, never more."""
+    store = Store(sqlite_url, busy_timeout_seconds=60.0)
+    migrate.upgrade(store)
+    job_id = workers.submit(spec_dict(population=4, generations=30, duration=0.1), store=store)
+    simulated = []
+    real_step = Tuner.step
+
+    def counted(tuner):
+        row = real_step(tuner)
+        simulated.append(row.generation)
+        return row
+
+    monkeypatch.setattr(Tuner, "step", counted)
+    worker = _worker(store)
+    thread = threading.Thread(target=worker.run, kwargs={"once": True})
+    thread.start()
+    try:
+        wait_until(lambda: workers.get(job_id, store=store).generations >= 3, timeout=60, what="three generations")
+        locker = sqlite3.connect(sqlite_url.removeprefix("sqlite:///"), isolation_level=None)
+        locker.execute("BEGIN IMMEDIATE")
+        try:
+            written = workers.get(job_id, store=store).generations
+            wait_until(lambda: len(simulated) == written + 2, timeout=60, what="the GA to wait for its writer")
+            threading.Event().wait(0.5)  # and it stays there
+            assert len(simulated) == written + 2 and workers.get(job_id, store=store).generations == written
+        finally:
+            locker.execute("ROLLBACK")
+            locker.close()
+    finally:
+        thread.join()
+    job = workers.get(job_id, store=store)
+    assert job.status is JobStatus.SUCCEEDED and job.store_faults == 0 and job.generations == 30
+    store.dispose()
