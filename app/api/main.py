@@ -10,7 +10,8 @@ Routes (JSON bodies; gains per joint in SI units, name -> six values; bounds log
 - `GET /jobs/{id}` → the job: `{"id", "status", "spec", "progress": {"generation", "generations",
   "best_cost", "best_gains"}, "result": {"cost", "e_ms", "diverged", "gains", "torque_peak",
   "torque_rms", "at_bound", "engine", "spec_hash"} | null, "error", "created_at", "started_at",
-  "finished_at", "attempts", "links": {"self", "history", "events", "cancel"}}`.
+  "finished_at", "attempts", "store_faults", "lost_leases", "links": {"self", "history", "events",
+  "cancel"}}`.
 - `GET /jobs/{id}/history` → `{"data": [row, …], "count": n}`, rows `{"generation",
   "evaluations", "best_cost", "mean_cost", "median_cost", "n_diverged", "best_gains", "elapsed_s"}`.
 - `POST /jobs/{id}/cancel` → the job (queued: cancelled now; running: at its next generation);
