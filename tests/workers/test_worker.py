@@ -9,7 +9,7 @@ import numpy as np
 
 import sim
 import workers
-from workers import migrate
+from workers import migrate, queue
 from workers import problem as problem_module
 from workers.models import JobRow
 from workers.settings import Settings
@@ -180,3 +180,24 @@ def test_the_ga_runs_at_most_one_generation_ahead_of_its_writes(sqlite_url, monk
     job = workers.get(job_id, store=store)
     assert job.status is JobStatus.SUCCEEDED and job.store_faults == 0 and job.generations == 30
     store.dispose()
+
+
+def test_a_job_interrupted_between_its_last_generation_and_its_result_ends_the_same(sqlite_store, reference_small):
+    """Every generation and the checkpoint after the last are stored, the result is not (the store
+    failed at that write, and the worker handed the job back): the next claim only records the result."""
+    job_id = workers.submit(SMALL, store=sqlite_store)
+    worker = _worker(sqlite_store)
+    claim = worker.claim()
+    tuner = Tuner(claim.spec)
+    while not tuner.done:
+        row = tuner.step()
+        with sqlite_store.write() as session:
+            queue.record_generation(session, claim, row=row, state=tuner.checkpoint(), lease_seconds=60.0)
+    with sqlite_store.write() as session:
+        queue.release(session, claim, store_fault=True)
+    assert workers.get(job_id, store=sqlite_store).result is None
+    assert worker.run(once=True) == 1
+    job = workers.get(job_id, store=sqlite_store)
+    assert job.status is JobStatus.SUCCEEDED and job.result == reference_small[1]
+    assert (job.attempts, job.store_faults, job.lost_leases) == (2, 1, 0)
+    assert without_elapsed(workers.history(job_id, store=sqlite_store)) == without_elapsed(reference_small[0])
