@@ -2,15 +2,17 @@
 
 Workload: the default tuning job (model_based on the 2 s spiral, population 100, 20 generations,
 seed 1, the compiled engine). Through the service: `hexarot-tune serve` and one `hexarot-tune
-worker`, both started here on a fresh SQLite store (or `--database-url`) and warmed by a small
-job first; each run is `hexarot-tune submit --wait` as a user types it, timed from its start to
-its exit. In-process: the same job submitted to a fresh store of the same backend and run by a
-`Worker` in this process (as `benchmarks/tuning.py` runs it), timed from the claim to the end of
-`run_claim`. The two are interleaved, run by run, so that a load on the machine weighs on both.
+worker`, both started here on a fresh SQLite store (or `--database-url`, which is migrated) and
+warmed by a small job first; each run is `hexarot-tune submit --wait` as a user types it, timed
+from its start to its exit. In-process: the same job submitted to a fresh SQLite store and run
+by a `Worker` in this process (as `benchmarks/tuning.py` runs it), timed from the claim to the
+end of `run_claim`. The two alternate, run by run, so that a load on the machine weighs on both.
 
-Prints both medians, their difference (the target: under 0.5 s) and where the service's extra
-time goes: starting the CLI, the wait from submission to the worker's claim, the run on the
-worker, and the rest (the result reaching the CLI and its exit).
+Prints both medians and their difference run by run (the target: under 0.5 s), then where a
+service run's time goes, from the CLI's clock and the job's timestamps (one clock, one host):
+the CLI's start to the job's submission, the submission to the worker's claim, the worker's run,
+and the job's end to the CLI's exit; "outside the worker's run" is the time the service adds
+whatever the speed of the simulation, the part of the difference a loaded machine cannot blur.
 
 Run: `python benchmarks/service.py` from the repository root (about a minute).
 """
@@ -26,7 +28,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from datetime import datetime
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -65,20 +66,17 @@ def _wait_healthy(url: str, server: subprocess.Popen, timeout: float = 60.0) -> 
     raise SystemExit(f"the service at {url} did not become healthy in {timeout:g} s")
 
 
-def _submit_wait(url: str, env: dict, *args: str) -> float:
-    """[s] wall time of `hexarot-tune submit --wait` (the default job unless `args` say otherwise)."""
-    start = time.perf_counter()
+def _submit_wait(url: str, env: dict, *args: str) -> tuple[float, float]:
+    """`hexarot-tune submit --wait` (the default job unless `args` say otherwise): when it started
+    and when it exited, [s] of the wall clock (the service's timestamps are of the same clock)."""
+    start = time.time()
     done = subprocess.run(
         [*CLI, "submit", "--wait", "--quiet", "--url", url, *args], cwd=REPO, env=env, capture_output=True, text=True
     )
-    wall = time.perf_counter() - start
+    end = time.time()
     if done.returncode != 0:
         raise SystemExit(f"submit --wait failed: {done.stderr.strip()}")
-    return wall
-
-
-def _seconds(later: datetime, earlier: datetime) -> float:
-    return (later - earlier).total_seconds()
+    return start, end
 
 
 def in_process(url: str) -> float:
@@ -120,14 +118,14 @@ def main() -> None:
                 _timed(lambda: subprocess.run(status, cwd=REPO, env=env, capture_output=True)) for _ in range(3)
             )
             store = Store(service_url)
-            local, remote, queued, running = [], [], [], []
+            local, remote, phases = [], [], []
             for i in range(args.repeat):
-                local_url = args.database_url if args.database_url else f"sqlite:///{Path(tmp) / f'local-{i}.db'}"
-                local.append(in_process(local_url))
-                remote.append(_submit_wait(url, env))
+                local.append(in_process(f"sqlite:///{Path(tmp) / f'local-{i}.db'}"))
+                start, end = _submit_wait(url, env)
                 job = workers.list_jobs(limit=1, store=store)[0][0]
-                queued.append(_seconds(job.started_at, job.created_at))
-                running.append(_seconds(job.finished_at, job.started_at))
+                created, started, finished = (t.timestamp() for t in (job.created_at, job.started_at, job.finished_at))
+                remote.append(end - start)
+                phases.append((created - start, started - created, finished - started, end - finished))
             store.dispose()
         finally:
             for process in (worker, server):
@@ -138,17 +136,20 @@ def main() -> None:
 
     backend = service_url.split(":", 1)[0]
     differences = [r - t for r, t in zip(remote, local, strict=True)]
-    rest = [r - q - w for r, q, w in zip(remote, queued, running, strict=True)]
+    outside = [wall - phase[2] for wall, phase in zip(remote, phases, strict=True)]
+    median = statistics.median
     print(f"default job (population 100, 20 generations, compiled), store {backend}, {args.repeat} runs each")
-    print(f"  in-process, claim to end               {statistics.median(local):6.3f} s  ({_list(local)})")
-    print(f"  submit --wait through the service      {statistics.median(remote):6.3f} s  ({_list(remote)})")
-    print(f"  difference, run by run                 {statistics.median(differences):6.3f} s  ({_list(differences)})")
+    print(f"  in-process, claim to end               {median(local):6.3f} s  ({_list(local)})")
+    print(f"  submit --wait through the service      {median(remote):6.3f} s  ({_list(remote)})")
+    print(f"  difference, run by run                 {median(differences):6.3f} s  ({_list(differences)})")
     print(f"    target: under {TARGET:g} s")
-    print("  the service's run, medians:")
-    print(f"    submitted -> claimed                 {statistics.median(queued):6.3f} s")
-    print(f"    claimed -> finished (the worker)     {statistics.median(running):6.3f} s")
-    print(f"    the rest: the CLI, HTTP, the stream  {statistics.median(rest):6.3f} s")
-    print(f"      of it, `hexarot-tune status` alone {startup:6.3f} s (start, one request, exit)")
+    print("  a service run, medians:")
+    for k, label in enumerate(
+        ["CLI start -> submitted", "submitted -> claimed", "claimed -> finished (worker)", "finished -> CLI exit"]
+    ):
+        print(f"    {label:<36} {median(phase[k] for phase in phases):6.3f} s")
+    print(f"    outside the worker's run             {median(outside):6.3f} s  ({_list(outside)})")
+    print(f"    `hexarot-tune status` alone          {startup:6.3f} s (start, one request, exit)")
 
 
 def _list(values) -> str:

@@ -148,7 +148,8 @@ class Worker:
     def run(self, *, once: bool = False) -> int:
         """Claim and run jobs until `stop` is set, or with `once` until no job is ready to claim.
 
-        Returns the number of jobs this worker held (whatever their outcome).
+        Returns the number of claims this worker held (whatever their outcome; a job interrupted by a
+        store fault and claimed again counts twice).
         """
         log.info("worker %s ready: claiming jobs from %s", self.name, self.store.display_url)
         try:
