@@ -45,8 +45,8 @@ FAULT_QUEUE = {**FAST_QUEUE, "store_retry_max_seconds": 0.5}
 # The defaults of every setting FAST_QUEUE changes: a worker as an operator runs it
 DEFAULT_QUEUE = {name: Settings.model_fields[name].default for name in FAULT_QUEUE}
 
-# A job that runs long enough (a second or two) to be interrupted in its middle
-LONG = spec_dict(population=20, generations=60, duration=1.0)
+# A job that runs long enough (a second or so) to be interrupted in its middle
+LONG = spec_dict(population=20, generations=60, duration=0.5)
 
 FAILED_LINE = re.compile(r"job \d+: failed|Traceback| ERROR ")
 

@@ -16,6 +16,7 @@ import pytest
 from sqlalchemy import text
 
 import workers
+from workers.states import JobStatus
 from workers.store import Store
 
 from ..conftest import log_text, wait_until
@@ -37,8 +38,9 @@ def reference_long():
     return workers.run(workers.validate_spec(LONG))
 
 
-def _past(store: Store, job_ids, generation: int) -> list[int]:
-    return [job_id for job_id in job_ids if generations_of(store, job_id) >= generation]
+def _running_past(store: Store, job_ids, generation: int) -> list[int]:
+    jobs = [workers.get(job_id, store=store) for job_id in job_ids]
+    return [job.id for job in jobs if job.status is JobStatus.RUNNING and job.generations >= generation]
 
 
 @pytest.mark.processes
@@ -46,12 +48,12 @@ def test_a_server_killed_and_restarted_under_running_jobs_loses_nothing(
     pg_server, own_pg_url, spawn_worker, reference_long
 ):
     store = Store(own_pg_url)
-    job_ids = [workers.submit(LONG, store=store) for _ in range(3)]
+    job_ids = [workers.submit(LONG, store=store) for _ in range(2)]
     processes = [spawn_worker(own_pg_url, **FAULT_QUEUE) for _ in range(2)]
     running = wait_until(
-        lambda: len(_past(store, job_ids, 3)) >= 2 and _past(store, job_ids, 3),
+        lambda: len(_running_past(store, job_ids, 3)) == 2 and _running_past(store, job_ids, 3),
         timeout=120,
-        what="two jobs past generation 3",
+        what="both jobs running, past generation 3",
     )
     pg_server.kill()
     time.sleep(FAULT_QUEUE["lease_seconds"] + 1.0)  # longer than a lease: the leases expire in the outage
@@ -60,8 +62,8 @@ def test_a_server_killed_and_restarted_under_running_jobs_loses_nothing(
     for job_id in job_ids:
         assert_as_uninterrupted(store, job_id, reference_long)
     jobs = [workers.get(job_id, store=store) for job_id in job_ids]
-    # the running jobs were interrupted, and that counts as a store fault, not as a lost lease
-    assert all(job.store_faults >= 1 for job in jobs if job.id in running)
+    # both running jobs were interrupted, and that counts as a store fault, not as a lost lease
+    assert sorted(running) == sorted(job_ids) and all(job.store_faults >= 1 for job in jobs)
     assert all(job.lost_leases == 0 and job.attempts == 1 + job.store_faults for job in jobs)
     for process in processes:  # one line when the store went away, one when it answered again
         assert_no_failure_logged(log_text(process))

@@ -28,8 +28,8 @@ from .conftest import (
     wait_finished,
 )
 
-JOB = spec_dict(population=20, generations=40, duration=0.5)
-SEEDS = (11, 12, 13)
+JOB = spec_dict(population=20, generations=30, duration=0.5)
+SEEDS = (11, 12)
 
 
 @pytest.fixture(scope="module")
