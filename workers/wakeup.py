@@ -29,6 +29,8 @@ CHANNEL = "hexarot_jobs"
 
 # [s] longest block in the driver while listening: how soon a stop request is seen
 _LISTEN_SLICE = 0.25
+# [s] the wait for notifications already on their way, once one came (not 0: the driver reads 0 as "forever")
+_DRAIN_SECONDS = 0.001
 
 
 class Wakeup:
@@ -71,7 +73,14 @@ class Wakeup:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 return False
-            for _notification in driver.notifies(timeout=min(_LISTEN_SLICE, remaining), stop_after=1):
+            # closed before the drain below: a generator of notifies() holds the connection's lock
+            with contextlib.closing(driver.notifies(timeout=min(_LISTEN_SLICE, remaining), stop_after=1)) as notes:
+                notified = next(notes, None) is not None
+            if notified:
+                # and those that came meanwhile (a worker busy with a job hears of every submission):
+                # one claim answers them all
+                for _queued_meanwhile in driver.notifies(timeout=_DRAIN_SECONDS):
+                    pass
                 return True
         return False
 

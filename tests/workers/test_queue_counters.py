@@ -188,3 +188,20 @@ def test_an_idle_worker_wakes_for_a_new_job_before_its_next_claim(backend, reque
         waiter.join()
         wakeup.close()
         store.dispose()
+
+
+@pytest.mark.postgres
+def test_notifications_that_came_while_the_worker_was_busy_wake_it_once(pg_url):
+    store = Store(pg_url)
+    migrate.upgrade(store)
+    wakeup = Wakeup(store, check_seconds=60.0)
+    stop = threading.Event()
+    try:
+        assert wakeup.wait(0.0, stop) is False  # listening from now on
+        for _ in range(5):  # submitted while the worker runs a job
+            workers.submit(TINY, store=store)
+        assert wakeup.wait(30.0, stop) is True
+        assert wakeup.wait(0.5, stop) is False  # one claim answers them all: no wake per submission
+    finally:
+        wakeup.close()
+        store.dispose()
