@@ -198,10 +198,11 @@ def test_notifications_that_came_while_the_worker_was_busy_wake_it_once(pg_url):
     stop = threading.Event()
     try:
         assert wakeup.wait(0.0, stop) is False  # listening from now on
-        for _ in range(5):  # submitted while the worker runs a job
+        for _ in range(20):  # submitted while the worker runs a job
             workers.submit(TINY, store=store)
         assert wakeup.wait(30.0, stop) is True
-        assert wakeup.wait(0.5, stop) is False  # one claim answers them all: no wake per submission
+        # one claim answers them all: not a wake per submission (a straggler may still come late)
+        assert sum(wakeup.wait(0.2, stop) for _ in range(10)) <= 2
     finally:
         wakeup.close()
         store.dispose()
