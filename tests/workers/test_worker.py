@@ -2,17 +2,18 @@
 
 from __future__ import annotations
 
+import sqlite3
 import threading
 
 import numpy as np
 
 import sim
 import workers
-import workers.worker as worker_module
-from workers import queue
+from workers import migrate, queue
 from workers.models import JobRow
 from workers.settings import Settings
 from workers.states import JobStatus
+from workers.store import Store
 from workers.tuning import Tuner
 from workers.worker import Outcome, Worker
 
@@ -95,15 +96,15 @@ def test_cancellation_stops_a_running_job_within_one_generation(sqlite_store):
 def test_a_stop_request_releases_the_job_at_a_generation_boundary(sqlite_store, reference_small, monkeypatch):
     job_id = workers.submit(SMALL, store=sqlite_store)
     first = _worker(sqlite_store)
-    real_record = queue.record_generation
+    real_step = Tuner.step
 
-    def record_then_stop(*args, **kwargs):  # as if SIGTERM came during generation 2
-        cancel = real_record(*args, **kwargs)
-        if kwargs["row"].generation == 2:
+    def step_then_stop(tuner):  # as if SIGTERM came while generation 2 simulated
+        row = real_step(tuner)
+        if row.generation == 2:
             first.stop.set()
-        return cancel
+        return row
 
-    monkeypatch.setattr(worker_module, "record_generation", record_then_stop)
+    monkeypatch.setattr(Tuner, "step", step_then_stop)
     assert first.run_claim(first.claim()) is Outcome.RELEASED
     job = workers.get(job_id, store=sqlite_store)
     assert job.status is JobStatus.QUEUED and job.generations == 2 and job.lease_owner is None
@@ -140,3 +141,62 @@ def test_the_heartbeat_keeps_a_long_generation_leased(sqlite_store, monkeypatch)
     assert worker.run(once=True) == 1
     job = workers.get(job_id, store=sqlite_store)
     assert job.status is JobStatus.SUCCEEDED and job.attempts == 1
+
+
+def test_the_ga_runs_at_most_one_generation_ahead_of_its_writes(sqlite_url, monkeypatch):
+    """While the store holds the writer up (another program has the write lock; the busy timeout
+    is long, so the write waits rather than fails), the GA finishes the generation it is running
+    and waits: one generation being written, one handed over next, never more."""
+    store = Store(sqlite_url, busy_timeout_seconds=60.0)
+    migrate.upgrade(store)
+    job_id = workers.submit(spec_dict(population=4, generations=30, duration=0.1), store=store)
+    simulated = []
+    real_step = Tuner.step
+
+    def counted(tuner):
+        row = real_step(tuner)
+        simulated.append(row.generation)
+        return row
+
+    monkeypatch.setattr(Tuner, "step", counted)
+    worker = _worker(store)
+    thread = threading.Thread(target=worker.run, kwargs={"once": True})
+    thread.start()
+    try:
+        wait_until(lambda: workers.get(job_id, store=store).generations >= 3, timeout=60, what="three generations")
+        locker = sqlite3.connect(sqlite_url.removeprefix("sqlite:///"), isolation_level=None)
+        locker.execute("BEGIN IMMEDIATE")
+        try:
+            written = workers.get(job_id, store=store).generations
+            wait_until(lambda: len(simulated) == written + 2, timeout=60, what="the GA to wait for its writer")
+            threading.Event().wait(0.5)  # and it stays there
+            assert len(simulated) == written + 2 and workers.get(job_id, store=store).generations == written
+        finally:
+            locker.execute("ROLLBACK")
+            locker.close()
+    finally:
+        thread.join()
+    job = workers.get(job_id, store=store)
+    assert job.status is JobStatus.SUCCEEDED and job.store_faults == 0 and job.generations == 30
+    store.dispose()
+
+
+def test_a_job_interrupted_between_its_last_generation_and_its_result_ends_the_same(sqlite_store, reference_small):
+    """Every generation and the checkpoint after the last are stored, the result is not (the store
+    failed at that write, and the worker handed the job back): the next claim only records the result."""
+    job_id = workers.submit(SMALL, store=sqlite_store)
+    worker = _worker(sqlite_store)
+    claim = worker.claim()
+    tuner = Tuner(claim.spec)
+    while not tuner.done:
+        row = tuner.step()
+        with sqlite_store.write() as session:
+            queue.record_generation(session, claim, row=row, state=tuner.checkpoint(), lease_seconds=60.0)
+    with sqlite_store.write() as session:
+        queue.release(session, claim, store_fault=True)
+    assert workers.get(job_id, store=sqlite_store).result is None
+    assert worker.run(once=True) == 1
+    job = workers.get(job_id, store=sqlite_store)
+    assert job.status is JobStatus.SUCCEEDED and job.result == reference_small[1]
+    assert (job.attempts, job.store_faults, job.lost_leases) == (2, 1, 0)
+    assert without_elapsed(workers.history(job_id, store=sqlite_store)) == without_elapsed(reference_small[0])
