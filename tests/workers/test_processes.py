@@ -25,6 +25,9 @@ pytestmark = pytest.mark.processes
 # A job long enough to be killed in its middle: SMALL on the numpy engine; on the
 # much faster compiled engine, more generations of the whole 2 s spiral.
 CRASH = SMALL if ENGINE == "numpy" else spec_dict(population=20, generations=40, duration=2.0)
+# SIGTERM lets the running generation finish and be written first: a job of many short
+# generations, so that it is still running however late the signal arrives
+LONG = SMALL if ENGINE == "numpy" else spec_dict(population=20, generations=300, duration=0.5)
 CLAIMED = re.compile(r"job (\d+): claimed \(attempt (\d+)\) by (\S+)")
 # each optimiser, and a pareto job whose front is stored with each generation
 OPTIMISERS = {
@@ -37,8 +40,8 @@ OPTIMISERS = {
 
 
 @pytest.fixture(scope="module")
-def reference_crash():
-    return workers.run(workers.validate_spec(CRASH))
+def reference_long():
+    return workers.run(workers.validate_spec(LONG))
 
 
 @pytest.fixture(scope="module", params=list(OPTIMISERS))
@@ -101,14 +104,14 @@ def test_a_killed_worker_job_is_resumed_by_another_bit_for_bit(sqlite_store, spa
 
 
 def test_sigterm_finishes_the_generation_releases_the_job_and_exits_cleanly(
-    sqlite_store, spawn_worker, reference_crash
+    sqlite_store, spawn_worker, reference_long
 ):
-    job_id = workers.submit(CRASH, store=sqlite_store)
+    job_id = workers.submit(LONG, store=sqlite_store)
     first = spawn_worker(sqlite_store.url)
     wait_until(lambda: _job(sqlite_store, job_id).generations >= 2, timeout=120, what="two generations")
     assert _stop(first) == 0
     released = _job(sqlite_store, job_id)
-    assert released.status is JobStatus.QUEUED, "the job ended before SIGTERM: make CRASH longer"
+    assert released.status is JobStatus.QUEUED, "the job ended before SIGTERM: make LONG longer"
     assert released.lease_owner is None and released.attempts == 1
     assert "released" in log_text(first)
 
@@ -116,8 +119,8 @@ def test_sigterm_finishes_the_generation_releases_the_job_and_exits_cleanly(
     assert second.wait(timeout=180) == 0
     job = _job(sqlite_store, job_id)
     assert job.status is JobStatus.SUCCEEDED and job.attempts == 2
-    assert without_elapsed(workers.history(job_id, store=sqlite_store)) == without_elapsed(reference_crash[0])
-    k, total = released.generations, workers.validate_spec(CRASH).ga.generations
+    assert without_elapsed(workers.history(job_id, store=sqlite_store)) == without_elapsed(reference_long[0])
+    k, total = released.generations, workers.validate_spec(LONG).ga.generations
     assert _attempts_by_generation(sqlite_store, job_id) == [(g, 1 if g <= k else 2) for g in range(1, total + 1)]
 
 
