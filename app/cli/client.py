@@ -15,7 +15,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import httpx
-from httpx_sse import EventSource
 
 from .errors import ClientError, ServiceError, Unreachable
 
@@ -214,6 +213,8 @@ class Client:
                 if response.status_code >= 400:
                     response.read()
                     raise _error_message(response)
+                from httpx_sse import EventSource  # deferred for start-up speed: only `watch` streams
+
                 for sse in EventSource(response).iter_sse():
                     if sse.data:
                         yield Event(event=sse.event, data=_decoded(sse.data), id=sse.id or None)

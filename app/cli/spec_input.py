@@ -8,7 +8,6 @@ limit. Mistakes in the command line itself (an unreadable file, a malformed `--b
 from __future__ import annotations
 
 import json
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +28,8 @@ def read_spec_file(path: Path) -> dict:
     errors = []
     for kind in readers:
         try:
+            import tomllib  # deferred for start-up speed: only a TOML file needs it
+
             value = json.loads(text) if kind == "json" else tomllib.loads(text)
         except ValueError as exc:  # json.JSONDecodeError and tomllib.TOMLDecodeError are ValueErrors
             errors.append(f"{kind.upper()}: {exc}")
