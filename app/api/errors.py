@@ -4,7 +4,7 @@
   (`sim.SimError`) → 422, all in FastAPI's shape `{"detail": [{"loc", "msg", "type"}]}`, `loc`
   naming the field (`["body", "ga", "population"]`) and `msg` the limit it broke;
 - an unknown job (`workers.JobNotFound`) → 404; a job in the wrong state (`workers.JobNotFinished`,
-  `workers.JobFinished`)
+  `workers.JobFinished`), the front of a job that is not a pareto job (`workers.JobNotPareto`)
   and an idempotency key reused with another spec (`workers.IdempotencyConflict`) → 409;
 - the store failing (`workers.StoreError`, `workers.SchemaOutdated`) → 503: the request may work
   later, and the log has the detail (the answer does not name the store's address); a fault that
@@ -34,6 +34,7 @@ from workers.errors import (
     JobFinished,
     JobNotFinished,
     JobNotFound,
+    JobNotPareto,
     SchemaOutdated,
     StoreError,
     StoreUnavailable,
@@ -124,6 +125,7 @@ def install_handlers(app: FastAPI) -> None:
     app.add_exception_handler(JobNotFound, _detail(status.HTTP_404_NOT_FOUND))
     app.add_exception_handler(JobNotFinished, _detail(status.HTTP_409_CONFLICT))
     app.add_exception_handler(JobFinished, _detail(status.HTTP_409_CONFLICT))
+    app.add_exception_handler(JobNotPareto, _detail(status.HTTP_409_CONFLICT))
     app.add_exception_handler(IdempotencyConflict, _detail(status.HTTP_409_CONFLICT))
     app.add_exception_handler(StoreError, _store_failed)  # SchemaOutdated too: it is a StoreError
 

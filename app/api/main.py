@@ -9,11 +9,22 @@ Routes (JSON bodies; gains per joint in SI units, name -> six values; bounds log
 - `GET /jobs?status=&limit=50&offset=0` → `{"data": [job, …], "count": total matching}`, newest first.
 - `GET /jobs/{id}` → the job: `{"id", "status", "spec", "progress": {"generation", "generations",
   "best_cost", "best_gains"}, "result": {"cost", "e_ms", "diverged", "gains", "torque_peak",
-  "torque_rms", "at_bound", "engine", "spec_hash"} | null, "error", "created_at", "started_at",
-  "finished_at", "attempts", "store_faults", "lost_leases", "links": {"self", "history", "events",
-  "cancel"}}`.
+  "torque_rms", "effort", "saturation", "objective_value", "feasible", "constraint_violation",
+  "scenario_costs", "validation", "at_bound", "engine", "spec_hash"} | null, "error", "created_at",
+  "started_at", "finished_at", "attempts", "store_faults", "lost_leases", "links": {"self",
+  "history", "events", "cancel"}}`.
 - `GET /jobs/{id}/history` → `{"data": [row, …], "count": n}`, rows `{"generation",
-  "evaluations", "best_cost", "mean_cost", "median_cost", "n_diverged", "best_gains", "elapsed_s"}`.
+  "evaluations", "best_cost", "mean_cost", "median_cost", "n_diverged", "best_gains", "elapsed_s",
+  "objective_value", "validation_cost", "front_size", "hypervolume", "best_effort"}`.
+- `GET /jobs/{id}/front` → `{"data": [{"cost", "effort", "e_ms", "gains", "torque_peak",
+  "torque_rms", "saturation"}, …], "count": n}`, a pareto job's front so far, sorted by cost; 409
+  for a job whose objective is not pareto.
+- `POST /jobs/{id}/reevaluate` — body `{"gains": [{"K_P": [6 values], …}, …]}` → `{"data":
+  [figures, …], "count": n}`: each gain set re-simulated exactly as the job simulates
+  (`workers.reevaluate`: the result's simulated fields and `validation_costs`). Bounded by
+  HEXAROT_REEVALUATE_MAX_SAMPLES.
+- `GET /algorithms` → `{"data": [{"name", "title", "objectives", "description", "options":
+  [{"name", "type", "default", "meaning", "choices"}]}, …], "count"}`: the optimisers a job may choose.
 - `POST /jobs/{id}/cancel` → the job (queued: cancelled now; running: at its next generation);
   a finished job → 409.
 - `DELETE /jobs/{id}` → 204: a finished job and its history are gone; queued or running → 409
@@ -24,9 +35,10 @@ Routes (JSON bodies; gains per joint in SI units, name -> six values; bounds log
   fails. `Last-Event-ID: n` resumes after generation n.
 - `GET /workers` → `{"data": [{"name", "started_at", "last_heartbeat_at", "job_id", "alive"}], "count"}`.
 - `POST /evaluate?series=false` — body `{"controller", "scenario" (as in a job spec), "gains":
-  {"K_P": [6 values], …}}` → `{"cost", "e_ms" (null if diverged), "diverged", "torque_peak",
-  "torque_rms", "engine", "series"}`; with `series=true`, `series` holds `t`, `X`, `X_ref`, `psi`,
-  `psi_ref`, `tau` (T rows of 6). Bounded by HEXAROT_EVALUATE_MAX_SAMPLES (…_SERIES_SAMPLES).
+  {"K_P": [6 values], …}, "torque_ref" (N·m, null: τ_max)}` → `{"cost", "e_ms" (null if
+  diverged), "diverged", "torque_peak", "torque_rms", "effort", "saturation", "engine", "series"}`;
+  with `series=true`, `series` holds `t`, `X`, `X_ref`, `psi`, `psi_ref`, `tau` (T rows of 6).
+  Bounded by HEXAROT_EVALUATE_MAX_SAMPLES (…_SERIES_SAMPLES).
 - `GET /healthz` → 200 `{"status": "ok", …}` when the store answers at this code's schema, else 503.
 - `GET /openapi.json`, `GET /docs`.
 
@@ -54,7 +66,7 @@ from workers.versions import distribution_version
 
 from .deps import require_token
 from .errors import RefusedToListen, install_handlers
-from .routes import evaluate, health, jobs, workers
+from .routes import algorithms, evaluate, health, jobs, workers
 from .settings import ApiSettings, get_settings
 
 __all__ = ["create_app", "run_server", "check_listen", "RefusedToListen"]
@@ -102,7 +114,7 @@ def create_app(settings: ApiSettings | None = None, *, migrate: bool = True) -> 
     app.state.settings = settings
     app.state.store = store
     install_handlers(app)
-    for module in (jobs, workers, evaluate, health):
+    for module in (jobs, algorithms, workers, evaluate, health):
         app.include_router(module.router)
     return app
 

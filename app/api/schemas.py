@@ -1,13 +1,17 @@
 """The service's request and response bodies (pydantic), apart from the store's tables.
 
 Families per resource, as the routes use them: `JobCreate` (the body of POST /jobs: the public job
-spec of `workers.spec`), `JobPublic` (a job), `JobsPublic` and `HistoryPublic` (lists: `data` and
-`count`, the total that matches); `WorkerPublic`/`WorkersPublic`; `EvaluateRequest`/`EvaluatePublic`;
-`HealthPublic`; `ErrorPublic` for every error but 422, whose body is FastAPI's
-`HTTPValidationError` (`{"detail": [{"loc", "msg", "type"}]}`) for the workers' own checks too.
+spec of `workers.spec`), `JobPublic` (a job), `JobsPublic`, `HistoryPublic` and `FrontPublic`
+(lists: `data` and `count`, the total that matches); `ReevaluateRequest`/`ReevaluatePublic` (a
+job's figures of given gains); `AlgorithmsPublic`; `WorkerPublic`/`WorkersPublic`;
+`EvaluateRequest`/`EvaluatePublic`; `HealthPublic`; `ErrorPublic` for every error but 422, whose
+body is FastAPI's `HTTPValidationError` (`{"detail": [{"loc", "msg", "type"}]}`) for the workers'
+own checks too.
 
-History rows and results are the workers' records (`workers.HistoryRow`, `workers.TuningResult`):
-they are already the public shapes (their fields are documented in docs/api.md) and hold no store detail.
+History rows, results, front points, re-evaluations and the optimisers' listing are the workers'
+records (`workers.HistoryRow`, `workers.TuningResult`, `workers.FrontPoint`, `workers.Reevaluation`,
+`workers.AlgorithmInfo`): they are already the public shapes (their fields are documented in
+docs/api.md) and hold no store detail.
 Gains are per joint in SI units (name -> six values, joints 1…6). No body holds NaN or infinity:
 a figure that has none (e_ms of a diverged run, a sample after divergence) is null.
 """
@@ -21,8 +25,10 @@ from pydantic import BaseModel, ConfigDict, Field
 
 import sim
 from sim.names import CONTROLLERS
+from workers.algorithms import AlgorithmInfo
 from workers.jsonable import finite_json
-from workers.records import HistoryRow, Job, TuningResult, WorkerSeen
+from workers.records import FrontPoint, HistoryRow, Job, TuningResult, WorkerSeen
+from workers.reevaluate import Reevaluation
 from workers.spec import LOG10_RANGE, JobSpec, Number, ScenarioSpec
 from workers.states import JobStatus
 
@@ -33,6 +39,10 @@ __all__ = [
     "JobPublic",
     "JobsPublic",
     "HistoryPublic",
+    "FrontPublic",
+    "ReevaluateRequest",
+    "ReevaluatePublic",
+    "AlgorithmsPublic",
     "WorkerPublic",
     "WorkersPublic",
     "EvaluateRequest",
@@ -133,6 +143,44 @@ class HistoryPublic(_Public):
     count: int
 
 
+class FrontPublic(_Public):
+    """A pareto job's non-dominated front so far (after its last finished generation; empty before
+    its first), sorted by cost J; `count` is its size."""
+
+    data: list[FrontPoint]
+    count: int
+
+
+# at most the largest gain a job's bounds may reach (LOG10_RANGE): beyond it a gain is a typo
+Gain = Annotated[Number, Field(ge=0.0, le=10.0 ** LOG10_RANGE[1], allow_inf_nan=False)]
+Gains = dict[str, Annotated[list[Gain], Field(min_length=6, max_length=6)]]
+"""name -> six per-joint SI values (joints 1…6)."""
+
+
+class ReevaluateRequest(_Public):
+    """Gain sets to re-simulate exactly as their job simulates (its tuning scenarios, aggregate,
+    objective, constraints and validation seeds): gains, a list of 1 to 1000 sets, each naming
+    every gain of the job's controller."""
+
+    gains: Annotated[list[Gains], Field(min_length=1, max_length=1000)]
+
+
+class ReevaluatePublic(_Public):
+    """The figures of each gain set, in the order given (`workers.Reevaluation`: the simulated
+    fields of a job's result, and validation_costs, J on each validation seed or null)."""
+
+    data: list[Reevaluation]
+    count: int
+
+
+class AlgorithmsPublic(_Public):
+    """The optimisers a job's `algorithm.name` may choose, with their options (the fields beside
+    the name, with pymoo's defaults), in the order of `workers.algorithms.ALGORITHMS`."""
+
+    data: list[AlgorithmInfo]
+    count: int
+
+
 # ----------------------------------------------------------------------------- workers
 class WorkerPublic(_Public):
     """A worker process seen by the store. `alive` is false once its last heartbeat is older than
@@ -163,19 +211,17 @@ class WorkersPublic(_Public):
 
 
 # ----------------------------------------------------------------------------- evaluate
-# at most the largest gain a job's bounds may reach (LOG10_RANGE): beyond it a gain is a typo
-Gain = Annotated[Number, Field(ge=0.0, le=10.0 ** LOG10_RANGE[1], allow_inf_nan=False)]
-
-
 class EvaluateRequest(_Public):
     """Simulate one set of gains on a scenario (as in a job spec's `scenario`).
 
-    gains: every gain of the controller, each six per-joint SI values (joints 1…6).
+    gains: every gain of the controller, each six per-joint SI values (joints 1…6); torque_ref
+    [N·m]: τ_ref of the effort E, as a job spec's `objective.torque_ref` (null: the plant's τ_max).
     """
 
     controller: Literal[CONTROLLERS] = "model_based"
     scenario: ScenarioSpec = Field(default_factory=ScenarioSpec)
-    gains: dict[str, Annotated[list[Gain], Field(min_length=6, max_length=6)]]
+    gains: Gains
+    torque_ref: Number | None = Field(None, gt=0.0, le=1e9, allow_inf_nan=False)
 
 
 class EvaluateSeries(_Public):
@@ -209,13 +255,18 @@ class EvaluateSeries(_Public):
 class EvaluatePublic(_Public):
     """cost: J (Eq. 12) [SI]; e_ms (Eq. 13) [deg²], null if the run diverged; torque_peak,
     torque_rms: (6,) [N·m] (null where a diverging controller's torque was not a number);
-    engine: the engine that simulated; series: with `?series=true`."""
+    effort: E, the mean squared applied torque over τ_ref [1] (null if the run diverged or τ_ref
+    is undefined: no torque_ref and an unlimited plant); saturation: the share of the samples
+    simulated in which any joint's command was clipped at τ_max; engine: the engine that
+    simulated; series: with `?series=true`."""
 
     cost: float
     e_ms: float | None
     diverged: bool
     torque_peak: list[float | None]
     torque_rms: list[float | None]
+    effort: float | None
+    saturation: float | None
     engine: str
     series: EvaluateSeries | None = None
 
@@ -228,6 +279,8 @@ class EvaluatePublic(_Public):
             diverged=bool(result.diverged[0]),
             torque_peak=finite_json(result.torque_peak[0].tolist()),
             torque_rms=finite_json(result.torque_rms[0].tolist()),
+            effort=finite_json(float(result.effort[0])),
+            saturation=finite_json(float(result.saturation[0])),
             engine=result.engine,
             series=None if result.series is None else EvaluateSeries.from_series(result.series),
         )

@@ -48,6 +48,14 @@ class ApiSettings(Settings):
     evaluate_max_series_samples: int = Field(
         20_000, ge=1, description="most samples of POST /evaluate?series=true (its answer grows with them)"
     )
+    reevaluate_max_samples: int = Field(
+        25_000_000,
+        ge=1,
+        description=(
+            "most samples POST /jobs/{id}/reevaluate simulates (gain sets × the job's tuning and validation "
+            "scenarios × samples per run; the default admits one individual of the largest job)"
+        ),
+    )
 
     @field_validator("api_token", mode="before")
     @classmethod

@@ -15,6 +15,7 @@ from fastapi import APIRouter, Depends, Query
 
 import sim
 from workers.errors import InvalidSpec
+from workers.goals import ObjectiveSpec
 from workers.spec import JobSpec
 from workers.validation import check_scenario
 
@@ -45,7 +46,8 @@ def evaluate(
     settings: SettingsDep,
     series: Annotated[bool, Query(description="also return the time series of the run")] = False,
 ) -> EvaluatePublic:
-    """Simulate `gains` on `scenario` with `controller`; the figures a job reports for them."""
+    """Simulate `gains` on `scenario` with `controller`; the figures a job reports for them, the
+    effort E against `torque_ref` (null: the plant's τ_max) and the saturated share among them."""
     limit, setting = settings.evaluate_max_samples, "HEXAROT_EVALUATE_MAX_SAMPLES"
     if series:
         limit = min(limit, settings.evaluate_max_series_samples)
@@ -53,6 +55,7 @@ def evaluate(
     ts, duration = body.scenario.sample_time, body.scenario.duration
     if duration is not None:  # known before any path is built: refuse a long one cheaply
         _check_samples(round(duration / ts), limit, setting)
-    scenario = check_scenario(JobSpec(controller=body.controller, scenario=body.scenario))
+    objective = ObjectiveSpec(torque_ref=body.torque_ref)
+    scenario = check_scenario(JobSpec(controller=body.controller, scenario=body.scenario, objective=objective))
     _check_samples(scenario.reference.t.shape[0], limit, setting)
     return EvaluatePublic.from_result(sim.evaluate(scenario, body.gains, series=series))

@@ -1,4 +1,5 @@
-"""/jobs: submit, list, read, cancel and delete tuning jobs; their history and event stream.
+"""/jobs: submit, list, read, cancel and delete tuning jobs; their history, a pareto job's front,
+the re-evaluation of gains as the job simulates them, and the event stream.
 
 Routes are `def` (FastAPI runs them in its threadpool) because the store's calls block; the event
 stream is an async generator that sleeps between reads of the store without holding a thread.
@@ -16,14 +17,24 @@ from fastapi.sse import EventSourceResponse, ServerSentEvent
 from starlette.concurrency import run_in_threadpool
 
 import workers
-from workers.errors import JobNotFound, StoreError
+from workers.errors import InvalidSpec, JobNotFound, StoreError
 from workers.records import HistoryRow, Job
+from workers.scenarios import build_scenarios, build_validation_scenarios
 from workers.states import JobStatus
 from workers.store import Store
+from workers.validation import check_scenario
 
 from ..deps import MAX_ID, JobId, SettingsDep, StoreDep, require_token
 from ..errors import error_responses
-from ..schemas import HistoryPublic, JobCreate, JobPublic, JobsPublic
+from ..schemas import (
+    FrontPublic,
+    HistoryPublic,
+    JobCreate,
+    JobPublic,
+    JobsPublic,
+    ReevaluatePublic,
+    ReevaluateRequest,
+)
 
 __all__ = ["router"]
 
@@ -97,6 +108,68 @@ def get_history(job_id: JobId, store: StoreDep) -> HistoryPublic:
     """Every generation recorded so far, generation 1 first."""
     rows = workers.history(job_id, store=store)
     return HistoryPublic(data=rows, count=len(rows))
+
+
+@router.get(
+    "/{job_id}/front",
+    response_model=FrontPublic,
+    responses=error_responses(404, 409, c409="The job's objective is not pareto: it has no front"),
+    summary="A pareto job's non-dominated front",
+)
+def get_front(job_id: JobId, store: StoreDep) -> FrontPublic:
+    """The front's points (gains, J, E, e_MS, torque figures), sorted by J: after the last finished
+    generation while the job runs (empty before its first), the final front once it has finished.
+    A job whose objective is not pareto → 409."""
+    points = workers.front(job_id, store=store)
+    return FrontPublic(data=points, count=len(points))
+
+
+def _checked_gains(body: ReevaluateRequest, names: tuple[str, ...]) -> list[dict[str, list[float]]]:
+    """Each gain set in the job's gain order; `InvalidSpec` naming `gains.<i>.<name>` otherwise."""
+    errors = []
+    for i, gains in enumerate(body.gains):
+        errors += [
+            (f"gains.{i}.{name}", "missing: every gain of the job's controller is needed")
+            for name in names
+            if name not in gains
+        ]
+        errors += [
+            (f"gains.{i}.{name}", f"not a gain of the job, which tunes {', '.join(names)}")
+            for name in gains
+            if name not in names
+        ]
+    if errors:
+        raise InvalidSpec(errors)
+    return [{name: gains[name] for name in names} for gains in body.gains]
+
+
+@router.post(
+    "/{job_id}/reevaluate",
+    response_model=ReevaluatePublic,
+    responses=error_responses(400, 404),
+    summary="Re-simulate gains exactly as the job simulates them",
+)
+def reevaluate(job_id: JobId, body: ReevaluateRequest, store: StoreDep, settings: SettingsDep) -> ReevaluatePublic:
+    """The job's figures of each gain set (`workers.reevaluate`): its tuning scenarios with its
+    aggregate, objective and constraints, and its validation seeds; what `hexarot-tune verify`
+    compares with the job's stored result, history and front. At most
+    HEXAROT_REEVALUATE_MAX_SAMPLES samples, else 422."""
+    spec = workers.get(job_id, store=store).spec
+    gains = _checked_gains(body, spec.gain_names)
+    runs = len(build_scenarios(spec)) + len(build_validation_scenarios(spec))
+    samples = len(gains) * runs * check_scenario(spec).reference.t.shape[0]
+    if samples > settings.reevaluate_max_samples:
+        raise InvalidSpec(
+            [
+                (
+                    "gains",
+                    f"{len(gains)} gain set(s) × {runs} run(s) simulate {samples} samples, more than "
+                    f"{settings.reevaluate_max_samples} (HEXAROT_REEVALUATE_MAX_SAMPLES); send fewer gain sets",
+                )
+            ]
+        )
+    figures = workers.reevaluate(spec, {name: [g[name] for g in gains] for name in spec.gain_names})
+    return ReevaluatePublic(data=figures, count=len(figures))
 
 
 def existing_job(job_id: JobId, store: StoreDep) -> Job:
