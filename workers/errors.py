@@ -21,6 +21,7 @@ __all__ = [
     "LeaseLost",
     "IncompatibleCheckpoint",
     "JobNotPareto",
+    "spec_field_path",
 ]
 
 
@@ -52,17 +53,24 @@ class InvalidSpec(WorkersError, ValueError):
         """Convert a `pydantic.ValidationError` into field paths and messages."""
         pairs = []
         for item in error.errors(include_url=False):
-            loc = list(item["loc"])
-            if loc and loc[0] in _TAGGED_UNIONS:
-                if item["type"].startswith("union_tag_"):  # the tag itself is missing or unknown
-                    loc.append(_TAGGED_UNIONS[loc[0]])
-                elif len(loc) > 1:  # pydantic puts the chosen member's tag in the path: not a field
-                    del loc[1]
-            if "key" in item.get("ctx", {}):  # an error about one key of a mapping field
-                loc.append(item["ctx"]["key"])
-            field = ".".join(str(part) for part in loc)
+            field = ".".join(str(part) for part in spec_field_path(item["loc"], item))
             pairs.append((field, item["msg"]))
         return cls(pairs)
+
+
+def spec_field_path(loc: Iterable, item) -> list:
+    """The path of the spec's field a pydantic error `item` (of a JobSpec) is about, from its `loc`
+    inside the spec: a tagged union's member tag left out, the tag named where it is the error,
+    and the key of an error about one key of a mapping (or of a check of the whole spec) appended."""
+    loc = list(loc)
+    if loc and loc[0] in _TAGGED_UNIONS:
+        if item["type"].startswith("union_tag_"):  # the tag itself is missing or unknown
+            loc.append(_TAGGED_UNIONS[loc[0]])
+        elif len(loc) > 1:  # pydantic puts the chosen member's tag in the path: not a field
+            del loc[1]
+    if "key" in (item.get("ctx") or {}):  # an error about one key of a mapping field (dotted: nested)
+        loc += str(item["ctx"]["key"]).split(".")
+    return loc
 
 
 class JobNotFound(WorkersError, LookupError):

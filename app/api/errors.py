@@ -38,6 +38,7 @@ from workers.errors import (
     SchemaOutdated,
     StoreError,
     StoreUnavailable,
+    spec_field_path,
 )
 from workers.jsonable import finite_json
 
@@ -63,9 +64,21 @@ def _unprocessable(details: list[dict]) -> JSONResponse:
     return JSONResponse(status_code=status.HTTP_422_UNPROCESSABLE_CONTENT, content={"detail": finite_json(details)})
 
 
-async def _request_invalid(_request: Request, exc: RequestValidationError) -> JSONResponse:
-    # FastAPI's own answer, except that an echoed NaN (Python's JSON parser accepts `NaN`) is null
-    return _unprocessable(jsonable_encoder(exc.errors()))
+async def _request_invalid(request: Request, exc: RequestValidationError) -> JSONResponse:
+    # FastAPI's own answer, except that an echoed NaN (Python's JSON parser accepts `NaN`) is null,
+    # and that a job spec's error names its field as workers.InvalidSpec does (a check of the
+    # whole spec, e.g. a pareto objective with the GA, is about one field, not the body)
+    errors = exc.errors()
+    if request.url.path == "/jobs":
+        errors = [_spec_error(item) for item in errors]
+    return _unprocessable(jsonable_encoder(errors))
+
+
+def _spec_error(item: dict) -> dict:
+    loc = list(item.get("loc") or ())
+    if loc[:1] != ["body"]:
+        return item
+    return {**item, "loc": ["body", *spec_field_path(loc[1:], item)]}
 
 
 async def _spec_invalid(_request: Request, exc: InvalidSpec) -> JSONResponse:

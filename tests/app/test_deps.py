@@ -28,7 +28,7 @@ def _operations(app):
 
 def test_every_route_but_healthz_needs_the_token(guarded):
     operations = sorted(_operations(guarded.app))
-    assert len(operations) == 10
+    assert len(operations) == 13  # with the front, the re-evaluation and the optimisers
     for method, path in operations:
         response = guarded.request(method, path)
         if path == "/healthz":

@@ -9,8 +9,10 @@ so is the work of one request: /evaluate simulates at most 300 samples here.
 One check is tuned, not excluded: `positive_data_acceptance` expects a schema-valid request to be
 accepted, but a job spec or a scenario can be valid JSON and still ask for a path out of the
 robot's reach, or a duration that is not a whole number of samples; those are the workers' checks
-past the schema, and 422 is their documented answer. So for POST /jobs and POST /evaluate, 422
-counts as an expected answer to valid-looking data; every other operation keeps the default.
+past the schema, and 422 is their documented answer (and a re-evaluation of a job's gains past
+the bounded work, or with gains of another controller). So for POST /jobs, POST /evaluate and
+POST /jobs/{id}/reevaluate, 422 counts as an expected answer to valid-looking data; every other
+operation keeps the default.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ CONFIG = schemathesis.Config.from_dict(
         "auth": {"openapi": {"HTTPBearer": {"bearer": TOKEN}}},
         "operations": [
             {
-                "include-path-regex": "^/(jobs|evaluate)$",
+                "include-path-regex": "^/(jobs|evaluate|jobs/\\{job_id\\}/reevaluate)$",
                 "include-method": "POST",
                 "checks": {
                     "positive_data_acceptance": {

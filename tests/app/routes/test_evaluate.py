@@ -104,3 +104,24 @@ def test_a_scenario_a_job_may_not_run_is_refused_before_it_is_built(sqlite_clien
     path = {"trajectory": "random", "trajectory_params": {"duration": 1e6}}
     response = sqlite_client.post("/evaluate", json={"gains": GAINS, "scenario": path})
     assert response.status_code == 422 and "at most 60 s" in response.text
+
+
+def test_effort_and_saturation_are_sim_evaluates(sqlite_client):
+    for torque_ref in (None, 800.0):
+        body = {"scenario": SCENARIO, "gains": GAINS, **({"torque_ref": torque_ref} if torque_ref else {})}
+        answer = sqlite_client.post("/evaluate", json=body).json()
+        scenario = sim.Scenario(controller="model_based", duration=0.3, engine=ENGINE, torque_ref=torque_ref)
+        direct = sim.evaluate(scenario, GAINS)
+        assert answer["effort"] == direct.effort[0] > 0 and answer["saturation"] == direct.saturation[0]
+    default = sqlite_client.post("/evaluate", json={"scenario": SCENARIO, "gains": GAINS}).json()
+    # E is the mean squared torque over τ_ref²: τ_ref 800 N·m instead of τ_max = 2000 N·m scales it by 2.5²
+    assert answer["effort"] == pytest.approx(default["effort"] * 2.5**2, rel=1e-12)
+    bad = sqlite_client.post("/evaluate", json={"scenario": SCENARIO, "gains": GAINS, "torque_ref": 0})
+    assert bad.status_code == 422 and ["body", "torque_ref"] in [e["loc"] for e in bad.json()["detail"]]
+
+
+def test_a_diverged_run_has_no_effort(sqlite_client):
+    gains = {"K_P": [1e12] * 6, "K_I": [0.0] * 6, "K_D": [0.0] * 6}
+    answer = sqlite_client.post("/evaluate", json={"controller": "pid", "scenario": {"engine": ENGINE}, "gains": gains})
+    assert answer.json()["diverged"] is True and answer.json()["effort"] is None
+    assert 0.0 <= answer.json()["saturation"] <= 1.0

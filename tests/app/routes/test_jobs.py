@@ -179,7 +179,7 @@ def test_ids_out_of_range_are_422(client, bad_id):
         ({"ga": {"generations": 0}}, ["body", "ga", "generations"], "greater than or equal to 1"),
         ({"bounds": {"K_P": [5.0, 4.0]}}, ["body", "bounds", "K_P"], "below the upper bound"),
         ({"bounds": {"K_P": [-7.0, 4.0]}}, ["body", "bounds", "K_P", 0], "greater than or equal to -6"),
-        ({"bounds": {"K_X": [1.0, 2.0]}}, ["body", "bounds"], "not a gain of the model_based controller"),
+        ({"bounds": {"K_X": [1.0, 2.0]}}, ["body", "bounds", "K_X"], "not a gain of the model_based controller"),
         ({"colour": "red"}, ["body", "colour"], "Extra inputs are not permitted"),
         # the workers' own checks, past the schema: the same shape, the field named
         ({"scenario": {"trajectory_params": {"radius": 0.5}}}, ["body", "scenario", "trajectory"], "out of reach"),
