@@ -2,8 +2,8 @@
 
 Server side (`server`): `serve` (the REST service), `worker` (tuning workers), `db upgrade` (the
 job store's migrations). Client side, over HTTP (`--url`/HEXAROT_URL, `--token`/HEXAROT_API_TOKEN):
-`submit`, `watch`, `status`, `list`, `history`, `result`, `cancel`, `delete`, `health` (`jobs`);
-`verify`, `plot`, `compare` (`check`). The client commands speak the service's JSON through
+`submit`, `watch`, `status`, `list`, `history`, `result`, `cancel`, `delete`, `algorithms`,
+`health` (`jobs`); `verify`, `plot`, `compare` (`check`). The client commands speak the service's JSON through
 `client.Client` and import nothing of `app.api`; `serve`, `worker`, `db` and the `--local` modes
 import what they run.
 
@@ -47,6 +47,7 @@ for name, command in [
     ("result", jobs.result),
     ("cancel", jobs.cancel),
     ("delete", jobs.delete),
+    ("algorithms", jobs.algorithms),
     ("health", jobs.health),
     ("verify", check.verify),
     ("plot", check.plot),

@@ -1,10 +1,12 @@
 """The commands that check and show a job's figures by simulating again: verify, plot, compare.
 
-`resimulate` is the one re-simulation of a job's gains, either in this process (`--local`:
-`sim.evaluate` through `app.cli.local`) or by the service (`POST /evaluate`): `verify` compares
-its cost with the stored one, `plot` draws its tracking errors. `compare` tunes the paper's
-campaign (in this process or on the service) and re-simulates the tuned gains in this process.
-numpy, the plant, matplotlib and `report` are imported inside the commands that use them.
+Every re-simulation goes through `app.cli.resimulate.Resimulator`, in this process (`--local`) or
+by the service: `verify` compares a job's figures of its best gains (and of every point of a
+pareto job's front) with the stored ones (`POST /jobs/{id}/reevaluate`, or `workers.reevaluate`
+here); `plot` draws the best gains' tracking (`POST /evaluate?series=true`, or `sim.evaluate`);
+`compare` tunes the paper's campaign and evaluates the tuned gains on every path and plant with
+the same helper. numpy, the plant, matplotlib and `report` are imported inside the commands that
+use them.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import typer
 from . import options
 from .errors import CommandError
 from .options import DEFAULT_URL, JobId, Token, Url, reports_errors
+from .resimulate import Resimulator
 
 if TYPE_CHECKING:
     from .client import Client
@@ -28,9 +31,9 @@ if TYPE_CHECKING:
 __all__ = [
     "REPRODUCE_RTOL",
     "Best",
-    "Resimulated",
+    "Figure",
     "best_of",
-    "resimulate",
+    "reported_figures",
     "relative_difference",
     "verify",
     "plot",
@@ -38,73 +41,80 @@ __all__ = [
 ]
 
 REPRODUCE_RTOL = 1e-9
-"""`verify` fails when |J_stored - J_resimulated| / |J_stored| exceeds this."""
+"""`verify` fails when a figure's |stored - re-simulated| / |stored| exceeds this."""
 
 Local = Annotated[
-    bool, typer.Option("--local", help="Re-simulate in this process (sim.evaluate), not through POST /evaluate.")
+    bool,
+    typer.Option("--local", help="Re-simulate in this process (workers.reevaluate), not through the service."),
 ]
 
 
 @dataclasses.dataclass(frozen=True)
 class Best:
-    """A job's best gains (name -> six per-joint SI values), their stored cost J, and the engine
-    that computed it (None when only a generation's row holds them: the spec's engine then)."""
+    """A job's best gains (name -> six per-joint SI values) and the figures stored for them: the
+    result's fields, or, for a job without one (cancelled, running), its latest generation's
+    (`best_cost` as cost, `objective_value`, `validation_cost`)."""
 
     gains: dict[str, list[float]]
-    cost: float
-    engine: str | None
+    figures: dict[str, Any]
+    from_result: bool
 
 
 def best_of(job: Mapping[str, Any], client: Client) -> Best:
     """The best gains of a job: its result's, else its latest generation's (a cancelled or running job)."""
     if job.get("result"):
-        best = job["result"]
-        return Best(gains=best["gains"], cost=best["cost"], engine=best["engine"])
-    progress = job.get("progress") or {}
-    if progress.get("best_gains"):
-        return Best(gains=progress["best_gains"], cost=progress["best_cost"], engine=None)
+        return Best(gains=job["result"]["gains"], figures=dict(job["result"]), from_result=True)
     rows = client.history(job["id"])
     if not rows:
         raise CommandError(f"job {job['id']} ({job['status']}) has no generation yet: nothing to verify")
-    return Best(gains=rows[-1]["best_gains"], cost=rows[-1]["best_cost"], engine=None)
+    row = rows[-1]
+    return Best(gains=row["best_gains"], figures={**row, "cost": row["best_cost"]}, from_result=False)
 
 
 @dataclasses.dataclass(frozen=True)
-class Resimulated:
-    """One re-simulation: cost J [SI]; e_ms [deg²] (inf or None if it diverged); the engine that
-    ran; where it ran ("in this process", "by URL"); with `series`, the run's time series (T, 1, 6)
-    or (T, 6) per field, as `app.cli.plots.tracking_errors` takes them."""
+class Figure:
+    """One figure `verify` checks: its label, the stored value and the re-simulated one (None:
+    the figure is null, e.g. the effort of a diverged run)."""
 
-    cost: float
-    e_ms: float | None
-    engine: str | None
-    where: str
-    series: Any = None
+    label: str
+    stored: float | None
+    again: float | None
+
+    @property
+    def difference(self) -> float:
+        if self.stored is None or self.again is None:
+            return 0.0 if self.stored is self.again else math.inf
+        return relative_difference(self.stored, self.again)
+
+    @property
+    def reproduced(self) -> bool:
+        return self.difference <= REPRODUCE_RTOL
 
 
-def resimulate(job: Mapping[str, Any], best: Best, *, client: Client, local: bool, series: bool = False) -> Resimulated:
-    """Simulate `best.gains` on the job's stored scenario, on the engine that gave `best.cost`."""
-    spec = job["spec"]
-    scenario = dict(spec["scenario"], engine=best.engine or spec["scenario"]["engine"])
-    if local:
-        from .local import simulate
+def _mean(values: list[float]) -> float:
+    return sum(values) / len(values)  # as numpy sums a few values, so an exact mean shows a difference of 0
 
-        again = simulate(dict(spec, scenario=scenario), best.gains, series=series)
-        return Resimulated(
-            cost=float(again.cost[0]),
-            e_ms=float(again.e_ms[0]),
-            engine=again.engine,
-            where="in this process",
-            series=again.series,
-        )
-    answer = client.evaluate(controller=spec["controller"], scenario=scenario, gains=best.gains, series=series)
-    return Resimulated(
-        cost=answer["cost"],
-        e_ms=answer.get("e_ms"),
-        engine=answer.get("engine"),
-        where=f"by {client.url}",
-        series=answer.get("series"),
-    )
+
+def reported_figures(best: Best, again: Mapping[str, Any]) -> list[Figure]:
+    """The figures of the best gains to compare: J, e_MS, E (a result's), what the optimiser
+    minimised, and the validation costs (per seed from a result, their mean from a row)."""
+    stored = best.figures
+    figures = [Figure("best J", stored["cost"], again["cost"])]
+    if best.from_result:
+        figures.append(Figure("best e_MS", stored.get("e_ms"), again.get("e_ms")))
+        figures.append(Figure("best E", stored.get("effort"), again.get("effort")))
+    if "objective_value" in stored and stored["objective_value"] != stored["cost"]:
+        figures.append(Figure("best objective", stored["objective_value"], again["objective_value"]))
+    costs = again.get("validation_costs")
+    validation = stored.get("validation") if best.from_result else None
+    if validation:
+        seeds = validation["noise_seeds"]
+        for seed, cost, fresh in zip(seeds, validation["costs"], costs or [None] * len(seeds), strict=True):
+            figures.append(Figure(f"validation J, seed {seed}", cost, fresh))
+        figures.append(Figure("validation J, mean", validation["mean"], _mean(costs) if costs else None))
+    elif stored.get("validation_cost") is not None:
+        figures.append(Figure("validation J, mean", stored["validation_cost"], _mean(costs) if costs else None))
+    return figures
 
 
 def relative_difference(stored: float, recomputed: float) -> float:
@@ -116,28 +126,52 @@ def relative_difference(stored: float, recomputed: float) -> float:
     return abs(stored - recomputed) / (abs(stored) or 1.0)
 
 
+def _front_figures(front: list[dict], again: list[dict]) -> list[Figure]:
+    figures = []
+    for k, (point, fresh) in enumerate(zip(front, again, strict=True), start=1):
+        figures.append(Figure(f"front point {k} J", point["cost"], fresh["cost"]))
+        figures.append(Figure(f"front point {k} E", point["effort"], fresh["effort"]))
+    return figures
+
+
 @reports_errors
 def verify(job_id: JobId, url: Url = DEFAULT_URL, token: Token = None, local: Local = False) -> None:
-    """Re-simulate a job's best gains and compare with its stored best cost.
+    """Re-simulate a job's best gains exactly as the job did and compare each stored figure.
 
-    Exit status 1 if the relative difference exceeds 1e-9; the figures are printed either way.
+    Checks the best's cost J, e_MS, effort E and validation costs, and for a pareto job the J and
+    E of every point of its front. Exit status 1 if a relative difference exceeds 1e-9; the
+    figures are printed either way. --local simulates in this process, else the service does.
     """
     with options.connect(url, token) as client:
         job = client.job(job_id)
         best = best_of(job, client)
-        again = resimulate(job, best, client=client, local=local)
-    engine = best.engine or job["spec"]["scenario"]["engine"]
-    difference = relative_difference(best.cost, again.cost)
-    reproduced = difference <= REPRODUCE_RTOL
-    typer.echo(f"job {job_id} ({job['status']}), {engine} engine")
-    typer.echo(f"  stored best J   {best.cost!r}")
-    typer.echo(f"  re-simulated J  {again.cost!r}  ({again.engine} engine, {again.where})")
-    if again.e_ms is not None and math.isfinite(again.e_ms):
-        typer.echo(f"  re-simulated e_MS {again.e_ms!r} deg²")
-    verdict = "reproduced" if reproduced else "NOT reproduced"
-    typer.echo(f"  relative difference {difference:.3g} (tolerance {REPRODUCE_RTOL:g}): {verdict}")
-    if not reproduced:
+        pareto = (job["spec"].get("objective") or {}).get("kind") == "pareto"
+        front = client.front(job_id) if pareto else []
+        resimulator = Resimulator(client, local=local)
+        again = resimulator.job_figures(job, [best.gains, *(p["gains"] for p in front)])
+    figures = reported_figures(best, again[0])
+    typer.echo(
+        f"job {job_id} ({job['status']}), {job['spec']['scenario']['engine']} engine, re-simulated {resimulator.where}"
+    )
+    for figure in figures:
+        typer.echo(
+            f"  {figure.label}: stored {figure.stored!r}, re-simulated {figure.again!r}, "
+            f"relative difference {figure.difference:.3g}"
+        )
+    if front:
+        points = _front_figures(front, again[1:])
+        worst = max(points, key=lambda f: f.difference)
+        typer.echo(
+            f"  front: {len(front)} point(s), J and E of each: largest relative difference "
+            f"{worst.difference:.3g} ({worst.label})"
+        )
+        figures += points
+    failed = [figure for figure in figures if not figure.reproduced]
+    if failed:
+        names = ", ".join(figure.label for figure in failed)
+        typer.echo(f"  NOT reproduced (tolerance {REPRODUCE_RTOL:g}): {names}")
         raise typer.Exit(1)
+    typer.echo(f"  all {len(figures)} figures reproduced (tolerance {REPRODUCE_RTOL:g})")
 
 
 @reports_errors
@@ -151,11 +185,13 @@ def plot(
     local: Annotated[bool, typer.Option("--local", help="Simulate the tracking in this process.")] = False,
     tracking: Annotated[bool, typer.Option(help="Add the best gains' tracking errors (simulates them once).")] = True,
 ) -> None:
-    """Plot a job's convergence (cf. the paper's Fig. 3) and its best gains' tracking errors to a PNG.
+    """Plot a job's convergence (cf. the paper's Fig. 3), its front and its best gains' tracking to a PNG.
 
-    Convergence: the best and the mean cost per generation (log scale). Tracking: the joint
-    errors [deg] and the end effector's position error [mm] along the path, simulated once for
-    the best gains by POST /evaluate (or in this process with --local).
+    Convergence: the best and the mean cost per generation (log scale), and the best's validation
+    cost (held-out noise seeds) beside them when the job validates. A pareto job: its front, J
+    against E, the knee marked (the point nearest the utopia point in normalised objectives).
+    Tracking: the joint errors [deg] and the end effector's position error [mm] along the path,
+    simulated once for the best gains by POST /evaluate (or in this process with --local).
     """
     from .plots import save_report, tracking_errors
 
@@ -165,9 +201,11 @@ def plot(
         rows = client.history(job_id)
         if not rows:
             raise CommandError(f"job {job_id} ({job['status']}) has no generation yet: nothing to plot")
+        pareto = (job["spec"].get("objective") or {}).get("kind") == "pareto"
+        front = client.front(job_id) if pareto else None
         errors = None
         if tracking:
-            again = resimulate(job, best_of(job, client), client=client, local=local, series=True)
+            again = Resimulator(client, local=local).run(job["spec"], best_of(job, client).gains, series=True)
             errors = tracking_errors(again.series)
     spec = job["spec"]
     title = (
@@ -175,7 +213,7 @@ def plot(
         f"population {spec['ga']['population']} × {spec['ga']['generations']}"
     )
     try:
-        save_report(path, history=rows, tracking=errors, title=title)
+        save_report(path, history=rows, tracking=errors, front=front, title=title)
     except OSError as exc:
         raise CommandError(f"cannot write {path}: {exc.strerror or exc}") from exc
     typer.echo(f"wrote {path}")

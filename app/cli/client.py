@@ -189,11 +189,33 @@ class Client:
         """GET /workers: `{"data": [worker, …], "count": n}`."""
         return self.request("GET", "/workers")
 
+    def front(self, job_id: int) -> list[dict]:
+        """GET /jobs/{id}/front: a pareto job's front so far, sorted by cost (409 for another job)."""
+        return self.request("GET", f"/jobs/{job_id}/front")["data"]
+
+    def reevaluate(self, job_id: int, gains: list[Mapping[str, Any]]) -> list[dict]:
+        """POST /jobs/{id}/reevaluate: each gain set's figures, simulated exactly as the job simulates."""
+        body = {"gains": [dict(g) for g in gains]}
+        return self.request("POST", f"/jobs/{job_id}/reevaluate", json=body, timeout=_EVALUATE_TIMEOUT)["data"]
+
+    def algorithms(self) -> list[dict]:
+        """GET /algorithms: the optimisers a job may choose, with their options."""
+        return self.request("GET", "/algorithms")["data"]
+
     def evaluate(
-        self, *, controller: str, scenario: Mapping[str, Any], gains: Mapping[str, Any], series: bool = False
+        self,
+        *,
+        controller: str,
+        scenario: Mapping[str, Any],
+        gains: Mapping[str, Any],
+        series: bool = False,
+        torque_ref: float | None = None,
     ) -> dict:
-        """POST /evaluate: simulate one gain set (name -> six per-joint SI values) on a job spec's scenario."""
+        """POST /evaluate: simulate one gain set (name -> six per-joint SI values) on a job spec's
+        scenario; torque_ref [N·m]: τ_ref of the effort (None: the plant's τ_max)."""
         body = {"controller": controller, "scenario": dict(scenario), "gains": dict(gains)}
+        if torque_ref is not None:
+            body["torque_ref"] = torque_ref
         params = {"series": "true"} if series else {}
         return self.request("POST", "/evaluate", json=body, params=params, timeout=_EVALUATE_TIMEOUT)
 

@@ -1,5 +1,5 @@
 """The commands that drive jobs on a service, over HTTP: submit, watch, status, list, history,
-result, cancel, delete, and health. They speak the service's JSON and import nothing of it.
+result, cancel, delete, algorithms and health. They speak the service's JSON and import nothing of it.
 
 Each command imports its renderers and helpers inside its body, so `--help` loads none of them.
 """
@@ -32,9 +32,20 @@ __all__ = [
     "result",
     "cancel",
     "delete",
+    "algorithms",
     "health",
     "finished_job",
+    "OBJECTIVES",
+    "ALGORITHMS",
 ]
+
+OBJECTIVES = ("eq12", "weighted", "pareto")
+"""The spec's `objective.kind`s, for the help of `submit --objective` (the client commands load no
+pydantic: a test checks this against `workers.goals.OBJECTIVES`)."""
+
+ALGORITHMS = ("ga", "de", "cmaes", "pso", "nsga2")
+"""The spec's `algorithm.name`s, for the help of `submit --algorithm` (checked against
+`workers.algorithms.ALGORITHMS` by a test; `hexarot-tune algorithms` lists them from the service)."""
 
 
 def _answer(value: Any, *, as_json: bool, show: Callable[[], None]) -> None:
@@ -74,6 +85,24 @@ def submit(
     crossover_prob: Annotated[float | None, typer.Option(help="SBX crossover probability.")] = None,
     seed: Annotated[int | None, typer.Option(help="The GA's seed (default: drawn at submission).")] = None,
     priority: Annotated[int | None, typer.Option(help="Higher runs first.")] = None,
+    objective: Annotated[
+        str | None,
+        typer.Option(
+            help=f"{_one_of(OBJECTIVES)}: J of Eq. 12 (the paper's), J + w·E with the effort E, or J and E "
+            "together (a Pareto front)."
+        ),
+    ] = None,
+    torque_weight: Annotated[float | None, typer.Option(help="w of a weighted objective J + w·E.")] = None,
+    torque_rms_max: Annotated[
+        float | None, typer.Option(help="[N·m] constraint: the worst joint's RMS torque at most this.")
+    ] = None,
+    noise_seed_count: Annotated[
+        int | None, typer.Option(help="Tune over this many noise seeds (the noise seed and the next ones).")
+    ] = None,
+    algorithm: Annotated[
+        str | None,
+        typer.Option(help=f"The optimiser: {_one_of(ALGORITHMS)} (`hexarot-tune algorithms` lists their options)."),
+    ] = None,
     bound: Annotated[
         list[str] | None, typer.Option(help="NAME=LO:HI, a gain's box in log10 SI (repeatable).", show_default=False)
     ] = None,
@@ -115,6 +144,11 @@ def submit(
             "ga.generations": generations,
             "ga.crossover_prob": crossover_prob,
             "ga.seed": seed,
+            "objective.kind": objective,
+            "objective.torque_weight": torque_weight,
+            "constraints.torque_rms_max": torque_rms_max,
+            "robust.noise_seed_count": noise_seed_count,
+            "algorithm.name": algorithm,
         },
         bounds=bound or [],
         params=param or [],
@@ -223,6 +257,14 @@ def finished_job(client: Client, job_id: int) -> dict:
     return job
 
 
+def _write_toml(path: Path, text: str) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise CommandError(f"cannot write {path}: {exc.strerror or exc}") from exc
+
+
 @reports_errors
 def result(
     job_id: JobId,
@@ -232,25 +274,40 @@ def result(
     toml: Annotated[
         Path | None, typer.Option("--toml", help="Write the tuned gains to this TOML file.", show_default=False)
     ] = None,
+    point: Annotated[
+        int | None,
+        typer.Option(
+            "--point",
+            min=1,
+            help="With --toml, a pareto job's front point K (as numbered in the front's table).",
+            show_default=False,
+        ),
+    ] = None,
 ) -> None:
-    """Show a finished job's best gains per joint [SI], its cost J and e_MS, and the torque effort."""
+    """Show a finished job's best gains per joint [SI], its cost J and e_MS, the torque effort, what
+    it optimised (feasibility, constraint violations, validation gap) and a pareto job's front."""
     from .export import gains_toml
-    from .render import cost, result_tables
+    from .front import knee_index
+    from .render import cost, front_table, goal_lines, result_tables
 
+    if point is not None and toml is None:
+        raise CommandError("--point K exports front point K: give the file with --toml FILE")
     with options.connect(url, token) as client:
         job = finished_job(client, job_id)
+        spec = job["spec"]
+        pareto = (spec.get("objective") or {}).get("kind") == "pareto"
+        if point is not None and not pareto:
+            raise CommandError(f"job {job_id} is not a pareto job: it has no front to take point {point} of")
+        front = client.front(job_id) if pareto else []
     best = job["result"]
     if toml is not None:
-        try:
-            toml.parent.mkdir(parents=True, exist_ok=True)
-            toml.write_text(gains_toml(job), encoding="utf-8")
-        except OSError as exc:
-            raise CommandError(f"cannot write {toml}: {exc.strerror or exc}") from exc
+        if point is not None and point > len(front):
+            raise CommandError(f"job {job_id}'s front has {len(front)} point(s), not {point}")
+        _write_toml(toml, gains_toml(job, point=None if point is None else (point, front[point - 1])))
     if as_json:
         print_json(best)
     else:
         console = options.stdout()
-        spec = job["spec"]
         console.print(
             f"job {job_id}: {spec['controller']} on the {spec['scenario']['trajectory']}, {spec['layout']} gains, "
             f"{best['engine']} engine"
@@ -259,13 +316,19 @@ def result(
             f"best J {cost(best['cost'], digits=10)}   e_MS {cost(best.get('e_ms'))} deg²   "
             f"diverged {'yes' if best['diverged'] else 'no'}"
         )
+        for line in goal_lines(best, spec):
+            console.print(line)
         for table in result_tables(best):
             console.print(table)
+        if front:
+            title = f"Pareto front: {len(front)} point(s), by J (--toml FILE --point K exports point K)"
+            console.print(front_table(front, knee=knee_index(front), title=title))
         if best.get("at_bound"):
             console.print(f"at a bound of its box (widen it?): {', '.join(best['at_bound'])}")
         console.print(f"spec hash {best['spec_hash']}")
     if toml is not None:
-        typer.echo(f"wrote the tuned gains to {toml}", err=True)
+        what = "the tuned gains" if point is None else f"front point {point}'s gains"
+        typer.echo(f"wrote {what} to {toml}", err=True)
 
 
 @reports_errors
@@ -287,6 +350,16 @@ def delete(job_id: JobId, url: Url = DEFAULT_URL, token: Token = None) -> None:
     with options.connect(url, token) as client:
         client.delete(job_id)
     typer.echo(f"job {job_id} deleted")
+
+
+@reports_errors
+def algorithms(url: Url = DEFAULT_URL, token: Token = None, as_json: AsJson = False) -> None:
+    """List the optimisers a job may choose (`--algorithm`, the spec's algorithm.name) and their options."""
+    from .render import algorithms_table
+
+    with options.connect(url, token) as client:
+        listed = client.algorithms()
+    _answer(listed, as_json=as_json, show=lambda: options.stdout().print(algorithms_table(listed)))
 
 
 @reports_errors

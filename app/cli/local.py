@@ -1,18 +1,19 @@
 """Re-simulate a job's gains in this process, from its stored spec, without the service's help.
 
-This is `hexarot-tune verify --local` and `plot --local`: the spec as the service stored it
-(with its seed) becomes the same `sim.Scenario` a worker built (`workers.validation.build_scenario`),
-and the gains are simulated with `sim.evaluate`, N = 1, on the engine the job reported. The
-engines are batch invariant, so one individual alone gives the cost it had in its generation's
-batch, bit for bit.
+This is the local side of `app.cli.resimulate` (`verify --local`, `plot --local`, `compare
+--local`): the spec as the service stored it (with its seeds) becomes the same `sim.Scenario`s a
+worker built. `reevaluate` gives a job's own figures of gains (`workers.reevaluate`: its tuning
+scenarios, aggregate, objective, constraints and validation seeds); `simulate` runs one gain set
+on the spec's nominal scenario with `sim.evaluate`, N = 1. The engines are batch invariant, so one
+individual alone gives the figures it had in its generation's batch, bit for bit.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
-__all__ = ["LocalError", "simulate"]
+__all__ = ["LocalError", "simulate", "reevaluate"]
 
 
 class LocalError(ValueError):
@@ -39,5 +40,26 @@ def simulate(spec: Mapping[str, Any], gains: Mapping[str, Any], *, engine: str |
         return sim.evaluate(
             scenario, {name: np.asarray(values, dtype=float) for name, values in gains.items()}, series=series
         )
+    except (InvalidSpec, sim.SimError) as exc:
+        raise LocalError(f"cannot re-simulate the job here: {exc}") from exc
+
+
+def reevaluate(spec: Mapping[str, Any], gains: Sequence[Mapping[str, Any]]) -> list[dict]:
+    """`workers.reevaluate` of each gain set (name -> six per-joint SI values) under a job's spec
+    (its JSON fields), as the JSON fields of each `workers.Reevaluation`."""
+    import numpy as np
+
+    import sim
+    import workers
+    from workers.errors import InvalidSpec
+    from workers.validation import parse_spec
+
+    try:
+        checked = parse_spec(dict(spec))
+        missing = [name for name in checked.gain_names if any(name not in g for g in gains)]
+        if missing:
+            raise LocalError(f"the gains lack {', '.join(missing)}, which the job tunes")
+        stacked = {name: np.array([g[name] for g in gains], dtype=float) for name in checked.gain_names}
+        return [figures.model_dump(mode="json") for figures in workers.reevaluate(checked, stacked)]
     except (InvalidSpec, sim.SimError) as exc:
         raise LocalError(f"cannot re-simulate the job here: {exc}") from exc

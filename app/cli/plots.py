@@ -1,4 +1,6 @@
-"""The figures of `hexarot-tune plot`: convergence (the paper's Fig. 3) and the best gains' tracking.
+"""The figures of `hexarot-tune plot`: convergence (the paper's Fig. 3, with the validation cost
+beside the tuning cost), a pareto job's front (J against E, its knee marked: `app.cli.front`) and
+the best gains' tracking.
 
 Built on matplotlib's object API with the Agg canvas (no pyplot, no display, no global state),
 so plotting works on a headless server and in tests. Arrays follow `sim`'s convention: time
@@ -61,11 +63,30 @@ def _convergence(ax, history: Sequence[Mapping[str, Any]]) -> None:
     mean = [np.nan if row.get("mean_cost") is None else row["mean_cost"] for row in history]
     ax.plot(generations, best, "o-", color="tab:blue", markersize=3, label="best J")
     ax.plot(generations, mean, "s--", color="tab:orange", markersize=3, label="mean J (stable individuals)")
+    if any(row.get("validation_cost") is not None for row in history):
+        held_out = [np.nan if row.get("validation_cost") is None else row["validation_cost"] for row in history]
+        ax.plot(generations, held_out, "^-", color="tab:purple", markersize=3, label="best's J on the validation seeds")
     ax.set_yscale("log")
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("generation")
     ax.set_ylabel("cost J (Eq. 12)")
-    ax.set_title("Convergence of the GA (cf. Fig. 3)")
+    ax.set_title("Convergence of the optimiser (cf. Fig. 3)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(loc="upper right")
+
+
+def _front(ax, points: Sequence[Mapping[str, Any]]) -> None:
+    from .front import knee_index
+
+    cost = [p["cost"] for p in points]
+    effort = [p["effort"] for p in points]
+    ax.plot(cost, effort, "o-", color="tab:blue", markersize=4, label="non-dominated front")
+    knee = knee_index(points)
+    ax.plot(cost[knee], effort[knee], "*", color="tab:red", markersize=14, label=f"knee (point {knee + 1})")
+    ax.set_xscale("log")
+    ax.set_xlabel("cost J (Eq. 12)")
+    ax.set_ylabel("effort E (mean squared torque / τ_ref²)")
+    ax.set_title("Pareto front: the knee is the point nearest the utopia point in normalised J and E")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(loc="upper right")
 
@@ -88,29 +109,43 @@ def _position_error(ax, tracking: Tracking) -> None:
     ax.grid(True, alpha=0.3)
 
 
-def report_figure(*, history: Sequence[Mapping[str, Any]], tracking: Tracking | None = None, title: str = ""):
-    """A `matplotlib.figure.Figure`: convergence (history rows), then, if given, the tracking errors."""
+def report_figure(
+    *,
+    history: Sequence[Mapping[str, Any]],
+    tracking: Tracking | None = None,
+    front: Sequence[Mapping[str, Any]] | None = None,
+    title: str = "",
+):
+    """A `matplotlib.figure.Figure`: convergence (history rows), then, if given (and not empty),
+    a pareto job's front (its points, sorted by J), then the tracking errors."""
     from matplotlib.figure import Figure
 
-    panels = 1 if tracking is None else 3
-    figure = Figure(figsize=(9.0, 3.4 * panels), layout="constrained")
-    axes = figure.subplots(panels, 1, squeeze=False)[:, 0]
-    _convergence(axes[0], history)
+    drawers = [lambda ax: _convergence(ax, history)]
+    if front:
+        drawers.append(lambda ax: _front(ax, front))
     if tracking is not None:
-        _joint_errors(axes[1], tracking)
-        _position_error(axes[2], tracking)
+        drawers += [lambda ax: _joint_errors(ax, tracking), lambda ax: _position_error(ax, tracking)]
+    figure = Figure(figsize=(9.0, 3.4 * len(drawers)), layout="constrained")
+    axes = figure.subplots(len(drawers), 1, squeeze=False)[:, 0]
+    for draw, ax in zip(drawers, axes, strict=True):
+        draw(ax)
     if title:
         figure.suptitle(title)
     return figure
 
 
 def save_report(
-    path: Path | str, *, history: Sequence[Mapping[str, Any]], tracking: Tracking | None = None, title: str = ""
+    path: Path | str,
+    *,
+    history: Sequence[Mapping[str, Any]],
+    tracking: Tracking | None = None,
+    front: Sequence[Mapping[str, Any]] | None = None,
+    title: str = "",
 ) -> Path:
     """Write `report_figure(...)` as a PNG at `path` (150 dpi); returns the path."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    figure = report_figure(history=history, tracking=tracking, title=title)
+    figure = report_figure(history=history, tracking=tracking, front=front, title=title)
     FigureCanvasAgg(figure)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

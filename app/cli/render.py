@@ -12,7 +12,18 @@ from typing import Any
 
 from rich.table import Table
 
-__all__ = ["cost", "spec_summary", "job_lines", "jobs_table", "history_table", "result_tables", "when"]
+__all__ = [
+    "cost",
+    "spec_summary",
+    "job_lines",
+    "jobs_table",
+    "history_table",
+    "result_tables",
+    "goal_lines",
+    "front_table",
+    "algorithms_table",
+    "when",
+]
 
 
 def cost(value: float | None, *, digits: int = 6) -> str:
@@ -140,3 +151,87 @@ def result_tables(result: Mapping[str, Any]) -> tuple[Table, Table]:
     torque.add_row("peak", *(f"{v:.4g}" for v in result["torque_peak"]))
     torque.add_row("rms", *(f"{v:.4g}" for v in result["torque_rms"]))
     return gains, torque
+
+
+def _share(value: float | None) -> str:
+    return "–" if value is None else f"{100.0 * value:.3g} %"
+
+
+def goal_lines(result: Mapping[str, Any], spec: Mapping[str, Any]) -> list[str]:
+    """`hexarot-tune result`'s lines on what the job optimised: the objective and its value, the
+    effort and saturation, feasibility with each constraint's violation, the robust scenarios'
+    costs, and the validation on held-out noise seeds with its gap to the tuning cost."""
+    objective = spec.get("objective") or {}
+    kind = objective.get("kind", "eq12")
+    algorithm = (spec.get("algorithm") or {}).get("name", "ga")
+    lines = [
+        f"objective {kind}"
+        + (f" (J + {objective['torque_weight']:g}·E)" if kind == "weighted" else "")
+        + f", optimiser {algorithm}: value {cost(result.get('objective_value'), digits=10)}",
+        f"effort E {cost(result.get('effort'))}   saturated samples {_share(result.get('saturation'))}",
+    ]
+    violation = result.get("constraint_violation") or {}
+    limits = spec.get("constraints") or {}
+    if violation:
+        parts = [
+            f"{name} {cost(limits.get(name), digits=4)}: "
+            + ("met" if amount == 0 else f"missed by {cost(amount, digits=4)}")
+            for name, amount in violation.items()
+        ]
+        lines.append(f"{'feasible' if result.get('feasible') else 'NOT feasible'}: " + "; ".join(parts))
+    else:
+        lines.append("feasible (no constraints)")
+    scenario_costs = result.get("scenario_costs") or []
+    if len(scenario_costs) > 1:
+        aggregate = (spec.get("robust") or {}).get("aggregate", "mean")
+        lines.append(
+            f"J over {len(scenario_costs)} scenarios ({aggregate}): "
+            + ", ".join(cost(c, digits=4) for c in scenario_costs)
+        )
+    validation = result.get("validation")
+    if validation:
+        seeds = ", ".join(str(seed) for seed in validation["noise_seeds"])
+        lines.append(
+            f"validation on noise seeds {seeds}: mean J {cost(validation['mean'])}, "
+            f"gap {validation['gap']:+.4g} ({100.0 * validation['gap'] / result['cost']:+.3g} % of the tuning J)"
+        )
+    else:
+        lines.append("validation off")
+    return lines
+
+
+def front_table(points: Sequence[Mapping[str, Any]], *, knee: int | None = None, title: str = "") -> Table:
+    """A pareto job's front, one row per point as `GET /jobs/{id}/front` sorts them (by J), numbered
+    from 1 (what `result --point K` exports); the knee marked."""
+    table = Table(title=title or None, title_justify="left")
+    for name in ["point", "J", "E", "e_MS [deg²]", "peak τ [N·m]", "rms τ [N·m]", "saturated", ""]:
+        table.add_column(name, justify="left" if name == "" else "right")
+    for k, point in enumerate(points):
+        table.add_row(
+            str(k + 1),
+            cost(point["cost"]),
+            cost(point["effort"]),
+            cost(point.get("e_ms")),
+            f"{max(point['torque_peak']):.4g}",
+            f"{max(point['torque_rms']):.4g}",
+            _share(point.get("saturation")),
+            "knee" if k == knee else "",
+        )
+    return table
+
+
+def algorithms_table(listed: Sequence[Mapping[str, Any]]) -> Table:
+    """`hexarot-tune algorithms`: each optimiser, the objectives it takes and its options with
+    their defaults (`name=default`, a choice's values after a colon)."""
+    table = Table(title="optimisers (the spec's algorithm.name; options are fields beside it)", title_justify="left")
+    for name in ["name", "objectives", "what", "options (default)"]:
+        table.add_column(name)
+    for algorithm in listed:
+        options = []
+        for option in algorithm["options"]:
+            text = f"{option['name']}={option['default']}"
+            if option.get("choices"):
+                text += f" (one of {len(option['choices'])}: {option['choices'][0]}, …)"
+            options.append(text)
+        table.add_row(algorithm["name"], algorithm["objectives"], algorithm["title"], ", ".join(options) or "–")
+    return table

@@ -69,6 +69,9 @@ class FakeService:
         self.histories: dict[int, list[dict]] = {}
         self.requests: list[httpx.Request] = []
         self.evaluate_answer: dict | None = None
+        self.fronts: dict[int, list[dict]] = {}
+        self.reevaluated: list[list[dict]] = []
+        self.tamper = None  # a function applied to each re-evaluation's figures before they are sent
         self.token: str | None = None
 
     def add(self, job: dict, history: list[dict] = ()) -> dict:
@@ -106,6 +109,9 @@ class FakeService:
             return httpx.Response(200, json={"data": data, "count": len(data)})
         if path == "/evaluate" and method == "POST":
             return httpx.Response(200, json=self.evaluate_answer)
+        if path == "/algorithms":
+            listed = [a.model_dump(mode="json") for a in workers.algorithms()]
+            return httpx.Response(200, json={"data": listed, "count": len(listed)})
         match = re.fullmatch(r"/jobs/(\d+)(/\w+)?", path)
         if not match:
             return self._error(404, "Not Found")
@@ -125,7 +131,23 @@ class FakeService:
             return httpx.Response(200, json=job)
         if tail == "/events":
             return self._events(job_id)
+        if tail == "/front":
+            if job_id not in self.fronts:
+                return self._error(409, f"job {job_id} has a eq12 objective: only a pareto job has a front")
+            return httpx.Response(200, json={"data": self.fronts[job_id], "count": len(self.fronts[job_id])})
+        if tail == "/reevaluate":
+            return self._reevaluate(job, json.loads(request.content)["gains"])
         return self._error(405, "Method Not Allowed")
+
+    def _reevaluate(self, job: dict, gains: list[dict]) -> httpx.Response:
+        """The real figures (`workers.reevaluate` in this process), altered by `tamper` if set."""
+        self.reevaluated.append(gains)
+        spec = workers.validate_spec(job["spec"])
+        stacked = {name: [g[name] for g in gains] for name in spec.gain_names}
+        data = [figures.model_dump(mode="json") for figures in workers.reevaluate(spec, stacked)]
+        if self.tamper is not None:
+            data = [self.tamper(figures) for figures in data]
+        return httpx.Response(200, json={"data": data, "count": len(data)})
 
     def _events(self, job_id: int) -> httpx.Response:
         lines = []

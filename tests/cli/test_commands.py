@@ -152,26 +152,37 @@ def test_verify_local_reproduces_the_stored_cost(fake, run_cli, tiny_run):
     fake.add(job_resource(1, spec, history=history, result=result), history)
     verified = run_cli("verify", "1", "--local")
     assert verified.exit_code == 0, verified.output
-    assert "relative difference 0 " in verified.stdout and "reproduced" in verified.stdout
-    assert repr(result["cost"]) in verified.stdout
+    assert f"best J: stored {result['cost']!r}, re-simulated {result['cost']!r}, relative difference 0\n" in (
+        verified.stdout
+    )
+    assert f"best E: stored {result['effort']!r}" in verified.stdout
+    seed = result["validation"]["noise_seeds"][0]
+    assert f"validation J, seed {seed}: stored {result['validation']['costs'][0]!r}" in verified.stdout
+    assert "validation J, mean" in verified.stdout and "all 8 figures reproduced (tolerance 1e-09)" in verified.stdout
+    assert not fake.reevaluated  # simulated in this process
 
-    tampered = dict(result, cost=result["cost"] * (1 + 1e-6))
-    fake.add(job_resource(2, spec, history=history, result=tampered), history)
-    failed = run_cli("verify", "2", "--local")
-    assert failed.exit_code == 1
-    assert "NOT reproduced" in failed.stdout and "stored best J" in failed.stdout
+    for field, changed in [("cost", result["cost"] * (1 + 1e-6)), ("effort", result["effort"] * (1 + 1e-6))]:
+        fake.add(job_resource(2, spec, history=history, result=dict(result, **{field: changed})), history)
+        failed = run_cli("verify", "2", "--local")
+        assert failed.exit_code == 1
+        label = {"cost": "best J", "effort": "best E"}[field]
+        assert f"NOT reproduced (tolerance 1e-09): {label}\n" in failed.stdout
+    validation = dict(result["validation"], costs=[c * 1.001 for c in result["validation"]["costs"]])
+    fake.add(job_resource(3, spec, history=history, result=dict(result, validation=validation)), history)
+    failed = run_cli("verify", "3", "--local")
+    assert failed.exit_code == 1 and f"validation J, seed {seed}, " in failed.stdout
 
 
 def test_verify_through_the_service(fake, run_cli, tiny_run):
     spec, history, result = tiny_run
     fake.add(job_resource(1, spec, history=history, result=result), history)
-    fake.evaluate_answer = {"cost": result["cost"], "e_ms": result["e_ms"], "diverged": False, "engine": "compiled"}
-    assert run_cli("verify", "1").exit_code == 0
-    sent = json.loads(fake.requests[-1].content)
-    assert sent["controller"] == "model_based" and sent["gains"] == result["gains"]
-    assert sent["scenario"] == spec["scenario"]
-    fake.evaluate_answer = dict(fake.evaluate_answer, cost=result["cost"] * 1.01)
-    assert run_cli("verify", "1").exit_code == 1
+    verified = run_cli("verify", "1")
+    assert verified.exit_code == 0, verified.output
+    assert "re-simulated by http://fake" in verified.stdout
+    assert fake.reevaluated == [[result["gains"]]]  # POST /jobs/1/reevaluate with the best gains
+    fake.tamper = lambda figures: dict(figures, effort=figures["effort"] * 1.01)
+    failed = run_cli("verify", "1")
+    assert failed.exit_code == 1 and "NOT reproduced (tolerance 1e-09): best E" in failed.stdout
 
 
 def test_verify_a_cancelled_job_uses_its_latest_generation(fake, run_cli, tiny_run):
