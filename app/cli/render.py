@@ -230,8 +230,11 @@ def algorithms_table(listed: Sequence[Mapping[str, Any]]) -> Table:
         options = []
         for option in algorithm["options"]:
             text = f"{option['name']}={option['default']}"
-            if option.get("choices"):
-                text += f" (one of {len(option['choices'])}: {option['choices'][0]}, …)"
+            choices = option.get("choices") or []
+            if 1 < len(choices) <= 4:
+                text += f" ({' | '.join(choices)})"
+            elif choices:
+                text += f" (one of {len(choices)}, e.g. {choices[0]})"
             options.append(text)
         table.add_row(algorithm["name"], algorithm["objectives"], algorithm["title"], ", ".join(options) or "–")
     return table

@@ -7,6 +7,7 @@ details, the event stream, POST /evaluate with series), jobs run by an in-proces
 from __future__ import annotations
 
 import json
+import tomllib
 
 import pytest
 from fastapi.testclient import TestClient
@@ -78,3 +79,71 @@ def test_the_services_errors_are_one_line(service, run_cli):
     assert run_cli("cancel", job_id).stdout.strip() == f"job {job_id} cancelled"
     again = run_cli("cancel", job_id)
     assert again.exit_code == 1 and "(HTTP 409)" in again.stderr
+
+
+PARETO = ["--objective", "pareto", "--population", "10", "--generations", "3", "--duration", "0.3", "--seed", "4"]
+
+
+def test_a_pareto_job_from_submit_to_verify(service, run_cli, tmp_path, monkeypatch):
+    submitted = run_cli("submit", *PARETO, "--noise-seed-count", "2", "-q")
+    assert submitted.exit_code == 0, submitted.output
+    job_id = submitted.stdout.strip()
+    assert service() == 1
+    job = json.loads(run_cli("status", job_id, "--json").stdout)
+    assert job["spec"]["algorithm"]["name"] == "nsga2" and job["spec"]["robust"]["noise_seed_count"] == 2
+    front = Client.front(options.connect("", None), int(job_id))
+    assert len(front) >= 2
+
+    shown = run_cli("result", job_id)
+    assert shown.exit_code == 0, shown.output
+    assert f"Pareto front: {len(front)} point(s), by J" in shown.stdout and "knee" in shown.stdout
+    assert "objective pareto, optimiser nsga2" in shown.stdout and "J over 2 scenarios (mean)" in shown.stdout
+
+    exported = tmp_path / "point.toml"
+    assert run_cli("result", job_id, "--toml", str(exported), "--point", "2").exit_code == 0
+    document = tomllib.loads(exported.read_text())
+    assert document["point"] == 2 and document["gains"] == front[1]["gains"]
+    assert (document["cost"], document["effort"]) == (front[1]["cost"], front[1]["effort"])
+    beyond = run_cli("result", job_id, "--toml", str(exported), "--point", str(len(front) + 1))
+    assert beyond.exit_code == 1 and f"has {len(front)} point(s)" in beyond.stderr
+
+    for where in ([], ["--local"]):
+        verified = run_cli("verify", job_id, *where)
+        assert verified.exit_code == 0, verified.output
+        assert f"front: {len(front)} point(s), J and E of each: largest relative difference 0 " in verified.stdout
+        assert f"all {8 + 2 * len(front)} figures reproduced" in verified.stdout
+
+    tampered = [dict(p, effort=p["effort"] * (1 + 1e-6)) if k == 1 else p for k, p in enumerate(front)]
+    with monkeypatch.context() as patched:
+        patched.setattr(Client, "front", lambda self, _id: tampered)
+        failed = run_cli("verify", job_id)
+    assert failed.exit_code == 1 and "NOT reproduced (tolerance 1e-09): front point 2 E" in failed.stdout
+
+    path = tmp_path / "pareto.png"
+    plotted = run_cli("plot", job_id, "--local", "-o", str(path))
+    assert plotted.exit_code == 0, plotted.output
+    assert path.stat().st_size > 40_000  # four panels: convergence, front, joint and position errors
+
+
+def test_a_constrained_job_reports_its_violation_and_verifies(service, run_cli):
+    flags = ["--population", "8", "--generations", "2", "--duration", "0.3", "--seed", "3", "--torque-rms-max", "1"]
+    job_id = run_cli("submit", *flags, "--algorithm", "pso", "-q").stdout.strip()
+    assert service() == 1
+    result = json.loads(run_cli("result", job_id, "--json").stdout)
+    assert result["feasible"] is False and result["constraint_violation"]["torque_rms_max"] > 0
+    assert "NOT feasible: torque_rms_max 1: missed by" in run_cli("result", job_id).stdout
+    for where in ([], ["--local"]):
+        verified = run_cli("verify", job_id, *where)
+        assert verified.exit_code == 0, verified.output
+    bad = run_cli("submit", "--objective", "pareto", "--algorithm", "ga")
+    assert bad.exit_code == 1 and "error: algorithm.name: a pareto objective needs nsga2 (HTTP 422)" in bad.stderr
+
+
+def test_plot_through_the_service_draws_the_validation(service, run_cli, tmp_path):
+    job_id = run_cli("submit", "--population", "8", "--generations", "3", "--duration", "0.3", "-q").stdout.strip()
+    assert service() == 1
+    rows = json.loads(run_cli("history", job_id, "--json").stdout)
+    assert all(row["validation_cost"] is not None for row in rows)
+    path = tmp_path / "plot.png"
+    assert run_cli("plot", job_id, "-o", str(path)).exit_code == 0
+    assert path.stat().st_size > 20_000

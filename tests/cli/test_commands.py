@@ -239,3 +239,55 @@ def test_help_lists_every_command(run_cli):
     text = run_cli("--help").stdout
     for command in "serve worker db submit watch status list history result cancel delete verify plot health".split():
         assert command in text
+
+
+def test_submit_maps_the_goal_flags_into_the_spec(fake, run_cli):
+    flags = ["--objective", "weighted", "--torque-weight", "0.01", "--torque-rms-max", "400"]
+    flags += ["--noise-seed-count", "10", "--algorithm", "de"]
+    assert run_cli("submit", *flags, "-q").exit_code == 0
+    assert json.loads(fake.requests[-1].content) == {
+        "objective": {"kind": "weighted", "torque_weight": 0.01},
+        "constraints": {"torque_rms_max": 400.0},
+        "robust": {"noise_seed_count": 10},
+        "algorithm": {"name": "de"},
+    }
+
+
+def test_the_help_names_the_workers_objectives_and_optimisers(run_cli):
+    from app.cli.jobs import ALGORITHMS, OBJECTIVES
+    from workers.algorithms import ALGORITHMS as WORKERS_ALGORITHMS
+    from workers.goals import OBJECTIVES as WORKERS_OBJECTIVES
+
+    assert (OBJECTIVES, ALGORITHMS) == (WORKERS_OBJECTIVES, WORKERS_ALGORITHMS)
+    assert "algorithms" in run_cli("--help").stdout
+
+
+def test_algorithms_lists_the_optimisers_and_their_options(fake, run_cli):
+    shown = run_cli("algorithms")
+    assert shown.exit_code == 0, shown.output
+    for name in ("ga", "de", "cmaes", "pso", "nsga2", "CR=0.2", "sigma=0.1", "crossover_eta=15.0"):
+        assert name in shown.stdout, name
+    listed = json.loads(run_cli("algorithms", "--json").stdout)
+    assert [a["name"] for a in listed] == ["ga", "de", "cmaes", "pso", "nsga2"]
+
+
+def test_result_shows_what_the_job_optimised(fake, run_cli, tiny_run):
+    spec, history, result = tiny_run
+    fake.add(job_resource(1, spec, history=history, result=result), history)
+    shown = run_cli("result", "1").stdout
+    assert "objective eq12, optimiser ga" in shown and "feasible (no constraints)" in shown
+    assert f"effort E {result['effort']:.6g}" in shown
+    seeds = ", ".join(str(s) for s in result["validation"]["noise_seeds"])
+    assert f"validation on noise seeds {seeds}: mean J {result['validation']['mean']:.6g}" in shown
+    assert "Pareto front" not in shown
+    constrained = dict(
+        result, feasible=False, constraint_violation={"torque_rms_max": 12.5, "torque_peak_max": 0.0}, validation=None
+    )
+    limits = {"torque_rms_max": 400.0, "torque_peak_max": 3000.0}
+    fake.add(job_resource(2, dict(spec, constraints=limits), history=history, result=constrained), history)
+    shown = run_cli("result", "2").stdout
+    assert "NOT feasible: torque_rms_max 400: missed by 12.5; torque_peak_max 3000: met" in shown
+    assert "validation off" in shown
+    line = _one_error_line(run_cli("result", "1", "--toml", "x.toml", "--point", "1"))
+    assert "job 1 is not a pareto job" in line
+    assert "give the file with --toml FILE" in _one_error_line(run_cli("result", "1", "--point", "1"))
