@@ -75,7 +75,18 @@ def test_result_json_and_toml(service, small_job, tmp_path):
 def test_verify_reproduces_the_best_cost(service, small_job, where):
     done = _ok(service.cli("verify", str(small_job["id"]), *where))
     assert repr(small_job["result"]["cost"]) in done.stdout
-    assert ": reproduced" in done.stdout
+    assert "all 8 figures reproduced" in done.stdout  # J, e_MS, E, and the four validation seeds and their mean
+
+
+def test_a_pareto_jobs_front_verifies(service):
+    done = _ok(service.cli("submit", *SMALL, "--objective", "pareto", "--wait", "--json"))
+    job = json.loads(done.stdout)
+    assert job["status"] == "succeeded" and job["spec"]["algorithm"]["name"] == "nsga2"
+    shown = _ok(service.cli("result", str(job["id"]))).stdout
+    assert "Pareto front:" in shown and "knee" in shown
+    for where in ([], ["--local"]):
+        verified = _ok(service.cli("verify", str(job["id"]), *where)).stdout
+        assert "front: " in verified and "figures reproduced" in verified
 
 
 def test_plot_writes_a_png(service, small_job, tmp_path):
