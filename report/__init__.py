@@ -1,7 +1,8 @@
 """The paper's comparison, reproduced and extended: a campaign of tuning jobs and its report.
 
 `run_campaign(Campaign(...))` tunes every controller (in this process or on the service) and
-re-simulates the stored best gains on every path; `write_report(result, directory)` writes the
+re-simulates the stored best gains on every path (by an `Evaluator`: in this process, or the
+command line's helper, which may use the service); `write_report(result, directory)` writes the
 tables (CSV and Markdown), the figures (PNG), `report.md` and `campaign.json`, the raw record from
 which every number of the report can be recomputed.
 """
@@ -26,6 +27,7 @@ from .campaign import (
     evaluate_tuned,
     run_campaign,
 )
+from .evaluation import Evaluated, Evaluator, LocalEvaluator
 from .figures import write_figures
 from .tables import to_markdown, write_all
 from .tuning import FinishedJob, LocalTuning, TuningBackend
@@ -37,6 +39,9 @@ __all__ = [
     "Campaign",
     "CampaignResult",
     "Evaluation",
+    "Evaluated",
+    "Evaluator",
+    "LocalEvaluator",
     "FinishedJob",
     "LocalTuning",
     "TuningBackend",

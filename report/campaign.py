@@ -4,7 +4,10 @@ A campaign tunes each `Variant` by GA on the spiral with sensor noise (one job p
 in this process or on the service), then re-simulates the stored best gains of every job on
 every path, over several noise seeds and without noise, on perturbed plants, and (with a sweep)
 under other noise levels and friction. Every figure of the report is computed here from the
-stored best gains; nothing is typed in by hand.
+stored best gains; nothing is typed in by hand. Each re-simulation is a job spec (the job's own,
+its scenario changed: `Tuned.spec_for`) handed to an `Evaluator` (`report.evaluation`): in this
+process by default, or whatever the caller passes (the command line's helper, which may run them
+on the service).
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import sim
 from workers.spec import JobSpec
 from workers.validation import build_scenario
 
+from .evaluation import Evaluated, Evaluator, LocalEvaluator
 from .tuning import FinishedJob, LocalTuning, TuningBackend
 
 __all__ = [
@@ -150,6 +154,33 @@ class Tuned:
         """The job's own scenario with `changes` (e.g. another trajectory, seed or noise)."""
         return self._own_scenario.replace(**changes) if changes else self._own_scenario
 
+    def spec_for(
+        self, *, path: str, noise_std: float, seed: int | None, duration: float | None, plant_change: float = 0.0
+    ) -> dict:
+        """The job's spec (JSON fields) with its scenario changed to `path` with its default
+        parameters, its first `duration` seconds, noise `noise_std` of `seed` (None: no noise); with
+        a plant change, the plant's platform mass and inertia scaled by (1 + change) while the
+        feedforward keeps the job's own robot as its model."""
+        scenario = dict(
+            self.spec["scenario"],
+            trajectory=path,
+            trajectory_params={},
+            duration=duration,
+            noise_std=0.0 if seed is None else noise_std,
+            seed=0 if seed is None else seed,
+        )
+        if plant_change:
+            own = self.scenario()
+            plant = _plant(own.robot, plant_change)
+            scenario["robot"] = {
+                **scenario["robot"],
+                "m_p": plant.m_p,
+                "platform_inertia": plant.platform_inertia.tolist(),
+            }
+            believed = self.spec["scenario"].get("model_robot")
+            scenario["model_robot"] = self.spec["scenario"]["robot"] if believed is None else believed
+        return dict(self.spec, scenario=scenario)
+
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Evaluation:
@@ -203,67 +234,49 @@ def evaluate_tuned(
     duration: float | None,
     plant_change: float = 0.0,
     series: bool = False,
-) -> sim.Result:
-    """Re-simulate a job's best gains on `path`; `seed` None runs without noise.
+    evaluator: Evaluator | None = None,
+) -> Evaluated:
+    """Re-simulate a job's best gains on `path` (`Tuned.spec_for`); `seed` None runs without noise.
 
     With a plant change, the plant's platform mass and inertia are scaled by (1 + change) while
-    the feedforward keeps the job's own robot as its model.
+    the feedforward keeps the job's own robot as its model. `evaluator`: who simulates (default:
+    `LocalEvaluator`, this process).
     """
-    own = tuned.scenario()
-    changes: dict[str, Any] = {
-        "trajectory": _default_path(path, own.sample_time),
-        "trajectory_params": {},
-        "duration": duration,
-        "noise_std": 0.0 if seed is None else noise_std,
-        "seed": 0 if seed is None else seed,
-    }
-    if plant_change:
-        changes["robot"] = _plant(own.robot, plant_change)
-        changes["model_robot"] = own.model_robot or own.robot
-    return sim.evaluate(tuned.scenario(**changes), tuned.gains(), series=series)
+    spec = tuned.spec_for(path=path, noise_std=noise_std, seed=seed, duration=duration, plant_change=plant_change)
+    return (evaluator or LocalEvaluator()).run(spec, tuned.result["gains"], series=series)
 
 
-@functools.lru_cache(maxsize=16)
-def _default_path(name: str, sample_time: float) -> sim.Trajectory:
-    """A path with its default parameters, built once: a campaign evaluates each one hundreds of
-    times, and a `Trajectory` is immutable."""
-    return sim.make_trajectory(name, sample_time=sample_time)
-
-
-def _record(tuned: Tuned, result: sim.Result, **fields) -> Evaluation:
+def _record(tuned: Tuned, result: Evaluated, **fields) -> Evaluation:
     return Evaluation(
         variant=tuned.variant.key,
         job=tuned.result["spec_hash"],
-        cost=float(result.cost[0]),
-        e_ms=float(result.e_ms[0]),
-        diverged=bool(result.diverged[0]),
-        torque_rms=float(result.torque_rms[0].max()),
-        torque_peak=float(result.torque_peak[0].max()),
+        cost=float(result.cost),
+        e_ms=float(result.e_ms),
+        diverged=bool(result.diverged),
+        torque_rms=float(np.max(result.torque_rms)),
+        torque_peak=float(np.max(result.torque_peak)),
         friction=float(tuned.scenario().robot.b),
         **fields,
     )
 
 
-def _evaluate_seeds(
-    tuned: Tuned, *, paths: Iterable[str], noise_std: float, seeds: int, duration, condition: str, plant_change=0.0
-):
+def _evaluate_seeds(tuned: Tuned, *, paths: Iterable[str], seeds: int, condition: str, evaluator, **at):
+    """Without noise and with each of `seeds` noise seeds on each path; `at`: noise_std, duration
+    and plant_change (default 0) of the runs."""
     out = []
+    change = at.get("plant_change", 0.0)
     for path in paths:
         for seed in [None, *range(seeds)]:
-            result = evaluate_tuned(
-                tuned, path=path, noise_std=noise_std, seed=seed, duration=duration, plant_change=plant_change
-            )
-            out.append(
-                _record(
-                    tuned,
-                    result,
-                    path=path,
-                    noise_std=0.0 if seed is None else noise_std,
-                    seed=seed,
-                    condition=condition,
-                    plant_change=plant_change,
-                )
-            )
+            result = evaluate_tuned(tuned, path=path, seed=seed, evaluator=evaluator, **at)
+            noise_std = 0.0 if seed is None else at["noise_std"]
+            fields = {
+                "path": path,
+                "noise_std": noise_std,
+                "seed": seed,
+                "condition": condition,
+                "plant_change": change,
+            }
+            out.append(_record(tuned, result, **fields))
     return out
 
 
@@ -283,11 +296,14 @@ def run_campaign(
     campaign: Campaign,
     *,
     backend: TuningBackend | None = None,
+    evaluator: Evaluator | None = None,
     sweep: bool = False,
     log: Callable[[str], None] = lambda line: None,
 ) -> CampaignResult:
-    """Tune every variant, then evaluate the tuned gains; with `sweep`, also under other conditions."""
+    """Tune every variant (by `backend`, default in this process), then evaluate the tuned gains
+    (by `evaluator`, default in this process); with `sweep`, also under other conditions."""
     backend = backend or LocalTuning()
+    evaluator = evaluator or LocalEvaluator()
     start = time.perf_counter()
     conditions = [(campaign.noise_std, campaign.friction)]
     if sweep:
@@ -313,7 +329,13 @@ def run_campaign(
     d = campaign.duration
     for key, job in tuned.items():
         evaluations += _evaluate_seeds(
-            job, paths=PATHS, noise_std=campaign.noise_std, seeds=campaign.noise_seeds, duration=d, condition="nominal"
+            job,
+            paths=PATHS,
+            noise_std=campaign.noise_std,
+            seeds=campaign.noise_seeds,
+            duration=d,
+            condition="nominal",
+            evaluator=evaluator,
         )
         for change in PLANT_CHANGES:
             evaluations += _evaluate_seeds(
@@ -324,13 +346,14 @@ def run_campaign(
                 duration=d,
                 condition="plant",
                 plant_change=change,
+                evaluator=evaluator,
             )
         for path in PATHS:
             series[(key, path, "clean")] = evaluate_tuned(
-                job, path=path, noise_std=0.0, seed=None, duration=d, series=True
+                job, path=path, noise_std=0.0, seed=None, duration=d, series=True, evaluator=evaluator
             ).series
             series[(key, path, "noisy")] = evaluate_tuned(
-                job, path=path, noise_std=campaign.noise_std, seed=0, duration=d, series=True
+                job, path=path, noise_std=campaign.noise_std, seed=0, duration=d, series=True, evaluator=evaluator
             ).series
     for (noise_std, _), jobs_at in sweep_jobs.items():
         for job in jobs_at.values():
@@ -341,6 +364,7 @@ def run_campaign(
                 seeds=campaign.noise_seeds,
                 duration=d,
                 condition="sweep",
+                evaluator=evaluator,
             )
     return CampaignResult(
         campaign=campaign,

@@ -223,7 +223,9 @@ def plot(
 def compare(
     url: Url = DEFAULT_URL,
     token: Token = None,
-    local: Annotated[bool, typer.Option("--local", help="Tune in this process instead of on the service.")] = False,
+    local: Annotated[
+        bool, typer.Option("--local", help="Tune and re-simulate in this process instead of on the service.")
+    ] = False,
     sweep: Annotated[
         bool, typer.Option("--sweep", help="Also tune under σ ∈ {1e-4, 1e-3, 1e-2} rad × b ∈ {0, 100} N·m·s/rad.")
     ] = False,
@@ -243,7 +245,8 @@ def compare(
     model_based on the spiral, then re-simulates each job's stored best gains on the spiral, square,
     sine and random paths with and without noise and on plants the feedforward does not know, and
     writes tables (CSV, Markdown), figures (PNG), report.md and campaign.json into --out. Without
-    --local the jobs run on the service, side by side on its workers.
+    --local the jobs run on the service, side by side on its workers, and the service re-simulates
+    their gains (POST /evaluate); the numbers are the same either way.
     """
     import shlex
 

@@ -1,9 +1,11 @@
-"""`hexarot-tune compare`: the paper's comparison, tuned in this process or on the service.
+"""`hexarot-tune compare`: the paper's comparison, tuned and evaluated in this process or on the service.
 
 On the service every tuning job is submitted at once, so the jobs run side by side on as many
-workers as there are; this client then waits for all of them and re-simulates their stored best
-gains locally (`report.run_campaign`). `report` and the workers' records are what this command
-runs, so they are imported here, unlike in the other client commands.
+workers as there are; this client then waits for all of them and has their stored best gains
+re-simulated on every path and plant (`report.run_campaign`) through the CLI's one
+re-simulation helper (`app.cli.resimulate.Resimulator`): by the service's POST /evaluate, or in
+this process with --local, exactly as `verify` and `plot` re-simulate. `report` and the workers'
+records are what this command runs, so they are imported here, unlike in the other client commands.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from workers.states import JobStatus
 
 from .client import Client
 from .errors import ClientError
+from .resimulate import Resimulator
 from .watch import finished
 
 __all__ = ["ServiceTuning", "run_compare"]
@@ -77,13 +80,14 @@ def run_compare(
     command: str = "",
     log: Callable[[str], None] = print,
 ):
-    """Run the campaign (in this process, or on the service through `client`) and write its report
-    into `out`; returns the path of `report.md` and the tables it shows."""
+    """Run the campaign (tuned and re-simulated in this process, or on the service through
+    `client`) and write its report into `out`; returns the path of `report.md` and the tables it shows."""
     campaign = campaign or report.Campaign()
     if not local and client is None:
         raise ValueError("run_compare needs a client unless local")
     backend = report.LocalTuning() if local else ServiceTuning(client)
-    result = report.run_campaign(campaign, backend=backend, sweep=sweep, log=log)
+    evaluator = Resimulator(client, local=local)
+    result = report.run_campaign(campaign, backend=backend, evaluator=evaluator, sweep=sweep, log=log)
     path = report.write_report(result, out, command=command)
     log(f"report written to {path} ({result.wall_time_s:.1f} s)")
     return path, report.tables.tables(result)

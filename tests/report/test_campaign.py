@@ -90,9 +90,9 @@ def test_every_evaluation_is_recomputed_from_the_stored_gains(produced):
             duration=REDUCED.duration,
             plant_change=evaluation["plant_change"],
         )
-        assert fresh.cost[0] == evaluation["cost"]
-        assert (None if math.isinf(fresh.e_ms[0]) else fresh.e_ms[0]) == evaluation["e_ms"]
-        assert fresh.torque_rms[0].max() == evaluation["torque_rms"]
+        assert fresh.cost == evaluation["cost"]
+        assert (None if math.isinf(fresh.e_ms) else fresh.e_ms) == evaluation["e_ms"]
+        assert max(fresh.torque_rms) == evaluation["torque_rms"]
 
 
 def test_the_tuned_cost_reproduces_and_the_table_shows_it(produced):
@@ -102,7 +102,7 @@ def test_the_tuned_cost_reproduces_and_the_table_shows_it(produced):
     for job in jobs.values():
         noise_std = job.spec["scenario"]["noise_std"]
         own = evaluate_tuned(job, path="spiral", noise_std=noise_std, seed=0, duration=REDUCED.duration)
-        assert own.cost[0] == job.result["cost"]
+        assert own.cost == job.result["cost"]
         main_campaign = job.spec["scenario"]["robot"].get("b", 0.0) == (job.variant.friction or 0.0)
         if noise_std == REDUCED.noise_std and main_campaign:
             assert float(tuning[job.variant.label]["best J"]) == job.result["cost"]
@@ -148,7 +148,7 @@ def test_robustness_scales_the_plant_not_the_model(produced):
         plant_change=PLANT_CHANGES[-1],
     )
     nominal = evaluate_tuned(job, path="spiral", noise_std=REDUCED.noise_std, seed=0, duration=REDUCED.duration)
-    assert heavier.cost[0] != nominal.cost[0]
+    assert heavier.cost != nominal.cost
     rows = _csv(directory / "robustness.csv")
     assert {row["plant change"] for row in rows} == {f"{c:+.0%}" for c in PLANT_CHANGES}
 

@@ -41,4 +41,4 @@ def test_the_committed_record_reproduces():
             plant_change=evaluation["plant_change"],
         )
         # to 1e-9, not bit for bit: another machine's libm may round sin/atan2 differently
-        assert fresh.cost[0] == pytest.approx(evaluation["cost"], rel=1e-9)
+        assert fresh.cost == pytest.approx(evaluation["cost"], rel=1e-9)
