@@ -15,10 +15,8 @@ import dataclasses
 from collections.abc import Mapping, Sequence
 from typing import Any, Protocol
 
-import numpy as np
-
-import sim
-from workers.validation import build_scenario, parse_spec
+from workers.reevaluate import simulate
+from workers.validation import parse_spec
 
 __all__ = ["Evaluated", "Evaluator", "LocalRun", "LocalEvaluator"]
 
@@ -54,11 +52,10 @@ class LocalRun:
 
 
 class LocalEvaluator:
-    """Simulates in this process: the spec's scenario as a worker builds it, `sim.evaluate`, N = 1."""
+    """Simulates in this process: the spec's scenario as a worker builds it (`workers.simulate`), N = 1."""
 
     def run(self, spec: Mapping[str, Any], gains: Mapping[str, Any], *, series: bool = False) -> LocalRun:
-        scenario = build_scenario(parse_spec(dict(spec)))
-        result = sim.evaluate(scenario, {name: np.asarray(v, dtype=float) for name, v in gains.items()}, series=series)
+        result = simulate(parse_spec(dict(spec)), gains, series=series)
         return LocalRun(
             cost=float(result.cost[0]),
             e_ms=float(result.e_ms[0]),

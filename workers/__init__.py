@@ -9,8 +9,9 @@ Library API (what the HTTP service calls): `submit(spec) -> job id`, `get(job_id
 `history(job_id)`, `front(job_id)` (a pareto job's), `cancel(job_id)`, and for the service
 `submit_once(spec, key=...)`, `list_jobs(status=, limit=, offset=)`, `delete(job_id)`,
 `list_workers()`; each with a keyword-only `store=` or `session=`. Without a store:
-`algorithms()` (the optimisers and their options) and `reevaluate(spec, gains)` (a job's figures
-of given gains, re-simulated as the job simulated them, for `verify`). A new store gets its
+`algorithms()` (the optimisers and their options), `reevaluate(spec, gains)` (a job's figures
+of given gains, re-simulated as the job simulated them, for `verify`) and `simulate(spec, gains)`
+(gains on a spec's nominal scenario, for `plot` and `compare`). A new store gets its
 schema from `upgrade(store)` (`workers.migrate`, `hexarot-tune db upgrade`). Workers:
 `hexarot-tune worker` (`workers.process.run_pool`) or `Worker(store).run()` in-process.
 
@@ -35,7 +36,7 @@ __getattr__, __dir__, __all__ = lazy_loader.attach(
         "algorithms": ["algorithms", "AlgorithmInfo", "AlgorithmOption"],
         "validation": ["validate_spec"],
         "scenarios": ["build_scenarios", "build_validation_scenarios"],
-        "reevaluate": ["reevaluate", "Reevaluation"],
+        "reevaluate": ["reevaluate", "Reevaluation", "simulate"],
         "records": ["Job", "HistoryRow", "TuningResult", "ValidationResult", "FrontPoint", "WorkerSeen"],
         "states": ["JobStatus"],
         "tuning": ["Tuner", "run"],

@@ -1,4 +1,5 @@
-"""A job's figures of given gains, re-simulated exactly as the job simulated them (for `verify`).
+"""A job's figures of given gains, re-simulated exactly as the job simulated them (for `verify`),
+and one gain set simulated on a spec's nominal scenario (`simulate`, for `plot` and `compare`).
 
 `reevaluate(spec, gains)` builds the job's tuning and validation scenarios from its stored spec,
 simulates each set of gains on them and computes the figures with the job's own aggregation,
@@ -9,6 +10,8 @@ on the same machine and software the numbers agree bit for bit.
 
 from __future__ import annotations
 
+import functools
+import json
 from collections.abc import Mapping
 from typing import Any
 
@@ -18,10 +21,10 @@ import sim
 
 from .figures import Figures
 from .records import SimulatedFigures
-from .scenarios import build_scenarios, build_validation_scenarios
+from .scenarios import build_scenario, build_scenarios, build_validation_scenarios
 from .spec import JobSpec
 
-__all__ = ["Reevaluation", "reevaluate"]
+__all__ = ["Reevaluation", "reevaluate", "simulate"]
 
 
 class Reevaluation(SimulatedFigures):
@@ -51,3 +54,21 @@ def reevaluate(spec: JobSpec, gains: Mapping[str, Any]) -> list[Reevaluation]:
         )
         for i, v in enumerate(vectors)
     ]
+
+
+@functools.lru_cache(maxsize=16)
+def _path(kind: str, sample_time: float, params: str) -> sim.Trajectory:
+    return sim.make_trajectory(kind, sample_time=sample_time, **json.loads(params))
+
+
+def simulate(spec: JobSpec, gains: Mapping[str, Any], *, series: bool = False) -> sim.Result:
+    """`sim.evaluate` of `gains` (name -> (N, 6) or (6,) per-joint SI values, every gain of the
+    spec's controller) on the nominal
+    scenario of the validated spec `spec`, as a worker builds it. Its reference path is built once
+    per kind, parameters and sample time and kept (a `sim.Trajectory` is immutable, and a campaign
+    simulates each path hundreds of times): the same numbers as a path built anew."""
+    s = spec.scenario
+    path = _path(s.trajectory, s.sample_time, json.dumps(s.trajectory_params, sort_keys=True))
+    scenario = build_scenario(spec).replace(trajectory=path, trajectory_params={})
+    # as given: sim.evaluate names a missing or unknown gain
+    return sim.evaluate(scenario, {name: np.asarray(v, dtype=float) for name, v in gains.items()}, series=series)

@@ -4,7 +4,7 @@ This is the local side of `app.cli.resimulate` (`verify --local`, `plot --local`
 --local`): the spec as the service stored it (with its seeds) becomes the same `sim.Scenario`s a
 worker built. `reevaluate` gives a job's own figures of gains (`workers.reevaluate`: its tuning
 scenarios, aggregate, objective, constraints and validation seeds); `simulate` runs one gain set
-on the spec's nominal scenario with `sim.evaluate`, N = 1. The engines are batch invariant, so one
+on the spec's nominal scenario (`workers.simulate`), N = 1. The engines are batch invariant, so one
 individual alone gives the figures it had in its generation's batch, bit for bit.
 """
 
@@ -21,25 +21,22 @@ class LocalError(ValueError):
 
 
 def simulate(spec: Mapping[str, Any], gains: Mapping[str, Any], *, engine: str | None = None, series: bool = False):
-    """`sim.Result` of one gain set on a job's spec.
+    """`sim.Result` of one gain set on a job's spec (`workers.simulate`: its nominal scenario).
 
     spec: the job's spec as JSON fields; gains: name -> six per-joint SI values; engine: the engine
     to use ("compiled" or "numpy"; None: the spec's). With `series`, the result holds the time
     series (T, 1, 6).
     """
-    import numpy as np  # heavy: only the commands that simulate load numpy, numba and the plant
-
-    import sim
+    import sim  # heavy: only the commands that simulate load numpy, numba and the plant
+    import workers
     from workers.errors import InvalidSpec
-    from workers.validation import build_scenario, parse_spec
+    from workers.validation import parse_spec
 
     try:
-        scenario = build_scenario(parse_spec(dict(spec)))
-        if engine is not None and engine != scenario.engine:
-            scenario = scenario.replace(engine=engine)
-        return sim.evaluate(
-            scenario, {name: np.asarray(values, dtype=float) for name, values in gains.items()}, series=series
-        )
+        fields = dict(spec)
+        if engine is not None:
+            fields["scenario"] = dict(fields.get("scenario") or {}, engine=engine)
+        return workers.simulate(parse_spec(fields), gains, series=series)
     except (InvalidSpec, sim.SimError) as exc:
         raise LocalError(f"cannot re-simulate the job here: {exc}") from exc
 
