@@ -118,20 +118,29 @@ def jobs_table(jobs: Sequence[Mapping[str, Any]], *, title: str = "") -> Table:
 
 
 def history_table(rows: Sequence[Mapping[str, Any]], *, title: str = "") -> Table:
-    """`hexarot-tune history`: one row per generation."""
+    """`hexarot-tune history`: one row per generation; the best's validation J where the job
+    validates, and a pareto job's front size, hypervolume and lowest E."""
+    validated = any(row.get("validation_cost") is not None for row in rows)
+    pareto = any(row.get("front_size") is not None for row in rows)
     table = Table(title=title or None, title_justify="left")
-    for name in ["generation", "evaluations", "best J", "mean J", "median J", "diverged", "elapsed [s]"]:
+    names = ["generation", "evaluations", "best J", "mean J", "median J", "diverged"]
+    names += ["validation J"] * validated + ["front", "hypervolume", "lowest E"] * pareto + ["elapsed [s]"]
+    for name in names:
         table.add_column(name, justify="right")
     for row in rows:
-        table.add_row(
+        cells = [
             str(row["generation"]),
             str(row["evaluations"]),
             cost(row["best_cost"]),
             cost(row.get("mean_cost")),
             cost(row.get("median_cost")),
             str(row["n_diverged"]),
-            f"{row['elapsed_s']:.2f}",
-        )
+        ]
+        if validated:
+            cells.append(cost(row.get("validation_cost")))
+        if pareto:
+            cells += [str(row.get("front_size")), cost(row.get("hypervolume")), cost(row.get("best_effort"))]
+        table.add_row(*cells, f"{row['elapsed_s']:.2f}")
     return table
 
 

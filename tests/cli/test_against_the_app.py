@@ -98,6 +98,7 @@ def test_a_pareto_job_from_submit_to_verify(service, run_cli, tmp_path, monkeypa
     assert shown.exit_code == 0, shown.output
     assert f"Pareto front: {len(front)} point(s), by J" in shown.stdout and "knee" in shown.stdout
     assert "objective pareto, optimiser nsga2" in shown.stdout and "J over 2 scenarios (mean)" in shown.stdout
+    assert "hypervolume" in run_cli("history", job_id).stdout
 
     exported = tmp_path / "point.toml"
     assert run_cli("result", job_id, "--toml", str(exported), "--point", "2").exit_code == 0

@@ -110,6 +110,7 @@ def test_status_list_and_history(fake, run_cli, tiny_run):
     assert "jobs 1–2 of 2" in listing and listing.index("queued") < listing.index("succeeded")
     table = run_cli("history", "1").stdout
     assert "2 generation(s)" in table and f"{history[-1]['best_cost']:.6g}" in table
+    assert "validation J" in table and f"{history[-1]['validation_cost']:.6g}" in table and "hypervolume" not in table
     assert json.loads(run_cli("history", "1", "--json").stdout) == history
 
 
