@@ -26,8 +26,8 @@ pytestmark = pytest.mark.processes
 # much faster compiled engine, more generations of the whole 2 s spiral.
 CRASH = SMALL if ENGINE == "numpy" else spec_dict(population=20, generations=40, duration=2.0)
 # SIGTERM lets the running generation finish and be written first: a job of many short
-# generations, so that it is still running however late the signal arrives
-LONG = SMALL if ENGINE == "numpy" else spec_dict(population=20, generations=300, duration=0.5)
+# generations (200, the most a spec allows), so that it is still running however late the signal arrives
+LONG = SMALL if ENGINE == "numpy" else spec_dict(population=20, generations=200, duration=0.5)
 CLAIMED = re.compile(r"job (\d+): claimed \(attempt (\d+)\) by (\S+)")
 # each optimiser, and a pareto job whose front is stored with each generation
 OPTIMISERS = {
@@ -103,9 +103,7 @@ def test_a_killed_worker_job_is_resumed_by_another_bit_for_bit(sqlite_store, spa
     assert f"resuming after generation {k}" in log_text(second)
 
 
-def test_sigterm_finishes_the_generation_releases_the_job_and_exits_cleanly(
-    sqlite_store, spawn_worker, reference_long
-):
+def test_sigterm_finishes_the_generation_releases_the_job_and_exits_cleanly(sqlite_store, spawn_worker, reference_long):
     job_id = workers.submit(LONG, store=sqlite_store)
     first = spawn_worker(sqlite_store.url)
     wait_until(lambda: _job(sqlite_store, job_id).generations >= 2, timeout=120, what="two generations")
