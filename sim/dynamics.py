@@ -12,9 +12,10 @@ Formulation (the principle of virtual power, in the platform twist V = (O', ω))
   (m_l/6)(|U'|² + U'·S' + |S'|²), that of the "consistent" pair of point masses m_l/3 at each end
   coupled by m_l/6, and gravity acts as m_l g/2 at each end.
 The virtual power of the inertia forces equals that of gravity and the actuator torques,
-τ·ψ' - b ψ'·ψ'. Inverse dynamics evaluates the inertia forces body by body and maps the platform
-wrench to the joints through the 6×6 line matrix of the links; forward dynamics assembles the mass
-matrix and bias of the same equations and solves them. The two share no code path beyond the
+τ·ψ' - τ_f·ψ', τ_f = b ψ' + τ_c tanh(ψ'/v) the actuators' friction (`sim.actuator`). Inverse
+dynamics evaluates the inertia forces body by body and maps the platform wrench to the joints
+through the 6×6 line matrix of the links; forward dynamics assembles the mass matrix and bias of
+the same equations and solves them. The two share no code path beyond the
 kinematics, which is what makes `forward_dynamics(X, Xd, inverse_dynamics(X, Xd, A)) == A` a test.
 
 Shapes: X, Xd, Xdd: (..., 6) pose, rates [m/s, rad/s], accelerations [m/s², rad/s²];
@@ -27,6 +28,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .actuator import friction_torque
 from .kinematics import (
     LegGeometry,
     euler_rate_dot_times_rates,
@@ -89,7 +91,7 @@ def inverse_dynamics(robot: Robot, X, Xd, Xdd) -> np.ndarray:
     """Actuator torques that give the platform acceleration Xdd at state (X, Xd): the τ_i of Eq. 9.
 
     X: (..., 6) pose, Xd: (..., 6) rates, Xdd: (..., 6) accelerations -> tau: (..., 6) [N·m],
-    including the viscous friction b ψ' the actuators must overcome. Raises `OutOfReach`.
+    including the friction b ψ' + τ_c tanh(ψ'/v) the actuators must overcome. Raises `OutOfReach`.
 
     Computed by virtual power, not by the paper's Newton-Euler recursion (Eqs. 5-9): the
     accelerations of every body follow from the kinematics (Eqs. 3-4), the inertia-minus-gravity
@@ -129,7 +131,7 @@ def inverse_dynamics(robot: Robot, X, Xd, Xdd) -> np.ndarray:
     # the wrench is carried by the six links: Σ λ_i [l_i; r_i × l_i] = wrench, τ_i ⊃ λ_i (l_i·w_i)
     lines = np.swapaxes(J_v * geo.lw[..., None], -1, -2)
     lam = np.linalg.solve(lines, wrench[..., None])[..., 0]
-    return joint_side + lam * geo.lw + robot.b * m.psi_d
+    return joint_side + lam * geo.lw + friction_torque(robot, m.psi_d)
 
 
 def gravity_torque(robot: Robot, X) -> np.ndarray:
@@ -151,7 +153,7 @@ class _TwistEquations(NamedTuple):
 
 
 def _twist_equations(robot: Robot, X, Xd, *, check=True) -> _TwistEquations:
-    """M_v (O'', α) = G - h + J_vᵀ (τ - b ψ'), assembled body by body (without check: NaN when out of reach)."""
+    """M_v (O'', α) = G - h + J_vᵀ (τ - τ_f(ψ')), assembled body by body (without check: NaN when out of reach)."""
     m = _motion(robot, X, Xd, check=check)
     geo = m.geometry
     J_v = twist_jacobian(geo)
@@ -209,7 +211,7 @@ def forward_dynamics(robot: Robot, X, Xd, tau) -> np.ndarray:
     """Platform accelerations under actuator torques tau: the equations of motion of Eqs. 5-9 solved for Xdd.
 
     X: (..., 6) pose, Xd: (..., 6) rates, tau: (..., 6) [N·m] -> Xdd: (..., 6) [m/s², rad/s²].
-    Viscous friction b ψ' opposes the joints. Raises `OutOfReach`.
+    The actuators' friction b ψ' + τ_c tanh(ψ'/v) opposes the joints. Raises `OutOfReach`.
     """
     return _accelerations(robot, X, Xd, tau, check=True)
 
@@ -227,7 +229,8 @@ def plant_accelerations(robot: Robot, X, Xd, tau) -> np.ndarray:
 def _accelerations(robot: Robot, X, Xd, tau, *, check: bool) -> np.ndarray:
     X, Xd = np.asarray(X, dtype=float), np.asarray(Xd, dtype=float)
     eq = _twist_equations(robot, X, Xd, check=check)
-    rhs = eq.rhs_without_tau + np.einsum("...ia,...i->...a", eq.J_v, np.asarray(tau, dtype=float) - robot.b * eq.psi_d)
+    joint_torque = np.asarray(tau, dtype=float) - friction_torque(robot, eq.psi_d)
+    rhs = eq.rhs_without_tau + np.einsum("...ia,...i->...a", eq.J_v, joint_torque)
     A = np.linalg.solve(eq.M, rhs[..., None])[..., 0]
     angles, rates = X[..., 3:6], Xd[..., 3:6]
     theta_dd = euler_rates_from_omega(angles, A[..., 3:6] - euler_rate_dot_times_rates(angles, rates))

@@ -23,7 +23,15 @@ from .errors import InvalidParameter
 
 __all__ = ["Robot"]
 
-_SCALARS = ("a_u", "a_l", "s_1", "s_2", "m_p", "m_u", "J_m", "m_l", "b", "tau_max", "g")
+_SCALARS = (
+    "a_u", "a_l", "s_1", "s_2", "m_p", "m_u", "J_m", "m_l", "b", "tau_max", "g",
+    "coulomb", "coulomb_velocity", "actuator_time_constant",
+)  # fmt: skip
+
+ADDED_FIELDS = {"coulomb": 0.0, "coulomb_velocity": 0.05, "actuator_time_constant": 0.0}
+"""Fields added after robots were first stored, with their defaults: at those values they stay out
+of `to_dict` (and so of the digest and the TOML file), so a robot that does not use them keeps the
+digest it always had."""
 
 
 def _readonly(values, shape, field) -> np.ndarray:
@@ -50,7 +58,11 @@ class Robot:
     `platform_inertia` (3, 3) about the platform centroid in {P} [kg·m²], `m_u` arm mass [kg]
     (a slender rod from the axis to the universal joint), `J_m` rotor inertia [kg·m²], `m_l`
     lower link mass [kg] (a slender rod, no inertia about its own axis).
-    Actuators: `b` viscous friction [N·m·s/rad], `tau_max` torque limit [N·m] (`inf`: none).
+    Actuators: `b` viscous friction [N·m·s/rad], `tau_max` torque limit [N·m] (`inf`: none),
+    `coulomb` Coulomb friction τ_c [N·m] with its smoothing velocity `coulomb_velocity` v
+    [rad/s] (the friction is b ψ' + τ_c tanh(ψ'/v); `sim.Scenario` checks v against RK4's
+    limit at its sample time, `sim.actuator.coulomb_velocity_min`), `actuator_time_constant`
+    T [s] of a first-order lag on the commanded torque before the limit (0: none).
     `g` gravitational acceleration [m/s²], acting along -z of {W}.
     """
 
@@ -67,6 +79,9 @@ class Robot:
     b: float = 0.0
     tau_max: float = 2000.0
     g: float = 9.81
+    coulomb: float = ADDED_FIELDS["coulomb"]
+    coulomb_velocity: float = ADDED_FIELDS["coulomb_velocity"]
+    actuator_time_constant: float = ADDED_FIELDS["actuator_time_constant"]
 
     def __post_init__(self):
         for name in _SCALARS:
@@ -77,10 +92,10 @@ class Robot:
             if math.isnan(value) or (math.isinf(value) and name != "tau_max"):
                 raise InvalidParameter(name, "must be finite")
             object.__setattr__(self, name, value)
-        for name in ("a_u", "a_l", "s_1", "s_2", "m_p", "m_u", "m_l", "tau_max"):
+        for name in ("a_u", "a_l", "s_1", "s_2", "m_p", "m_u", "m_l", "tau_max", "coulomb_velocity"):
             if getattr(self, name) <= 0.0:
                 raise InvalidParameter(name, f"must be positive, got {getattr(self, name)}")
-        for name in ("J_m", "b", "g"):
+        for name in ("J_m", "b", "g", "coulomb", "actuator_time_constant"):
             if getattr(self, name) < 0.0:
                 raise InvalidParameter(name, f"must be non-negative, got {getattr(self, name)}")
         if self.s_2 >= self.s_1 * math.sqrt(3.0):
@@ -134,10 +149,13 @@ class Robot:
         return dataclasses.replace(self, **_checked_fields(changes))
 
     def to_dict(self) -> dict:
-        """Plain-Python fields (lists for arrays), the form stored in TOML and JSON."""
+        """Plain-Python fields (lists for arrays), the form stored in TOML and JSON; the `ADDED_FIELDS`
+        only where they differ from their defaults."""
         out = {}
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
+            if field.name in ADDED_FIELDS and value == ADDED_FIELDS[field.name]:
+                continue
             out[field.name] = value.tolist() if isinstance(value, np.ndarray) else value
         return out
 

@@ -16,13 +16,20 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ._checks import checked_sample_time, number, positive, whole_samples
+from .actuator import check_coulomb_velocity
 from .controllers import feedforward_torque
 from .errors import InvalidParameter
 from .names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, INTEGRATORS, TRAJECTORIES, gain_names
 from .robot import Robot
 from .trajectories import Trajectory, make_trajectory
 
-__all__ = ["Scenario", "Prepared", "Result", "Series", "check_gains"]
+__all__ = ["Scenario", "Prepared", "Result", "Series", "check_gains", "MAX_ENCODER_RESOLUTION", "MAX_DELAY_SAMPLES"]
+
+MAX_ENCODER_RESOLUTION = 0.1
+"""[rad] coarsest encoder accepted (about 6°, 63 levels a turn): beyond it the value is a typo."""
+
+MAX_DELAY_SAMPLES = 1000
+"""Longest measurement delay accepted, in samples (1 s at the default T_s)."""
 
 
 def _choice(field, value, allowed):
@@ -40,6 +47,10 @@ class Scenario:
     duration: [s] simulate only the path's first `duration` seconds (None: the whole path); it
         must be a whole number of samples.
     noise_std: [rad] std of the white noise on the measured joint angles; seed: its generator's seed.
+    encoder_resolution: [rad] the encoder's step: the measured angle (after the noise) is rounded to
+        the nearest multiple of it (`sim.sensor.quantise`); None or 0: not quantised.
+    delay_samples: the controller sees the measurement of d whole samples before (before sample d,
+        the first measurement); 0: none.
     sample_time: [s] control period T_s, also the integration step.
     integrator: one of `sim.names.INTEGRATORS` ("rk4": one step per sample).
     engine: one of `sim.ENGINES`: "compiled" (numba, the default) or "numpy" (the reference).
@@ -55,6 +66,8 @@ class Scenario:
     duration: float | None = None
     noise_std: float = 1e-3
     seed: int = 0
+    encoder_resolution: float | None = None
+    delay_samples: int = 0
     sample_time: float = 1e-3
     integrator: str = "rk4"
     engine: str = "compiled"
@@ -98,8 +111,22 @@ class Scenario:
         object.__setattr__(self, "noise_std", noise_std)
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise InvalidParameter("seed", f"must be a non-negative integer, got {self.seed!r}")
+        if self.encoder_resolution is not None:
+            resolution = number(self.encoder_resolution, "encoder_resolution")
+            if not 0.0 <= resolution <= MAX_ENCODER_RESOLUTION:
+                raise InvalidParameter(
+                    "encoder_resolution", f"must be between 0 and {MAX_ENCODER_RESOLUTION} rad, got {resolution}"
+                )
+            object.__setattr__(self, "encoder_resolution", resolution)
+        delay = self.delay_samples
+        if isinstance(delay, bool) or not isinstance(delay, (int, np.integer)) or not 0 <= delay <= MAX_DELAY_SAMPLES:
+            raise InvalidParameter(
+                "delay_samples", f"must be a whole number of samples from 0 to {MAX_DELAY_SAMPLES}, got {delay!r}"
+            )
+        object.__setattr__(self, "delay_samples", int(delay))
         if not isinstance(self.robot, Robot):
             raise InvalidParameter("robot", "must be a sim.Robot")
+        check_coulomb_velocity(self.robot, ts)
         if self.model_robot is not None and not isinstance(self.model_robot, Robot):
             raise InvalidParameter("model_robot", "must be a sim.Robot or None")
         if self.torque_ref is not None:
@@ -149,7 +176,18 @@ class Scenario:
         noise = np.random.default_rng(self.seed).normal(0.0, self.noise_std, size=(K, 6))
         for array in (path.X, path.Xd, psi_ref, noise):
             array.flags.writeable = False
-        return Prepared(self.robot, path.t, path.X, path.Xd, psi_ref, feedforward, noise, self.sample_time)
+        return Prepared(
+            self.robot,
+            path.t,
+            path.X,
+            path.Xd,
+            psi_ref,
+            feedforward,
+            noise,
+            self.sample_time,
+            self.encoder_resolution or 0.0,
+            self.delay_samples,
+        )
 
 
 class Prepared(NamedTuple):
@@ -163,6 +201,8 @@ class Prepared(NamedTuple):
     feedforward: np.ndarray | None  # u_ID of Eq. 10 [N·m] for model_based; None for the other controllers
     noise: np.ndarray  # sensor noise [rad]
     sample_time: float  # [s]
+    encoder_resolution: float  # [rad], 0: not quantised
+    delay_samples: int  # measurement delay [samples]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -175,6 +215,7 @@ class Series:
     psi: np.ndarray  # true joint angles [rad]
     psi_ref: np.ndarray
     tau: np.ndarray  # applied torque [N·m]
+    psi_measured: np.ndarray  # the joint angles the controller saw: noisy, quantised, delayed [rad]
 
     def __getitem__(self, name):
         return getattr(self, name)

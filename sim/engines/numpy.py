@@ -6,10 +6,13 @@ The closed loop at sample k = 0 … K-1 (t_k = k T_s), for every individual at o
    true ψ(k) and X(k);
 2. the loop has diverged at k if the state is not finite, the pose is out of reach or a joint
    error exceeds π: the individual stops and is charged the penalty of `sim.cost`;
-3. the controller (`sim.controllers`) sees e(k) = ψ_ref(k) - (ψ(k) + noise(k)) and commands u(k),
-   clipped to ±τ_max: the torque applied (a sample whose command was clipped is counted,
+3. the encoder measures m(k) = q(ψ(k) + noise(k)), quantised to its resolution, and the controller
+   (`sim.controllers`) sees e(k) = ψ_ref(k) - m(max(k - d, 0)) after a delay of d samples
+   (`sim.sensor`); it commands u(k), which the actuator lags (`sim.actuator.lag_factor`) and the
+   limit clips to ±τ_max: the torque applied (a sample whose lagged command was clipped is counted,
    `sim.cost.sample_saturated`);
-4. the plant integrates one step of RK4 over [t_k, t_k+1) with that torque held.
+4. the plant integrates one step of RK4 over [t_k, t_k+1) with that torque held and the actuators'
+   friction (`sim.actuator.friction_torque`) opposing the joints.
 `sim.engines.compiled` is the same loop as a numba kernel; both take the same `Prepared` inputs
 and return the same `LoopSums`. Several scenarios are simulated one after the other: this engine
 is the readable reference, not the fast one.
@@ -21,12 +24,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..actuator import lag_factor
 from ..controllers import make_controller
 from ..cost import LoopSums, sample_cost, sample_joint_sq_deg, sample_saturated
 from ..dynamics import plant_accelerations
 from ..kinematics import leg_geometry, wrap_angle
 from ..robot import Robot
 from ..scenario import Prepared
+from ..sensor import DelayLine, quantise
 
 __all__ = ["run", "rk4_step"]
 
@@ -55,8 +60,8 @@ def run(prepared: Sequence[Prepared], controller: str, gains: dict, *, fic_form=
     prepared: S `sim.scenario.Prepared` (K samples each); controller: one of `sim.CONTROLLERS`;
     gains: name -> (N, 6) [SI] as checked by `sim.scenario.check_gains`; fic_form: one of
     `sim.FIC_FORMS`. Returns one (LoopSums, recorded) per scenario, in order, with recorded None
-    or, with `series`, a dict "X", "psi", "tau" of (K, N, 6) arrays [m, rad | rad | N·m], NaN from
-    the sample an individual diverged on.
+    or, with `series`, a dict "X", "psi", "tau", "psi_measured" of (K, N, 6) arrays [m, rad | rad |
+    N·m | rad], NaN from the sample an individual diverged on.
     """
     return [_closed_loop(one, controller, gains, fic_form=fic_form, series=series) for one in prepared]
 
@@ -67,17 +72,20 @@ def _closed_loop(prepared: Prepared, controller: str, gains: dict, *, fic_form, 
     n = next(iter(gains.values())).shape[0]
     law = make_controller(controller, gains, dt, fic_form=fic_form, feedforward=prepared.feedforward)
     tau_max = robot.tau_max
+    lag = lag_factor(robot, dt)
+    delay = DelayLine(prepared.delay_samples, n)
 
     active = np.arange(n)  # individuals still in the loop; diverged ones are dropped
     X = np.repeat(prepared.X_ref[:1], n, axis=0)
     Xd = np.repeat(prepared.Xd_ref[:1], n, axis=0)
     psi_prev = np.repeat(prepared.psi_ref[:1], n, axis=0)
     tau = np.zeros((n, 6))
+    lagged = np.zeros((n, 6))  # the actuator lag's output y(k-1)
     sums = LoopSums.start(n, K)
     cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated = sums
     recorded = None
     if series:
-        recorded = {name: np.full((K, n, 6), np.nan) for name in ("X", "psi", "tau")}
+        recorded = {name: np.full((K, n, 6), np.nan) for name in ("X", "psi", "tau", "psi_measured")}
 
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         for k in range(K):
@@ -95,14 +103,20 @@ def _closed_loop(prepared: Prepared, controller: str, gains: dict, *, fic_form, 
                 keep = np.flatnonzero(~bad)
                 active = active[keep]
                 X, Xd, psi, joint_error, tau = X[keep], Xd[keep], psi[keep], joint_error[keep], tau[keep]
+                lagged = lagged[keep]
                 law.keep(keep)
+                delay.keep(keep)
                 if active.size == 0:
                     break
             cost_sum[active] += sample_cost(joint_error, prepared.X_ref[k] - X)
             joint_sq_deg[active] += sample_joint_sq_deg(joint_error)
 
-            measured_error = prepared.psi_ref[k] - (psi + prepared.noise[k])
-            command = law.control(k, measured_error, tau)
+            measured = delay.push(k, quantise(psi + prepared.noise[k], prepared.encoder_resolution))
+            command = law.control(k, prepared.psi_ref[k] - measured, tau)
+            if lag != 0.0:
+                # the lag starts settled on the first command, y(-1) = u(0), as e(-1) = e(0)
+                lagged = command if k == 0 else lag * lagged + (1.0 - lag) * command
+                command = lagged
             saturated[active] += sample_saturated(command, tau_max)
             tau = np.clip(command, -tau_max, tau_max)
             torque_peak[active] = np.maximum(torque_peak[active], np.abs(tau))
@@ -111,6 +125,7 @@ def _closed_loop(prepared: Prepared, controller: str, gains: dict, *, fic_form, 
                 recorded["X"][k, active] = X
                 recorded["psi"][k, active] = psi
                 recorded["tau"][k, active] = tau
+                recorded["psi_measured"][k, active] = measured
             psi_prev = psi
             if k + 1 < K:
                 X, Xd = rk4_step(robot, X, Xd, tau, dt)

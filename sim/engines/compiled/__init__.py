@@ -24,24 +24,41 @@ from collections.abc import Sequence
 import numpy as np
 
 from ... import fuzzy
+from ...actuator import lag_factor
 from ...cost import LoopSums
 from ...names import gain_names
 from ...robot import Robot
 from ...scenario import Prepared, Scenario, check_gains
 from . import _kernel
 
-__all__ = ["run", "warm_up", "robot_parameters", "LANES"]
+__all__ = ["run", "warm_up", "robot_parameters", "scenario_parameters", "LANES"]
 
 LANES = _kernel.LANES
 
 _CONTROLLER_CODES = {"pid": _kernel.PID, "observer_pd": _kernel.OBSERVER, "model_based": _kernel.OBSERVER}
 _FIC_CODES = {"positional": _kernel.FIC_POSITIONAL, "incremental": _kernel.FIC_INCREMENTAL}
 # the rule table's outputs, CENTRES[RULES] flattened: row i_DE, column i_E
+_RECORDED = ("X", "psi", "tau", "psi_measured")  # the series the kernel records, in its argument order
 _FUZZY_TABLE = np.ascontiguousarray(fuzzy.CENTRES[fuzzy.RULES], dtype=np.float64).ravel()
 
 
-def robot_parameters(robot: Robot) -> np.ndarray:
-    """The robot as the kernel's parameter vector (N_PARAMETERS,) float64, laid out as `_kernel.PARAMETERS`.
+def scenario_parameters(prepared: Prepared) -> np.ndarray:
+    """A scenario's constants as the kernel's parameter vector (N_PARAMETERS,) float64, laid out as
+    `_kernel.PARAMETERS`: its plant's (`robot_parameters`) and its encoder's and delay's."""
+    return robot_parameters(
+        prepared.robot,
+        prepared.sample_time,
+        encoder_resolution=prepared.encoder_resolution,
+        delay_samples=prepared.delay_samples,
+    )
+
+
+def robot_parameters(
+    robot: Robot, sample_time: float, *, encoder_resolution: float = 0.0, delay_samples: int = 0
+) -> np.ndarray:
+    """The robot at a sample time T_s [s] (the lag's factor depends on it), with an encoder of
+    `encoder_resolution` [rad] and a measurement delay of `delay_samples` (both off by default), as
+    the kernel's parameter vector (N_PARAMETERS,) float64, laid out as `_kernel.PARAMETERS`.
 
     The kernel folds the link ends m_l/3 at the spherical joints into the platform (mass and
     inertia about the centroid), which is exact because the joints' centroid is the platform's
@@ -76,7 +93,12 @@ def robot_parameters(robot: Robot) -> np.ndarray:
         "coupling": robot.m_l / 6.0,
         "b": robot.b,
         "gravity_force": -(robot.m_p + 3.0 * robot.m_l) * robot.g,
+        "coulomb": robot.coulomb,
+        "coulomb_velocity": robot.coulomb_velocity,
         "tau_max": robot.tau_max,
+        "lag": lag_factor(robot, sample_time),
+        "encoder_resolution": encoder_resolution,
+        "delay_samples": float(delay_samples),
     }
     if set(values) != set(_kernel.PARAMETERS):
         raise AssertionError("robot_parameters is out of step with the kernel's PARAMETERS")
@@ -105,8 +127,8 @@ def run(
     prepared: S `sim.scenario.Prepared` of K samples each; controller: one of `sim.CONTROLLERS`;
     gains: name -> (N, 6) [SI] as checked by `sim.scenario.check_gains`; fic_form: one of
     `sim.FIC_FORMS`. Returns one (LoopSums, recorded) per scenario, in order, with recorded None
-    or, with `series`, a dict "X", "psi", "tau" of (K, N, 6) arrays [m, rad | rad | N·m], NaN from
-    the sample an individual diverged on. All S·N closed loops run in one kernel call, lane
+    or, with `series`, a dict "X", "psi", "tau", "psi_measured" of (K, N, 6) arrays [m, rad | rad |
+    N·m | rad], NaN from the sample an individual diverged on. All S·N closed loops run in one kernel call, lane
     i·S + s being individual i on scenario s: an individual's lanes are neighbours, so a block holds
     one individual on several scenarios, and where its gains are unstable it diverges on all of them
     and the block stops early (a block runs until its last lane diverges or the path ends).
@@ -124,22 +146,20 @@ def run(
         gain_array[row] = gains[name]
     K = prepared[0].t.shape[0]
     if series:
-        recorded = {name: np.full((K, lanes, 6), np.nan) for name in ("X", "psi", "tau")}
+        recorded = {name: np.full((K, lanes, 6), np.nan) for name in _RECORDED}
     else:
-        recorded = {name: np.empty((1, 1, 6)) for name in ("X", "psi", "tau")}
+        recorded = {name: np.empty((1, 1, 6)) for name in _RECORDED}
     sums = LoopSums.start(lanes, K)
     _kernel.run_blocks(
         np.tile(np.arange(S, dtype=np.int64), n),
-        np.stack([robot_parameters(one.robot) for one in prepared]),
+        np.stack([scenario_parameters(one) for one in prepared]),
         _FUZZY_TABLE,
         code,
         float(prepared[0].sample_time),
         np.repeat(gain_array, S, axis=1),
         _tracks(prepared),
         bool(series),
-        recorded["X"],
-        recorded["psi"],
-        recorded["tau"],
+        *(recorded[name] for name in _RECORDED),  # the kernel's rec_X, rec_psi, rec_tau, rec_measured
         *sums,  # the kernel's outputs are the fields of LoopSums, in order
     )
     out = []

@@ -59,9 +59,54 @@ PARAMETERS = (
     "coupling",  # m_l / 6, the coupling of a link's two ends [kg]
     "b",  # viscous friction [N·m·s/rad]
     "gravity_force",  # -(m_p + 3 m_l) g, the z force of gravity on the platform and the link ends [N]
+    "coulomb",  # Coulomb friction τ_c [N·m] (0: none), read by the _coulomb pass
+    "coulomb_velocity",  # its velocity scale v [rad/s]: the friction is τ_c tanh(ψ'/v)
     "tau_max",  # torque limit [N·m] (inf: none)
+    "lag",  # exp(-T_s/T) of the actuator lag on the command (0: none)
+    "encoder_resolution",  # step of the encoder the measured angle is rounded to [rad] (0: none)
+    "delay_samples",  # measurement delay d [samples], as a float
 )
-N_PARAMETERS = 34
+N_PARAMETERS = 39
+# the index of each parameter in p (and in the rows W_P of the workspace)
+P_A_U = 0
+P_A_U2_MINUS_A_L2 = 1
+P_TWO_A_U = 2
+P_H0 = 3
+P_H1 = 4
+P_H2 = 5
+P_H3 = 6
+P_H4 = 7
+P_H5 = 8
+P_PX0 = 9
+P_PX1 = 10
+P_PX2 = 11
+P_PX3 = 12
+P_PX4 = 13
+P_PX5 = 14
+P_PY0 = 15
+P_PY1 = 16
+P_PY2 = 17
+P_PY3 = 18
+P_PY4 = 19
+P_PY5 = 20
+P_M_EFF = 21
+P_IXX = 22
+P_IYY = 23
+P_IZZ = 24
+P_IXY = 25
+P_IXZ = 26
+P_IYZ = 27
+P_K_JOINT = 28
+P_K_HALF = 29
+P_COUPLING = 30
+P_B = 31
+P_GRAVITY_FORCE = 32
+P_COULOMB = 33
+P_COULOMB_VELOCITY = 34
+P_TAU_MAX = 35
+P_LAG = 36
+P_ENCODER_RESOLUTION = 37
+P_DELAY_SAMPLES = 38
 
 # per-sample inputs of a scenario, tracks[s, k, TRACK, :]: index, meaning
 X_REF = 0  # reference pose [m, rad]
@@ -85,29 +130,31 @@ W_CPS = 42  # 6 rows: cos ψ of the legs at XS
 W_SPS = 48  # 6 rows: sin ψ
 W_MARGIN = 54  # 6 rows: ρ² - c² [m²]; negative: out of reach
 W_RHO2 = 60  # 6 rows: ρ² [m²]
-W_JV = 66  # 36 rows: twist Jacobian J_v, row i (leg) times column a (twist component)
-W_T0 = 102  # 6 rows: -(b ψ' + the joint-side bias) of each leg [N·m]: the torque-like part of the rhs
-W_RHS0 = 108  # 6 rows: gravity minus the platform-side bias [N, N·m]
-W_CHOL = 114  # 15 rows: strictly lower Cholesky factor of the mass matrix, row-major
-W_CHOLINV = 129  # 6 rows: reciprocals of the factor's diagonal
-W_ACC = 135  # 6 rows: pose accelerations of the current stage
-W_TAU = 141  # 6 rows: applied (clipped) torque held over the step [N·m]
-W_PSI = 147  # 6 rows: true joint angles at the last sample, unwrapped [rad]
-W_C0 = 153  # 6 rows: controller state: e(k-1) (pid, fic) or ê (observer)
-W_C1 = 159  # 6 rows: controller state: Σ e (pid) or ê' (observer)
-W_G0 = 165  # 6 rows: gain 1 of the controller (canonical order, per joint)
-W_G1 = 171  # 6 rows: gain 2
-W_G2 = 177  # 6 rows: gain 3
-W_G3 = 183  # 6 rows: gain 4
-W_COST = 189  # 1 rows: running Σ of Eq. 12
-W_JSQ = 190  # 1 rows: running Σ of squared joint errors [deg²]
-W_PEAK = 191  # 6 rows: max |τ| [N·m]
-W_TSQ = 197  # 6 rows: Σ τ² [N²·m²]
-W_ALIVE = 203  # 1 rows: 1 while the lane's loop has not diverged, else 0
-W_KDIV = 204  # 1 rows: sample of divergence (K if none), as a float
-W_SAT = 205  # 1 rows: samples whose command was clipped (sim.cost.sample_saturated), as a float
-W_P = 206  # 34 rows: the lane's scenario parameters, in the order of PARAMETERS
-WS_ROWS = 240
+W_PSID = 66  # 6 rows: ψ' of the legs at (XS, VS) [rad/s], for the Coulomb friction
+W_JV = 72  # 36 rows: twist Jacobian J_v, row i (leg) times column a (twist component)
+W_T0 = 108  # 6 rows: -(b ψ' + τ_c tanh(ψ'/v) + the joint-side bias) of each leg [N·m]: the torque-like part of the rhs
+W_RHS0 = 114  # 6 rows: gravity minus the platform-side bias [N, N·m]
+W_CHOL = 120  # 15 rows: strictly lower Cholesky factor of the mass matrix, row-major
+W_CHOLINV = 135  # 6 rows: reciprocals of the factor's diagonal
+W_ACC = 141  # 6 rows: pose accelerations of the current stage
+W_TAU = 147  # 6 rows: applied (clipped) torque held over the step [N·m]
+W_LAG = 153  # 6 rows: the actuator lag's output y(k-1), before the clip [N·m]
+W_PSI = 159  # 6 rows: true joint angles at the last sample, unwrapped [rad]
+W_C0 = 165  # 6 rows: controller state: e(k-1) (pid, fic) or ê (observer)
+W_C1 = 171  # 6 rows: controller state: Σ e (pid) or ê' (observer)
+W_G0 = 177  # 6 rows: gain 1 of the controller (canonical order, per joint)
+W_G1 = 183  # 6 rows: gain 2
+W_G2 = 189  # 6 rows: gain 3
+W_G3 = 195  # 6 rows: gain 4
+W_COST = 201  # 1 rows: running Σ of Eq. 12
+W_JSQ = 202  # 1 rows: running Σ of squared joint errors [deg²]
+W_PEAK = 203  # 6 rows: max |τ| [N·m]
+W_TSQ = 209  # 6 rows: Σ τ² [N²·m²]
+W_ALIVE = 215  # 1 rows: 1 while the lane's loop has not diverged, else 0
+W_KDIV = 216  # 1 rows: sample of divergence (K if none), as a float
+W_SAT = 217  # 1 rows: samples whose command was clipped (sim.cost.sample_saturated), as a float
+W_P = 218  # 39 rows: the lane's scenario parameters, in the order of PARAMETERS
+WS_ROWS = 257
 WS_SIZE = WS_ROWS * LANES
 
 @njit(cache=True, error_model="numpy")
@@ -179,39 +226,39 @@ def _prepare(ws):
     Out-of-reach legs give NaN, never an exception.
     """
     for j in range(8):
-        a_u = ws[1648 + j]  # P[0]
-        a_u2_minus_a_l2 = ws[1656 + j]  # P[1]
-        two_a_u = ws[1664 + j]  # P[2]
-        h0 = ws[1672 + j]  # P[3]
-        h1 = ws[1680 + j]  # P[4]
-        h2 = ws[1688 + j]  # P[5]
-        h3 = ws[1696 + j]  # P[6]
-        h4 = ws[1704 + j]  # P[7]
-        h5 = ws[1712 + j]  # P[8]
-        px0 = ws[1720 + j]  # P[9]
-        px1 = ws[1728 + j]  # P[10]
-        px2 = ws[1736 + j]  # P[11]
-        px3 = ws[1744 + j]  # P[12]
-        px4 = ws[1752 + j]  # P[13]
-        px5 = ws[1760 + j]  # P[14]
-        py0 = ws[1768 + j]  # P[15]
-        py1 = ws[1776 + j]  # P[16]
-        py2 = ws[1784 + j]  # P[17]
-        py3 = ws[1792 + j]  # P[18]
-        py4 = ws[1800 + j]  # P[19]
-        py5 = ws[1808 + j]  # P[20]
-        m_eff = ws[1816 + j]  # P[21]
-        Ixx = ws[1824 + j]  # P[22]
-        Iyy = ws[1832 + j]  # P[23]
-        Izz = ws[1840 + j]  # P[24]
-        Ixy = ws[1848 + j]  # P[25]
-        Ixz = ws[1856 + j]  # P[26]
-        Iyz = ws[1864 + j]  # P[27]
-        k_joint = ws[1872 + j]  # P[28]
-        k_half = ws[1880 + j]  # P[29]
-        coupling = ws[1888 + j]  # P[30]
-        b = ws[1896 + j]  # P[31]
-        gravity_force = ws[1904 + j]  # P[32]
+        a_u = ws[1744 + j]  # P[0]
+        a_u2_minus_a_l2 = ws[1752 + j]  # P[1]
+        two_a_u = ws[1760 + j]  # P[2]
+        h0 = ws[1768 + j]  # P[3]
+        h1 = ws[1776 + j]  # P[4]
+        h2 = ws[1784 + j]  # P[5]
+        h3 = ws[1792 + j]  # P[6]
+        h4 = ws[1800 + j]  # P[7]
+        h5 = ws[1808 + j]  # P[8]
+        px0 = ws[1816 + j]  # P[9]
+        px1 = ws[1824 + j]  # P[10]
+        px2 = ws[1832 + j]  # P[11]
+        px3 = ws[1840 + j]  # P[12]
+        px4 = ws[1848 + j]  # P[13]
+        px5 = ws[1856 + j]  # P[14]
+        py0 = ws[1864 + j]  # P[15]
+        py1 = ws[1872 + j]  # P[16]
+        py2 = ws[1880 + j]  # P[17]
+        py3 = ws[1888 + j]  # P[18]
+        py4 = ws[1896 + j]  # P[19]
+        py5 = ws[1904 + j]  # P[20]
+        m_eff = ws[1912 + j]  # P[21]
+        Ixx = ws[1920 + j]  # P[22]
+        Iyy = ws[1928 + j]  # P[23]
+        Izz = ws[1936 + j]  # P[24]
+        Ixy = ws[1944 + j]  # P[25]
+        Ixz = ws[1952 + j]  # P[26]
+        Iyz = ws[1960 + j]  # P[27]
+        k_joint = ws[1968 + j]  # P[28]
+        k_half = ws[1976 + j]  # P[29]
+        coupling = ws[1984 + j]  # P[30]
+        b = ws[1992 + j]  # P[31]
+        gravity_force = ws[2000 + j]  # P[32]
         x = ws[96 + j]  # XS[0]
         y = ws[104 + j]  # XS[1]
         z = ws[112 + j]  # XS[2]
@@ -274,12 +321,12 @@ def _prepare(ws):
         J3_0 = (ry_0 * lz_0 - rz_0 * ly_0) * ilw_0
         J4_0 = (rz_0 * lx_0 - rx_0 * lz_0) * ilw_0
         J5_0 = (rx_0 * ly_0 - ry_0 * lx_0) * ilw_0
-        ws[528 + j] = J0_0  # JV[0]
-        ws[536 + j] = J1_0  # JV[1]
-        ws[544 + j] = J2_0  # JV[2]
-        ws[552 + j] = J3_0  # JV[3]
-        ws[560 + j] = J4_0  # JV[4]
-        ws[568 + j] = J5_0  # JV[5]
+        ws[576 + j] = J0_0  # JV[0]
+        ws[584 + j] = J1_0  # JV[1]
+        ws[592 + j] = J2_0  # JV[2]
+        ws[600 + j] = J3_0  # JV[3]
+        ws[608 + j] = J4_0  # JV[4]
+        ws[616 + j] = J5_0  # JV[5]
         # Q = (k/2) J + (m_l/6) g with g = [w, r × w]: the leg adds J Qᵀ + Q Jᵀ to M
         Q0_0 = k_half * J0_0 + coupling * wx_0
         Q1_0 = k_half * J1_0 + coupling * wy_0
@@ -295,6 +342,7 @@ def _prepare(ws):
         sdy_0 = vy + oy_0
         sdz_0 = vz + oz_0
         psid_0 = (lx_0 * sdx_0 + ly_0 * sdy_0 + lz_0 * sdz_0) * ilw_0
+        ws[528 + j] = psid_0  # PSID[0]
         ldx_0 = sdx_0 - wx_0 * psid_0
         ldy_0 = sdy_0 - wy_0 * psid_0
         ldz_0 = sdz_0
@@ -306,7 +354,7 @@ def _prepare(ws):
         cc_0 = (lx_0 * ax_0 + ly_0 * ay_0 + lz_0 * az_0 + (lx_0 * uhx_0 + ly_0 * uhy_0) * psid2_0 + (ldx_0 * ldx_0 + ldy_0 * ldy_0 + ldz_0 * ldz_0)) * ilw_0
         aux_0 = wx_0 * cc_0 - uhx_0 * psid2_0
         auy_0 = wy_0 * cc_0 - uhy_0 * psid2_0
-        ws[816 + j] = -(b * psid_0) - (k_joint * cc_0 + coupling * (wx_0 * ax_0 + wy_0 * ay_0))  # T0[0]
+        ws[864 + j] = -(b * psid_0) - (k_joint * cc_0 + coupling * (wx_0 * ax_0 + wy_0 * ay_0))  # T0[0]
         # leg 2: closed-form inverse kinematics (sim.kinematics.leg_geometry), joint z of {P} is 0
         rx_1 = R00 * px1 + R01 * py1
         ry_1 = R10 * px1 + R11 * py1
@@ -340,12 +388,12 @@ def _prepare(ws):
         J3_1 = (ry_1 * lz_1 - rz_1 * ly_1) * ilw_1
         J4_1 = (rz_1 * lx_1 - rx_1 * lz_1) * ilw_1
         J5_1 = (rx_1 * ly_1 - ry_1 * lx_1) * ilw_1
-        ws[576 + j] = J0_1  # JV[6]
-        ws[584 + j] = J1_1  # JV[7]
-        ws[592 + j] = J2_1  # JV[8]
-        ws[600 + j] = J3_1  # JV[9]
-        ws[608 + j] = J4_1  # JV[10]
-        ws[616 + j] = J5_1  # JV[11]
+        ws[624 + j] = J0_1  # JV[6]
+        ws[632 + j] = J1_1  # JV[7]
+        ws[640 + j] = J2_1  # JV[8]
+        ws[648 + j] = J3_1  # JV[9]
+        ws[656 + j] = J4_1  # JV[10]
+        ws[664 + j] = J5_1  # JV[11]
         # Q = (k/2) J + (m_l/6) g with g = [w, r × w]: the leg adds J Qᵀ + Q Jᵀ to M
         Q0_1 = k_half * J0_1 + coupling * wx_1
         Q1_1 = k_half * J1_1 + coupling * wy_1
@@ -361,6 +409,7 @@ def _prepare(ws):
         sdy_1 = vy + oy_1
         sdz_1 = vz + oz_1
         psid_1 = (lx_1 * sdx_1 + ly_1 * sdy_1 + lz_1 * sdz_1) * ilw_1
+        ws[536 + j] = psid_1  # PSID[1]
         ldx_1 = sdx_1 - wx_1 * psid_1
         ldy_1 = sdy_1 - wy_1 * psid_1
         ldz_1 = sdz_1
@@ -372,7 +421,7 @@ def _prepare(ws):
         cc_1 = (lx_1 * ax_1 + ly_1 * ay_1 + lz_1 * az_1 + (lx_1 * uhx_1 + ly_1 * uhy_1) * psid2_1 + (ldx_1 * ldx_1 + ldy_1 * ldy_1 + ldz_1 * ldz_1)) * ilw_1
         aux_1 = wx_1 * cc_1 - uhx_1 * psid2_1
         auy_1 = wy_1 * cc_1 - uhy_1 * psid2_1
-        ws[824 + j] = -(b * psid_1) - (k_joint * cc_1 + coupling * (wx_1 * ax_1 + wy_1 * ay_1))  # T0[1]
+        ws[872 + j] = -(b * psid_1) - (k_joint * cc_1 + coupling * (wx_1 * ax_1 + wy_1 * ay_1))  # T0[1]
         # leg 3: closed-form inverse kinematics (sim.kinematics.leg_geometry), joint z of {P} is 0
         rx_2 = R00 * px2 + R01 * py2
         ry_2 = R10 * px2 + R11 * py2
@@ -406,12 +455,12 @@ def _prepare(ws):
         J3_2 = (ry_2 * lz_2 - rz_2 * ly_2) * ilw_2
         J4_2 = (rz_2 * lx_2 - rx_2 * lz_2) * ilw_2
         J5_2 = (rx_2 * ly_2 - ry_2 * lx_2) * ilw_2
-        ws[624 + j] = J0_2  # JV[12]
-        ws[632 + j] = J1_2  # JV[13]
-        ws[640 + j] = J2_2  # JV[14]
-        ws[648 + j] = J3_2  # JV[15]
-        ws[656 + j] = J4_2  # JV[16]
-        ws[664 + j] = J5_2  # JV[17]
+        ws[672 + j] = J0_2  # JV[12]
+        ws[680 + j] = J1_2  # JV[13]
+        ws[688 + j] = J2_2  # JV[14]
+        ws[696 + j] = J3_2  # JV[15]
+        ws[704 + j] = J4_2  # JV[16]
+        ws[712 + j] = J5_2  # JV[17]
         # Q = (k/2) J + (m_l/6) g with g = [w, r × w]: the leg adds J Qᵀ + Q Jᵀ to M
         Q0_2 = k_half * J0_2 + coupling * wx_2
         Q1_2 = k_half * J1_2 + coupling * wy_2
@@ -427,6 +476,7 @@ def _prepare(ws):
         sdy_2 = vy + oy_2
         sdz_2 = vz + oz_2
         psid_2 = (lx_2 * sdx_2 + ly_2 * sdy_2 + lz_2 * sdz_2) * ilw_2
+        ws[544 + j] = psid_2  # PSID[2]
         ldx_2 = sdx_2 - wx_2 * psid_2
         ldy_2 = sdy_2 - wy_2 * psid_2
         ldz_2 = sdz_2
@@ -438,7 +488,7 @@ def _prepare(ws):
         cc_2 = (lx_2 * ax_2 + ly_2 * ay_2 + lz_2 * az_2 + (lx_2 * uhx_2 + ly_2 * uhy_2) * psid2_2 + (ldx_2 * ldx_2 + ldy_2 * ldy_2 + ldz_2 * ldz_2)) * ilw_2
         aux_2 = wx_2 * cc_2 - uhx_2 * psid2_2
         auy_2 = wy_2 * cc_2 - uhy_2 * psid2_2
-        ws[832 + j] = -(b * psid_2) - (k_joint * cc_2 + coupling * (wx_2 * ax_2 + wy_2 * ay_2))  # T0[2]
+        ws[880 + j] = -(b * psid_2) - (k_joint * cc_2 + coupling * (wx_2 * ax_2 + wy_2 * ay_2))  # T0[2]
         # leg 4: closed-form inverse kinematics (sim.kinematics.leg_geometry), joint z of {P} is 0
         rx_3 = R00 * px3 + R01 * py3
         ry_3 = R10 * px3 + R11 * py3
@@ -472,12 +522,12 @@ def _prepare(ws):
         J3_3 = (ry_3 * lz_3 - rz_3 * ly_3) * ilw_3
         J4_3 = (rz_3 * lx_3 - rx_3 * lz_3) * ilw_3
         J5_3 = (rx_3 * ly_3 - ry_3 * lx_3) * ilw_3
-        ws[672 + j] = J0_3  # JV[18]
-        ws[680 + j] = J1_3  # JV[19]
-        ws[688 + j] = J2_3  # JV[20]
-        ws[696 + j] = J3_3  # JV[21]
-        ws[704 + j] = J4_3  # JV[22]
-        ws[712 + j] = J5_3  # JV[23]
+        ws[720 + j] = J0_3  # JV[18]
+        ws[728 + j] = J1_3  # JV[19]
+        ws[736 + j] = J2_3  # JV[20]
+        ws[744 + j] = J3_3  # JV[21]
+        ws[752 + j] = J4_3  # JV[22]
+        ws[760 + j] = J5_3  # JV[23]
         # Q = (k/2) J + (m_l/6) g with g = [w, r × w]: the leg adds J Qᵀ + Q Jᵀ to M
         Q0_3 = k_half * J0_3 + coupling * wx_3
         Q1_3 = k_half * J1_3 + coupling * wy_3
@@ -493,6 +543,7 @@ def _prepare(ws):
         sdy_3 = vy + oy_3
         sdz_3 = vz + oz_3
         psid_3 = (lx_3 * sdx_3 + ly_3 * sdy_3 + lz_3 * sdz_3) * ilw_3
+        ws[552 + j] = psid_3  # PSID[3]
         ldx_3 = sdx_3 - wx_3 * psid_3
         ldy_3 = sdy_3 - wy_3 * psid_3
         ldz_3 = sdz_3
@@ -504,7 +555,7 @@ def _prepare(ws):
         cc_3 = (lx_3 * ax_3 + ly_3 * ay_3 + lz_3 * az_3 + (lx_3 * uhx_3 + ly_3 * uhy_3) * psid2_3 + (ldx_3 * ldx_3 + ldy_3 * ldy_3 + ldz_3 * ldz_3)) * ilw_3
         aux_3 = wx_3 * cc_3 - uhx_3 * psid2_3
         auy_3 = wy_3 * cc_3 - uhy_3 * psid2_3
-        ws[840 + j] = -(b * psid_3) - (k_joint * cc_3 + coupling * (wx_3 * ax_3 + wy_3 * ay_3))  # T0[3]
+        ws[888 + j] = -(b * psid_3) - (k_joint * cc_3 + coupling * (wx_3 * ax_3 + wy_3 * ay_3))  # T0[3]
         # leg 5: closed-form inverse kinematics (sim.kinematics.leg_geometry), joint z of {P} is 0
         rx_4 = R00 * px4 + R01 * py4
         ry_4 = R10 * px4 + R11 * py4
@@ -538,12 +589,12 @@ def _prepare(ws):
         J3_4 = (ry_4 * lz_4 - rz_4 * ly_4) * ilw_4
         J4_4 = (rz_4 * lx_4 - rx_4 * lz_4) * ilw_4
         J5_4 = (rx_4 * ly_4 - ry_4 * lx_4) * ilw_4
-        ws[720 + j] = J0_4  # JV[24]
-        ws[728 + j] = J1_4  # JV[25]
-        ws[736 + j] = J2_4  # JV[26]
-        ws[744 + j] = J3_4  # JV[27]
-        ws[752 + j] = J4_4  # JV[28]
-        ws[760 + j] = J5_4  # JV[29]
+        ws[768 + j] = J0_4  # JV[24]
+        ws[776 + j] = J1_4  # JV[25]
+        ws[784 + j] = J2_4  # JV[26]
+        ws[792 + j] = J3_4  # JV[27]
+        ws[800 + j] = J4_4  # JV[28]
+        ws[808 + j] = J5_4  # JV[29]
         # Q = (k/2) J + (m_l/6) g with g = [w, r × w]: the leg adds J Qᵀ + Q Jᵀ to M
         Q0_4 = k_half * J0_4 + coupling * wx_4
         Q1_4 = k_half * J1_4 + coupling * wy_4
@@ -559,6 +610,7 @@ def _prepare(ws):
         sdy_4 = vy + oy_4
         sdz_4 = vz + oz_4
         psid_4 = (lx_4 * sdx_4 + ly_4 * sdy_4 + lz_4 * sdz_4) * ilw_4
+        ws[560 + j] = psid_4  # PSID[4]
         ldx_4 = sdx_4 - wx_4 * psid_4
         ldy_4 = sdy_4 - wy_4 * psid_4
         ldz_4 = sdz_4
@@ -570,7 +622,7 @@ def _prepare(ws):
         cc_4 = (lx_4 * ax_4 + ly_4 * ay_4 + lz_4 * az_4 + (lx_4 * uhx_4 + ly_4 * uhy_4) * psid2_4 + (ldx_4 * ldx_4 + ldy_4 * ldy_4 + ldz_4 * ldz_4)) * ilw_4
         aux_4 = wx_4 * cc_4 - uhx_4 * psid2_4
         auy_4 = wy_4 * cc_4 - uhy_4 * psid2_4
-        ws[848 + j] = -(b * psid_4) - (k_joint * cc_4 + coupling * (wx_4 * ax_4 + wy_4 * ay_4))  # T0[4]
+        ws[896 + j] = -(b * psid_4) - (k_joint * cc_4 + coupling * (wx_4 * ax_4 + wy_4 * ay_4))  # T0[4]
         # leg 6: closed-form inverse kinematics (sim.kinematics.leg_geometry), joint z of {P} is 0
         rx_5 = R00 * px5 + R01 * py5
         ry_5 = R10 * px5 + R11 * py5
@@ -604,12 +656,12 @@ def _prepare(ws):
         J3_5 = (ry_5 * lz_5 - rz_5 * ly_5) * ilw_5
         J4_5 = (rz_5 * lx_5 - rx_5 * lz_5) * ilw_5
         J5_5 = (rx_5 * ly_5 - ry_5 * lx_5) * ilw_5
-        ws[768 + j] = J0_5  # JV[30]
-        ws[776 + j] = J1_5  # JV[31]
-        ws[784 + j] = J2_5  # JV[32]
-        ws[792 + j] = J3_5  # JV[33]
-        ws[800 + j] = J4_5  # JV[34]
-        ws[808 + j] = J5_5  # JV[35]
+        ws[816 + j] = J0_5  # JV[30]
+        ws[824 + j] = J1_5  # JV[31]
+        ws[832 + j] = J2_5  # JV[32]
+        ws[840 + j] = J3_5  # JV[33]
+        ws[848 + j] = J4_5  # JV[34]
+        ws[856 + j] = J5_5  # JV[35]
         # Q = (k/2) J + (m_l/6) g with g = [w, r × w]: the leg adds J Qᵀ + Q Jᵀ to M
         Q0_5 = k_half * J0_5 + coupling * wx_5
         Q1_5 = k_half * J1_5 + coupling * wy_5
@@ -625,6 +677,7 @@ def _prepare(ws):
         sdy_5 = vy + oy_5
         sdz_5 = vz + oz_5
         psid_5 = (lx_5 * sdx_5 + ly_5 * sdy_5 + lz_5 * sdz_5) * ilw_5
+        ws[568 + j] = psid_5  # PSID[5]
         ldx_5 = sdx_5 - wx_5 * psid_5
         ldy_5 = sdy_5 - wy_5 * psid_5
         ldz_5 = sdz_5
@@ -636,7 +689,7 @@ def _prepare(ws):
         cc_5 = (lx_5 * ax_5 + ly_5 * ay_5 + lz_5 * az_5 + (lx_5 * uhx_5 + ly_5 * uhy_5) * psid2_5 + (ldx_5 * ldx_5 + ldy_5 * ldy_5 + ldz_5 * ldz_5)) * ilw_5
         aux_5 = wx_5 * cc_5 - uhx_5 * psid2_5
         auy_5 = wy_5 * cc_5 - uhy_5 * psid2_5
-        ws[856 + j] = -(b * psid_5) - (k_joint * cc_5 + coupling * (wx_5 * ax_5 + wy_5 * ay_5))  # T0[5]
+        ws[904 + j] = -(b * psid_5) - (k_joint * cc_5 + coupling * (wx_5 * ax_5 + wy_5 * ay_5))  # T0[5]
         # platform with the six link ends folded in (Σ p_i = 0): inertia in {W}, I_w = R I Rᵀ
         T00 = R00 * Ixx + R01 * Ixy + R02 * Ixz
         T01 = R00 * Ixy + R01 * Iyy + R02 * Iyz
@@ -697,38 +750,54 @@ def _prepare(ws):
         L53 = (M53 - L50 * L30 - L51 * L31 - L52 * L32) * inv3
         L54 = (M54 - L50 * L40 - L51 * L41 - L52 * L42 - L53 * L43) * inv4
         inv5 = 1.0 / math.sqrt(M55 - L50 * L50 - L51 * L51 - L52 * L52 - L53 * L53 - L54 * L54)
-        ws[912 + j] = L10  # CHOL[0]
-        ws[920 + j] = L20  # CHOL[1]
-        ws[928 + j] = L21  # CHOL[2]
-        ws[936 + j] = L30  # CHOL[3]
-        ws[944 + j] = L31  # CHOL[4]
-        ws[952 + j] = L32  # CHOL[5]
-        ws[960 + j] = L40  # CHOL[6]
-        ws[968 + j] = L41  # CHOL[7]
-        ws[976 + j] = L42  # CHOL[8]
-        ws[984 + j] = L43  # CHOL[9]
-        ws[992 + j] = L50  # CHOL[10]
-        ws[1000 + j] = L51  # CHOL[11]
-        ws[1008 + j] = L52  # CHOL[12]
-        ws[1016 + j] = L53  # CHOL[13]
-        ws[1024 + j] = L54  # CHOL[14]
-        ws[1032 + j] = inv0  # CHOLINV[0]
-        ws[1040 + j] = inv1  # CHOLINV[1]
-        ws[1048 + j] = inv2  # CHOLINV[2]
-        ws[1056 + j] = inv3  # CHOLINV[3]
-        ws[1064 + j] = inv4  # CHOLINV[4]
-        ws[1072 + j] = inv5  # CHOLINV[5]
+        ws[960 + j] = L10  # CHOL[0]
+        ws[968 + j] = L20  # CHOL[1]
+        ws[976 + j] = L21  # CHOL[2]
+        ws[984 + j] = L30  # CHOL[3]
+        ws[992 + j] = L31  # CHOL[4]
+        ws[1000 + j] = L32  # CHOL[5]
+        ws[1008 + j] = L40  # CHOL[6]
+        ws[1016 + j] = L41  # CHOL[7]
+        ws[1024 + j] = L42  # CHOL[8]
+        ws[1032 + j] = L43  # CHOL[9]
+        ws[1040 + j] = L50  # CHOL[10]
+        ws[1048 + j] = L51  # CHOL[11]
+        ws[1056 + j] = L52  # CHOL[12]
+        ws[1064 + j] = L53  # CHOL[13]
+        ws[1072 + j] = L54  # CHOL[14]
+        ws[1080 + j] = inv0  # CHOLINV[0]
+        ws[1088 + j] = inv1  # CHOLINV[1]
+        ws[1096 + j] = inv2  # CHOLINV[2]
+        ws[1104 + j] = inv3  # CHOLINV[3]
+        ws[1112 + j] = inv4  # CHOLINV[4]
+        ws[1120 + j] = inv5  # CHOLINV[5]
         # rhs without τ: gravity (only its z force: Σ r_i = 0) minus the platform-side bias, which is
         # ω × I_w ω + the link ends' inertia forces m_l/6 a_U0 at the spherical joints
         hx = Iw00 * omx + Iw10 * omy + Iw20 * omz
         hy = Iw10 * omx + Iw11 * omy + Iw21 * omz
         hz = Iw20 * omx + Iw21 * omy + Iw22 * omz
-        ws[864 + j] = -(coupling * (aux_0 + aux_1 + aux_2 + aux_3 + aux_4 + aux_5))  # RHS0[0]
-        ws[872 + j] = -(coupling * (auy_0 + auy_1 + auy_2 + auy_3 + auy_4 + auy_5))  # RHS0[1]
-        ws[880 + j] = gravity_force  # RHS0[2]
-        ws[888 + j] = -(omy * hz - omz * hy) + coupling * (rz_0 * auy_0 + rz_1 * auy_1 + rz_2 * auy_2 + rz_3 * auy_3 + rz_4 * auy_4 + rz_5 * auy_5)  # RHS0[3]
-        ws[896 + j] = -(omz * hx - omx * hz) - coupling * (rz_0 * aux_0 + rz_1 * aux_1 + rz_2 * aux_2 + rz_3 * aux_3 + rz_4 * aux_4 + rz_5 * aux_5)  # RHS0[4]
-        ws[904 + j] = -(omx * hy - omy * hx) - coupling * ((rx_0 * auy_0 - ry_0 * aux_0) + (rx_1 * auy_1 - ry_1 * aux_1) + (rx_2 * auy_2 - ry_2 * aux_2) + (rx_3 * auy_3 - ry_3 * aux_3) + (rx_4 * auy_4 - ry_4 * aux_4) + (rx_5 * auy_5 - ry_5 * aux_5))  # RHS0[5]
+        ws[912 + j] = -(coupling * (aux_0 + aux_1 + aux_2 + aux_3 + aux_4 + aux_5))  # RHS0[0]
+        ws[920 + j] = -(coupling * (auy_0 + auy_1 + auy_2 + auy_3 + auy_4 + auy_5))  # RHS0[1]
+        ws[928 + j] = gravity_force  # RHS0[2]
+        ws[936 + j] = -(omy * hz - omz * hy) + coupling * (rz_0 * auy_0 + rz_1 * auy_1 + rz_2 * auy_2 + rz_3 * auy_3 + rz_4 * auy_4 + rz_5 * auy_5)  # RHS0[3]
+        ws[944 + j] = -(omz * hx - omx * hz) - coupling * (rz_0 * aux_0 + rz_1 * aux_1 + rz_2 * aux_2 + rz_3 * aux_3 + rz_4 * aux_4 + rz_5 * aux_5)  # RHS0[4]
+        ws[952 + j] = -(omx * hy - omy * hx) - coupling * ((rx_0 * auy_0 - ry_0 * aux_0) + (rx_1 * auy_1 - ry_1 * aux_1) + (rx_2 * auy_2 - ry_2 * aux_2) + (rx_3 * auy_3 - ry_3 * aux_3) + (rx_4 * auy_4 - ry_4 * aux_4) + (rx_5 * auy_5 - ry_5 * aux_5))  # RHS0[5]
+
+
+@njit(cache=True, error_model="numpy")
+def _coulomb(ws):
+    """Coulomb friction: T0 -= τ_c tanh(ψ'/v) for each leg at the stage state (PSID), each lane with its
+    own τ_c and v (a lane without Coulomb friction subtracts 0, which changes no bit of T0).
+    """
+    for j in range(8):
+        coulomb = ws[2008 + j]  # P[33]
+        coulomb_velocity = ws[2016 + j]  # P[34]
+        ws[864 + j] = ws[864 + j] - coulomb * math.tanh(ws[528 + j] / coulomb_velocity)  # T0[0], T0[0], PSID[0]
+        ws[872 + j] = ws[872 + j] - coulomb * math.tanh(ws[536 + j] / coulomb_velocity)  # T0[1], T0[1], PSID[1]
+        ws[880 + j] = ws[880 + j] - coulomb * math.tanh(ws[544 + j] / coulomb_velocity)  # T0[2], T0[2], PSID[2]
+        ws[888 + j] = ws[888 + j] - coulomb * math.tanh(ws[552 + j] / coulomb_velocity)  # T0[3], T0[3], PSID[3]
+        ws[896 + j] = ws[896 + j] - coulomb * math.tanh(ws[560 + j] / coulomb_velocity)  # T0[4], T0[4], PSID[4]
+        ws[904 + j] = ws[904 + j] - coulomb * math.tanh(ws[568 + j] / coulomb_velocity)  # T0[5], T0[5], PSID[5]
 
 
 @njit(cache=True, error_model="numpy")
@@ -737,39 +806,39 @@ def _finish(ws):
     with the Cholesky factor, then θ'' = E⁻¹ (α - E' θ') (sim.kinematics.euler_rates_from_omega).
     """
     for j in range(8):
-        s0 = ws[1128 + j] + ws[816 + j]  # TAU[0], T0[0]
-        s1 = ws[1136 + j] + ws[824 + j]  # TAU[1], T0[1]
-        s2 = ws[1144 + j] + ws[832 + j]  # TAU[2], T0[2]
-        s3 = ws[1152 + j] + ws[840 + j]  # TAU[3], T0[3]
-        s4 = ws[1160 + j] + ws[848 + j]  # TAU[4], T0[4]
-        s5 = ws[1168 + j] + ws[856 + j]  # TAU[5], T0[5]
-        r0 = ws[864 + j] + ws[528 + j] * s0 + ws[576 + j] * s1 + ws[624 + j] * s2 + ws[672 + j] * s3 + ws[720 + j] * s4 + ws[768 + j] * s5
-        r1 = ws[872 + j] + ws[536 + j] * s0 + ws[584 + j] * s1 + ws[632 + j] * s2 + ws[680 + j] * s3 + ws[728 + j] * s4 + ws[776 + j] * s5
-        r2 = ws[880 + j] + ws[544 + j] * s0 + ws[592 + j] * s1 + ws[640 + j] * s2 + ws[688 + j] * s3 + ws[736 + j] * s4 + ws[784 + j] * s5
-        r3 = ws[888 + j] + ws[552 + j] * s0 + ws[600 + j] * s1 + ws[648 + j] * s2 + ws[696 + j] * s3 + ws[744 + j] * s4 + ws[792 + j] * s5
-        r4 = ws[896 + j] + ws[560 + j] * s0 + ws[608 + j] * s1 + ws[656 + j] * s2 + ws[704 + j] * s3 + ws[752 + j] * s4 + ws[800 + j] * s5
-        r5 = ws[904 + j] + ws[568 + j] * s0 + ws[616 + j] * s1 + ws[664 + j] * s2 + ws[712 + j] * s3 + ws[760 + j] * s4 + ws[808 + j] * s5
-        inv0 = ws[1032 + j]  # CHOLINV[0]
-        L10 = ws[912 + j]  # CHOL[0]
-        inv1 = ws[1040 + j]  # CHOLINV[1]
-        L20 = ws[920 + j]  # CHOL[1]
-        L21 = ws[928 + j]  # CHOL[2]
-        inv2 = ws[1048 + j]  # CHOLINV[2]
-        L30 = ws[936 + j]  # CHOL[3]
-        L31 = ws[944 + j]  # CHOL[4]
-        L32 = ws[952 + j]  # CHOL[5]
-        inv3 = ws[1056 + j]  # CHOLINV[3]
-        L40 = ws[960 + j]  # CHOL[6]
-        L41 = ws[968 + j]  # CHOL[7]
-        L42 = ws[976 + j]  # CHOL[8]
-        L43 = ws[984 + j]  # CHOL[9]
-        inv4 = ws[1064 + j]  # CHOLINV[4]
-        L50 = ws[992 + j]  # CHOL[10]
-        L51 = ws[1000 + j]  # CHOL[11]
-        L52 = ws[1008 + j]  # CHOL[12]
-        L53 = ws[1016 + j]  # CHOL[13]
-        L54 = ws[1024 + j]  # CHOL[14]
-        inv5 = ws[1072 + j]  # CHOLINV[5]
+        s0 = ws[1176 + j] + ws[864 + j]  # TAU[0], T0[0]
+        s1 = ws[1184 + j] + ws[872 + j]  # TAU[1], T0[1]
+        s2 = ws[1192 + j] + ws[880 + j]  # TAU[2], T0[2]
+        s3 = ws[1200 + j] + ws[888 + j]  # TAU[3], T0[3]
+        s4 = ws[1208 + j] + ws[896 + j]  # TAU[4], T0[4]
+        s5 = ws[1216 + j] + ws[904 + j]  # TAU[5], T0[5]
+        r0 = ws[912 + j] + ws[576 + j] * s0 + ws[624 + j] * s1 + ws[672 + j] * s2 + ws[720 + j] * s3 + ws[768 + j] * s4 + ws[816 + j] * s5
+        r1 = ws[920 + j] + ws[584 + j] * s0 + ws[632 + j] * s1 + ws[680 + j] * s2 + ws[728 + j] * s3 + ws[776 + j] * s4 + ws[824 + j] * s5
+        r2 = ws[928 + j] + ws[592 + j] * s0 + ws[640 + j] * s1 + ws[688 + j] * s2 + ws[736 + j] * s3 + ws[784 + j] * s4 + ws[832 + j] * s5
+        r3 = ws[936 + j] + ws[600 + j] * s0 + ws[648 + j] * s1 + ws[696 + j] * s2 + ws[744 + j] * s3 + ws[792 + j] * s4 + ws[840 + j] * s5
+        r4 = ws[944 + j] + ws[608 + j] * s0 + ws[656 + j] * s1 + ws[704 + j] * s2 + ws[752 + j] * s3 + ws[800 + j] * s4 + ws[848 + j] * s5
+        r5 = ws[952 + j] + ws[616 + j] * s0 + ws[664 + j] * s1 + ws[712 + j] * s2 + ws[760 + j] * s3 + ws[808 + j] * s4 + ws[856 + j] * s5
+        inv0 = ws[1080 + j]  # CHOLINV[0]
+        L10 = ws[960 + j]  # CHOL[0]
+        inv1 = ws[1088 + j]  # CHOLINV[1]
+        L20 = ws[968 + j]  # CHOL[1]
+        L21 = ws[976 + j]  # CHOL[2]
+        inv2 = ws[1096 + j]  # CHOLINV[2]
+        L30 = ws[984 + j]  # CHOL[3]
+        L31 = ws[992 + j]  # CHOL[4]
+        L32 = ws[1000 + j]  # CHOL[5]
+        inv3 = ws[1104 + j]  # CHOLINV[3]
+        L40 = ws[1008 + j]  # CHOL[6]
+        L41 = ws[1016 + j]  # CHOL[7]
+        L42 = ws[1024 + j]  # CHOL[8]
+        L43 = ws[1032 + j]  # CHOL[9]
+        inv4 = ws[1112 + j]  # CHOLINV[4]
+        L50 = ws[1040 + j]  # CHOL[10]
+        L51 = ws[1048 + j]  # CHOL[11]
+        L52 = ws[1056 + j]  # CHOL[12]
+        L53 = ws[1064 + j]  # CHOL[13]
+        L54 = ws[1072 + j]  # CHOL[14]
+        inv5 = ws[1120 + j]  # CHOLINV[5]
         # forward substitution L y = r, then back substitution Lᵀ a = y
         y0 = (r0) * inv0
         y1 = (r1 - L10 * y0) * inv1
@@ -795,12 +864,12 @@ def _finish(ws):
         b1 = a4 - ((cy * cp * yaw_d - sy * sp * pitch_d) * roll_d - sy * yaw_d * pitch_d)
         b2 = a5 - (-cp * pitch_d * roll_d)
         roll_dd = (cy * b0 + sy * b1) / cp
-        ws[1080 + j] = a0  # ACC[0]
-        ws[1088 + j] = a1  # ACC[1]
-        ws[1096 + j] = a2  # ACC[2]
-        ws[1104 + j] = roll_dd  # ACC[3]
-        ws[1112 + j] = -sy * b0 + cy * b1  # ACC[4]
-        ws[1120 + j] = b2 + sp * roll_dd  # ACC[5]
+        ws[1128 + j] = a0  # ACC[0]
+        ws[1136 + j] = a1  # ACC[1]
+        ws[1144 + j] = a2  # ACC[2]
+        ws[1152 + j] = roll_dd  # ACC[3]
+        ws[1160 + j] = -sy * b0 + cy * b1  # ACC[4]
+        ws[1168 + j] = b2 + sp * roll_dd  # ACC[5]
 
 
 @njit(cache=True, error_model="numpy")
@@ -813,90 +882,90 @@ def _rk(ws, stage, dt):
     if stage == 1:
         for j in range(8):
             ws[192 + j] = ws[144 + j]  # SX[0], VS[0]
-            ws[240 + j] = ws[1080 + j]  # SV[0], ACC[0]
+            ws[240 + j] = ws[1128 + j]  # SV[0], ACC[0]
             ws[96 + j] = ws[0 + j] + half * ws[144 + j]  # XS[0], X[0], VS[0]
-            ws[144 + j] = ws[48 + j] + half * ws[1080 + j]  # VS[0], V[0], ACC[0]
+            ws[144 + j] = ws[48 + j] + half * ws[1128 + j]  # VS[0], V[0], ACC[0]
             ws[200 + j] = ws[152 + j]  # SX[1], VS[1]
-            ws[248 + j] = ws[1088 + j]  # SV[1], ACC[1]
+            ws[248 + j] = ws[1136 + j]  # SV[1], ACC[1]
             ws[104 + j] = ws[8 + j] + half * ws[152 + j]  # XS[1], X[1], VS[1]
-            ws[152 + j] = ws[56 + j] + half * ws[1088 + j]  # VS[1], V[1], ACC[1]
+            ws[152 + j] = ws[56 + j] + half * ws[1136 + j]  # VS[1], V[1], ACC[1]
             ws[208 + j] = ws[160 + j]  # SX[2], VS[2]
-            ws[256 + j] = ws[1096 + j]  # SV[2], ACC[2]
+            ws[256 + j] = ws[1144 + j]  # SV[2], ACC[2]
             ws[112 + j] = ws[16 + j] + half * ws[160 + j]  # XS[2], X[2], VS[2]
-            ws[160 + j] = ws[64 + j] + half * ws[1096 + j]  # VS[2], V[2], ACC[2]
+            ws[160 + j] = ws[64 + j] + half * ws[1144 + j]  # VS[2], V[2], ACC[2]
             ws[216 + j] = ws[168 + j]  # SX[3], VS[3]
-            ws[264 + j] = ws[1104 + j]  # SV[3], ACC[3]
+            ws[264 + j] = ws[1152 + j]  # SV[3], ACC[3]
             ws[120 + j] = ws[24 + j] + half * ws[168 + j]  # XS[3], X[3], VS[3]
-            ws[168 + j] = ws[72 + j] + half * ws[1104 + j]  # VS[3], V[3], ACC[3]
+            ws[168 + j] = ws[72 + j] + half * ws[1152 + j]  # VS[3], V[3], ACC[3]
             ws[224 + j] = ws[176 + j]  # SX[4], VS[4]
-            ws[272 + j] = ws[1112 + j]  # SV[4], ACC[4]
+            ws[272 + j] = ws[1160 + j]  # SV[4], ACC[4]
             ws[128 + j] = ws[32 + j] + half * ws[176 + j]  # XS[4], X[4], VS[4]
-            ws[176 + j] = ws[80 + j] + half * ws[1112 + j]  # VS[4], V[4], ACC[4]
+            ws[176 + j] = ws[80 + j] + half * ws[1160 + j]  # VS[4], V[4], ACC[4]
             ws[232 + j] = ws[184 + j]  # SX[5], VS[5]
-            ws[280 + j] = ws[1120 + j]  # SV[5], ACC[5]
+            ws[280 + j] = ws[1168 + j]  # SV[5], ACC[5]
             ws[136 + j] = ws[40 + j] + half * ws[184 + j]  # XS[5], X[5], VS[5]
-            ws[184 + j] = ws[88 + j] + half * ws[1120 + j]  # VS[5], V[5], ACC[5]
+            ws[184 + j] = ws[88 + j] + half * ws[1168 + j]  # VS[5], V[5], ACC[5]
     elif stage == 2 or stage == 3:
         step = half if stage == 2 else dt
         for j in range(8):
             ws[192 + j] = ws[192 + j] + 2.0 * ws[144 + j]  # SX[0], SX[0], VS[0]
-            ws[240 + j] = ws[240 + j] + 2.0 * ws[1080 + j]  # SV[0], SV[0], ACC[0]
+            ws[240 + j] = ws[240 + j] + 2.0 * ws[1128 + j]  # SV[0], SV[0], ACC[0]
             ws[96 + j] = ws[0 + j] + step * ws[144 + j]  # XS[0], X[0], VS[0]
-            ws[144 + j] = ws[48 + j] + step * ws[1080 + j]  # VS[0], V[0], ACC[0]
+            ws[144 + j] = ws[48 + j] + step * ws[1128 + j]  # VS[0], V[0], ACC[0]
             ws[200 + j] = ws[200 + j] + 2.0 * ws[152 + j]  # SX[1], SX[1], VS[1]
-            ws[248 + j] = ws[248 + j] + 2.0 * ws[1088 + j]  # SV[1], SV[1], ACC[1]
+            ws[248 + j] = ws[248 + j] + 2.0 * ws[1136 + j]  # SV[1], SV[1], ACC[1]
             ws[104 + j] = ws[8 + j] + step * ws[152 + j]  # XS[1], X[1], VS[1]
-            ws[152 + j] = ws[56 + j] + step * ws[1088 + j]  # VS[1], V[1], ACC[1]
+            ws[152 + j] = ws[56 + j] + step * ws[1136 + j]  # VS[1], V[1], ACC[1]
             ws[208 + j] = ws[208 + j] + 2.0 * ws[160 + j]  # SX[2], SX[2], VS[2]
-            ws[256 + j] = ws[256 + j] + 2.0 * ws[1096 + j]  # SV[2], SV[2], ACC[2]
+            ws[256 + j] = ws[256 + j] + 2.0 * ws[1144 + j]  # SV[2], SV[2], ACC[2]
             ws[112 + j] = ws[16 + j] + step * ws[160 + j]  # XS[2], X[2], VS[2]
-            ws[160 + j] = ws[64 + j] + step * ws[1096 + j]  # VS[2], V[2], ACC[2]
+            ws[160 + j] = ws[64 + j] + step * ws[1144 + j]  # VS[2], V[2], ACC[2]
             ws[216 + j] = ws[216 + j] + 2.0 * ws[168 + j]  # SX[3], SX[3], VS[3]
-            ws[264 + j] = ws[264 + j] + 2.0 * ws[1104 + j]  # SV[3], SV[3], ACC[3]
+            ws[264 + j] = ws[264 + j] + 2.0 * ws[1152 + j]  # SV[3], SV[3], ACC[3]
             ws[120 + j] = ws[24 + j] + step * ws[168 + j]  # XS[3], X[3], VS[3]
-            ws[168 + j] = ws[72 + j] + step * ws[1104 + j]  # VS[3], V[3], ACC[3]
+            ws[168 + j] = ws[72 + j] + step * ws[1152 + j]  # VS[3], V[3], ACC[3]
             ws[224 + j] = ws[224 + j] + 2.0 * ws[176 + j]  # SX[4], SX[4], VS[4]
-            ws[272 + j] = ws[272 + j] + 2.0 * ws[1112 + j]  # SV[4], SV[4], ACC[4]
+            ws[272 + j] = ws[272 + j] + 2.0 * ws[1160 + j]  # SV[4], SV[4], ACC[4]
             ws[128 + j] = ws[32 + j] + step * ws[176 + j]  # XS[4], X[4], VS[4]
-            ws[176 + j] = ws[80 + j] + step * ws[1112 + j]  # VS[4], V[4], ACC[4]
+            ws[176 + j] = ws[80 + j] + step * ws[1160 + j]  # VS[4], V[4], ACC[4]
             ws[232 + j] = ws[232 + j] + 2.0 * ws[184 + j]  # SX[5], SX[5], VS[5]
-            ws[280 + j] = ws[280 + j] + 2.0 * ws[1120 + j]  # SV[5], SV[5], ACC[5]
+            ws[280 + j] = ws[280 + j] + 2.0 * ws[1168 + j]  # SV[5], SV[5], ACC[5]
             ws[136 + j] = ws[40 + j] + step * ws[184 + j]  # XS[5], X[5], VS[5]
-            ws[184 + j] = ws[88 + j] + step * ws[1120 + j]  # VS[5], V[5], ACC[5]
+            ws[184 + j] = ws[88 + j] + step * ws[1168 + j]  # VS[5], V[5], ACC[5]
     else:
         for j in range(8):
             x_new = ws[0 + j] + sixth * (ws[192 + j] + ws[144 + j])  # X[0], SX[0], VS[0]
-            v_new = ws[48 + j] + sixth * (ws[240 + j] + ws[1080 + j])  # V[0], SV[0], ACC[0]
+            v_new = ws[48 + j] + sixth * (ws[240 + j] + ws[1128 + j])  # V[0], SV[0], ACC[0]
             ws[0 + j] = x_new  # X[0]
             ws[48 + j] = v_new  # V[0]
             ws[96 + j] = x_new  # XS[0]
             ws[144 + j] = v_new  # VS[0]
             x_new = ws[8 + j] + sixth * (ws[200 + j] + ws[152 + j])  # X[1], SX[1], VS[1]
-            v_new = ws[56 + j] + sixth * (ws[248 + j] + ws[1088 + j])  # V[1], SV[1], ACC[1]
+            v_new = ws[56 + j] + sixth * (ws[248 + j] + ws[1136 + j])  # V[1], SV[1], ACC[1]
             ws[8 + j] = x_new  # X[1]
             ws[56 + j] = v_new  # V[1]
             ws[104 + j] = x_new  # XS[1]
             ws[152 + j] = v_new  # VS[1]
             x_new = ws[16 + j] + sixth * (ws[208 + j] + ws[160 + j])  # X[2], SX[2], VS[2]
-            v_new = ws[64 + j] + sixth * (ws[256 + j] + ws[1096 + j])  # V[2], SV[2], ACC[2]
+            v_new = ws[64 + j] + sixth * (ws[256 + j] + ws[1144 + j])  # V[2], SV[2], ACC[2]
             ws[16 + j] = x_new  # X[2]
             ws[64 + j] = v_new  # V[2]
             ws[112 + j] = x_new  # XS[2]
             ws[160 + j] = v_new  # VS[2]
             x_new = ws[24 + j] + sixth * (ws[216 + j] + ws[168 + j])  # X[3], SX[3], VS[3]
-            v_new = ws[72 + j] + sixth * (ws[264 + j] + ws[1104 + j])  # V[3], SV[3], ACC[3]
+            v_new = ws[72 + j] + sixth * (ws[264 + j] + ws[1152 + j])  # V[3], SV[3], ACC[3]
             ws[24 + j] = x_new  # X[3]
             ws[72 + j] = v_new  # V[3]
             ws[120 + j] = x_new  # XS[3]
             ws[168 + j] = v_new  # VS[3]
             x_new = ws[32 + j] + sixth * (ws[224 + j] + ws[176 + j])  # X[4], SX[4], VS[4]
-            v_new = ws[80 + j] + sixth * (ws[272 + j] + ws[1112 + j])  # V[4], SV[4], ACC[4]
+            v_new = ws[80 + j] + sixth * (ws[272 + j] + ws[1160 + j])  # V[4], SV[4], ACC[4]
             ws[32 + j] = x_new  # X[4]
             ws[80 + j] = v_new  # V[4]
             ws[128 + j] = x_new  # XS[4]
             ws[176 + j] = v_new  # VS[4]
             x_new = ws[40 + j] + sixth * (ws[232 + j] + ws[184 + j])  # X[5], SX[5], VS[5]
-            v_new = ws[88 + j] + sixth * (ws[280 + j] + ws[1120 + j])  # V[5], SV[5], ACC[5]
+            v_new = ws[88 + j] + sixth * (ws[280 + j] + ws[1168 + j])  # V[5], SV[5], ACC[5]
             ws[40 + j] = x_new  # X[5]
             ws[88 + j] = v_new  # V[5]
             ws[136 + j] = x_new  # XS[5]
@@ -904,44 +973,46 @@ def _rk(ws, stage, dt):
 
 
 @njit(cache=True, error_model="numpy")
-def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, record, rec_X, rec_psi, rec_tau):
+def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, record, rec_X, rec_psi, rec_tau, rec_measured):
     """Sample k of the closed loop for each lane (sim.engines.numpy.run, steps 1-3).
 
     From the stage-1 kinematics at X (CPS, SPS, MARGIN, RHO2): the true ψ(k) unwrapped against
-    ψ(k-1), the divergence test, the cost sums, the controller and the clipped torque TAU. A lane
+    ψ(k-1), the divergence test, the cost sums, the measurement (noise, encoder, delay: sim.sensor),
+    the controller, the actuator lag and the clipped torque TAU. A lane
     that diverges records k in KDIV; from then on its state is pinned to the reference with zero
     torque so that it computes only finite, harmless numbers. Lanes start..start+LANES-1 are
     lanes start… of the batch, of scenarios `scenarios`; those ≥ n are padding and record nothing.
+    history: the block's delay line, measurement of slot q, joint i, lane j at (q * 6 + i) * LANES + j.
     Returns (lanes alive, lanes that diverged at this sample).
     """
     alive = 0
     died = 0
     for j in range(8):
         s = scenarios[j]
-        if ws[1624 + j] == 0.0:  # ALIVE
+        if ws[1720 + j] == 0.0:  # ALIVE
             _pin(ws, j, s, k, tracks)
             continue
-        prev0 = ws[1176 + j]  # PSI[0]
+        prev0 = ws[1272 + j]  # PSI[0]
         d0 = math.atan2(ws[384 + j], ws[336 + j]) - prev0 + PI  # SPS[0], CPS[0]
         psi0 = prev0 + ((d0 - TWO_PI * math.floor(d0 / TWO_PI)) - PI)
         je0 = tracks[s, k, PSI_REF, 0] - psi0
-        prev1 = ws[1184 + j]  # PSI[1]
+        prev1 = ws[1280 + j]  # PSI[1]
         d1 = math.atan2(ws[392 + j], ws[344 + j]) - prev1 + PI  # SPS[1], CPS[1]
         psi1 = prev1 + ((d1 - TWO_PI * math.floor(d1 / TWO_PI)) - PI)
         je1 = tracks[s, k, PSI_REF, 1] - psi1
-        prev2 = ws[1192 + j]  # PSI[2]
+        prev2 = ws[1288 + j]  # PSI[2]
         d2 = math.atan2(ws[400 + j], ws[352 + j]) - prev2 + PI  # SPS[2], CPS[2]
         psi2 = prev2 + ((d2 - TWO_PI * math.floor(d2 / TWO_PI)) - PI)
         je2 = tracks[s, k, PSI_REF, 2] - psi2
-        prev3 = ws[1200 + j]  # PSI[3]
+        prev3 = ws[1296 + j]  # PSI[3]
         d3 = math.atan2(ws[408 + j], ws[360 + j]) - prev3 + PI  # SPS[3], CPS[3]
         psi3 = prev3 + ((d3 - TWO_PI * math.floor(d3 / TWO_PI)) - PI)
         je3 = tracks[s, k, PSI_REF, 3] - psi3
-        prev4 = ws[1208 + j]  # PSI[4]
+        prev4 = ws[1304 + j]  # PSI[4]
         d4 = math.atan2(ws[416 + j], ws[368 + j]) - prev4 + PI  # SPS[4], CPS[4]
         psi4 = prev4 + ((d4 - TWO_PI * math.floor(d4 / TWO_PI)) - PI)
         je4 = tracks[s, k, PSI_REF, 4] - psi4
-        prev5 = ws[1216 + j]  # PSI[5]
+        prev5 = ws[1312 + j]  # PSI[5]
         d5 = math.atan2(ws[424 + j], ws[376 + j]) - prev5 + PI  # SPS[5], CPS[5]
         psi5 = prev5 + ((d5 - TWO_PI * math.floor(d5 / TWO_PI)) - PI)
         je5 = tracks[s, k, PSI_REF, 5] - psi5
@@ -978,8 +1049,8 @@ def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, record, r
             abs(je5) <= PI
         )
         if not ok:
-            ws[1624 + j] = 0.0  # ALIVE
-            ws[1632 + j] = k  # KDIV
+            ws[1720 + j] = 0.0  # ALIVE
+            ws[1728 + j] = k  # KDIV
             died += 1
             _pin(ws, j, s, k, tracks)
             continue
@@ -991,196 +1062,257 @@ def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, record, r
         pe3 = tracks[s, k, X_REF, 3] - ws[24 + j]  # X[3]
         pe4 = tracks[s, k, X_REF, 4] - ws[32 + j]  # X[4]
         pe5 = tracks[s, k, X_REF, 5] - ws[40 + j]  # X[5]
-        ws[1512 + j] = ws[1512 + j] + ((je0 * je0 + je1 * je1 + je2 * je2 + je3 * je3 + je4 * je4 + je5 * je5) + (pe0 * pe0 + pe1 * pe1 + pe2 * pe2 + pe3 * pe3 + pe4 * pe4 + pe5 * pe5))  # COST, COST
+        ws[1608 + j] = ws[1608 + j] + ((je0 * je0 + je1 * je1 + je2 * je2 + je3 * je3 + je4 * je4 + je5 * je5) + (pe0 * pe0 + pe1 * pe1 + pe2 * pe2 + pe3 * pe3 + pe4 * pe4 + pe5 * pe5))  # COST, COST
         jd0 = je0 * RAD_TO_DEG
         jd1 = je1 * RAD_TO_DEG
         jd2 = je2 * RAD_TO_DEG
         jd3 = je3 * RAD_TO_DEG
         jd4 = je4 * RAD_TO_DEG
         jd5 = je5 * RAD_TO_DEG
-        ws[1520 + j] = ws[1520 + j] + (jd0 * jd0 + jd1 * jd1 + jd2 * jd2 + jd3 * jd3 + jd4 * jd4 + jd5 * jd5)  # JSQ, JSQ
-        e0 = tracks[s, k, PSI_REF, 0] - (psi0 + tracks[s, k, NOISE, 0])
-        e1 = tracks[s, k, PSI_REF, 1] - (psi1 + tracks[s, k, NOISE, 1])
-        e2 = tracks[s, k, PSI_REF, 2] - (psi2 + tracks[s, k, NOISE, 2])
-        e3 = tracks[s, k, PSI_REF, 3] - (psi3 + tracks[s, k, NOISE, 3])
-        e4 = tracks[s, k, PSI_REF, 4] - (psi4 + tracks[s, k, NOISE, 4])
-        e5 = tracks[s, k, PSI_REF, 5] - (psi5 + tracks[s, k, NOISE, 5])
+        ws[1616 + j] = ws[1616 + j] + (jd0 * jd0 + jd1 * jd1 + jd2 * jd2 + jd3 * jd3 + jd4 * jd4 + jd5 * jd5)  # JSQ, JSQ
+        # the encoder: noise, then the nearest level (sim.sensor.quantise), then the delay line
+        m0 = psi0 + tracks[s, k, NOISE, 0]
+        m1 = psi1 + tracks[s, k, NOISE, 1]
+        m2 = psi2 + tracks[s, k, NOISE, 2]
+        m3 = psi3 + tracks[s, k, NOISE, 3]
+        m4 = psi4 + tracks[s, k, NOISE, 4]
+        m5 = psi5 + tracks[s, k, NOISE, 5]
+        resolution = ws[2040 + j]  # P[37]
+        if resolution != 0.0:
+            m0 = math.floor(m0 / resolution + 0.5) * resolution
+            m1 = math.floor(m1 / resolution + 0.5) * resolution
+            m2 = math.floor(m2 / resolution + 0.5) * resolution
+            m3 = math.floor(m3 / resolution + 0.5) * resolution
+            m4 = math.floor(m4 / resolution + 0.5) * resolution
+            m5 = math.floor(m5 / resolution + 0.5) * resolution
+        delay = int(ws[2048 + j])  # P[38]
+        if delay != 0:
+            slot = (k % (delay + 1)) * 6 * 8 + j
+            back = (max(k - delay, 0) % (delay + 1)) * 6 * 8 + j
+            history[slot + 0] = m0
+            history[slot + 8] = m1
+            history[slot + 16] = m2
+            history[slot + 24] = m3
+            history[slot + 32] = m4
+            history[slot + 40] = m5
+            m0 = history[back + 0]
+            m1 = history[back + 8]
+            m2 = history[back + 16]
+            m3 = history[back + 24]
+            m4 = history[back + 32]
+            m5 = history[back + 40]
+        e0 = tracks[s, k, PSI_REF, 0] - m0
+        e1 = tracks[s, k, PSI_REF, 1] - m1
+        e2 = tracks[s, k, PSI_REF, 2] - m2
+        e3 = tracks[s, k, PSI_REF, 3] - m3
+        e4 = tracks[s, k, PSI_REF, 4] - m4
+        e5 = tracks[s, k, PSI_REF, 5] - m5
         if controller == PID:
-            ep = e0 if k == 0 else ws[1224 + j]  # C0[0]
-            integral = ws[1272 + j] + e0  # C1[0]
-            ws[1272 + j] = integral  # C1[0]
-            ws[1224 + j] = e0  # C0[0]
-            u0 = ws[1320 + j] * e0 + ws[1368 + j] * (dt * integral) + ws[1416 + j] * ((e0 - ep) / dt)  # G0[0], G1[0], G2[0]
-            ep = e1 if k == 0 else ws[1232 + j]  # C0[1]
-            integral = ws[1280 + j] + e1  # C1[1]
-            ws[1280 + j] = integral  # C1[1]
-            ws[1232 + j] = e1  # C0[1]
-            u1 = ws[1328 + j] * e1 + ws[1376 + j] * (dt * integral) + ws[1424 + j] * ((e1 - ep) / dt)  # G0[1], G1[1], G2[1]
-            ep = e2 if k == 0 else ws[1240 + j]  # C0[2]
-            integral = ws[1288 + j] + e2  # C1[2]
-            ws[1288 + j] = integral  # C1[2]
-            ws[1240 + j] = e2  # C0[2]
-            u2 = ws[1336 + j] * e2 + ws[1384 + j] * (dt * integral) + ws[1432 + j] * ((e2 - ep) / dt)  # G0[2], G1[2], G2[2]
-            ep = e3 if k == 0 else ws[1248 + j]  # C0[3]
-            integral = ws[1296 + j] + e3  # C1[3]
-            ws[1296 + j] = integral  # C1[3]
-            ws[1248 + j] = e3  # C0[3]
-            u3 = ws[1344 + j] * e3 + ws[1392 + j] * (dt * integral) + ws[1440 + j] * ((e3 - ep) / dt)  # G0[3], G1[3], G2[3]
-            ep = e4 if k == 0 else ws[1256 + j]  # C0[4]
-            integral = ws[1304 + j] + e4  # C1[4]
-            ws[1304 + j] = integral  # C1[4]
-            ws[1256 + j] = e4  # C0[4]
-            u4 = ws[1352 + j] * e4 + ws[1400 + j] * (dt * integral) + ws[1448 + j] * ((e4 - ep) / dt)  # G0[4], G1[4], G2[4]
-            ep = e5 if k == 0 else ws[1264 + j]  # C0[5]
-            integral = ws[1312 + j] + e5  # C1[5]
-            ws[1312 + j] = integral  # C1[5]
-            ws[1264 + j] = e5  # C0[5]
-            u5 = ws[1360 + j] * e5 + ws[1408 + j] * (dt * integral) + ws[1456 + j] * ((e5 - ep) / dt)  # G0[5], G1[5], G2[5]
+            ep = e0 if k == 0 else ws[1320 + j]  # C0[0]
+            integral = ws[1368 + j] + e0  # C1[0]
+            ws[1368 + j] = integral  # C1[0]
+            ws[1320 + j] = e0  # C0[0]
+            u0 = ws[1416 + j] * e0 + ws[1464 + j] * (dt * integral) + ws[1512 + j] * ((e0 - ep) / dt)  # G0[0], G1[0], G2[0]
+            ep = e1 if k == 0 else ws[1328 + j]  # C0[1]
+            integral = ws[1376 + j] + e1  # C1[1]
+            ws[1376 + j] = integral  # C1[1]
+            ws[1328 + j] = e1  # C0[1]
+            u1 = ws[1424 + j] * e1 + ws[1472 + j] * (dt * integral) + ws[1520 + j] * ((e1 - ep) / dt)  # G0[1], G1[1], G2[1]
+            ep = e2 if k == 0 else ws[1336 + j]  # C0[2]
+            integral = ws[1384 + j] + e2  # C1[2]
+            ws[1384 + j] = integral  # C1[2]
+            ws[1336 + j] = e2  # C0[2]
+            u2 = ws[1432 + j] * e2 + ws[1480 + j] * (dt * integral) + ws[1528 + j] * ((e2 - ep) / dt)  # G0[2], G1[2], G2[2]
+            ep = e3 if k == 0 else ws[1344 + j]  # C0[3]
+            integral = ws[1392 + j] + e3  # C1[3]
+            ws[1392 + j] = integral  # C1[3]
+            ws[1344 + j] = e3  # C0[3]
+            u3 = ws[1440 + j] * e3 + ws[1488 + j] * (dt * integral) + ws[1536 + j] * ((e3 - ep) / dt)  # G0[3], G1[3], G2[3]
+            ep = e4 if k == 0 else ws[1352 + j]  # C0[4]
+            integral = ws[1400 + j] + e4  # C1[4]
+            ws[1400 + j] = integral  # C1[4]
+            ws[1352 + j] = e4  # C0[4]
+            u4 = ws[1448 + j] * e4 + ws[1496 + j] * (dt * integral) + ws[1544 + j] * ((e4 - ep) / dt)  # G0[4], G1[4], G2[4]
+            ep = e5 if k == 0 else ws[1360 + j]  # C0[5]
+            integral = ws[1408 + j] + e5  # C1[5]
+            ws[1408 + j] = integral  # C1[5]
+            ws[1360 + j] = e5  # C0[5]
+            u5 = ws[1456 + j] * e5 + ws[1504 + j] * (dt * integral) + ws[1552 + j] * ((e5 - ep) / dt)  # G0[5], G1[5], G2[5]
         elif controller == OBSERVER:
-            e_hat = ws[1224 + j]  # C0[0]
-            e_hat_rate = ws[1272 + j]  # C1[0]
-            u0 = ws[1320 + j] * e_hat + ws[1368 + j] * e_hat_rate  # G0[0], G1[0]
+            e_hat = ws[1320 + j]  # C0[0]
+            e_hat_rate = ws[1368 + j]  # C1[0]
+            u0 = ws[1416 + j] * e_hat + ws[1464 + j] * e_hat_rate  # G0[0], G1[0]
             innovation = e0 - e_hat
-            ws[1224 + j] = e_hat + dt * (e_hat_rate + ws[1464 + j] * innovation)  # C0[0], G3[0]
-            ws[1272 + j] = e_hat_rate + dt * (ws[1416 + j] * innovation)  # C1[0], G2[0]
-            e_hat = ws[1232 + j]  # C0[1]
-            e_hat_rate = ws[1280 + j]  # C1[1]
-            u1 = ws[1328 + j] * e_hat + ws[1376 + j] * e_hat_rate  # G0[1], G1[1]
+            ws[1320 + j] = e_hat + dt * (e_hat_rate + ws[1560 + j] * innovation)  # C0[0], G3[0]
+            ws[1368 + j] = e_hat_rate + dt * (ws[1512 + j] * innovation)  # C1[0], G2[0]
+            e_hat = ws[1328 + j]  # C0[1]
+            e_hat_rate = ws[1376 + j]  # C1[1]
+            u1 = ws[1424 + j] * e_hat + ws[1472 + j] * e_hat_rate  # G0[1], G1[1]
             innovation = e1 - e_hat
-            ws[1232 + j] = e_hat + dt * (e_hat_rate + ws[1472 + j] * innovation)  # C0[1], G3[1]
-            ws[1280 + j] = e_hat_rate + dt * (ws[1424 + j] * innovation)  # C1[1], G2[1]
-            e_hat = ws[1240 + j]  # C0[2]
-            e_hat_rate = ws[1288 + j]  # C1[2]
-            u2 = ws[1336 + j] * e_hat + ws[1384 + j] * e_hat_rate  # G0[2], G1[2]
+            ws[1328 + j] = e_hat + dt * (e_hat_rate + ws[1568 + j] * innovation)  # C0[1], G3[1]
+            ws[1376 + j] = e_hat_rate + dt * (ws[1520 + j] * innovation)  # C1[1], G2[1]
+            e_hat = ws[1336 + j]  # C0[2]
+            e_hat_rate = ws[1384 + j]  # C1[2]
+            u2 = ws[1432 + j] * e_hat + ws[1480 + j] * e_hat_rate  # G0[2], G1[2]
             innovation = e2 - e_hat
-            ws[1240 + j] = e_hat + dt * (e_hat_rate + ws[1480 + j] * innovation)  # C0[2], G3[2]
-            ws[1288 + j] = e_hat_rate + dt * (ws[1432 + j] * innovation)  # C1[2], G2[2]
-            e_hat = ws[1248 + j]  # C0[3]
-            e_hat_rate = ws[1296 + j]  # C1[3]
-            u3 = ws[1344 + j] * e_hat + ws[1392 + j] * e_hat_rate  # G0[3], G1[3]
+            ws[1336 + j] = e_hat + dt * (e_hat_rate + ws[1576 + j] * innovation)  # C0[2], G3[2]
+            ws[1384 + j] = e_hat_rate + dt * (ws[1528 + j] * innovation)  # C1[2], G2[2]
+            e_hat = ws[1344 + j]  # C0[3]
+            e_hat_rate = ws[1392 + j]  # C1[3]
+            u3 = ws[1440 + j] * e_hat + ws[1488 + j] * e_hat_rate  # G0[3], G1[3]
             innovation = e3 - e_hat
-            ws[1248 + j] = e_hat + dt * (e_hat_rate + ws[1488 + j] * innovation)  # C0[3], G3[3]
-            ws[1296 + j] = e_hat_rate + dt * (ws[1440 + j] * innovation)  # C1[3], G2[3]
-            e_hat = ws[1256 + j]  # C0[4]
-            e_hat_rate = ws[1304 + j]  # C1[4]
-            u4 = ws[1352 + j] * e_hat + ws[1400 + j] * e_hat_rate  # G0[4], G1[4]
+            ws[1344 + j] = e_hat + dt * (e_hat_rate + ws[1584 + j] * innovation)  # C0[3], G3[3]
+            ws[1392 + j] = e_hat_rate + dt * (ws[1536 + j] * innovation)  # C1[3], G2[3]
+            e_hat = ws[1352 + j]  # C0[4]
+            e_hat_rate = ws[1400 + j]  # C1[4]
+            u4 = ws[1448 + j] * e_hat + ws[1496 + j] * e_hat_rate  # G0[4], G1[4]
             innovation = e4 - e_hat
-            ws[1256 + j] = e_hat + dt * (e_hat_rate + ws[1496 + j] * innovation)  # C0[4], G3[4]
-            ws[1304 + j] = e_hat_rate + dt * (ws[1448 + j] * innovation)  # C1[4], G2[4]
-            e_hat = ws[1264 + j]  # C0[5]
-            e_hat_rate = ws[1312 + j]  # C1[5]
-            u5 = ws[1360 + j] * e_hat + ws[1408 + j] * e_hat_rate  # G0[5], G1[5]
+            ws[1352 + j] = e_hat + dt * (e_hat_rate + ws[1592 + j] * innovation)  # C0[4], G3[4]
+            ws[1400 + j] = e_hat_rate + dt * (ws[1544 + j] * innovation)  # C1[4], G2[4]
+            e_hat = ws[1360 + j]  # C0[5]
+            e_hat_rate = ws[1408 + j]  # C1[5]
+            u5 = ws[1456 + j] * e_hat + ws[1504 + j] * e_hat_rate  # G0[5], G1[5]
             innovation = e5 - e_hat
-            ws[1264 + j] = e_hat + dt * (e_hat_rate + ws[1504 + j] * innovation)  # C0[5], G3[5]
-            ws[1312 + j] = e_hat_rate + dt * (ws[1456 + j] * innovation)  # C1[5], G2[5]
+            ws[1360 + j] = e_hat + dt * (e_hat_rate + ws[1600 + j] * innovation)  # C0[5], G3[5]
+            ws[1408 + j] = e_hat_rate + dt * (ws[1552 + j] * innovation)  # C1[5], G2[5]
         else:
-            ep = e0 if k == 0 else ws[1224 + j]  # C0[0]
-            ws[1224 + j] = e0  # C0[0]
-            u0 = ws[1416 + j] * _fuzzy(_clip(ws[1320 + j] * e0, 1.0), _clip(ws[1368 + j] * ((e0 - ep) / dt), 1.0), table)  # G2[0], G0[0], G1[0]
+            ep = e0 if k == 0 else ws[1320 + j]  # C0[0]
+            ws[1320 + j] = e0  # C0[0]
+            u0 = ws[1512 + j] * _fuzzy(_clip(ws[1416 + j] * e0, 1.0), _clip(ws[1464 + j] * ((e0 - ep) / dt), 1.0), table)  # G2[0], G0[0], G1[0]
             if controller == FIC_INCREMENTAL:
-                u0 = ws[1128 + j] + u0  # TAU[0]
-            ep = e1 if k == 0 else ws[1232 + j]  # C0[1]
-            ws[1232 + j] = e1  # C0[1]
-            u1 = ws[1424 + j] * _fuzzy(_clip(ws[1328 + j] * e1, 1.0), _clip(ws[1376 + j] * ((e1 - ep) / dt), 1.0), table)  # G2[1], G0[1], G1[1]
+                u0 = ws[1176 + j] + u0  # TAU[0]
+            ep = e1 if k == 0 else ws[1328 + j]  # C0[1]
+            ws[1328 + j] = e1  # C0[1]
+            u1 = ws[1520 + j] * _fuzzy(_clip(ws[1424 + j] * e1, 1.0), _clip(ws[1472 + j] * ((e1 - ep) / dt), 1.0), table)  # G2[1], G0[1], G1[1]
             if controller == FIC_INCREMENTAL:
-                u1 = ws[1136 + j] + u1  # TAU[1]
-            ep = e2 if k == 0 else ws[1240 + j]  # C0[2]
-            ws[1240 + j] = e2  # C0[2]
-            u2 = ws[1432 + j] * _fuzzy(_clip(ws[1336 + j] * e2, 1.0), _clip(ws[1384 + j] * ((e2 - ep) / dt), 1.0), table)  # G2[2], G0[2], G1[2]
+                u1 = ws[1184 + j] + u1  # TAU[1]
+            ep = e2 if k == 0 else ws[1336 + j]  # C0[2]
+            ws[1336 + j] = e2  # C0[2]
+            u2 = ws[1528 + j] * _fuzzy(_clip(ws[1432 + j] * e2, 1.0), _clip(ws[1480 + j] * ((e2 - ep) / dt), 1.0), table)  # G2[2], G0[2], G1[2]
             if controller == FIC_INCREMENTAL:
-                u2 = ws[1144 + j] + u2  # TAU[2]
-            ep = e3 if k == 0 else ws[1248 + j]  # C0[3]
-            ws[1248 + j] = e3  # C0[3]
-            u3 = ws[1440 + j] * _fuzzy(_clip(ws[1344 + j] * e3, 1.0), _clip(ws[1392 + j] * ((e3 - ep) / dt), 1.0), table)  # G2[3], G0[3], G1[3]
+                u2 = ws[1192 + j] + u2  # TAU[2]
+            ep = e3 if k == 0 else ws[1344 + j]  # C0[3]
+            ws[1344 + j] = e3  # C0[3]
+            u3 = ws[1536 + j] * _fuzzy(_clip(ws[1440 + j] * e3, 1.0), _clip(ws[1488 + j] * ((e3 - ep) / dt), 1.0), table)  # G2[3], G0[3], G1[3]
             if controller == FIC_INCREMENTAL:
-                u3 = ws[1152 + j] + u3  # TAU[3]
-            ep = e4 if k == 0 else ws[1256 + j]  # C0[4]
-            ws[1256 + j] = e4  # C0[4]
-            u4 = ws[1448 + j] * _fuzzy(_clip(ws[1352 + j] * e4, 1.0), _clip(ws[1400 + j] * ((e4 - ep) / dt), 1.0), table)  # G2[4], G0[4], G1[4]
+                u3 = ws[1200 + j] + u3  # TAU[3]
+            ep = e4 if k == 0 else ws[1352 + j]  # C0[4]
+            ws[1352 + j] = e4  # C0[4]
+            u4 = ws[1544 + j] * _fuzzy(_clip(ws[1448 + j] * e4, 1.0), _clip(ws[1496 + j] * ((e4 - ep) / dt), 1.0), table)  # G2[4], G0[4], G1[4]
             if controller == FIC_INCREMENTAL:
-                u4 = ws[1160 + j] + u4  # TAU[4]
-            ep = e5 if k == 0 else ws[1264 + j]  # C0[5]
-            ws[1264 + j] = e5  # C0[5]
-            u5 = ws[1456 + j] * _fuzzy(_clip(ws[1360 + j] * e5, 1.0), _clip(ws[1408 + j] * ((e5 - ep) / dt), 1.0), table)  # G2[5], G0[5], G1[5]
+                u4 = ws[1208 + j] + u4  # TAU[4]
+            ep = e5 if k == 0 else ws[1360 + j]  # C0[5]
+            ws[1360 + j] = e5  # C0[5]
+            u5 = ws[1552 + j] * _fuzzy(_clip(ws[1456 + j] * e5, 1.0), _clip(ws[1504 + j] * ((e5 - ep) / dt), 1.0), table)  # G2[5], G0[5], G1[5]
             if controller == FIC_INCREMENTAL:
-                u5 = ws[1168 + j] + u5  # TAU[5]
-        tau_max = ws[1912 + j]  # P[33]
+                u5 = ws[1216 + j] + u5  # TAU[5]
+        tau_max = ws[2024 + j]  # P[35]
         command0 = u0 + tracks[s, k, FEEDFORWARD, 0]
-        tau0 = _clip(command0, tau_max)
-        ws[1128 + j] = tau0  # TAU[0]
-        ws[1528 + j] = _nan_max(ws[1528 + j], abs(tau0))  # PEAK[0], PEAK[0]
-        ws[1576 + j] = ws[1576 + j] + tau0 * tau0  # TSQ[0], TSQ[0]
-        ws[1176 + j] = psi0  # PSI[0]
         command1 = u1 + tracks[s, k, FEEDFORWARD, 1]
-        tau1 = _clip(command1, tau_max)
-        ws[1136 + j] = tau1  # TAU[1]
-        ws[1536 + j] = _nan_max(ws[1536 + j], abs(tau1))  # PEAK[1], PEAK[1]
-        ws[1584 + j] = ws[1584 + j] + tau1 * tau1  # TSQ[1], TSQ[1]
-        ws[1184 + j] = psi1  # PSI[1]
         command2 = u2 + tracks[s, k, FEEDFORWARD, 2]
-        tau2 = _clip(command2, tau_max)
-        ws[1144 + j] = tau2  # TAU[2]
-        ws[1544 + j] = _nan_max(ws[1544 + j], abs(tau2))  # PEAK[2], PEAK[2]
-        ws[1592 + j] = ws[1592 + j] + tau2 * tau2  # TSQ[2], TSQ[2]
-        ws[1192 + j] = psi2  # PSI[2]
         command3 = u3 + tracks[s, k, FEEDFORWARD, 3]
-        tau3 = _clip(command3, tau_max)
-        ws[1152 + j] = tau3  # TAU[3]
-        ws[1552 + j] = _nan_max(ws[1552 + j], abs(tau3))  # PEAK[3], PEAK[3]
-        ws[1600 + j] = ws[1600 + j] + tau3 * tau3  # TSQ[3], TSQ[3]
-        ws[1200 + j] = psi3  # PSI[3]
         command4 = u4 + tracks[s, k, FEEDFORWARD, 4]
-        tau4 = _clip(command4, tau_max)
-        ws[1160 + j] = tau4  # TAU[4]
-        ws[1560 + j] = _nan_max(ws[1560 + j], abs(tau4))  # PEAK[4], PEAK[4]
-        ws[1608 + j] = ws[1608 + j] + tau4 * tau4  # TSQ[4], TSQ[4]
-        ws[1208 + j] = psi4  # PSI[4]
         command5 = u5 + tracks[s, k, FEEDFORWARD, 5]
+        lag = ws[2032 + j]  # P[36]
+        if lag != 0.0:
+            if k != 0:
+                command0 = lag * ws[1224 + j] + (1.0 - lag) * command0  # LAG[0]
+            ws[1224 + j] = command0  # LAG[0]
+            if k != 0:
+                command1 = lag * ws[1232 + j] + (1.0 - lag) * command1  # LAG[1]
+            ws[1232 + j] = command1  # LAG[1]
+            if k != 0:
+                command2 = lag * ws[1240 + j] + (1.0 - lag) * command2  # LAG[2]
+            ws[1240 + j] = command2  # LAG[2]
+            if k != 0:
+                command3 = lag * ws[1248 + j] + (1.0 - lag) * command3  # LAG[3]
+            ws[1248 + j] = command3  # LAG[3]
+            if k != 0:
+                command4 = lag * ws[1256 + j] + (1.0 - lag) * command4  # LAG[4]
+            ws[1256 + j] = command4  # LAG[4]
+            if k != 0:
+                command5 = lag * ws[1264 + j] + (1.0 - lag) * command5  # LAG[5]
+            ws[1264 + j] = command5  # LAG[5]
+        tau0 = _clip(command0, tau_max)
+        ws[1176 + j] = tau0  # TAU[0]
+        ws[1624 + j] = _nan_max(ws[1624 + j], abs(tau0))  # PEAK[0], PEAK[0]
+        ws[1672 + j] = ws[1672 + j] + tau0 * tau0  # TSQ[0], TSQ[0]
+        ws[1272 + j] = psi0  # PSI[0]
+        tau1 = _clip(command1, tau_max)
+        ws[1184 + j] = tau1  # TAU[1]
+        ws[1632 + j] = _nan_max(ws[1632 + j], abs(tau1))  # PEAK[1], PEAK[1]
+        ws[1680 + j] = ws[1680 + j] + tau1 * tau1  # TSQ[1], TSQ[1]
+        ws[1280 + j] = psi1  # PSI[1]
+        tau2 = _clip(command2, tau_max)
+        ws[1192 + j] = tau2  # TAU[2]
+        ws[1640 + j] = _nan_max(ws[1640 + j], abs(tau2))  # PEAK[2], PEAK[2]
+        ws[1688 + j] = ws[1688 + j] + tau2 * tau2  # TSQ[2], TSQ[2]
+        ws[1288 + j] = psi2  # PSI[2]
+        tau3 = _clip(command3, tau_max)
+        ws[1200 + j] = tau3  # TAU[3]
+        ws[1648 + j] = _nan_max(ws[1648 + j], abs(tau3))  # PEAK[3], PEAK[3]
+        ws[1696 + j] = ws[1696 + j] + tau3 * tau3  # TSQ[3], TSQ[3]
+        ws[1296 + j] = psi3  # PSI[3]
+        tau4 = _clip(command4, tau_max)
+        ws[1208 + j] = tau4  # TAU[4]
+        ws[1656 + j] = _nan_max(ws[1656 + j], abs(tau4))  # PEAK[4], PEAK[4]
+        ws[1704 + j] = ws[1704 + j] + tau4 * tau4  # TSQ[4], TSQ[4]
+        ws[1304 + j] = psi4  # PSI[4]
         tau5 = _clip(command5, tau_max)
-        ws[1168 + j] = tau5  # TAU[5]
-        ws[1568 + j] = _nan_max(ws[1568 + j], abs(tau5))  # PEAK[5], PEAK[5]
-        ws[1616 + j] = ws[1616 + j] + tau5 * tau5  # TSQ[5], TSQ[5]
-        ws[1216 + j] = psi5  # PSI[5]
+        ws[1216 + j] = tau5  # TAU[5]
+        ws[1664 + j] = _nan_max(ws[1664 + j], abs(tau5))  # PEAK[5], PEAK[5]
+        ws[1712 + j] = ws[1712 + j] + tau5 * tau5  # TSQ[5], TSQ[5]
+        ws[1312 + j] = psi5  # PSI[5]
         if abs(command0) > tau_max or abs(command1) > tau_max or abs(command2) > tau_max or abs(command3) > tau_max or abs(command4) > tau_max or abs(command5) > tau_max:
-            ws[1640 + j] = ws[1640 + j] + 1.0  # SAT, SAT
+            ws[1736 + j] = ws[1736 + j] + 1.0  # SAT, SAT
         if record and start + j < n:
             rec_X[k, start + j, 0] = ws[0 + j]  # X[0]
             rec_psi[k, start + j, 0] = psi0
             rec_tau[k, start + j, 0] = tau0
+            rec_measured[k, start + j, 0] = m0
             rec_X[k, start + j, 1] = ws[8 + j]  # X[1]
             rec_psi[k, start + j, 1] = psi1
             rec_tau[k, start + j, 1] = tau1
+            rec_measured[k, start + j, 1] = m1
             rec_X[k, start + j, 2] = ws[16 + j]  # X[2]
             rec_psi[k, start + j, 2] = psi2
             rec_tau[k, start + j, 2] = tau2
+            rec_measured[k, start + j, 2] = m2
             rec_X[k, start + j, 3] = ws[24 + j]  # X[3]
             rec_psi[k, start + j, 3] = psi3
             rec_tau[k, start + j, 3] = tau3
+            rec_measured[k, start + j, 3] = m3
             rec_X[k, start + j, 4] = ws[32 + j]  # X[4]
             rec_psi[k, start + j, 4] = psi4
             rec_tau[k, start + j, 4] = tau4
+            rec_measured[k, start + j, 4] = m4
             rec_X[k, start + j, 5] = ws[40 + j]  # X[5]
             rec_psi[k, start + j, 5] = psi5
             rec_tau[k, start + j, 5] = tau5
+            rec_measured[k, start + j, 5] = m5
     return alive, died
 
 
 @njit(cache=True, error_model="numpy")
-def _block(ws, scenarios, start, n, lane_scenario, p, table, controller, dt, gains, tracks,
-           record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated):
+def _block(ws, scenarios, history, start, n, lane_scenario, p, table, controller, dt, gains, tracks, record, rec_X,
+           rec_psi, rec_tau, rec_measured, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated):
     """The closed loop of lanes start…min(start + LANES, n) - 1 over all K samples.
 
     The lanes past n are padding: copies of lane n - 1, computed and discarded, so that every
     pass runs over full blocks and a lane's bits never depend on its neighbours. scenarios: (LANES,)
-    filled here with the block's lane -> scenario map.
+    filled here with the block's lane -> scenario map; history: the block's delay line. The Coulomb
+    pass runs only in a block with a lane that has Coulomb friction.
     """
     K = tracks.shape[1]
+    friction = False
     for j in range(8):
         g = min(start + j, n - 1)
         s = lane_scenario[g]
         scenarios[j] = s
         for q in range(N_PARAMETERS):
             ws[(W_P + q) * LANES + j] = p[s, q]
+        if p[s, P_COULOMB] != 0.0:
+            friction = True
         for a in range(6):
             ws[(W_X + a) * LANES + j] = tracks[s, 0, X_REF, a]
             ws[(W_V + a) * LANES + j] = tracks[s, 0, XD_REF, a]
@@ -1188,6 +1320,7 @@ def _block(ws, scenarios, start, n, lane_scenario, p, table, controller, dt, gai
             ws[(W_VS + a) * LANES + j] = tracks[s, 0, XD_REF, a]
             ws[(W_PSI + a) * LANES + j] = tracks[s, 0, PSI_REF, a]
             ws[(W_TAU + a) * LANES + j] = 0.0
+            ws[(W_LAG + a) * LANES + j] = 0.0
             ws[(W_C0 + a) * LANES + j] = 0.0
             ws[(W_C1 + a) * LANES + j] = 0.0
             ws[(W_PEAK + a) * LANES + j] = 0.0
@@ -1204,19 +1337,23 @@ def _block(ws, scenarios, start, n, lane_scenario, p, table, controller, dt, gai
     for k in range(K):
         _trig(ws)
         _prepare(ws)
-        alive, died = _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, record, rec_X, rec_psi,
-                              rec_tau)
+        alive, died = _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, record, rec_X,
+                              rec_psi, rec_tau, rec_measured)
         if alive == 0 or k + 1 == K:
             break
         if died:
             # the lanes just pinned to the reference need their stage-1 kinematics anew
             _trig(ws)
             _prepare(ws)
+        if friction:
+            _coulomb(ws)
         _finish(ws)
         _rk(ws, 1, dt)
         for stage in range(2, 5):
             _trig(ws)
             _prepare(ws)
+            if friction:
+                _coulomb(ws)
             _finish(ws)
             _rk(ws, stage, dt)
     for j in range(min(8, n - start)):
@@ -1232,7 +1369,7 @@ def _block(ws, scenarios, start, n, lane_scenario, p, table, controller, dt, gai
 
 # nogil: a worker renews its lease from another thread while a generation runs
 @njit(parallel=True, nogil=True, cache=True, error_model="numpy")
-def run_blocks(lane_scenario, p, table, controller, dt, gains, tracks, record, rec_X, rec_psi, rec_tau,
+def run_blocks(lane_scenario, p, table, controller, dt, gains, tracks, record, rec_X, rec_psi, rec_tau, rec_measured,
                cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated):
     """The closed loops of L lanes, each an individual on a scenario, blocks of LANES in parallel (one task
     per block).
@@ -1241,13 +1378,18 @@ def run_blocks(lane_scenario, p, table, controller, dt, gains, tracks, record, r
     parameters (PARAMETERS); table: (49,) fuzzy rule outputs; controller: one of the controller
     codes; dt: sample time [s]; gains: (4, L, 6) each lane's gains in the controller's canonical
     order (unused rows 0); tracks: (S, K, N_TRACKS, 6) the scenarios' per-sample inputs (TRACKS);
-    record: whether to fill rec_X, rec_psi, rec_tau (K, L, 6) (NaN-filled by the caller) or ignore
-    them. Outputs (filled): cost_sum, joint_sq_deg (L,), diverged_at (L,) int64, torque_peak,
+    record: whether to fill rec_X, rec_psi, rec_tau, rec_measured (K, L, 6) (NaN-filled by the caller)
+    or ignore them. Outputs (filled): cost_sum, joint_sq_deg (L,), diverged_at (L,) int64, torque_peak,
     torque_sq (L, 6), saturated (L,) int64.
     """
     n = gains.shape[1]
+    depth = 1  # of the delay line: the longest delay of the scenarios, plus one
+    for s in range(p.shape[0]):
+        depth = max(depth, int(p[s, P_DELAY_SAMPLES]) + 1)
     for block in prange((n + 8 - 1) // 8):
         ws = np.empty(WS_SIZE)
         scenarios = np.empty(8, dtype=np.int64)
-        _block(ws, scenarios, block * 8, n, lane_scenario, p, table, controller, dt, gains, tracks,
-               record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated)
+        history = np.empty(depth * 6 * 8)
+        _block(ws, scenarios, history, block * 8, n, lane_scenario, p, table, controller, dt, gains, tracks,
+               record, rec_X, rec_psi, rec_tau, rec_measured, cost_sum, joint_sq_deg, diverged_at, torque_peak,
+               torque_sq, saturated)

@@ -17,8 +17,9 @@ Layout of the generated kernel (see the module docstring it writes):
   kept out of the vectorised loops), `_prepare` (leg kinematics, mass matrix, its Cholesky factor
   and the bias: everything that does not depend on the torque), `_finish` (add the torque, solve,
   Euler-angle accelerations) and `_rk` (the RK4 bookkeeping);
-- once per sample `_sample` (scalar per lane: atan2 for ψ, the divergence test, cost sums and the
-  controller) computes the torque held over the next step.
+- a block with Coulomb friction runs `_coulomb` (tanh, a libm call) after each `_prepare`;
+- once per sample `_sample` (scalar per lane: atan2 for ψ, the divergence test, cost sums, the
+  encoder and delay, the controller and the actuator lag) computes the torque held over the next step.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ import sys
 from pathlib import Path
 
 from .templates.layout import CONTROLLER_CODES, JIT, LANES, OFFSETS, PARAMETERS, ROWS, SLOTS, TRACKS, Source
-from .templates.legs import emit_prepare, emit_trig
+from .templates.legs import emit_coulomb, emit_prepare, emit_trig
 from .templates.loop import HELPERS, emit_block, emit_sample
 from .templates.solve import emit_finish, emit_rk
 
@@ -68,6 +69,9 @@ def render() -> str:
         src(f'    "{name}",  # {meaning}')
     src(")")
     src(f"N_PARAMETERS = {len(PARAMETERS)}")
+    src("# the index of each parameter in p (and in the rows W_P of the workspace)")
+    for index, (name, _) in enumerate(PARAMETERS):
+        src(f"P_{name.upper()} = {index}")
     src()
     src("# per-sample inputs of a scenario, tracks[s, k, TRACK, :]: index, meaning")
     for index, (name, _, meaning) in enumerate(TRACKS):
@@ -85,6 +89,7 @@ def render() -> str:
     src()
     emit_trig(src)
     emit_prepare(src)
+    emit_coulomb(src)
     emit_finish(src)
     emit_rk(src)
     emit_sample(src)

@@ -36,8 +36,16 @@ PARAMETERS = (
     ("coupling", "m_l / 6, the coupling of a link's two ends [kg]"),
     ("b", "viscous friction [N·m·s/rad]"),
     ("gravity_force", "-(m_p + 3 m_l) g, the z force of gravity on the platform and the link ends [N]"),
+    ("coulomb", "Coulomb friction τ_c [N·m] (0: none), read by the _coulomb pass"),
+    ("coulomb_velocity", "its velocity scale v [rad/s]: the friction is τ_c tanh(ψ'/v)"),
     ("tau_max", "torque limit [N·m] (inf: none)"),
+    ("lag", "exp(-T_s/T) of the actuator lag on the command (0: none)"),
+    ("encoder_resolution", "step of the encoder the measured angle is rounded to [rad] (0: none)"),
+    ("delay_samples", "measurement delay d [samples], as a float"),
 )
+
+SAMPLE_PARAMETERS = ("coulomb", "coulomb_velocity", "tau_max", "lag", "encoder_resolution", "delay_samples")
+"""The parameters the stage pass `_prepare` does not read (the friction pass, `_sample` and `_block` do)."""
 
 # A scenario's per-sample inputs, each (K, 6) at tracks[s, k, TRACK, :]: kernel name, the `Prepared` field
 # it is read from (a field that is None gives zeros), meaning.
@@ -62,13 +70,15 @@ SLOTS = (
     ("SPS", 6, "sin ψ"),
     ("MARGIN", 6, "ρ² - c² [m²]; negative: out of reach"),
     ("RHO2", 6, "ρ² [m²]"),
+    ("PSID", 6, "ψ' of the legs at (XS, VS) [rad/s], for the Coulomb friction"),
     ("JV", 36, "twist Jacobian J_v, row i (leg) times column a (twist component)"),
-    ("T0", 6, "-(b ψ' + the joint-side bias) of each leg [N·m]: the torque-like part of the rhs"),
+    ("T0", 6, "-(b ψ' + τ_c tanh(ψ'/v) + the joint-side bias) of each leg [N·m]: the torque-like part of the rhs"),
     ("RHS0", 6, "gravity minus the platform-side bias [N, N·m]"),
     ("CHOL", 15, "strictly lower Cholesky factor of the mass matrix, row-major"),
     ("CHOLINV", 6, "reciprocals of the factor's diagonal"),
     ("ACC", 6, "pose accelerations of the current stage"),
     ("TAU", 6, "applied (clipped) torque held over the step [N·m]"),
+    ("LAG", 6, "the actuator lag's output y(k-1), before the clip [N·m]"),
     ("PSI", 6, "true joint angles at the last sample, unwrapped [rad]"),
     ("C0", 6, "controller state: e(k-1) (pid, fic) or ê (observer)"),
     ("C1", 6, "controller state: Σ e (pid) or ê' (observer)"),

@@ -1,12 +1,15 @@
-"""Templates of the stage passes that read the pose: `_trig` and `_prepare`, with the leg kinematics.
+"""Templates of the stage passes that read the pose: `_trig` and `_prepare`, with the leg kinematics,
+and `_coulomb`, the actuators' Coulomb friction.
 
 `_prepare` writes, per lane, the six legs' closed-form inverse kinematics (`sim.kinematics`,
-Eqs. 1-4), then the mass matrix, its Cholesky factor and the bias of `solve`.
+Eqs. 1-4), then the mass matrix, its Cholesky factor and the bias of `solve`. `_coulomb` adds
+-τ_c tanh(ψ'/v) (`sim.actuator.friction_torque`) to the torque-like rhs T0 after it: the tanh is a
+libm call, kept out of the vectorised stage pass, and a block without Coulomb friction skips it.
 """
 
 from __future__ import annotations
 
-from .layout import JIT, LANES, PARAMETERS, Source, load_parameters, w
+from .layout import JIT, LANES, PARAMETERS, SAMPLE_PARAMETERS, Source, load_parameters, w
 from .solve import emit_bias, emit_cholesky, emit_mass_matrix
 
 ANGLES = ("roll", "pitch", "yaw")
@@ -42,7 +45,7 @@ def emit_prepare(src: Source):
     src('"""')
     src(f"for j in range({LANES}):")
     src.indent()
-    names = [name for name, _ in PARAMETERS if name != "tau_max"]  # tau_max is the controller's
+    names = [name for name, _ in PARAMETERS if name not in SAMPLE_PARAMETERS]
     load_parameters(src, names)
     src("x = " + w("XS", 0))
     src("y = " + w("XS", 1))
@@ -128,6 +131,7 @@ def emit_leg(src: Source, i: int):
     src(f"sdy{s} = vy + oy{s}")
     src(f"sdz{s} = vz + oz{s}")
     src(f"psid{s} = (lx{s} * sdx{s} + ly{s} * sdy{s} + lz{s} * sdz{s}) * ilw{s}")
+    src(f"{w('PSID', i)} = psid{s}")
     src(f"ldx{s} = sdx{s} - wx{s} * psid{s}")
     src(f"ldy{s} = sdy{s} - wy{s} * psid{s}")
     src(f"ldz{s} = sdz{s}")
@@ -143,3 +147,21 @@ def emit_leg(src: Source, i: int):
     src(f"aux{s} = wx{s} * cc{s} - uhx{s} * psid2{s}")
     src(f"auy{s} = wy{s} * cc{s} - uhy{s} * psid2{s}")
     src(f"{w('T0', i)} = -(b * psid{s}) - (k_joint * cc{s} + coupling * (wx{s} * ax{s} + wy{s} * ay{s}))")
+
+
+def emit_coulomb(src: Source):
+    src(f"@{JIT}")
+    src("def _coulomb(ws):")
+    src.indent()
+    src('"""Coulomb friction: T0 -= τ_c tanh(ψ\'/v) for each leg at the stage state (PSID), each lane with its')
+    src("own τ_c and v (a lane without Coulomb friction subtracts 0, which changes no bit of T0).")
+    src('"""')
+    src(f"for j in range({LANES}):")
+    src.indent()
+    load_parameters(src, ("coulomb", "coulomb_velocity"))
+    for i in range(6):
+        src(f"{w('T0', i)} = {w('T0', i)} - coulomb * math.tanh({w('PSID', i)} / coulomb_velocity)")
+    src.dedent()
+    src.dedent()
+    src()
+    src()

@@ -24,15 +24,20 @@ def track(name: str, index: str) -> str:
 
 def emit_sample(src: Source):
     src(f"@{JIT}")
-    src("def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, record, rec_X, rec_psi, rec_tau):")
+    src(
+        "def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, record, rec_X, rec_psi, rec_tau,"
+        " rec_measured):"
+    )
     src.indent()
     src('"""Sample k of the closed loop for each lane (sim.engines.numpy.run, steps 1-3).')
     src("")
     src("From the stage-1 kinematics at X (CPS, SPS, MARGIN, RHO2): the true ψ(k) unwrapped against")
-    src("ψ(k-1), the divergence test, the cost sums, the controller and the clipped torque TAU. A lane")
+    src("ψ(k-1), the divergence test, the cost sums, the measurement (noise, encoder, delay: sim.sensor),")
+    src("the controller, the actuator lag and the clipped torque TAU. A lane")
     src("that diverges records k in KDIV; from then on its state is pinned to the reference with zero")
     src("torque so that it computes only finite, harmless numbers. Lanes start..start+LANES-1 are")
     src("lanes start… of the batch, of scenarios `scenarios`; those ≥ n are padding and record nothing.")
+    src("history: the block's delay line, measurement of slot q, joint i, lane j at (q * 6 + i) * LANES + j.")
     src("Returns (lanes alive, lanes that diverged at this sample).")
     src('"""')
     src("alive = 0")
@@ -81,8 +86,7 @@ def emit_sample(src: Source):
         src(f"jd{i} = je{i} * RAD_TO_DEG")
     # sim.cost.sample_joint_sq_deg, once the errors are in degrees (RAD_TO_DEG is sim.cost's)
     src(f"{w('JSQ')} = {w('JSQ')} + ({squared_sum(Terms('jd'))})")
-    for i in range(6):
-        src(f"e{i} = {track('PSI_REF', i)} - (psi{i} + {track('NOISE', i)})")
+    emit_measurement(src)
     src("if controller == PID:")
     src.indent()
     for i in range(6):
@@ -119,6 +123,8 @@ def emit_sample(src: Source):
     src(f"tau_max = {w('P', PARAM_INDEX['tau_max'])}")
     for i in range(6):
         src(f"command{i} = u{i} + {track('FEEDFORWARD', i)}")
+    emit_lag(src)
+    for i in range(6):
         src(f"tau{i} = _clip(command{i}, tau_max)")
         src(f"{w('TAU', i)} = tau{i}")
         src(f"{w('PEAK', i)} = _nan_max({w('PEAK', i)}, abs(tau{i}))")
@@ -135,12 +141,52 @@ def emit_sample(src: Source):
         src(f"rec_X[k, start + j, {i}] = {w('X', i)}")
         src(f"rec_psi[k, start + j, {i}] = psi{i}")
         src(f"rec_tau[k, start + j, {i}] = tau{i}")
+        src(f"rec_measured[k, start + j, {i}] = m{i}")
     src.dedent()
     src.dedent()
     src("return alive, died")
     src.dedent()
     src()
     src()
+
+
+def emit_measurement(src: Source):
+    """m = q(ψ + noise) (sim.sensor.quantise), through the delay line, and the errors e = ψ_ref - m."""
+    src("# the encoder: noise, then the nearest level (sim.sensor.quantise), then the delay line")
+    for i in range(6):
+        src(f"m{i} = psi{i} + {track('NOISE', i)}")
+    src(f"resolution = {w('P', PARAM_INDEX['encoder_resolution'])}")
+    src("if resolution != 0.0:")
+    src.indent()
+    for i in range(6):
+        src(f"m{i} = math.floor(m{i} / resolution + 0.5) * resolution")
+    src.dedent()
+    src(f"delay = int({w('P', PARAM_INDEX['delay_samples'])})")
+    src("if delay != 0:")
+    src.indent()
+    src(f"slot = (k % (delay + 1)) * 6 * {LANES} + j")
+    src(f"back = (max(k - delay, 0) % (delay + 1)) * 6 * {LANES} + j")
+    for i in range(6):
+        src(f"history[slot + {i * LANES}] = m{i}")
+    for i in range(6):
+        src(f"m{i} = history[back + {i * LANES}]")
+    src.dedent()
+    for i in range(6):
+        src(f"e{i} = {track('PSI_REF', i)} - m{i}")
+
+
+def emit_lag(src: Source):
+    """The actuator lag on the command (sim.engines.numpy): y(0) = u(0), y(k) = a y(k-1) + (1 - a) u(k)."""
+    src(f"lag = {w('P', PARAM_INDEX['lag'])}")
+    src("if lag != 0.0:")
+    src.indent()
+    for i in range(6):
+        src("if k != 0:")
+        src.indent()
+        src(f"command{i} = lag * {w('LAG', i)} + (1.0 - lag) * command{i}")
+        src.dedent()
+        src(f"{w('LAG', i)} = command{i}")
+    src.dedent()
 
 
 HELPERS = '''
@@ -193,21 +239,25 @@ def _fuzzy(E, DE, table):
 
 def emit_block(src: Source):
     src(f'''@{JIT}
-def _block(ws, scenarios, start, n, lane_scenario, p, table, controller, dt, gains, tracks,
-           record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated):
+def _block(ws, scenarios, history, start, n, lane_scenario, p, table, controller, dt, gains, tracks, record, rec_X,
+           rec_psi, rec_tau, rec_measured, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated):
     """The closed loop of lanes start…min(start + LANES, n) - 1 over all K samples.
 
     The lanes past n are padding: copies of lane n - 1, computed and discarded, so that every
     pass runs over full blocks and a lane's bits never depend on its neighbours. scenarios: (LANES,)
-    filled here with the block's lane -> scenario map.
+    filled here with the block's lane -> scenario map; history: the block's delay line. The Coulomb
+    pass runs only in a block with a lane that has Coulomb friction.
     """
     K = tracks.shape[1]
+    friction = False
     for j in range({LANES}):
         g = min(start + j, n - 1)
         s = lane_scenario[g]
         scenarios[j] = s
         for q in range(N_PARAMETERS):
             ws[(W_P + q) * LANES + j] = p[s, q]
+        if p[s, P_COULOMB] != 0.0:
+            friction = True
         for a in range(6):
             ws[(W_X + a) * LANES + j] = tracks[s, 0, X_REF, a]
             ws[(W_V + a) * LANES + j] = tracks[s, 0, XD_REF, a]
@@ -215,6 +265,7 @@ def _block(ws, scenarios, start, n, lane_scenario, p, table, controller, dt, gai
             ws[(W_VS + a) * LANES + j] = tracks[s, 0, XD_REF, a]
             ws[(W_PSI + a) * LANES + j] = tracks[s, 0, PSI_REF, a]
             ws[(W_TAU + a) * LANES + j] = 0.0
+            ws[(W_LAG + a) * LANES + j] = 0.0
             ws[(W_C0 + a) * LANES + j] = 0.0
             ws[(W_C1 + a) * LANES + j] = 0.0
             ws[(W_PEAK + a) * LANES + j] = 0.0
@@ -231,19 +282,23 @@ def _block(ws, scenarios, start, n, lane_scenario, p, table, controller, dt, gai
     for k in range(K):
         _trig(ws)
         _prepare(ws)
-        alive, died = _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, record, rec_X, rec_psi,
-                              rec_tau)
+        alive, died = _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, record, rec_X,
+                              rec_psi, rec_tau, rec_measured)
         if alive == 0 or k + 1 == K:
             break
         if died:
             # the lanes just pinned to the reference need their stage-1 kinematics anew
             _trig(ws)
             _prepare(ws)
+        if friction:
+            _coulomb(ws)
         _finish(ws)
         _rk(ws, 1, dt)
         for stage in range(2, 5):
             _trig(ws)
             _prepare(ws)
+            if friction:
+                _coulomb(ws)
             _finish(ws)
             _rk(ws, stage, dt)
     for j in range(min({LANES}, n - start)):
@@ -259,7 +314,7 @@ def _block(ws, scenarios, start, n, lane_scenario, p, table, controller, dt, gai
 
 # nogil: a worker renews its lease from another thread while a generation runs
 @njit(parallel=True, nogil=True, cache=True, error_model="numpy")
-def run_blocks(lane_scenario, p, table, controller, dt, gains, tracks, record, rec_X, rec_psi, rec_tau,
+def run_blocks(lane_scenario, p, table, controller, dt, gains, tracks, record, rec_X, rec_psi, rec_tau, rec_measured,
                cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated):
     """The closed loops of L lanes, each an individual on a scenario, blocks of LANES in parallel (one task
     per block).
@@ -268,14 +323,19 @@ def run_blocks(lane_scenario, p, table, controller, dt, gains, tracks, record, r
     parameters (PARAMETERS); table: (49,) fuzzy rule outputs; controller: one of the controller
     codes; dt: sample time [s]; gains: (4, L, 6) each lane's gains in the controller's canonical
     order (unused rows 0); tracks: (S, K, N_TRACKS, 6) the scenarios' per-sample inputs (TRACKS);
-    record: whether to fill rec_X, rec_psi, rec_tau (K, L, 6) (NaN-filled by the caller) or ignore
-    them. Outputs (filled): cost_sum, joint_sq_deg (L,), diverged_at (L,) int64, torque_peak,
+    record: whether to fill rec_X, rec_psi, rec_tau, rec_measured (K, L, 6) (NaN-filled by the caller)
+    or ignore them. Outputs (filled): cost_sum, joint_sq_deg (L,), diverged_at (L,) int64, torque_peak,
     torque_sq (L, 6), saturated (L,) int64.
     """
     n = gains.shape[1]
+    depth = 1  # of the delay line: the longest delay of the scenarios, plus one
+    for s in range(p.shape[0]):
+        depth = max(depth, int(p[s, P_DELAY_SAMPLES]) + 1)
     for block in prange((n + {LANES} - 1) // {LANES}):
         ws = np.empty(WS_SIZE)
         scenarios = np.empty({LANES}, dtype=np.int64)
-        _block(ws, scenarios, block * {LANES}, n, lane_scenario, p, table, controller, dt, gains, tracks,
-               record, rec_X, rec_psi, rec_tau, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated)
+        history = np.empty(depth * 6 * {LANES})
+        _block(ws, scenarios, history, block * {LANES}, n, lane_scenario, p, table, controller, dt, gains, tracks,
+               record, rec_X, rec_psi, rec_tau, rec_measured, cost_sum, joint_sq_deg, diverged_at, torque_peak,
+               torque_sq, saturated)
 ''')

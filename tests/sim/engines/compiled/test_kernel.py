@@ -17,7 +17,7 @@ from tests.conftest import random_poses
 def _set_parameters(block, robots):
     """Lane j gets the parameters of robots[j % len(robots)], as _block copies them in."""
     for j in range(_kernel.LANES):
-        parameters = compiled.robot_parameters(robots[j % len(robots)])
+        parameters = compiled.robot_parameters(robots[j % len(robots)], 1e-3)
         block[_kernel.W_P : _kernel.W_P + _kernel.N_PARAMETERS, j] = parameters
 
 
@@ -84,8 +84,9 @@ def test_a_sample_adds_the_cost_terms_of_sim_cost(rng):
     tracks[:, 0, _kernel.FEEDFORWARD] = lane_feedforward
     unused = np.empty((1, 1, 6))
     scenarios = np.arange(lanes, dtype=np.int64)
+    history = np.empty(6 * lanes)  # a delay line of depth 1: no delay
     alive, died = _kernel._sample(
-        ws, 0, 0, lanes, scenarios, _kernel.OBSERVER, 1e-3, np.zeros(49), tracks, False, unused, unused, unused
+        ws, 0, 0, lanes, scenarios, _kernel.OBSERVER, 1e-3, np.zeros(49), tracks, history, False, *(unused,) * 4
     )
     assert (alive, died) == (lanes, 0)
     joint_error = psi_ref - _rows(block, _kernel.W_PSI).T  # the kernel stores the ψ(k) it used
