@@ -75,3 +75,16 @@ def test_unknown_field_and_bad_toml(tmp_path, robot):
     path.write_text("a_u = = 1")
     with pytest.raises(sim.InvalidParameter, match="TOML"):
         sim.Robot.load(path)
+
+
+def test_the_actuator_fields_at_their_defaults_leave_the_digest(tmp_path, robot):
+    """A robot that does not use the fields added later keeps its stored form and digest."""
+    spelled_out = robot.replace(coulomb=0.0, coulomb_velocity=0.05, actuator_time_constant=0.0)
+    assert spelled_out.to_dict() == robot.to_dict() and spelled_out.digest() == robot.digest()
+    assert not set(sim.robot.ADDED_FIELDS) & set(robot.to_dict())
+    rough = robot.replace(coulomb=40.0, coulomb_velocity=0.08, actuator_time_constant=2e-3)
+    assert rough.digest() != robot.digest()
+    path = tmp_path / "rough.toml"
+    rough.save(path)
+    loaded = sim.Robot.load(path)
+    assert loaded == rough and loaded.actuator_time_constant == 2e-3 and loaded.coulomb_velocity == 0.08

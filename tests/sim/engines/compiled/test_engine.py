@@ -229,3 +229,63 @@ def test_run_matches_the_numpy_engine_types():
     assert type(got) is type(expected)
     for a, b in zip(got, expected, strict=True):
         assert a.dtype == b.dtype and a.shape == b.shape
+
+
+# ----------------------------------------------------------------------------- the actuator and the sensor
+REALISM = {
+    "encoder": {"encoder_resolution": 2.0 * np.pi / 4096},
+    "delay": {"delay_samples": 2},
+    "coulomb": {"robot": sim.Robot.default().replace(coulomb=150.0, coulomb_velocity=0.05)},
+    "lag": {"robot": sim.Robot.default().replace(actuator_time_constant=3e-3)},
+    "all": {
+        "encoder_resolution": 2.0 * np.pi / 4096,
+        "delay_samples": 2,
+        "robot": sim.Robot.default().replace(coulomb=150.0, b=20.0, actuator_time_constant=3e-3),
+    },
+}
+
+
+@pytest.mark.parametrize("case", ["pid", "model_based_full"])
+@pytest.mark.parametrize("feature", sorted(REALISM))
+def test_costs_agree_with_numpy_with_each_actuator_and_sensor_effect(feature, case):
+    controller, keywords, gains = CASES[case]
+    plain = sim.Scenario(controller=controller, duration=0.3, **keywords)
+    reference, compiled = both(plain.replace(**REALISM[feature]), batch(gains, (1.0, 0.7)))
+    assert not reference.diverged.any()
+    assert_results_agree(reference, compiled)
+    ideal = sim.evaluate(plain, batch(gains, (1.0, 0.7)))
+    assert np.all(np.abs(compiled.cost / ideal.cost - 1.0) > 1e-6)  # the effect is really there
+
+
+def test_series_agree_with_numpy_with_every_effect_on():
+    gains = observer_batch([(1e5, 1e3, 3e5, 1e3), (2e5, 5e2, 4e5, 1.2e3)])
+    reference, compiled = both(sim.Scenario(duration=0.3, **REALISM["all"]), gains, series=True)
+    for name, scale in (("X", 1.0), ("psi", 1.0), ("psi_measured", 1.0), ("tau", 2000.0)):
+        np.testing.assert_allclose(compiled.series[name], reference.series[name], rtol=0.0, atol=1e-9 * scale)
+
+
+def test_scenarios_with_different_effects_share_one_call():
+    """Lanes of one block on scenarios with and without each effect: every scenario's figures are the
+    bits it gets alone, and they agree with the numpy engine."""
+    scenarios = [sim.Scenario(duration=0.2, seed=s) for s in range(2)]
+    scenarios += [sim.Scenario(duration=0.2, seed=s, **REALISM[name]) for s, name in enumerate(sorted(REALISM))]
+    gains = observer_batch([(1e5, 1e3, 3e5, 1e3), (2e5, 5e2, 4e5, 1.2e3), (6e4, 3e2, 2e5, 8e2)])
+    together = sim.evaluate_scenarios(scenarios, gains)  # 21 lanes: blocks of 8 mix the scenarios
+    reference = sim.evaluate_scenarios([scenario.replace(engine="numpy") for scenario in scenarios], gains)
+    for scenario, got, expected in zip(scenarios, together, reference, strict=True):
+        assert same_bits(got, sim.evaluate(scenario, gains))
+        assert_results_agree(expected, got)
+
+
+def test_the_default_plant_keeps_its_numbers():
+    """The default robot's digest and a default run's figures, as computed before the actuator and sensor
+    effects existed: with every effect off, both engines still compute the same bits."""
+    assert sim.Robot.default().digest() == "c0a6dc83161b9bd445415c897511ed1920c78a21ec4ca352a202ba60233ea2e0"
+    gains = batch(CASES["model_based_gravity"][2])
+    expected = {
+        "compiled": (0.010809850116701693, 0.013790147247548838, 462.5397142977559),
+        "numpy": (0.010809850116701653, 0.01379014724754873, 462.5397142977562),
+    }
+    for engine, (cost, e_ms, rms) in expected.items():
+        result = sim.evaluate(sim.Scenario(duration=0.3, engine=engine), gains)
+        np.testing.assert_allclose([result.cost[0], result.e_ms[0], result.torque_rms[0, 0]], [cost, e_ms, rms], rtol=1e-14)
