@@ -3,8 +3,9 @@
 The tuning set is `robust`'s product of noise seeds, payload factors and frictions, in that order
 (`RobustSpec.combinations`); a job without `robust` has one scenario, the nominal one, built
 exactly as a version-1 job's. A varied plant keeps the nominal robot as the feedforward's model
-(or the spec's `model_robot`), so the controller does not know the change. The validation set is
-the nominal plant with each validation seed.
+(or the spec's `model_robot`), so the controller does not know the change; it keeps the nominal
+plant's Coulomb friction and actuator lag, and every scenario has the spec's encoder and delay. The
+validation set is the nominal plant with each validation seed.
 """
 
 from __future__ import annotations
@@ -40,6 +41,8 @@ def _scenario(spec: JobSpec, *, seed: int, robot: sim.Robot, model_robot: sim.Ro
             duration=s.duration,
             noise_std=s.noise_std,
             seed=seed,
+            encoder_resolution=s.encoder_resolution,
+            delay_samples=s.delay_samples,
             sample_time=s.sample_time,
             engine=s.engine,
             feedforward=s.feedforward,

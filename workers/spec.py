@@ -45,6 +45,9 @@ __all__ = [
     "LAYOUTS",
     "LOG10_RANGE",
     "MAX_DURATION",
+    "MAX_ENCODER_RESOLUTION",
+    "MAX_DELAY_SAMPLES",
+    "ADDED_SCENARIO_FIELDS",
     "DEFAULT_BOUNDS",
     "default_bounds",
     "JobSpec",
@@ -79,6 +82,17 @@ LOG10_RANGE = (-6.0, 12.0)
 
 MAX_DURATION = 60.0
 """[s] longest simulated path a job may ask for (so a typo cannot ask for a day of compute)."""
+
+MAX_ENCODER_RESOLUTION = 0.1
+"""[rad] coarsest encoder a job may ask for (`sim.scenario.MAX_ENCODER_RESOLUTION`, not imported: no numpy here)."""
+
+MAX_DELAY_SAMPLES = 1000
+"""Longest measurement delay a job may ask for, in samples (`sim.scenario.MAX_DELAY_SAMPLES`)."""
+
+ADDED_SCENARIO_FIELDS = {"encoder_resolution": None, "delay_samples": 0}
+"""Fields of `scenario` added after specs were first stored, with their defaults: at those values they
+stay out of the stored and hashed JSON, so a spec that does not use them keeps its spec hash. A
+version-1 spec may not set them."""
 
 # The default boxes (log10 SI) of docs/model.md, found on the spiral with σ = 1e-3 rad. The FIC's
 # two forms differ: the incremental form is a fuzzy PI and needs other scale gains than the positional PD.
@@ -149,8 +163,11 @@ class ScenarioSpec(SpecModel):
     path's own seed is here); duration [s]: simulate only the path's first `duration` seconds
     (null: the whole path); sample_time [s]; noise_std [rad]; seed: the sensor noise's seed;
     feedforward and fic_form: options of the model-based and FIC controllers; engine: "compiled"
-    (numba) or "numpy"; robot: overrides of the default robot's fields; model_robot: what the
-    feedforward believes, as overrides of the default robot (null: the plant itself).
+    (numba) or "numpy"; robot: overrides of the default robot's fields (its actuator's `coulomb`,
+    `coulomb_velocity` and `actuator_time_constant` among them); model_robot: what the
+    feedforward believes, as overrides of the default robot (null: the plant itself);
+    encoder_resolution [rad]: the step the measured angle is rounded to (null or 0: none);
+    delay_samples: the measurement delay in whole samples.
     """
 
     trajectory: Literal[TRAJECTORIES] = "spiral"
@@ -164,6 +181,8 @@ class ScenarioSpec(SpecModel):
     engine: Literal[ENGINES] = "compiled"
     robot: dict[str, Value] = Field(default_factory=dict)
     model_robot: dict[str, Value] | None = None
+    encoder_resolution: Number | None = Field(None, ge=0.0, le=MAX_ENCODER_RESOLUTION, allow_inf_nan=False)
+    delay_samples: Integer = Field(0, ge=0, le=MAX_DELAY_SAMPLES)
 
 
 GA_CROSSOVER_PROB = 0.8
@@ -245,6 +264,11 @@ class JobSpec(SpecModel):
                     raise _field_error("version_2_field", name, "needs spec_version 2; a version-1 spec has none")
             if self.validation.noise_seeds:
                 raise _field_error("version_2_field", "validation", "needs spec_version 2; a version-1 spec has none")
+            for name, unset in ADDED_SCENARIO_FIELDS.items():
+                if getattr(self.scenario, name) not in (unset, 0):
+                    raise _field_error(
+                        "version_2_field", f"scenario.{name}", "needs spec_version 2; a version-1 spec has none"
+                    )
             # a version-1 spec never validates: its meaning is the one it was stored with
             object.__setattr__(self, "validation", ValidationSpec(noise_seeds=[]))
             return self
@@ -274,9 +298,13 @@ def _field_error(kind: str, field: str, message: str) -> PydanticCustomError:
 
 
 def stored_json(spec: JobSpec) -> dict:
-    """The spec's JSON fields as stored and hashed: a version-1 spec without the version-2 fields."""
-    exclude = set(VERSION_2_FIELDS) if spec.spec_version == 1 else None
-    return spec.model_dump(mode="json", exclude=exclude)
+    """The spec's JSON fields as stored and hashed: a version-1 spec without the version-2 fields, and
+    no spec with the `ADDED_SCENARIO_FIELDS` at their defaults (an encoder of resolution 0 is none)."""
+    exclude: dict[str, Any] = {name: True for name in VERSION_2_FIELDS} if spec.spec_version == 1 else {}
+    unused = {name for name, unset in ADDED_SCENARIO_FIELDS.items() if getattr(spec.scenario, name) in (unset, 0)}
+    if unused:
+        exclude["scenario"] = unused
+    return spec.model_dump(mode="json", exclude=exclude or None)
 
 
 def canonical_json(spec: JobSpec) -> str:

@@ -14,6 +14,7 @@ import sim
 import workers
 from workers.scenarios import build_scenarios, build_validation_scenarios
 from workers.settings import Settings
+from workers.tuning import Tuner
 from workers.worker import Worker
 
 from .conftest import ENGINE
@@ -60,3 +61,42 @@ def test_the_job_ends_feasible_under_400_n_m_on_its_ten_seeds_and_on_the_validat
 def test_the_aggregate_is_the_mean_over_the_ten_seeds(constrained):
     result = constrained[0].result
     assert result.cost == pytest.approx(np.mean(result.scenario_costs), rel=1e-15)
+
+
+# a robust set on a plant with Coulomb friction and a lagging actuator, read through a coarse, late encoder
+REALISTIC = {
+    "robust": {"noise_seed_count": 2, "payload_scale": [1.0, 1.2], "viscous_friction": [0.0, 20.0]},
+    "scenario": {
+        "engine": ENGINE,
+        "duration": 0.2,
+        "encoder_resolution": 1e-3,
+        "delay_samples": 2,
+        "robot": {"coulomb": 60.0, "coulomb_velocity": 0.08, "actuator_time_constant": 0.002},
+    },
+    "ga": {"population": 6, "generations": 2, "seed": 5},
+}
+
+
+def test_a_robust_set_carries_the_actuator_and_sensor_into_every_scenario():
+    spec = workers.validate_spec(REALISTIC)
+    scenarios = build_scenarios(spec)
+    assert len(scenarios) == 8
+    for scenario in scenarios + build_validation_scenarios(spec):
+        assert (scenario.encoder_resolution, scenario.delay_samples) == (1e-3, 2)
+        robot = scenario.robot
+        assert (robot.coulomb, robot.coulomb_velocity, robot.actuator_time_constant) == (60.0, 0.08, 0.002)
+    assert sorted({(s.robot.m_p, s.robot.b) for s in scenarios}) == [(100.0, 0.0), (100.0, 20.0), (120.0, 0.0), (120.0, 20.0)]
+
+
+def test_a_robust_job_with_the_actuator_and_sensor_reproduces_its_cost():
+    spec = workers.validate_spec(REALISTIC)
+    tuner = Tuner(spec)
+    while not tuner.done:
+        tuner.step()
+    result = tuner.result()
+    gains = {name: np.array(values) for name, values in result.gains.items()}
+    [again] = workers.reevaluate(spec, gains)
+    assert again.cost == result.cost and again.scenario_costs == result.scenario_costs  # bit for bit
+    ideal = dict(REALISTIC, scenario={"engine": ENGINE, "duration": 0.2})
+    [plain] = workers.reevaluate(workers.validate_spec(ideal), gains)
+    assert plain.cost != result.cost  # the effects change the job's numbers

@@ -39,7 +39,8 @@ FULL_SPEC = """
  "bounds": {"K_P": [4.5, 5.8], "K_D": [2, 3.5], "L_P": [5, 6.5], "L_D": [2.5, 3.45]},
  "scenario": {"trajectory": "spiral", "trajectory_params": {}, "duration": 2.0, "sample_time": 0.001,
               "noise_std": 0.001, "seed": 0, "feedforward": "gravity", "fic_form": "positional",
-              "engine": "compiled", "robot": {}, "model_robot": null},
+              "engine": "compiled", "robot": {}, "model_robot": null,
+              "encoder_resolution": null, "delay_samples": 0},
  "ga": {"population": 100, "generations": 20, "crossover_prob": 0.8, "seed": 1},
  "priority": 0,
  "objective": {"kind": "eq12", "torque_weight": null, "torque_ref": null, "reference_point": null},
@@ -49,6 +50,16 @@ FULL_SPEC = """
  "validation": {"noise_seeds": null},
  "algorithm": {"name": "ga"}}
 """
+# spec hashes of version-2 specs as the release before the actuator and sensor fields computed them
+VERSION_2_HASHES = {
+    '{"ga": {"seed": 7}, "validation": {"noise_seeds": [1, 2, 3, 4]}}': (
+        "6c4911ffa68e85a666b607904128752650cc4213912da1fa187eb82f390e359d"
+    ),
+    '{"ga": {"seed": 3}, "controller": "pid", "robust": {"noise_seed_count": 3, "viscous_friction": [0.0, 20.0]},'
+    ' "scenario": {"robot": {"b": 3.0}, "noise_std": 0.002}, "validation": {"noise_seeds": [9]}}': (
+        "3118e36068b8e3fdf17889780c8dc0932235185db97ae4616668c7b0af49a30c"
+    ),
+}
 # spec hashes as every release before spec version 2 computed them
 VERSION_1_HASHES = {
     VERSION_1_SPEC: "f1d335adf0a063e4a23f8c7245aa5c71835c4fdf8d11d3a7849ad0e8ce70d2e1",
@@ -232,3 +243,51 @@ def test_a_version_1_spec_cannot_ask_for_version_2_fields(field):
         parse_spec({"spec_version": 1, **field})
     [(name, message)] = caught.value.errors
     assert name == next(iter(field)) and "spec_version 2" in message
+
+
+@pytest.mark.parametrize("text", list(VERSION_2_HASHES))
+def test_a_version_2_spec_keeps_its_hash_with_the_sensor_fields_at_their_defaults(text):
+    data = json.loads(text)
+    spec = parse_spec(data)
+    assert spec_hash(spec) == VERSION_2_HASHES[text]
+    assert not {"encoder_resolution", "delay_samples"} & set(stored_json(spec)["scenario"])
+    spelled_out = {**data, "scenario": {**data.get("scenario", {}), "encoder_resolution": 0.0, "delay_samples": 0}}
+    assert spec_hash(parse_spec(spelled_out)) == VERSION_2_HASHES[text]
+    assert spec_hash(parse_spec(spec.model_dump(mode="json"))) == VERSION_2_HASHES[text]
+
+
+def test_the_sensor_fields_are_stored_and_hashed_when_set():
+    spec = parse_spec({"scenario": {"encoder_resolution": 1e-3, "delay_samples": 2}})
+    stored = stored_json(spec)["scenario"]
+    assert (stored["encoder_resolution"], stored["delay_samples"]) == (1e-3, 2)
+    assert spec_hash(spec) != spec_hash(parse_spec({"scenario": {"delay_samples": 2}})) != spec_hash(parse_spec({}))
+    assert JobSpec.model_validate_json(canonical_json(spec)) == spec
+    # the actuator's fields are robot overrides, stored as given
+    rough = parse_spec({"scenario": {"robot": {"coulomb": 30.0, "actuator_time_constant": 0.002}}})
+    assert stored_json(rough)["scenario"]["robot"] == {"coulomb": 30.0, "actuator_time_constant": 0.002}
+
+
+@pytest.mark.parametrize(
+    ("scenario", "field"),
+    [
+        ({"encoder_resolution": -1e-3}, "scenario.encoder_resolution"),
+        ({"encoder_resolution": 0.2}, "scenario.encoder_resolution"),
+        ({"delay_samples": -1}, "scenario.delay_samples"),
+        ({"delay_samples": 1001}, "scenario.delay_samples"),
+        ({"delay_samples": 1.0}, "scenario.delay_samples"),
+        ({"delay_samples": True}, "scenario.delay_samples"),
+    ],
+)
+def test_bad_sensor_fields_name_the_field(scenario, field):
+    with pytest.raises(InvalidSpec) as caught:
+        parse_spec({"scenario": scenario})
+    assert [f for f, _ in caught.value.errors] == [field]
+
+
+@pytest.mark.parametrize("scenario", [{"encoder_resolution": 1e-3}, {"delay_samples": 1}])
+def test_a_version_1_spec_cannot_ask_for_the_sensor_fields(scenario):
+    with pytest.raises(InvalidSpec) as caught:
+        parse_spec({"spec_version": 1, "scenario": scenario})
+    [(name, message)] = caught.value.errors
+    assert name == f"scenario.{next(iter(scenario))}" and "spec_version 2" in message
+    assert parse_spec({"spec_version": 1, "scenario": {"delay_samples": 0}}).scenario.delay_samples == 0

@@ -53,6 +53,20 @@ BAD_SPECS = [
         id="square-too-long",
     ),
     pytest.param({"scenario": {"noise_std": -1e-3}}, "scenario.noise_std", ""),
+    # the actuator's robot fields and the sensor's scenario fields
+    pytest.param({"scenario": {"robot": {"coulomb": -1.0}}}, "scenario.robot.coulomb", "non-negative"),
+    pytest.param(
+        {"scenario": {"robot": {"coulomb": 200.0, "coulomb_velocity": 0.01}}},
+        "scenario.robot.coulomb_velocity",
+        "must be at least 0.04828 rad/s",
+        id="coulomb-too-sharp-for-rk4",
+    ),
+    pytest.param(
+        {"scenario": {"robot": {"actuator_time_constant": -0.001}}}, "scenario.robot.actuator_time_constant", ""
+    ),
+    pytest.param({"scenario": {"encoder_resolution": -1e-3}}, "scenario.encoder_resolution", "greater than"),
+    pytest.param({"scenario": {"delay_samples": 2.5}}, "scenario.delay_samples", "valid integer"),
+    pytest.param({"scenario": {"delay_samples": 5000}}, "scenario.delay_samples", "less than or equal to 1000"),
     # GA sizes out of range, alone or together
     pytest.param({"ga": {"population": 2}}, "ga.population", "greater than or equal to 4", id="population-small"),
     pytest.param({"ga": {"population": 5000}}, "ga.population", "less than or equal to 1000", id="population-big"),
