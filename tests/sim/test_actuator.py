@@ -48,7 +48,7 @@ def test_coulomb_friction_dissipates_energy_at_its_rate():
     dissipated = dt / 3.0 * np.sum(weights * power)
     assert energy[-1] < 0.5 * energy[0]  # the friction really takes the energy
     assert np.sum(weights * coulomb_power) > 0.5 * np.sum(weights * power)  # most of it Coulomb's
-    assert energy[0] - energy[-1] == pytest.approx(dissipated, rel=1e-7)
+    assert energy[0] - energy[-1] == pytest.approx(dissipated, rel=1e-9)
     assert np.all(np.diff(energy) < 0.0)
 
 
@@ -92,8 +92,8 @@ def test_the_velocity_scale_limit_keeps_rk4_stable_and_is_needed():
     robot = WEIGHTLESS.replace(coulomb=200.0)
     limit = coulomb_velocity_min(robot, dt)
     assert limit == pytest.approx(200.0 * dt / (2.0 * joint_inertia_bound(robot)))
-    assert _energy_growth(robot.replace(coulomb_velocity=limit), dt) <= 1.0
-    assert _energy_growth(robot.replace(coulomb_velocity=limit / 10.0), dt) > 1.5
+    assert _energy_growth(robot.replace(coulomb_velocity=limit), dt) < 0.8
+    assert _energy_growth(robot.replace(coulomb_velocity=limit / 10.0), dt) > 3.0
 
 
 def test_a_velocity_scale_below_the_limit_is_rejected_naming_field_and_limit():

@@ -85,7 +85,8 @@ def test_a_robust_set_carries_the_actuator_and_sensor_into_every_scenario():
         assert (scenario.encoder_resolution, scenario.delay_samples) == (1e-3, 2)
         robot = scenario.robot
         assert (robot.coulomb, robot.coulomb_velocity, robot.actuator_time_constant) == (60.0, 0.08, 0.002)
-    assert sorted({(s.robot.m_p, s.robot.b) for s in scenarios}) == [(100.0, 0.0), (100.0, 20.0), (120.0, 0.0), (120.0, 20.0)]
+    plants = sorted({(s.robot.m_p, s.robot.b) for s in scenarios})
+    assert plants == [(100.0, 0.0), (100.0, 20.0), (120.0, 0.0), (120.0, 20.0)]
 
 
 def test_a_robust_job_with_the_actuator_and_sensor_reproduces_its_cost():

@@ -25,8 +25,8 @@ def track(name: str, index: str) -> str:
 def emit_sample(src: Source):
     src(f"@{JIT}")
     src(
-        "def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, record, rec_X, rec_psi, rec_tau,"
-        " rec_measured):"
+        "def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, record, rec_X, rec_psi,"
+        " rec_tau, rec_measured):"
     )
     src.indent()
     src('"""Sample k of the closed loop for each lane (sim.engines.numpy.run, steps 1-3).')

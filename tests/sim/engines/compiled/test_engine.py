@@ -288,4 +288,5 @@ def test_the_default_plant_keeps_its_numbers():
     }
     for engine, (cost, e_ms, rms) in expected.items():
         result = sim.evaluate(sim.Scenario(duration=0.3, engine=engine), gains)
-        np.testing.assert_allclose([result.cost[0], result.e_ms[0], result.torque_rms[0, 0]], [cost, e_ms, rms], rtol=1e-14)
+        got = [result.cost[0], result.e_ms[0], result.torque_rms[0, 0]]
+        np.testing.assert_allclose(got, [cost, e_ms, rms], rtol=1e-14)
