@@ -14,6 +14,9 @@ each with one of payload scale 1 or 1.2 (platform mass and inertia; the feedforw
 nominal) and friction b = 0 or 20 N·m·s/rad. The 8-scenario call should take at most 8.5 times
 the single one.
 
+The actuator and sensor effects (docs/model.md, "The actuator and the sensor"), each on its own, on one
+thread with the `stable` population of 100: their cost over the ideal plant, in CPU time.
+
 The numpy engine simulates shorter heads of the same spiral (see the `duration` column) to keep
 the run short; its rate per sample does not depend on the duration. It runs on one thread, so
 the thread count does not apply to it.
@@ -115,6 +118,36 @@ def side_by_side(spiral: sim.Scenario, threads_available: int) -> None:
     print()
 
 
+EFFECTS = {
+    "encoder (r = 2π/4096)": {"encoder_resolution": 2.0 * np.pi / 4096},
+    "delay (d = 2 samples)": {"delay_samples": 2},
+    "lag (T = 3 ms)": {"robot": {"actuator_time_constant": 3e-3}},
+    "Coulomb (150 N·m)": {"robot": {"coulomb": 150.0}},
+}
+
+
+def effects(spiral: sim.Scenario, threads_available: int) -> None:
+    """The ideal plant against each effect alone, interleaved in ROUNDS rounds, the best CPU time kept."""
+    gains = check_gains("model_based", stable(100))
+    scenarios = {"none (the ideal plant)": spiral}
+    for label, keywords in EFFECTS.items():
+        keywords = dict(keywords)
+        if "robot" in keywords:
+            keywords["robot"] = spiral.robot.replace(**keywords["robot"])
+        scenarios[label] = spiral.replace(**keywords)
+    numba.set_num_threads(1)
+    best = dict.fromkeys(scenarios, np.inf)
+    for _ in range(2 * ROUNDS):
+        for label, scenario in scenarios.items():
+            best[label] = min(best[label], _timed(lambda scenario=scenario: sim.evaluate(scenario, gains))[1])
+    numba.set_num_threads(threads_available)
+    print("one GA generation (N = 100, stable, the whole 2 s spiral, 1 thread) with each actuator or sensor effect:")
+    print("{:<24} {:>9} {:>7}".format("effect", "CPU [s]", "ratio"))
+    for label, cpu in best.items():
+        print(f"{label:<24} {cpu:>9.4f} {cpu / best['none (the ideal plant)']:>7.2f}")
+    print()
+
+
 def main() -> None:
     spiral = sim.Scenario(controller="model_based", trajectory="spiral", engine="compiled")
     K = spiral.prepared.t.shape[0]
@@ -130,6 +163,7 @@ def main() -> None:
     print(f"compiled engine, first call in this process (compile or load from the numba cache): {first_call:.2f} s")
     print()
     side_by_side(spiral, threads_available)
+    effects(spiral, threads_available)
 
     # The compiled rows are timed in ROUNDS interleaved sweeps and the best of each is kept: on a
     # shared machine a neighbour's burst then spoils one sweep, not a whole row.
