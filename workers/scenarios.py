@@ -90,7 +90,17 @@ def build_scenarios(spec: JobSpec) -> tuple[sim.Scenario, ...]:
             plant = plant.replace(b=friction)
         # the feedforward believes the nominal plant (or the spec's model), not the varied one
         believed = model if model is not None or plant is nominal else nominal
-        out.append(_scenario(spec, seed=seed, robot=plant, model_robot=believed))
+        try:
+            out.append(_scenario(spec, seed=seed, robot=plant, model_robot=believed))
+        except InvalidSpec as exc:
+            if friction == nominal.b:
+                raise
+            # the nominal plant passed: a friction of the set made the Coulomb term too stiff for RK4
+            errors = [
+                ("robust.viscous_friction", f"{friction:g} N·m·s/rad: {field}: {message}")
+                for field, message in exc.errors
+            ]
+            raise InvalidSpec(errors) from exc
     return tuple(out)
 
 

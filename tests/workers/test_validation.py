@@ -64,6 +64,12 @@ BAD_SPECS = [
     pytest.param(
         {"scenario": {"robot": {"actuator_time_constant": -0.001}}}, "scenario.robot.actuator_time_constant", ""
     ),
+    pytest.param(
+        {"scenario": {"robot": {"coulomb": 100.0}}, "robust": {"viscous_friction": [0.0, 4000.0]}},
+        "robust.viscous_friction",
+        "4000 N·m·s/rad: scenario.robot.coulomb_velocity: must be at least",
+        id="friction-set-too-stiff-with-coulomb",
+    ),
     pytest.param({"scenario": {"encoder_resolution": -1e-3}}, "scenario.encoder_resolution", "greater than"),
     pytest.param({"scenario": {"delay_samples": 2.5}}, "scenario.delay_samples", "valid integer"),
     pytest.param({"scenario": {"delay_samples": 5000}}, "scenario.delay_samples", "less than or equal to 1000"),

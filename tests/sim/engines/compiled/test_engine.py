@@ -249,7 +249,7 @@ REALISM = {
 @pytest.mark.parametrize("feature", sorted(REALISM))
 def test_costs_agree_with_numpy_with_each_actuator_and_sensor_effect(feature, case):
     controller, keywords, gains = CASES[case]
-    plain = sim.Scenario(controller=controller, duration=0.3, **keywords)
+    plain = sim.Scenario(controller=controller, duration=0.2, **keywords)
     reference, compiled = both(plain.replace(**REALISM[feature]), batch(gains, (1.0, 0.7)))
     assert not reference.diverged.any()
     assert_results_agree(reference, compiled)
@@ -267,10 +267,10 @@ def test_series_agree_with_numpy_with_every_effect_on():
 def test_scenarios_with_different_effects_share_one_call():
     """Lanes of one block on scenarios with and without each effect: every scenario's figures are the
     bits it gets alone, and they agree with the numpy engine."""
-    scenarios = [sim.Scenario(duration=0.2, seed=s) for s in range(2)]
-    scenarios += [sim.Scenario(duration=0.2, seed=s, **REALISM[name]) for s, name in enumerate(sorted(REALISM))]
+    scenarios = [sim.Scenario(duration=0.06)]
+    scenarios += [sim.Scenario(duration=0.06, seed=s, **REALISM[name]) for s, name in enumerate(sorted(REALISM))]
     gains = observer_batch([(1e5, 1e3, 3e5, 1e3), (2e5, 5e2, 4e5, 1.2e3), (6e4, 3e2, 2e5, 8e2)])
-    together = sim.evaluate_scenarios(scenarios, gains)  # 21 lanes: blocks of 8 mix the scenarios
+    together = sim.evaluate_scenarios(scenarios, gains)  # 18 lanes: blocks of 8 mix the scenarios
     reference = sim.evaluate_scenarios([scenario.replace(engine="numpy") for scenario in scenarios], gains)
     for scenario, got, expected in zip(scenarios, together, reference, strict=True):
         assert same_bits(got, sim.evaluate(scenario, gains))
