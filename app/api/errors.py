@@ -4,7 +4,7 @@
   (`sim.SimError`) → 422, all in FastAPI's shape `{"detail": [{"loc", "msg", "type"}]}`, `loc`
   naming the field (`["body", "ga", "population"]`) and `msg` the limit it broke;
 - an unknown job (`workers.JobNotFound`) → 404; a job in the wrong state (`workers.JobNotFinished`,
-  `workers.JobFinished`)
+  `workers.JobFinished`), the front of a job that is not a pareto job (`workers.JobNotPareto`)
   and an idempotency key reused with another spec (`workers.IdempotencyConflict`) → 409;
 - the store failing (`workers.StoreError`, `workers.SchemaOutdated`) → 503: the request may work
   later, and the log has the detail (the answer does not name the store's address); a fault that
@@ -34,9 +34,11 @@ from workers.errors import (
     JobFinished,
     JobNotFinished,
     JobNotFound,
+    JobNotPareto,
     SchemaOutdated,
     StoreError,
     StoreUnavailable,
+    spec_field_path,
 )
 from workers.jsonable import finite_json
 
@@ -62,9 +64,21 @@ def _unprocessable(details: list[dict]) -> JSONResponse:
     return JSONResponse(status_code=status.HTTP_422_UNPROCESSABLE_CONTENT, content={"detail": finite_json(details)})
 
 
-async def _request_invalid(_request: Request, exc: RequestValidationError) -> JSONResponse:
-    # FastAPI's own answer, except that an echoed NaN (Python's JSON parser accepts `NaN`) is null
-    return _unprocessable(jsonable_encoder(exc.errors()))
+async def _request_invalid(request: Request, exc: RequestValidationError) -> JSONResponse:
+    # FastAPI's own answer, except that an echoed NaN (Python's JSON parser accepts `NaN`) is null,
+    # and that a job spec's error names its field as workers.InvalidSpec does (a check of the
+    # whole spec, e.g. a pareto objective with the GA, is about one field, not the body)
+    errors = exc.errors()
+    if request.url.path == "/jobs":
+        errors = [_spec_error(item) for item in errors]
+    return _unprocessable(jsonable_encoder(errors))
+
+
+def _spec_error(item: dict) -> dict:
+    loc = list(item.get("loc") or ())
+    if loc[:1] != ["body"]:
+        return item
+    return {**item, "loc": ["body", *spec_field_path(loc[1:], item)]}
 
 
 async def _spec_invalid(_request: Request, exc: InvalidSpec) -> JSONResponse:
@@ -124,6 +138,7 @@ def install_handlers(app: FastAPI) -> None:
     app.add_exception_handler(JobNotFound, _detail(status.HTTP_404_NOT_FOUND))
     app.add_exception_handler(JobNotFinished, _detail(status.HTTP_409_CONFLICT))
     app.add_exception_handler(JobFinished, _detail(status.HTTP_409_CONFLICT))
+    app.add_exception_handler(JobNotPareto, _detail(status.HTTP_409_CONFLICT))
     app.add_exception_handler(IdempotencyConflict, _detail(status.HTTP_409_CONFLICT))
     app.add_exception_handler(StoreError, _store_failed)  # SchemaOutdated too: it is a StoreError
 
