@@ -2,8 +2,9 @@
 
 Server side (`server`): `serve` (the REST service), `worker` (tuning workers), `db upgrade` (the
 job store's migrations). Client side, over HTTP (`--url`/HEXAROT_URL, `--token`/HEXAROT_API_TOKEN):
-`submit`, `watch`, `status`, `list`, `history`, `result`, `cancel`, `delete`, `algorithms`,
-`health` (`jobs`); `verify`, `plot`, `compare` (`check`). The client commands speak the service's JSON through
+`submit`, `watch`, `status`, `list`, `history`, `cancel`, `delete`, `algorithms`, `health`
+(`jobs`), `result` (`results`); `verify`, `plot`, `compare` (`check`). `--version` prints the
+package's version. The client commands speak the service's JSON through
 `client.Client` and import nothing of `app.api`; `serve`, `worker`, `db` and the `--local` modes
 import what they run.
 
@@ -18,14 +19,17 @@ from __future__ import annotations
 
 import os
 import sys
+from typing import Annotated
 
 import typer
 
-from . import check, jobs, server
+from . import check, jobs, results, server
+from .plain import PlainCommand, PlainGroup
 
 __all__ = ["app", "main"]
 
 app = typer.Typer(
+    cls=PlainGroup,
     name="hexarot-tune",
     help="Tune the controller gains of a hexarot parallel manipulator by genetic algorithm.",
     no_args_is_help=True,
@@ -44,7 +48,7 @@ for name, command in [
     ("status", jobs.status),
     ("list", jobs.list_jobs),
     ("history", jobs.history),
-    ("result", jobs.result),
+    ("result", results.result),
     ("cancel", jobs.cancel),
     ("delete", jobs.delete),
     ("algorithms", jobs.algorithms),
@@ -53,8 +57,26 @@ for name, command in [
     ("plot", check.plot),
     ("compare", check.compare),
 ]:
-    app.command(name)(command)
+    app.command(name, cls=PlainCommand)(command)
 app.add_typer(server.db_app, name="db")
+
+
+def _print_version(wanted: bool) -> None:
+    if wanted:
+        from workers.versions import PACKAGE, distribution_version  # the standard library only
+
+        typer.echo(f"{PACKAGE} {distribution_version()}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_print_version, is_eager=True, help="Print the version and exit."),
+    ] = False,
+) -> None:
+    """Tune the controller gains of a hexarot parallel manipulator by genetic algorithm."""
 
 
 def main() -> None:

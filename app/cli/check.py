@@ -136,7 +136,9 @@ def _front_figures(front: list[dict], again: list[dict]) -> list[Figure]:
 
 @reports_errors
 def verify(job_id: JobId, url: Url = DEFAULT_URL, token: Token = None, local: Local = False) -> None:
-    """Re-simulate a job's best gains exactly as the job did and compare each stored figure.
+    """Re-simulate a job's best gains and compare each stored figure.
+
+    The gains are simulated exactly as the job simulated them.
 
     Checks the best's cost J, e_MS, effort E and validation costs, and for a pareto job the J and
     E of every point of its front. Exit status 1 if a relative difference exceeds 1e-9; the
@@ -180,12 +182,15 @@ def plot(
     url: Url = DEFAULT_URL,
     token: Token = None,
     output: Annotated[
-        Path | None, typer.Option("--output", "-o", help="PNG to write (default: job-ID.png).", show_default=False)
+        Path | None,
+        typer.Option("--output", "-o", metavar="FILE", help="PNG to write (default: job-ID.png).", show_default=False),
     ] = None,
     local: Annotated[bool, typer.Option("--local", help="Simulate the tracking in this process.")] = False,
     tracking: Annotated[bool, typer.Option(help="Add the best gains' tracking errors (simulates them once).")] = True,
 ) -> None:
-    """Plot a job's convergence (cf. the paper's Fig. 3), its front and its best gains' tracking to a PNG.
+    """Plot a job's convergence, front and tracking to a PNG.
+
+    The convergence as in the paper's Fig. 3, a pareto job's front, and the best gains' tracking.
 
     Convergence: the best and the mean cost per generation (log scale), and the best's validation
     cost (held-out noise seeds) beside them when the job validates. A pareto job: its front, J
@@ -229,7 +234,9 @@ def compare(
     sweep: Annotated[
         bool, typer.Option("--sweep", help="Also tune under σ ∈ {1e-4, 1e-3, 1e-2} rad × b ∈ {0, 100} N·m·s/rad.")
     ] = False,
-    out: Annotated[Path, typer.Option("--out", "-o", help="Directory of the report.")] = Path("out/compare"),
+    out: Annotated[Path, typer.Option("--out", "-o", metavar="DIR", help="Directory of the report.")] = Path(
+        "out/compare"
+    ),
     population: Annotated[int, typer.Option(min=2, help="GA population per job.")] = 100,
     generations: Annotated[int, typer.Option(min=1, help="GA generations per job.")] = 20,
     seed: Annotated[int, typer.Option(min=0, help="The GA's seed of every job.")] = 1,
@@ -239,7 +246,9 @@ def compare(
         float | None, typer.Option(help="[s] simulate only every path's first seconds (quick runs).")
     ] = None,
 ) -> None:
-    """Reproduce the paper's comparison: tune every controller, evaluate it on every path, write a report.
+    """Reproduce the paper's comparison of the four controllers.
+
+    Tunes every controller, evaluates it on every path and writes a report.
 
     Tunes pid, fic (positional and incremental, with and without friction), observer_pd and
     model_based on the spiral, then re-simulates each job's stored best gains on the spiral, square,

@@ -1,5 +1,6 @@
 """The commands that drive jobs on a service, over HTTP: submit, watch, status, list, history,
-result, cancel, delete, algorithms and health. They speak the service's JSON and import nothing of it.
+cancel, delete, algorithms and health (`result` is in `results`). They speak the service's JSON
+and import nothing of it.
 
 Each command imports its renderers and helpers inside its body, so `--help` loads none of them.
 """
@@ -17,8 +18,9 @@ from sim.names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, TRAJECTORIES
 from workers.states import JobStatus
 
 from . import options
-from .errors import ClientError, CommandError, Unreachable
+from .errors import ClientError, Unreachable
 from .options import DEFAULT_URL, AsJson, JobId, Token, Url, fail, print_json, reports_errors
+from .plain import choice, choices_metavar
 
 if TYPE_CHECKING:
     from .client import Client
@@ -29,12 +31,10 @@ __all__ = [
     "status",
     "list_jobs",
     "history",
-    "result",
     "cancel",
     "delete",
     "algorithms",
     "health",
-    "finished_job",
     "OBJECTIVES",
     "ALGORITHMS",
 ]
@@ -47,6 +47,9 @@ ALGORITHMS = ("ga", "de", "cmaes", "pso", "nsga2")
 """The spec's `algorithm.name`s, for the help of `submit --algorithm` (checked against
 `workers.algorithms.ALGORITHMS` by a test; `hexarot-tune algorithms` lists them from the service)."""
 
+LAYOUTS = ("shared", "paper", "per_joint")
+"""The spec's gain layouts (checked against `workers.spec.LAYOUTS` by a test)."""
+
 
 def _answer(value: Any, *, as_json: bool, show: Callable[[], None]) -> None:
     """Print the service's JSON `value` with --json, else `show()` it for a person."""
@@ -56,9 +59,9 @@ def _answer(value: Any, *, as_json: bool, show: Callable[[], None]) -> None:
         show()
 
 
-def _one_of(names) -> str:
-    """`a, b or c`."""
-    return f"{', '.join(names[:-1])} or {names[-1]}" if len(names) > 1 else names[0]
+def _choice(names, help: str, *, metavar: str | None = None) -> Any:
+    """An option taking one of `names` in any case; its help lists them."""
+    return typer.Option(metavar=metavar or choices_metavar(names), callback=choice(names), help=help)
 
 
 @reports_errors
@@ -66,18 +69,28 @@ def submit(
     url: Url = DEFAULT_URL,
     token: Token = None,
     spec_file: Annotated[
-        Path | None, typer.Option("--spec", help="A job spec in TOML or JSON; the flags below override its fields.")
+        Path | None,
+        typer.Option("--spec", metavar="FILE", help="A job spec in TOML or JSON; the flags below override its fields."),
     ] = None,
-    controller: Annotated[str | None, typer.Option(help=f"{_one_of(CONTROLLERS)}.")] = None,
-    layout: Annotated[str | None, typer.Option(help="shared, paper ([a,b,c,c,b,a]) or per_joint.")] = None,
-    trajectory: Annotated[str | None, typer.Option(help=f"{_one_of(TRAJECTORIES)}.")] = None,
+    robot_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--robot",
+            metavar="FILE",
+            help="A robot in TOML or JSON (sim.Robot.load's fields, e.g. tau_max, b, m_p, at the top or under "
+            "[robot]); it replaces the spec's scenario.robot.",
+        ),
+    ] = None,
+    controller: Annotated[str | None, _choice(CONTROLLERS, "The controller.")] = None,
+    layout: Annotated[str | None, _choice(LAYOUTS, "Shared gains, the paper's [a,b,c,c,b,a], or per joint.")] = None,
+    trajectory: Annotated[str | None, _choice(TRAJECTORIES, "The reference path.")] = None,
     duration: Annotated[float | None, typer.Option(help="[s] simulate the path's first seconds only.")] = None,
     sample_time: Annotated[float | None, typer.Option(help="[s] control period and integration step.")] = None,
     noise_std: Annotated[float | None, typer.Option(help="[rad] sensor noise on the joint angles.")] = None,
     noise_seed: Annotated[int | None, typer.Option(help="Seed of the sensor noise.")] = None,
-    feedforward: Annotated[str | None, typer.Option(help=f"{_one_of(FEEDFORWARD)} (model_based).")] = None,
-    fic_form: Annotated[str | None, typer.Option(help=f"{_one_of(FIC_FORMS)} (fic).")] = None,
-    engine: Annotated[str | None, typer.Option(help=f"{_one_of(ENGINES)} (compiled: the numba kernel).")] = None,
+    feedforward: Annotated[str | None, _choice(FEEDFORWARD, "The model_based controller's feedforward.")] = None,
+    fic_form: Annotated[str | None, _choice(FIC_FORMS, "The fic controller's form.")] = None,
+    engine: Annotated[str | None, _choice(ENGINES, "compiled: the numba kernel; numpy: the readable one.")] = None,
     population: Annotated[int | None, typer.Option(help="GA population size.")] = None,
     generations: Annotated[
         int | None, typer.Option(help="GA generations (the initial population is the first).")
@@ -87,9 +100,9 @@ def submit(
     priority: Annotated[int | None, typer.Option(help="Higher runs first.")] = None,
     objective: Annotated[
         str | None,
-        typer.Option(
-            help=f"{_one_of(OBJECTIVES)}: J of Eq. 12 (the paper's), J + w·E with the effort E, or J and E "
-            "together (a Pareto front)."
+        _choice(
+            OBJECTIVES,
+            "J of Eq. 12 (the paper's), J + w·E with the effort E, or J and E together (a Pareto front).",
         ),
     ] = None,
     torque_weight: Annotated[float | None, typer.Option(help="w of a weighted objective J + w·E.")] = None,
@@ -100,17 +113,22 @@ def submit(
         int | None, typer.Option(help="Tune over this many noise seeds (the noise seed and the next ones).")
     ] = None,
     algorithm: Annotated[
-        str | None,
-        typer.Option(help=f"The optimiser: {_one_of(ALGORITHMS)} (`hexarot-tune algorithms` lists their options)."),
+        str | None, _choice(ALGORITHMS, "The optimiser (`hexarot-tune algorithms` lists their options).")
     ] = None,
     bound: Annotated[
-        list[str] | None, typer.Option(help="NAME=LO:HI, a gain's box in log10 SI (repeatable).", show_default=False)
+        list[str] | None,
+        typer.Option(
+            metavar="NAME=LO:HI", help="A gain's box in log10 SI (repeatable), e.g. K_P=4.5:5.8.", show_default=False
+        ),
     ] = None,
     param: Annotated[
-        list[str] | None, typer.Option(help="NAME=VALUE, a trajectory parameter (repeatable).", show_default=False)
+        list[str] | None,
+        typer.Option(
+            metavar="NAME=VALUE", help="A trajectory parameter (repeatable), e.g. radius=0.05.", show_default=False
+        ),
     ] = None,
     idempotency_key: Annotated[
-        str | None, typer.Option(help="Submitting again with the same key returns the same job.")
+        str | None, typer.Option(metavar="KEY", help="Submitting again with the same key returns the same job.")
     ] = None,
     wait: Annotated[
         bool, typer.Option("--wait", help="Watch the job until it ends; exit 1 unless it succeeds.")
@@ -118,14 +136,20 @@ def submit(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print only the job's id.")] = False,
     as_json: AsJson = False,
 ) -> None:
-    """Submit a tuning job; with no options the default job (model_based on the spiral, 100 × 20).
+    """Submit a tuning job (no options: the default job).
 
-    The flags set the common fields of the job spec; --spec FILE gives a whole spec (TOML or
-    JSON), which the flags then override. The service validates the spec and names a bad field.
+    The default job: model_based on the spiral, population 100 × 20 generations. The flags set the
+    common fields of the job spec; --spec FILE gives a whole spec (TOML or JSON), which the flags
+    then override. The service validates the spec and names a bad field.
     """
     from .render import spec_summary
     from .spec_input import build_spec
 
+    robot = None
+    if robot_file is not None:
+        from .robot_input import read_robot_file
+
+        robot = read_robot_file(robot_file)
     spec = build_spec(
         spec_file=spec_file,
         flags={
@@ -149,6 +173,7 @@ def submit(
             "constraints.torque_rms_max": torque_rms_max,
             "robust.noise_seed_count": noise_seed_count,
             "algorithm.name": algorithm,
+            "scenario.robot": robot,
         },
         bounds=bound or [],
         params=param or [],
@@ -168,27 +193,40 @@ def submit(
 
 
 def _finish_watch(client: Client, job_id: int, *, as_json: bool, quiet: bool = False) -> None:
-    from .render import cost
+    import sys
+
+    from .render import cost, saturation_text
+    from .results import stopped_at
+    from .robot_input import tau_max
     from .watch import watch as follow
 
     job = follow(client, job_id, console=options.stderr())
+    sys.stderr.flush()  # the progress before the outcome, where both go to one pipe
     if as_json:
         print_json(job)
-    elif not quiet:
-        if job["status"] == JobStatus.SUCCEEDED:
-            result = job["result"]
-            typer.echo(
-                f"job {job_id} succeeded: best J {cost(result['cost'], digits=10)}, "
-                f"e_MS {cost(result.get('e_ms'))} deg² (hexarot-tune result {job_id} shows the gains)"
-            )
+    elif not quiet and job["status"] == JobStatus.SUCCEEDED:
+        result = job["result"]
+        saturated = saturation_text(result, tau_max(job["spec"]))
+        typer.echo(
+            f"job {job_id} succeeded: best J {cost(result['cost'], digits=10)}, "
+            f"e_MS {cost(result.get('e_ms'))} deg²"
+            + (f"; torque SATURATED: {saturated}" if saturated else "")
+            + f" (hexarot-tune result {job_id} shows the gains)"
+        )
     if job["status"] != JobStatus.SUCCEEDED:
         reason = f": {job['error']}" if job.get("error") else ""
-        raise fail(f"job {job_id} {job['status']}{reason}")
+        ran = (job.get("progress") or {}).get("generation")
+        hint = f" (hexarot-tune result {job_id} shows the best gains it found)" if ran else ""
+        raise fail(f"job {job_id} {stopped_at(job) if ran else job['status']}{reason}{hint}")
 
 
 @reports_errors
 def watch(job_id: JobId, url: Url = DEFAULT_URL, token: Token = None, as_json: AsJson = False) -> None:
-    """Follow a job to its end: a progress bar of generations, best cost and ETA; exit 1 unless it succeeds."""
+    """Follow a job to its end, with its progress, best J and ETA.
+
+    A progress bar on a terminal, else a line per generation (on stderr); the outcome on stdout,
+    with the torque flagged where it saturates. Exit 1 unless the job succeeds.
+    """
     with options.connect(url, token) as client:
         _finish_watch(client, job_id, as_json=as_json)
 
@@ -207,7 +245,7 @@ def status(job_id: JobId, url: Url = DEFAULT_URL, token: Token = None, as_json: 
 def list_jobs(
     url: Url = DEFAULT_URL,
     token: Token = None,
-    status: Annotated[str | None, typer.Option(help=f"Only jobs in this state ({', '.join(JobStatus)}).")] = None,
+    status: Annotated[str | None, _choice(tuple(JobStatus), "Only jobs in this state.")] = None,
     limit: Annotated[int, typer.Option(min=1, help="Jobs per page.")] = 20,
     offset: Annotated[int, typer.Option(min=0, help="Jobs to skip (newest first).")] = 0,
     as_json: AsJson = False,
@@ -230,7 +268,10 @@ def list_jobs(
 
 @reports_errors
 def history(job_id: JobId, url: Url = DEFAULT_URL, token: Token = None, as_json: AsJson = False) -> None:
-    """Show every generation of a job: evaluations, best / mean / median cost, divergences, time."""
+    """Show every generation of a job and its costs.
+
+    Evaluations, best / mean / median cost, divergences and compute time per generation.
+    """
     from .render import history_table
 
     with options.connect(url, token) as client:
@@ -245,95 +286,13 @@ def history(job_id: JobId, url: Url = DEFAULT_URL, token: Token = None, as_json:
     _answer(rows, as_json=as_json, show=show)
 
 
-def finished_job(client: Client, job_id: int) -> dict:
-    """The job resource of `job_id`; `CommandError` if it has no result yet."""
-    job = client.job(job_id)
-    if not job.get("result"):
-        progress = job.get("progress") or {}
-        raise CommandError(
-            f"job {job_id} has no result ({job['status']}, generation {progress.get('generation') or 0}/"
-            f"{progress.get('generations', '?')}); `hexarot-tune watch {job_id}` waits for it"
-        )
-    return job
-
-
-def _write_toml(path: Path, text: str) -> None:
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise CommandError(f"cannot write {path}: {exc.strerror or exc}") from exc
-
-
-@reports_errors
-def result(
-    job_id: JobId,
-    url: Url = DEFAULT_URL,
-    token: Token = None,
-    as_json: AsJson = False,
-    toml: Annotated[
-        Path | None, typer.Option("--toml", help="Write the tuned gains to this TOML file.", show_default=False)
-    ] = None,
-    point: Annotated[
-        int | None,
-        typer.Option(
-            "--point",
-            min=1,
-            help="With --toml, a pareto job's front point K (as numbered in the front's table).",
-            show_default=False,
-        ),
-    ] = None,
-) -> None:
-    """Show a finished job's best gains per joint [SI], its cost J and e_MS, the torque effort, what
-    it optimised (feasibility, constraint violations, validation gap) and a pareto job's front."""
-    from .export import gains_toml
-    from .front import knee_index
-    from .render import cost, front_table, goal_lines, result_tables
-
-    if point is not None and toml is None:
-        raise CommandError("--point K exports front point K: give the file with --toml FILE")
-    with options.connect(url, token) as client:
-        job = finished_job(client, job_id)
-        spec = job["spec"]
-        pareto = (spec.get("objective") or {}).get("kind") == "pareto"
-        if point is not None and not pareto:
-            raise CommandError(f"job {job_id} is not a pareto job: it has no front to take point {point} of")
-        front = client.front(job_id) if pareto else []
-    best = job["result"]
-    if toml is not None:
-        if point is not None and point > len(front):
-            raise CommandError(f"job {job_id}'s front has {len(front)} point(s), not {point}")
-        _write_toml(toml, gains_toml(job, point=None if point is None else (point, front[point - 1])))
-    if as_json:
-        print_json(best)
-    else:
-        console = options.stdout()
-        console.print(
-            f"job {job_id}: {spec['controller']} on the {spec['scenario']['trajectory']}, {spec['layout']} gains, "
-            f"{best['engine']} engine"
-        )
-        console.print(
-            f"best J {cost(best['cost'], digits=10)}   e_MS {cost(best.get('e_ms'))} deg²   "
-            f"diverged {'yes' if best['diverged'] else 'no'}"
-        )
-        for line in goal_lines(best, spec):
-            console.print(line)
-        for table in result_tables(best):
-            console.print(table)
-        if front:
-            title = f"Pareto front: {len(front)} point(s), by J (--toml FILE --point K exports point K)"
-            console.print(front_table(front, knee=knee_index(front), title=title))
-        if best.get("at_bound"):
-            console.print(f"at a bound of its box (widen it?): {', '.join(best['at_bound'])}")
-        console.print(f"spec hash {best['spec_hash']}")
-    if toml is not None:
-        what = "the tuned gains" if point is None else f"front point {point}'s gains"
-        typer.echo(f"wrote {what} to {toml}", err=True)
-
-
 @reports_errors
 def cancel(job_id: JobId, url: Url = DEFAULT_URL, token: Token = None, as_json: AsJson = False) -> None:
-    """Cancel a job: a queued one at once, a running one at its next generation boundary."""
+    """Cancel a job (a running one at its next generation).
+
+    A queued job is cancelled at once, a running one at its next generation boundary; `result`
+    then shows the best gains it found.
+    """
     with options.connect(url, token) as client:
         job = client.cancel(job_id)
     if as_json:
@@ -346,7 +305,10 @@ def cancel(job_id: JobId, url: Url = DEFAULT_URL, token: Token = None, as_json: 
 
 @reports_errors
 def delete(job_id: JobId, url: Url = DEFAULT_URL, token: Token = None) -> None:
-    """Delete a finished job and its history (a running job cannot be deleted: cancel it first)."""
+    """Delete a finished job and its history.
+
+    A running job cannot be deleted: cancel it first.
+    """
     with options.connect(url, token) as client:
         client.delete(job_id)
     typer.echo(f"job {job_id} deleted")
@@ -354,7 +316,10 @@ def delete(job_id: JobId, url: Url = DEFAULT_URL, token: Token = None) -> None:
 
 @reports_errors
 def algorithms(url: Url = DEFAULT_URL, token: Token = None, as_json: AsJson = False) -> None:
-    """List the optimisers a job may choose (`--algorithm`, the spec's algorithm.name) and their options."""
+    """List the optimisers a job may choose, with their options.
+
+    What `submit --algorithm` (the spec's algorithm.name) takes, and each one's options.
+    """
     from .render import algorithms_table
 
     with options.connect(url, token) as client:
@@ -368,7 +333,10 @@ def health(
     token: Token = None,
     wait: Annotated[float, typer.Option(min=0.0, help="[s] keep trying this long while the service is not up.")] = 0.0,
 ) -> None:
-    """Check that the service answers and its store is reachable and migrated."""
+    """Check that the service and its store are up.
+
+    The service answers, and its store is reachable and migrated.
+    """
     deadline = time.monotonic() + wait
     with options.connect(url, token) as client:
         while True:

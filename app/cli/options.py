@@ -41,12 +41,19 @@ DEFAULT_URL = "http://127.0.0.1:8000"
 
 Url = Annotated[
     str,
-    typer.Option("--url", envvar="HEXAROT_URL", help="Base URL of the hexarot-tune service.", show_envvar=True),
+    typer.Option(
+        "--url", envvar="HEXAROT_URL", metavar="URL", help="Base URL of the hexarot-tune service.", show_envvar=True
+    ),
 ]
 Token = Annotated[
     str | None,
     typer.Option(
-        "--token", envvar="HEXAROT_API_TOKEN", help="Bearer token of the service.", show_envvar=True, show_default=False
+        "--token",
+        envvar="HEXAROT_API_TOKEN",
+        metavar="TOKEN",
+        help="Bearer token of the service.",
+        show_envvar=True,
+        show_default=False,
     ),
 ]
 JobId = Annotated[int, typer.Argument(min=1, help="The job's id.", show_default=False)]

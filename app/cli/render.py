@@ -6,6 +6,7 @@ returns text or a `rich` renderable; nothing here talks to the service.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from datetime import datetime
 from typing import Any
@@ -16,9 +17,14 @@ __all__ = [
     "cost",
     "spec_summary",
     "job_lines",
+    "controller_text",
+    "objective_text",
     "jobs_table",
     "history_table",
-    "result_tables",
+    "gains_table",
+    "torque_table",
+    "saturation_text",
+    "torque_line",
     "goal_lines",
     "front_table",
     "algorithms_table",
@@ -54,11 +60,16 @@ def spec_summary(spec: Mapping[str, Any]) -> str:
     duration = scenario.get("duration")
     path = f"the {scenario.get('trajectory', 'spiral')}" + (f" ({duration:g} s)" if duration else "")
     seed = ga.get("seed")
+    from .robot_input import custom_robot
+
+    objective = objective_text(spec)
     return (
-        f"{spec.get('controller', 'model_based')} on {path}, {spec.get('layout', 'shared')} gains, "
+        f"{controller_text(spec)} on {path}, {spec.get('layout', 'shared')} gains, "
         f"population {ga.get('population', 100)} × {ga.get('generations', 20)} generations"
         + (f", seed {seed}" if seed is not None else "")
         + f", {scenario.get('engine', 'compiled')} engine"
+        + (f", objective {objective}" if objective != "eq12" else "")
+        + (", custom robot" if custom_robot(spec) else "")
     )
 
 
@@ -85,8 +96,31 @@ def job_lines(job: Mapping[str, Any]) -> list[str]:
     return lines
 
 
+def controller_text(spec: Mapping[str, Any]) -> str:
+    """`fic (incremental)`, `model_based (full)`: the controller and the form it takes."""
+    controller, scenario = spec.get("controller", "model_based"), spec.get("scenario") or {}
+    if controller == "fic":
+        return f"fic ({scenario.get('fic_form', 'positional')})"
+    if controller == "model_based" and scenario.get("feedforward", "gravity") != "gravity":
+        return f"model_based ({scenario['feedforward']})"
+    return controller
+
+
+def objective_text(spec: Mapping[str, Any]) -> str:
+    """`eq12`, `weighted 0.01` (J + w·E), `pareto`; `+ constraints` where the job has any."""
+    objective = spec.get("objective") or {}
+    kind = objective.get("kind", "eq12")
+    text = f"weighted {objective['torque_weight']:g}" if kind == "weighted" and objective.get("torque_weight") else kind
+    if any(value is not None for value in (spec.get("constraints") or {}).values()):
+        text += " + constraints"
+    return text
+
+
 def jobs_table(jobs: Sequence[Mapping[str, Any]], *, title: str = "") -> Table:
-    """`hexarot-tune list`: one row per job, newest first as the service lists them."""
+    """`hexarot-tune list`: one row per job, newest first as the service lists them; what tells
+    jobs apart: the controller with its FIC form, the path, the objective and a custom robot."""
+    from .robot_input import custom_robot
+
     table = Table(title=title or None, title_justify="left")
     for name, justify in [
         ("id", "right"),
@@ -94,6 +128,8 @@ def jobs_table(jobs: Sequence[Mapping[str, Any]], *, title: str = "") -> Table:
         ("controller", "left"),
         ("path", "left"),
         ("layout", "left"),
+        ("objective", "left"),
+        ("robot", "left"),
         ("pop × gen", "right"),
         ("gen", "right"),
         ("best J", "right"),
@@ -106,9 +142,11 @@ def jobs_table(jobs: Sequence[Mapping[str, Any]], *, title: str = "") -> Table:
         table.add_row(
             str(job["id"]),
             job["status"],
-            spec.get("controller", ""),
+            controller_text(spec),
             spec.get("scenario", {}).get("trajectory", ""),
             spec.get("layout", ""),
+            objective_text(spec),
+            "custom" if custom_robot(spec) else "default",
             f"{ga.get('population')} × {ga.get('generations')}",
             str(progress.get("generation") or 0),
             cost(progress.get("best_cost")),
@@ -144,22 +182,61 @@ def history_table(rows: Sequence[Mapping[str, Any]], *, title: str = "") -> Tabl
     return table
 
 
-def result_tables(result: Mapping[str, Any]) -> tuple[Table, Table]:
-    """`hexarot-tune result`: the best gains per joint [SI], and the torque effort per joint [N·m]."""
-    joints = [f"joint {j}" for j in range(1, 7)]
-    gains = Table(title="best gains [SI] per joint", title_justify="left")
-    gains.add_column("gain")
-    for joint in joints:
-        gains.add_column(joint, justify="right")
-    for name, values in result["gains"].items():
-        gains.add_row(name, *(f"{v:.6g}" for v in values))
-    torque = Table(title="torque of the best gains [N·m]", title_justify="left")
-    torque.add_column("")
-    for joint in joints:
-        torque.add_column(joint, justify="right")
-    torque.add_row("peak", *(f"{v:.4g}" for v in result["torque_peak"]))
-    torque.add_row("rms", *(f"{v:.4g}" for v in result["torque_rms"]))
-    return gains, torque
+_JOINTS = [f"joint {j}" for j in range(1, 7)]
+
+
+def gains_table(gains: Mapping[str, Sequence[float]], *, title: str = "best gains [SI] per joint") -> Table:
+    """Gains per joint [SI]: name -> six values, joints 1…6."""
+    table = Table(title=title, title_justify="left")
+    table.add_column("gain")
+    for joint in _JOINTS:
+        table.add_column(joint, justify="right")
+    for name, values in gains.items():
+        table.add_row(name, *(f"{v:.6g}" for v in values))
+    return table
+
+
+def torque_table(result: Mapping[str, Any]) -> Table:
+    """A result's peak and RMS torque per joint [N·m]."""
+    table = Table(title="torque of the best gains [N·m]", title_justify="left")
+    table.add_column("")
+    for joint in _JOINTS:
+        table.add_column(joint, justify="right")
+    table.add_row("peak", *(f"{v:.4g}" for v in result["torque_peak"]))
+    table.add_row("rms", *(f"{v:.4g}" for v in result["torque_rms"]))
+    return table
+
+
+def _joints(numbers: Sequence[int]) -> str:
+    if len(numbers) == 6:
+        return "all joints"
+    return ("joint " if len(numbers) == 1 else "joints ") + ", ".join(str(j) for j in numbers)
+
+
+def saturation_text(result: Mapping[str, Any], tau_max: float) -> str | None:
+    """`peak 2000 N·m = τ_max on all joints, 38 % of samples clipped` where the result's torque
+    reached the limit `tau_max` [N·m] (its `torque_peak`, or its clipped share `saturation`); None where not."""
+    peaks = result.get("torque_peak") or []
+    # the applied torque is clipped to τ_max exactly, so a peak that reached it equals it
+    at_limit = [j + 1 for j, peak in enumerate(peaks) if math.isfinite(tau_max) and peak >= tau_max * (1 - 1e-12)]
+    share = result.get("saturation")
+    clipped = f"{_share(share)} of samples clipped" if share else ""
+    if at_limit:
+        return f"peak {tau_max:.4g} N·m = τ_max on {_joints(at_limit)}" + (f", {clipped}" if clipped else "")
+    return f"{clipped} at τ_max {tau_max:.4g} N·m" if clipped else None
+
+
+def torque_line(result: Mapping[str, Any], spec: Mapping[str, Any]) -> str:
+    """`result`'s line on the torque: saturated (see `saturation_text`), or its peak below τ_max."""
+    from .robot_input import tau_max as limit_of
+
+    limit = limit_of(spec)
+    saturated = saturation_text(result, limit)
+    if saturated:
+        return f"torque SATURATED: {saturated}"
+    peaks = list(result.get("torque_peak") or [0.0])
+    worst = max(range(len(peaks)), key=peaks.__getitem__)
+    return f"torque peak {peaks[worst]:.4g} N·m (joint {worst + 1}), below τ_max {limit:.4g} N·m"
 
 
 def _share(value: float | None) -> str:

@@ -9,11 +9,15 @@ from typing import Annotated
 import typer
 
 from .options import fail
+from .plain import PlainCommand, PlainGroup
 
 __all__ = ["db_app", "run_service", "run_workers", "upgrade_store"]
 
 db_app = typer.Typer(
-    help="The job store (HEXAROT_DATABASE_URL; default an SQLite file).", no_args_is_help=True, rich_markup_mode=None
+    help="Manage the job store.\n\nThe store of HEXAROT_DATABASE_URL (default an SQLite file).",
+    no_args_is_help=True,
+    rich_markup_mode=None,
+    cls=PlainGroup,
 )
 
 
@@ -21,10 +25,11 @@ def run_service(
     host: Annotated[str | None, typer.Option(help="Address to listen on (HEXAROT_HOST; default 127.0.0.1).")] = None,
     port: Annotated[int | None, typer.Option(min=0, max=65535, help="Port (HEXAROT_PORT; default 8000).")] = None,
 ) -> None:
-    """Run the REST service (FastAPI under uvicorn) on the job store of HEXAROT_DATABASE_URL.
+    """Run the REST service on the job store.
 
-    Migrates the store first. A non-loopback --host needs HEXAROT_API_TOKEN, unless
-    HEXAROT_ALLOW_NO_TOKEN=1 declares the network trusted. SIGTERM or Ctrl-C stops it.
+    FastAPI under uvicorn, on the job store of HEXAROT_DATABASE_URL. Migrates the store first. A
+    non-loopback --host needs HEXAROT_API_TOKEN, unless HEXAROT_ALLOW_NO_TOKEN=1 declares the
+    network trusted. SIGTERM or Ctrl-C stops it.
     """
     import pydantic
 
@@ -48,10 +53,11 @@ def run_workers(
     concurrency: int = typer.Option(1, "--concurrency", "-c", min=1, max=64, help="Worker processes to run."),
     once: bool = typer.Option(False, "--once", help="Run jobs until none is ready to claim, then exit."),
 ) -> None:
-    """Run tuning workers: claim queued jobs, run their GA, write every generation back.
+    """Run tuning workers that claim and run queued jobs.
 
-    SIGTERM finishes the current generation, hands the job back to the queue and exits.
-    Settings come from HEXAROT_* variables (HEXAROT_DATABASE_URL, HEXAROT_LEASE_SECONDS, …).
+    Each claims a queued job, runs its GA and writes every generation back. SIGTERM finishes the
+    current generation, hands the job back to the queue and exits. Settings come from HEXAROT_*
+    variables (HEXAROT_DATABASE_URL, HEXAROT_LEASE_SECONDS, …).
     """
     from workers import process
     from workers.errors import StoreError
@@ -63,11 +69,14 @@ def run_workers(
     raise typer.Exit(status)
 
 
-@db_app.command("upgrade")
+@db_app.command("upgrade", cls=PlainCommand)
 def upgrade_store(
     revision: str = typer.Argument("head", help="Revision to migrate to."),
 ) -> None:
-    """Apply the job store's migrations (creates the schema in an empty database)."""
+    """Apply the job store's migrations.
+
+    Creates the schema in an empty database, or brings an older one up to date.
+    """
     from workers import migrate
     from workers.errors import StoreError
     from workers.store import Store

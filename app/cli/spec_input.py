@@ -18,12 +18,13 @@ class SpecInputError(ValueError):
     """The spec file or a spec flag cannot be read; the message says which and why."""
 
 
-def read_spec_file(path: Path) -> dict:
-    """A job spec from a TOML or JSON file (by suffix; otherwise JSON, then TOML)."""
+def read_spec_file(path: Path, *, what: str = "spec file") -> dict:
+    """A job spec (or, `what`, another document) from a TOML or JSON file (by suffix; otherwise
+    JSON, then TOML)."""
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
-        raise SpecInputError(f"cannot read the spec file {path}: {exc.strerror or exc}") from exc
+        raise SpecInputError(f"cannot read the {what} {path}: {exc.strerror or exc}") from exc
     readers = {".toml": ["toml"], ".json": ["json"]}.get(path.suffix.lower(), ["json", "toml"])
     errors = []
     for kind in readers:
@@ -35,9 +36,9 @@ def read_spec_file(path: Path) -> dict:
             errors.append(f"{kind.upper()}: {exc}")
             continue
         if not isinstance(value, dict):
-            raise SpecInputError(f"the spec file {path} must hold an object (a table), not {type(value).__name__}")
+            raise SpecInputError(f"the {what} {path} must hold an object (a table), not {type(value).__name__}")
         return value
-    raise SpecInputError(f"the spec file {path} is not valid {' or '.join(readers).upper()} ({'; '.join(errors)})")
+    raise SpecInputError(f"the {what} {path} is not valid {' or '.join(readers).upper()} ({'; '.join(errors)})")
 
 
 def _parse_bound(text: str) -> tuple[str, list[float]]:
@@ -66,7 +67,8 @@ def build_spec(*, spec_file: Path | None, flags: dict[str, Any], bounds: list[st
     """The job spec to submit: the file's (or `{}`), with the flags set on top.
 
     flags: dotted spec fields (`ga.population`, `scenario.noise_std`, `controller`, …) -> value,
-    None for a flag not given. The service validates the result; this only assembles it.
+    None for a flag not given (a whole table, e.g. `scenario.robot`, replaces the file's). The
+    service validates the result; this only assembles it.
     """
     spec = read_spec_file(spec_file) if spec_file else {}
     for dotted, value in flags.items():

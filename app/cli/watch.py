@@ -10,6 +10,7 @@ a rich progress bar; elsewhere (a CI log, a pipe) it is one plain line per gener
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Mapping
 from typing import Any
@@ -22,7 +23,7 @@ from workers.states import JobStatus
 from .client import Client
 from .errors import ServiceError, Unreachable
 
-__all__ = ["watch", "eta_text", "finished"]
+__all__ = ["watch", "eta_text", "finished", "RowEta"]
 
 
 _FINISHED = frozenset(state for state in JobStatus if state.finished)
@@ -91,7 +92,7 @@ class _Display:
         if self._progress is not None:
             self._progress.update(self._task, description=self._description())
         elif not finished(status):  # the caller reports the end, with the result or the error
-            self.console.print(f"job {self.job_id}: {status}", highlight=False)
+            self._line(f"job {self.job_id}: {status}")
 
     def generation_done(self, *, generation: int, best_cost: float | None, eta: float | None, mean: float | None):
         if generation <= self.generation:
@@ -102,20 +103,48 @@ class _Display:
             self._progress.update(self._task, completed=generation, best=best, eta=eta_text(eta))
             return
         mean_text = "" if mean is None else f", mean J {mean:.6g}"
-        self.console.print(
+        self._line(
             f"job {self.job_id}: generation {generation}/{self.generations}, best J {best}{mean_text}, "
-            f"ETA {eta_text(eta)}",
-            highlight=False,
+            f"ETA {eta_text(eta)}"
         )
 
+    def _line(self, text: str) -> None:
+        # stdout first: where both streams go to one pipe or file, what was printed before the
+        # progress (the submitted job) stays before it
+        sys.stdout.flush()
+        self.console.print(text, highlight=False)
+        self.console.file.flush()
 
-def _row_eta(row: Mapping[str, Any], generations: int) -> float | None:
-    # elapsed_s is the job's own compute time, summed over attempts: a truer rate than the wall
-    # clock here, which also counts the wait for a worker and any replayed events
-    generation, elapsed = row.get("generation"), row.get("elapsed_s")
-    if not generation or elapsed is None:
-        return None
-    return float(elapsed) / generation * (generations - generation)
+
+class RowEta:
+    """ETA from the history rows' `elapsed_s`: the job's own compute time, summed over attempts,
+    a truer rate than the wall clock here, which also counts the wait for a worker and replayed
+    events.
+
+    The first generation of an attempt also pays its start-up (loading the compiled kernel,
+    building the scenarios), several times a later generation's time on a small job, so the rate
+    is taken between the first row seen and the latest: the mean time of the generations after
+    it. With one row only, the rate is its mean over the generations so far, or unknown (None)
+    at generation 1, whose time is mostly start-up.
+    """
+
+    def __init__(self, generations: int):
+        self.generations = generations
+        self.first: tuple[int, float] | None = None  # (generation, elapsed_s) of the first row seen
+
+    def __call__(self, row: Mapping[str, Any]) -> float | None:
+        """[s] the time left after `row` (a history row or a generation event), or None if unknown."""
+        generation, elapsed = row.get("generation"), row.get("elapsed_s")
+        if not generation or elapsed is None:
+            return None
+        generation, elapsed = int(generation), float(elapsed)
+        if generation >= self.generations:
+            return 0.0
+        if self.first is None or generation <= self.first[0] or elapsed < self.first[1]:
+            self.first = (generation, elapsed)  # the first row, or a replay from an earlier one
+            return None if generation == 1 else elapsed / generation * (self.generations - generation)
+        g0, e0 = self.first
+        return (elapsed - e0) / (generation - g0) * (self.generations - generation)
 
 
 class _PollEta:
@@ -150,7 +179,7 @@ def _show_job(display: _Display, job: Mapping[str, Any], eta: _PollEta) -> None:
         )
 
 
-def _follow_events(client: Client, job_id: int, display: _Display) -> bool:
+def _follow_events(client: Client, job_id: int, display: _Display, eta: RowEta) -> bool:
     """Show the job's events until its final state (True) or the end of the stream (False)."""
     for event in client.events(job_id, last_event_id=display.generation):
         data = event.data
@@ -166,7 +195,7 @@ def _follow_events(client: Client, job_id: int, display: _Display) -> bool:
             display.generation_done(
                 generation=int(data["generation"]),
                 best_cost=data.get("best_cost"),
-                eta=_row_eta(data, display.generations),
+                eta=eta(data),
                 mean=data.get("mean_cost"),
             )
     return False
@@ -179,14 +208,14 @@ def watch(client: Client, job_id: int, *, console: Console, poll_seconds: float 
     """
     job = client.job(job_id)
     generations = int(job["spec"]["ga"]["generations"])
-    poll_eta = _PollEta()
+    poll_eta, row_eta = _PollEta(), RowEta(generations)
     with _Display(console, job_id=job_id, generations=generations) as display:
         _show_job(display, job, poll_eta)
         use_events = not finished(job["status"])
         while not finished(job["status"]):
             if use_events:
                 try:
-                    _follow_events(client, job_id, display)
+                    _follow_events(client, job_id, display, row_eta)
                 except ServiceError as exc:
                     if exc.status_code not in (404, 405, 406, 501):
                         raise

@@ -1,0 +1,86 @@
+"""Plain help and forgiving choices for the commands.
+
+`PlainCommand` and `PlainGroup` give every value a plain metavar (`INTEGER`, `FLOAT`, `TEXT`,
+`PATH`, an argument's own name in capitals, or the one an option names itself), where recent
+typer writes `<int range>`, `<list[str]>` and `{job_id}`. `choice(names)` is the callback of a
+flag that takes one of `names`: it accepts any case (`--controller PID`) and passes on a value it
+does not know as it came, so the service's 422 names the field and its allowed values.
+
+Typer only: `--help` loads nothing more.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any, get_args, get_origin
+
+from typer.core import TyperCommand, TyperGroup
+
+__all__ = ["PlainCommand", "PlainGroup", "choice", "choices_metavar"]
+
+_LABELS = {int: "INTEGER", float: "FLOAT", str: "TEXT", bool: "BOOLEAN"}
+
+
+def _annotation_label(annotation: Any) -> str:
+    if get_origin(annotation) is list:
+        (annotation,) = get_args(annotation) or (str,)
+    if annotation in _LABELS:
+        return _LABELS[annotation]
+    name = getattr(annotation, "__name__", "")
+    return "PATH" if name.endswith("Path") else (name.upper() or "VALUE")
+
+
+def _label(param) -> str:
+    descriptor = getattr(param, "type_descriptor", None)  # typer ≥ 0.2x keeps the annotation here
+    if descriptor is not None:
+        return _annotation_label(descriptor.annotation)
+    kind = getattr(param, "type", None)  # older typer: a click ParamType, named INTEGER, FLOAT, …
+    return str(getattr(kind, "name", "value")).split()[0].upper()
+
+
+def _plain(params: Sequence[Any]) -> None:
+    for param in params:
+        if param.param_type_name == "argument":
+            param.metavar = param.metavar or param.name.upper()
+            # typer ≥ 0.2x prints an argument as `NAME <int range>` and `{NAME}` in the usage line
+            if hasattr(param, "_usage_display_name"):
+                param._usage_display_name = lambda param=param: (
+                    (param.metavar if param.required else f"[{param.metavar}]") + ("..." if param.nargs != 1 else "")
+                )
+            if hasattr(param, "display_type_rich"):
+                param.display_type_rich = lambda ctx: None
+        elif not (getattr(param, "is_flag", False) or getattr(param, "count", False)) and param.metavar is None:
+            param.metavar = _label(param)
+
+
+class PlainCommand(TyperCommand):
+    """A typer command whose help shows plain metavars."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        _plain(self.params)
+
+
+class PlainGroup(TyperGroup):
+    """A typer group whose own options show plain metavars."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        _plain(self.params)
+
+
+def choices_metavar(names: Sequence[str]) -> str:
+    """`[a|b|c]`, as click shows a choice."""
+    return f"[{'|'.join(names)}]"
+
+
+def choice(names: Sequence[str]) -> Callable[[Any], Any]:
+    """The callback of an option taking one of `names`, in any case (None stays None)."""
+    by_lower = {name.lower(): name for name in names}
+
+    def normalise(value):
+        if isinstance(value, str):
+            return by_lower.get(value.lower(), value)
+        return value
+
+    return normalise
