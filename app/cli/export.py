@@ -6,7 +6,10 @@ null), `saturation` (the clipped share of samples, absent where null), `diverged
 a pareto job's front, `point` (K, as `result` numbers the front) and that point's figures; a `[gains]`
 table, each gain name -> its six per-joint values, joints 1…6, in SI units (what `sim.evaluate`
 takes); and a `[scenario]` table, the job spec's scenario the gains were tuned on (null fields
-and empty tables left out, since TOML has no null). Load it with `tomllib`:
+and empty tables left out, since TOML has no null). A cancelled or failed job's best gains so
+far (`best_so_far_toml`) have `status`, `generation` and `generations` (where the job stopped)
+and the figures its last history row holds (`cost`, `objective_value`, `validation_cost`), with
+no `spec_hash`, `e_ms`, `effort`, `saturation` nor `diverged`. Load it with `tomllib`:
 
     gains = tomllib.load(open("gains.toml", "rb"))["gains"]   # {"K_P": [6 floats], ...}
 """
@@ -16,7 +19,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["FORMAT", "gains_document", "gains_toml"]
+__all__ = ["FORMAT", "gains_document", "gains_toml", "best_so_far_document", "best_so_far_toml"]
 
 FORMAT = 1
 """The version of the file's layout."""
@@ -70,3 +73,39 @@ def gains_toml(job: Mapping[str, Any], *, point: tuple[int, Mapping[str, Any]] |
     )
     # floats are written with Python's shortest repr, so the file's gains are the stored ones bit for bit
     return header + tomli_w.dumps(gains_document(job, point=point))
+
+
+def best_so_far_document(job: Mapping[str, Any], row: Mapping[str, Any]) -> dict[str, Any]:
+    """The file's content for a job without a result (cancelled, failed): the best gains of its
+    last generation, `row` (a history row of `GET /jobs/{id}/history`)."""
+    spec = job["spec"]
+    document: dict[str, Any] = {
+        "format": FORMAT,
+        "job": job["id"],
+        "status": job["status"],
+        "generation": row["generation"],
+        "generations": spec["ga"]["generations"],
+        "controller": spec["controller"],
+        "layout": spec["layout"],
+        "engine": spec["scenario"].get("engine", "compiled"),
+        "cost": row["best_cost"],
+    }
+    for name in ("objective_value", "validation_cost"):
+        if row.get(name) is not None:
+            document[name] = row[name]
+    document["gains"] = {name: [float(v) for v in values] for name, values in row["best_gains"].items()}
+    document["scenario"] = _without_nulls(spec["scenario"])
+    return document
+
+
+def best_so_far_toml(job: Mapping[str, Any], row: Mapping[str, Any]) -> str:
+    """`best_so_far_document(job, row)` as TOML text with a header comment."""
+    import tomli_w
+
+    header = (
+        f"# The best gains hexarot-tune job {job['id']} found before it was {job['status']} at generation "
+        f"{row['generation']} of {job['spec']['ga']['generations']}: {job['spec']['controller']} controller, "
+        f"{job['spec']['layout']} layout.\n"
+        "# [gains]: per joint (joints 1..6), SI units, as sim.evaluate takes them; cost: J of Eq. 12.\n"
+    )
+    return header + tomli_w.dumps(best_so_far_document(job, row))

@@ -126,7 +126,8 @@ def _series(data: Mapping[str, Any]):
     def batch(rows) -> np.ndarray:
         return np.array([[math.nan if v is None else v for v in row] for row in rows], dtype=float)[:, None, :]
 
-    return sim.Series(
-        t=np.asarray(data["t"], dtype=float),
-        **{name: batch(data[name]) for name in ("X", "X_ref", "psi", "psi_ref", "tau")},
-    )
+    arrays = {name: batch(data[name]) for name in ("X", "X_ref", "psi", "psi_ref", "tau")}
+    # the service does not send what the controller measured: NaN unless it does
+    measured = data.get("psi_measured")
+    arrays["psi_measured"] = batch(measured) if measured is not None else np.full_like(arrays["psi"], math.nan)
+    return sim.Series(t=np.asarray(data["t"], dtype=float), **arrays)

@@ -137,7 +137,7 @@ def test_result_shows_the_gains_and_exports_toml(fake, run_cli, tiny_run, tmp_pa
 def test_result_of_an_unfinished_job_is_one_line(fake, run_cli, tiny_run):
     fake.add(job_resource(1, tiny_run[0], status="running", history=tiny_run[1][:1]))
     line = _one_error_line(run_cli("result", "1"))
-    assert "job 1 has no result (running, generation 1/2)" in line and "hexarot-tune watch 1" in line
+    assert "job 1 has no result yet (running, generation 1/2)" in line and "hexarot-tune watch 1" in line
 
 
 def test_cancel_and_the_409_of_a_finished_job(fake, run_cli, tiny_run):

@@ -69,3 +69,16 @@ def test_help_loads_no_plant_no_service_and_no_http():
 
 def test_a_client_command_loads_no_plant_and_no_service():
     assert not _heavy(_loaded_by("status", "1", "--url", "http://127.0.0.1:9"))
+
+
+def test_version_loads_no_plant_no_service_and_no_http():
+    loaded = _loaded_by("--version")
+    assert not _heavy(loaded) and "httpx" not in loaded
+
+
+def test_a_robot_file_is_read_without_the_plant(tmp_path):
+    robot = tmp_path / "robot.toml"
+    robot.write_text("[robot]\ntau_max = 1500.0\nh = [1.39, 1.287, 1.335, 0.848, 0.742, 0.303]\n")
+    loaded = _loaded_by("submit", "--robot", str(robot), "--url", "http://127.0.0.1:9")
+    assert "app.cli.robot_input" in loaded  # the file was read before the connection failed
+    assert not _heavy(loaded)
