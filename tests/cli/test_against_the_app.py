@@ -148,3 +148,36 @@ def test_plot_through_the_service_draws_the_validation(service, run_cli, tmp_pat
     path = tmp_path / "plot.png"
     assert run_cli("plot", job_id, "-o", str(path)).exit_code == 0
     assert path.stat().st_size > 20_000
+
+
+def test_a_robot_file_is_validated_by_the_service(service, run_cli, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[robot]\ntau_max = -5.0\n")
+    rejected = run_cli("submit", "--robot", str(bad))
+    assert rejected.exit_code == 1
+    assert rejected.stderr.strip() == "error: scenario.robot.tau_max: must be positive, got -5.0 (HTTP 422)"
+    unknown = tmp_path / "unknown.json"
+    unknown.write_text(json.dumps({"robot": {"m_px": 3.0}}))
+    assert "error: scenario.robot.m_px: unknown robot field" in run_cli("submit", "--robot", str(unknown)).stderr
+
+    robot = tmp_path / "robot.toml"
+    robot.write_text("tau_max = 900.0\nb = 5.0\n")
+    flags = ["--population", "8", "--generations", "2", "--duration", "0.2", "--seed", "1", "--controller", "PID"]
+    job_id = run_cli("submit", "--robot", str(robot), *flags, "-q").stdout.strip()
+    job = json.loads(run_cli("status", job_id, "--json").stdout)
+    assert job["spec"]["controller"] == "pid" and job["spec"]["scenario"]["robot"] == {"tau_max": 900.0, "b": 5.0}
+    assert "custom" in run_cli("list").stdout
+    assert service() == 1
+    shown = run_cli("result", job_id).stdout
+    peaks = json.loads(run_cli("result", job_id, "--json").stdout)["torque_peak"]
+    assert max(peaks) <= 900.0
+    # the limit is the custom robot's (900 N·m, not the default's 2000 N·m)
+    assert ("peak 900 N·m = τ_max on" if 900.0 in peaks else "below τ_max 900 N·m") in shown
+
+
+def test_a_job_cancelled_before_it_ran_has_no_gains_and_no_watch_hint(service, run_cli):
+    job_id = run_cli("submit", "--population", "8", "--generations", "2", "--duration", "0.1", "-q").stdout.strip()
+    run_cli("cancel", job_id)
+    shown = run_cli("result", job_id)
+    assert shown.exit_code == 1
+    assert shown.stderr.strip() == f"error: job {job_id} cancelled before its first generation: it has no gains to show"

@@ -95,13 +95,32 @@ def test_plot_writes_a_png(service, small_job, tmp_path):
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 20_000
 
 
-def test_cancel_a_long_job(service, small_job):
+def _wait_for_a_generation(service, job_id: str) -> None:
+    for _ in range(100):  # each look is a process of its own, a few tenths of a second
+        job = json.loads(_ok(service.cli("status", job_id, "--json")).stdout)
+        if job["progress"]["generation"]:
+            return
+    pytest.fail(f"job {job_id} ran no generation")
+
+
+def test_cancel_a_long_job(service, small_job, tmp_path):
     done = _ok(service.cli("submit", "--population", "20", "--generations", "200", "--duration", "0.5", "-q"))
     job_id = done.stdout.strip()
+    _wait_for_a_generation(service, job_id)
     _ok(service.cli("cancel", job_id))
     watched = service.cli("watch", job_id)
     assert watched.returncode == 1  # the progress lines come first on stderr, the verdict last
-    assert watched.stderr.strip().splitlines()[-1] == f"error: job {job_id} cancelled"
+    verdict = watched.stderr.strip().splitlines()[-1]
+    assert verdict.startswith(f"error: job {job_id} cancelled at generation ") and " of 200" in verdict
+    assert f"hexarot-tune result {job_id} shows the best gains it found" in verdict
+    # its best gains so far, shown and exported, and no hint to watch a job that has ended
+    shown = _ok(service.cli("result", job_id))
+    assert f"job {job_id} cancelled at generation " in shown.stdout and "watch" not in shown.stdout + shown.stderr
+    path = tmp_path / "so-far.toml"
+    _ok(service.cli("result", job_id, "--toml", str(path)))
+    document = tomllib.loads(path.read_text())
+    rows = json.loads(_ok(service.cli("history", job_id, "--json")).stdout)
+    assert document["status"] == "cancelled" and document["gains"] == rows[-1]["best_gains"]
     again = service.cli("cancel", job_id)
     assert "(HTTP 409)" in _one_error_line(again)
     _ok(service.cli("delete", job_id))
