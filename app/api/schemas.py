@@ -226,7 +226,8 @@ class EvaluateRequest(_Public):
 
 class EvaluateSeries(_Public):
     """Time series of the run, T samples: t (T,) [s]; X, X_ref (T, 6) pose [m, rad]; psi, psi_ref
-    (T, 6) joint angles [rad]; tau (T, 6) applied torque [N·m]. Samples after a divergence are null."""
+    (T, 6) joint angles [rad]; tau (T, 6) applied torque [N·m]; psi_measured (T, 6) the joint angles
+    the controller saw (noisy, quantised, delayed) [rad]. Samples after a divergence are null."""
 
     t: list[float]
     X: list[list[float | None]]
@@ -234,6 +235,7 @@ class EvaluateSeries(_Public):
     psi: list[list[float | None]]
     psi_ref: list[list[float]]
     tau: list[list[float | None]]
+    psi_measured: list[list[float | None]]
 
     @classmethod
     def from_series(cls, series: sim.Series) -> EvaluateSeries:
@@ -249,6 +251,7 @@ class EvaluateSeries(_Public):
             psi=rows(series.psi),
             psi_ref=series.psi_ref[:, 0, :].tolist(),
             tau=rows(series.tau),
+            psi_measured=rows(series.psi_measured),
         )
 
 

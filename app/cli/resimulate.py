@@ -128,5 +128,5 @@ def _series(data: Mapping[str, Any]):
 
     return sim.Series(
         t=np.asarray(data["t"], dtype=float),
-        **{name: batch(data[name]) for name in ("X", "X_ref", "psi", "psi_ref", "tau")},
+        **{name: batch(data[name]) for name in ("X", "X_ref", "psi", "psi_ref", "tau", "psi_measured")},
     )
