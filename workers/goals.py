@@ -21,6 +21,7 @@ from typing import Annotated, Literal
 
 from pydantic import AfterValidator, Field, model_validator
 from pydantic_core import PydanticCustomError
+from typing_extensions import TypeAliasType
 
 from .spec_base import SEED_MAX, Integer, Number, Seed, SpecModel, distinct
 
@@ -53,6 +54,9 @@ MAX_SCENARIOS = 100
 VALIDATION_SEED_COUNT = 4
 """How many validation seeds a version-2 spec gets when it names none."""
 
+ObjectiveKind = TypeAliasType("ObjectiveKind", Literal[OBJECTIVES])
+Aggregate = TypeAliasType("Aggregate", Literal[AGGREGATES])
+
 Torque = Annotated[Number, Field(gt=0.0, le=1e9, allow_inf_nan=False)]
 Factor = Annotated[Number, Field(gt=0.0, le=100.0, allow_inf_nan=False)]
 Friction = Annotated[Number, Field(ge=0.0, le=1e6, allow_inf_nan=False)]
@@ -70,7 +74,7 @@ class ObjectiveSpec(SpecModel):
     infinite and E is optimised); reference_point: [J, E] of the hypervolume (pareto only; null:
     fixed at submission from the path and τ_max, see `workers.validation`)."""
 
-    kind: Literal[OBJECTIVES] = "eq12"
+    kind: ObjectiveKind = "eq12"
     torque_weight: Number | None = Field(None, ge=0.0, le=1e12, allow_inf_nan=False)
     torque_ref: Number | None = Field(None, gt=0.0, le=1e9, allow_inf_nan=False)
     reference_point: tuple[Positive, Positive] | None = None
@@ -138,7 +142,7 @@ class RobustSpec(SpecModel):
     viscous_friction: Annotated[list[Friction], AfterValidator(_not_empty)] | None = Field(
         None, max_length=MAX_SCENARIOS
     )
-    aggregate: Literal[AGGREGATES] = "mean"
+    aggregate: Aggregate = "mean"
     cvar_alpha: Number | None = Field(None, gt=0.0, le=1.0, allow_inf_nan=False)
 
     @model_validator(mode="after")

@@ -12,11 +12,27 @@ import dataclasses
 from datetime import datetime
 
 from pydantic import BaseModel, ConfigDict
+from typing_extensions import TypeAliasType
 
 from .spec import JobSpec
+from .spec_types import Engine, Gains
 from .states import JobStatus
 
-__all__ = ["HistoryRow", "SimulatedFigures", "TuningResult", "ValidationResult", "FrontPoint", "Job", "WorkerSeen"]
+__all__ = [
+    "ConstraintViolation",
+    "HistoryRow",
+    "SimulatedFigures",
+    "TuningResult",
+    "ValidationResult",
+    "FrontPoint",
+    "Job",
+    "WorkerSeen",
+]
+
+
+ConstraintViolation = TypeAliasType("ConstraintViolation", dict[str, float | None])
+"""A gain set's constraint violations: constraint name -> max(0, value − limit) in its unit (null
+where not finite); empty without constraints."""
 
 
 class _Record(BaseModel):
@@ -48,7 +64,7 @@ class HistoryRow(_Record):
     mean_cost: float | None
     median_cost: float | None
     n_diverged: int
-    best_gains: dict[str, list[float]]
+    best_gains: Gains
     elapsed_s: float
     objective_value: float
     validation_cost: float | None
@@ -90,7 +106,7 @@ class SimulatedFigures(_Record):
     saturation: float | None
     objective_value: float
     feasible: bool
-    constraint_violation: dict[str, float | None]
+    constraint_violation: ConstraintViolation
     scenario_costs: list[float]
 
 
@@ -99,9 +115,9 @@ class TuningResult(SimulatedFigures):
     gains: name -> six per-joint SI values; at_bound: variables that ended within 1 % of the box
     width of a bound; engine; spec_hash; validation: its validation (null when off)."""
 
-    gains: dict[str, list[float]]
+    gains: Gains
     at_bound: list[str]
-    engine: str
+    engine: Engine
     spec_hash: str
     validation: ValidationResult | None
 
@@ -132,7 +148,7 @@ class FrontPoint(_Record):
     cost: float
     effort: float
     e_ms: float | None
-    gains: dict[str, list[float]]
+    gains: Gains
     torque_peak: list[float]
     torque_rms: list[float]
     saturation: float | None

@@ -25,17 +25,18 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, Field, ValidationInfo, field_validator, model_validator
 from pydantic_core import PydanticCustomError
+from typing_extensions import TypeAliasType
 
-from sim.names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, GAINS, TRAJECTORIES
+from sim.names import GAINS
 
 from .algorithms import AlgorithmSpec, GAAlgorithm, default_algorithm
 from .goals import ConstraintsSpec, ObjectiveSpec, RobustSpec, ValidationSpec
 from .spec_base import SEED_MAX, Integer, Number, SpecModel
+from .spec_types import Controller, Engine, Feedforward, FicForm, RobotOverrides, Trajectory, TrajectoryParams
 
 __all__ = [
     "SPEC_VERSION",
@@ -43,6 +44,8 @@ __all__ = [
     "VERSION_2_FIELDS",
     "JOINT_SLOTS",
     "LAYOUTS",
+    "Layout",
+    "SpecVersion",
     "LOG10_RANGE",
     "MAX_DURATION",
     "DEFAULT_BOUNDS",
@@ -117,29 +120,10 @@ def _ordered(bound: tuple[float, float]) -> tuple[float, float]:
     return bound
 
 
-def _json_value(value: Any) -> Any:
-    """A finite number, a list of them (a 6-vector) or a list of such lists (a 3×3 matrix)."""
-
-    def number(v):
-        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-    ok = number(value) or (
-        isinstance(value, list)
-        and (all(number(v) for v in value) or all(isinstance(v, list) and all(number(w) for w in v) for v in value))
-    )
-    if not ok:
-        raise PydanticCustomError(
-            "json_number",
-            "must be a finite number, a list of numbers or a list of lists of numbers, got {value}",
-            {"value": value},
-        )
-    return value
-
-
 Log10 = Annotated[Number, Field(ge=LOG10_RANGE[0], le=LOG10_RANGE[1], allow_inf_nan=False)]
 Bound = Annotated[tuple[Log10, Log10], AfterValidator(_ordered)]
-# a trajectory parameter or a robot field: a number, a 6-vector or a 3×3 matrix, as JSON gives them
-Value = Annotated[Any, AfterValidator(_json_value)]
+Layout = TypeAliasType("Layout", Literal[LAYOUTS])
+SpecVersion = TypeAliasType("SpecVersion", Literal[SPEC_VERSIONS])
 
 
 class ScenarioSpec(SpecModel):
@@ -153,17 +137,17 @@ class ScenarioSpec(SpecModel):
     feedforward believes, as overrides of the default robot (null: the plant itself).
     """
 
-    trajectory: Literal[TRAJECTORIES] = "spiral"
-    trajectory_params: dict[str, Value] = Field(default_factory=dict)
+    trajectory: Trajectory = "spiral"
+    trajectory_params: TrajectoryParams = Field(default_factory=dict)
     duration: Number | None = Field(None, gt=0.0, le=MAX_DURATION, allow_inf_nan=False)
     sample_time: Number = Field(1e-3, ge=1e-4, le=0.1, allow_inf_nan=False)
     noise_std: Number = Field(1e-3, ge=0.0, le=0.1, allow_inf_nan=False)
     seed: Integer = Field(0, ge=0, le=SEED_MAX)
-    feedforward: Literal[FEEDFORWARD] = "gravity"
-    fic_form: Literal[FIC_FORMS] = "positional"
-    engine: Literal[ENGINES] = "compiled"
-    robot: dict[str, Value] = Field(default_factory=dict)
-    model_robot: dict[str, Value] | None = None
+    feedforward: Feedforward = "gravity"
+    fic_form: FicForm = "positional"
+    engine: Engine = "compiled"
+    robot: RobotOverrides = Field(default_factory=dict)
+    model_robot: RobotOverrides | None = None
 
 
 GA_CROSSOVER_PROB = 0.8
@@ -197,9 +181,9 @@ class JobSpec(SpecModel):
     (default: ga, or nsga2 for a pareto objective). Version 1 has none of these five.
     """
 
-    spec_version: Literal[SPEC_VERSIONS] = SPEC_VERSION
-    controller: Literal[CONTROLLERS] = "model_based"
-    layout: Literal[LAYOUTS] = "shared"
+    spec_version: SpecVersion = SPEC_VERSION
+    controller: Controller = "model_based"
+    layout: Layout = "shared"
     bounds: dict[str, Bound] = Field(default_factory=dict)
     scenario: ScenarioSpec = Field(default_factory=ScenarioSpec)
     ga: GASpec = Field(default_factory=GASpec)

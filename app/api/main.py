@@ -40,7 +40,7 @@ Routes (JSON bodies; gains per joint in SI units, name -> six values; bounds log
   with `series=true`, `series` holds `t`, `X`, `X_ref`, `psi`, `psi_ref`, `tau` (T rows of 6).
   Bounded by HEXAROT_EVALUATE_MAX_SAMPLES (…_SERIES_SAMPLES).
 - `GET /healthz` → 200 `{"status": "ok", …}` when the store answers at this code's schema, else 503.
-- `GET /openapi.json`, `GET /docs`.
+- `GET /openapi.json` (the contract, `app.api.openapi`; committed as docs/openapi.json), `GET /docs`.
 
 Errors: 422 `{"detail": [{"loc": ["body", "ga", "population"], "msg", "type"}]}` (FastAPI's
 shape, for the workers' own checks too); 401, 404, 409, 503 `{"detail": "one line"}`. With
@@ -66,6 +66,7 @@ from workers.versions import distribution_version
 
 from .deps import require_token
 from .errors import RefusedToListen, install_handlers
+from .openapi import install_contract, operation_id
 from .routes import algorithms, evaluate, health, jobs, workers
 from .settings import ApiSettings, get_settings
 
@@ -97,6 +98,7 @@ def create_app(settings: ApiSettings | None = None, *, migrate: bool = True) -> 
         version=distribution_version(),
         summary="Tune the controller gains of a hexarot parallel manipulator by genetic algorithm.",
         lifespan=lifespan,
+        generate_unique_id_function=operation_id,
         # served below behind the token, like every route but /healthz
         openapi_url=None,
         docs_url=None,
@@ -116,6 +118,7 @@ def create_app(settings: ApiSettings | None = None, *, migrate: bool = True) -> 
     install_handlers(app)
     for module in (jobs, algorithms, workers, evaluate, health):
         app.include_router(module.router)
+    install_contract(app)
     return app
 
 

@@ -1,19 +1,21 @@
 """The service's request and response bodies (pydantic), apart from the store's tables.
 
-Families per resource, as the routes use them: `JobCreate` (the body of POST /jobs: the public job
-spec of `workers.spec`), `JobPublic` (a job), `JobsPublic`, `HistoryPublic` and `FrontPublic`
+Families per resource, as the routes use them: the body of POST /jobs is the public job spec
+(`workers.spec.JobSpec`, the very schema of a job's `spec`, so a stored spec posts back as it is),
+`JobPublic` (a job), `JobsPublic`, `HistoryPublic` and `FrontPublic`
 (lists: `data` and `count`, the total that matches); `ReevaluateRequest`/`ReevaluatePublic` (a
 job's figures of given gains); `AlgorithmsPublic`; `WorkerPublic`/`WorkersPublic`;
 `EvaluateRequest`/`EvaluatePublic`; `HealthPublic`; `ErrorPublic` for every error but 422, whose
 body is FastAPI's `HTTPValidationError` (`{"detail": [{"loc", "msg", "type"}]}`) for the workers'
-own checks too.
+own checks too. (What each event of a job's stream carries is declared by `app.api.openapi`.)
+Every field of a response is always present (null where it does not apply).
 
 History rows, results, front points, re-evaluations and the optimisers' listing are the workers'
 records (`workers.HistoryRow`, `workers.TuningResult`, `workers.FrontPoint`, `workers.Reevaluation`,
 `workers.AlgorithmInfo`): they are already the public shapes (their fields are documented in
 docs/api.md) and hold no store detail.
-Gains are per joint in SI units (name -> six values, joints 1…6). No body holds NaN or infinity:
-a figure that has none (e_ms of a diverged run, a sample after divergence) is null.
+Gains are per joint in SI units (name -> six values, joints 1…6: `workers.spec_types.Gains`).
+No body holds NaN or infinity: a figure that has none (e_ms of a diverged run, a sample after divergence) is null.
 """
 
 from __future__ import annotations
@@ -24,16 +26,15 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 import sim
-from sim.names import CONTROLLERS
 from workers.algorithms import AlgorithmInfo
 from workers.jsonable import finite_json
 from workers.records import FrontPoint, HistoryRow, Job, TuningResult, WorkerSeen
 from workers.reevaluate import Reevaluation
-from workers.spec import LOG10_RANGE, JobSpec, Number, ScenarioSpec
+from workers.spec import JobSpec, Number, ScenarioSpec
+from workers.spec_types import Controller, Engine, Gains
 from workers.states import JobStatus
 
 __all__ = [
-    "JobCreate",
     "JobLinks",
     "JobProgress",
     "JobPublic",
@@ -58,11 +59,6 @@ class _Public(BaseModel):
 
 
 # ----------------------------------------------------------------------------- jobs
-class JobCreate(JobSpec):
-    """A job spec, the body of POST /jobs; every field is optional and `{}` (or no body) is the
-    default job. Bounds are log10 of the SI gain. See `workers.spec.JobSpec`."""
-
-
 class JobProgress(_Public):
     """generation: generations recorded so far (0 before the first); generations: of the spec;
     best_cost, best_gains: the best so far (null before the first generation)."""
@@ -70,7 +66,7 @@ class JobProgress(_Public):
     generation: int
     generations: int
     best_cost: float | None
-    best_gains: dict[str, list[float]] | None
+    best_gains: Gains | None
 
 
 class JobLinks(_Public):
@@ -151,12 +147,6 @@ class FrontPublic(_Public):
     count: int
 
 
-# at most the largest gain a job's bounds may reach (LOG10_RANGE): beyond it a gain is a typo
-Gain = Annotated[Number, Field(ge=0.0, le=10.0 ** LOG10_RANGE[1], allow_inf_nan=False)]
-Gains = dict[str, Annotated[list[Gain], Field(min_length=6, max_length=6)]]
-"""name -> six per-joint SI values (joints 1…6)."""
-
-
 class ReevaluateRequest(_Public):
     """Gain sets to re-simulate exactly as their job simulates (its tuning scenarios, aggregate,
     objective, constraints and validation seeds): gains, a list of 1 to 1000 sets, each naming
@@ -218,7 +208,7 @@ class EvaluateRequest(_Public):
     [N·m]: τ_ref of the effort E, as a job spec's `objective.torque_ref` (null: the plant's τ_max).
     """
 
-    controller: Literal[CONTROLLERS] = "model_based"
+    controller: Controller = "model_based"
     scenario: ScenarioSpec = Field(default_factory=ScenarioSpec)
     gains: Gains
     torque_ref: Number | None = Field(None, gt=0.0, le=1e9, allow_inf_nan=False)
@@ -267,8 +257,8 @@ class EvaluatePublic(_Public):
     torque_rms: list[float | None]
     effort: float | None
     saturation: float | None
-    engine: str
-    series: EvaluateSeries | None = None
+    engine: Engine
+    series: EvaluateSeries | None
 
     @classmethod
     def from_result(cls, result: sim.Result) -> EvaluatePublic:
@@ -296,7 +286,7 @@ class HealthPublic(_Public):
     backend: str
     revision: str | None
     head: str
-    detail: str | None = None
+    detail: str | None
 
 
 class ErrorPublic(_Public):

@@ -35,4 +35,4 @@ def healthz(store: StoreDep, response: Response) -> HealthPublic:
         response.status_code = status.HTTP_503_SERVICE_UNAVAILABLE
         detail = f"the store is at schema revision {revision}, this code needs {head}: run `{migrate.UPGRADE_COMMAND}`"
         return HealthPublic(status="unavailable", backend=store.backend, revision=revision, head=head, detail=detail)
-    return HealthPublic(status="ok", backend=store.backend, revision=revision, head=head)
+    return HealthPublic(status="ok", backend=store.backend, revision=revision, head=head, detail=None)

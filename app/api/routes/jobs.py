@@ -12,7 +12,7 @@ from collections.abc import AsyncIterator
 from typing import Annotated
 
 import anyio
-from fastapi import APIRouter, Body, Depends, Header, Query, Response, status
+from fastapi import APIRouter, Body, Depends, Header, Query, Request, Response, status
 from fastapi.sse import EventSourceResponse, ServerSentEvent
 from starlette.concurrency import run_in_threadpool
 
@@ -20,6 +20,7 @@ import workers
 from workers.errors import InvalidSpec, JobNotFound, StoreError
 from workers.records import HistoryRow, Job
 from workers.scenarios import build_scenarios, build_validation_scenarios
+from workers.spec import JobSpec
 from workers.states import JobStatus
 from workers.store import Store
 from workers.validation import check_scenario
@@ -29,7 +30,6 @@ from ..errors import error_responses
 from ..schemas import (
     FrontPublic,
     HistoryPublic,
-    JobCreate,
     JobPublic,
     JobsPublic,
     ReevaluatePublic,
@@ -58,10 +58,18 @@ IdempotencyKey = Annotated[
 ]
 
 
+async def body_not_null(request: Request) -> None:
+    """Refuse a body that is JSON `null`: the document declares the body a JobSpec, an object, and
+    no body (not `null`) is the default job. (FastAPI reads both as None; the body is cached.)"""
+    if (await request.body()).strip() == b"null":
+        raise InvalidSpec([("", "must be a job spec, a JSON object: send `{}` or no body for the default job")])
+
+
 @router.post(
     "",
     response_model=JobPublic,
     status_code=status.HTTP_201_CREATED,
+    dependencies=[Depends(body_not_null)],
     responses={
         200: {"model": JobPublic, "description": "A repeat of an earlier submission with this Idempotency-Key"},
         **error_responses(400, 409, c409="This Idempotency-Key was used with another spec"),
@@ -71,7 +79,8 @@ IdempotencyKey = Annotated[
 def submit_job(
     store: StoreDep,
     response: Response,
-    spec: Annotated[JobCreate | None, Body(description="the job spec; no body or `{}`: the default job")] = None,
+    # optional: the document declares the body JobSpec, not required (app.api.openapi), never null
+    spec: Annotated[JobSpec | None, Body(description="the job spec; no body or `{}`: the default job")] = None,
     idempotency_key: IdempotencyKey = None,
 ) -> JobPublic:
     """Validate the spec and queue the job (201). Invalid fields → 422 with the field and its limit."""
@@ -149,7 +158,7 @@ def _checked_gains(body: ReevaluateRequest, names: tuple[str, ...]) -> list[dict
     responses=error_responses(400, 404),
     summary="Re-simulate gains exactly as the job simulates them",
 )
-def reevaluate(job_id: JobId, body: ReevaluateRequest, store: StoreDep, settings: SettingsDep) -> ReevaluatePublic:
+def reevaluate_job(job_id: JobId, body: ReevaluateRequest, store: StoreDep, settings: SettingsDep) -> ReevaluatePublic:
     """The job's figures of each gain set (`workers.reevaluate`): its tuning scenarios with its
     aggregate, objective and constraints, and its validation seeds; what `hexarot-tune verify`
     compares with the job's stored result, history and front. At most
@@ -217,7 +226,7 @@ def _snapshot(store: Store, job_id: int) -> tuple[Job, list[HistoryRow]]:
     responses=error_responses(401, 404, 503, streaming=True),
     summary="Stream a job's generations (server-sent events)",
 )
-async def job_events(
+async def get_events(
     job: Annotated[Job, Depends(existing_job)],
     store: StoreDep,
     settings: SettingsDep,
