@@ -89,7 +89,12 @@ class Robot:
         if np.any(h <= 0.0):
             raise InvalidParameter("h", "all six heights must be positive")
         object.__setattr__(self, "h", h)
-        inertia = np.asarray(self.platform_inertia, dtype=float)
+        try:
+            inertia = np.asarray(self.platform_inertia, dtype=float)
+        except (TypeError, ValueError) as exc:  # ragged rows, or not numbers
+            raise InvalidParameter(
+                "platform_inertia", f"must be a 3×3 matrix or its 3 diagonal values, got {self.platform_inertia!r}"
+            ) from exc
         if inertia.shape == (3,):
             inertia = np.diag(inertia)
         inertia = _readonly(inertia, (3, 3), "platform_inertia")

@@ -155,7 +155,7 @@ class AlgorithmOption(SpecModel):
     type: Literal["number", "boolean", "string"]
     default: Any
     meaning: str
-    choices: list[str] | None = None
+    choices: list[str] | None
 
 
 class AlgorithmInfo(SpecModel):

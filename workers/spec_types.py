@@ -127,7 +127,7 @@ _POSE = "(x, y, z, roll, pitch, yaw) [m, m, m, rad, rad, rad]"
 TRAJECTORY_PARAMETERS: dict[str, Ranged] = {
     "amplitude": Ranged((6,), 0.0, _LENGTH, f"sine, random: peak displacement per axis {_POSE}"),
     "frequency": Ranged((), 0.0, 1e3, "sine: frequency [Hz] (default 3)", open_low=True),
-    "duration": Ranged((), 0.0, 3600.0, "sine, spiral, random: the path's length [s] (default 2; random 10)", True),
+    "duration": Ranged((), 0.0, 1e9, "sine, spiral, random: the path's length [s] (default 2; random 10)", True),
     "center": Ranged(
         (6,), -_LENGTH, _LENGTH, f"every kind: the pose the path is centred on (random: starts at) {_POSE}"
     ),
@@ -135,7 +135,7 @@ TRAJECTORY_PARAMETERS: dict[str, Ranged] = {
     "length": Ranged((), 0.0, _LENGTH, "spiral: length along x [m] (default 0.3)"),
     "turns": Ranged((), 0.0, 1e3, "spiral: number of turns (default 3)"),
     "edge": Ranged((), 0.0, _LENGTH, "square: edge [m] (default 0.2)"),
-    "segment_time": Ranged((), 0.0, 900.0, "square: time per edge [s]; the path lasts 4× this (default 0.5)", True),
+    "segment_time": Ranged((), 0.0, 1e9, "square: time per edge [s]; the path lasts 4× this (default 0.5)", True),
     "cutoff": Ranged((), 0.0, 1e4, "random: low-pass cut-off [Hz], at most the Nyquist frequency (default 3)", True),
     "order": Ranged((), 3, 12, "random: the Butterworth filter's order (default 8)", integer=True),
     "seed": Ranged((), 0, SEED_MAX, "random: the path's own seed (default 1)", integer=True),

@@ -30,4 +30,5 @@ def schemas() -> dict:
     ],
 )
 def test_every_enum_is_sims_list(schemas, schema, field, names):
-    assert set(schemas[schema]["properties"][field]["enum"]) == set(names)
+    named = schemas[schema]["properties"][field]["$ref"].rsplit("/", 1)[1]  # one schema per enum
+    assert tuple(schemas[named]["enum"]) == names

@@ -133,25 +133,31 @@ def test_every_controller_has_defaults_for_exactly_its_gains():
     assert len(DEFAULT_BOUNDS) == 5
 
 
+def _choices(model, field) -> set:
+    return set(model.model_fields[field].annotation.__value__.__args__)  # a named Literal (TypeAliasType)
+
+
 def test_the_spec_literals_match_sim():
-    fields = spec_module.ScenarioSpec.model_fields
-    assert set(fields["trajectory"].annotation.__args__) == set(sim.TRAJECTORIES)
-    assert set(fields["engine"].annotation.__args__) == set(sim.ENGINES)
-    assert set(fields["feedforward"].annotation.__args__) == set(sim.FEEDFORWARD)
-    assert set(fields["fic_form"].annotation.__args__) == set(sim.FIC_FORMS)
-    assert set(JobSpec.model_fields["controller"].annotation.__args__) == set(sim.CONTROLLERS)
-    assert set(JobSpec.model_fields["layout"].annotation.__args__) == set(LAYOUTS)
+    scenario = spec_module.ScenarioSpec
+    assert _choices(scenario, "trajectory") == set(sim.TRAJECTORIES)
+    assert _choices(scenario, "engine") == set(sim.ENGINES)
+    assert _choices(scenario, "feedforward") == set(sim.FEEDFORWARD)
+    assert _choices(scenario, "fic_form") == set(sim.FIC_FORMS)
+    assert _choices(JobSpec, "controller") == set(sim.CONTROLLERS)
+    assert _choices(JobSpec, "layout") == set(LAYOUTS)
 
 
 def test_the_json_schemas_enums_are_sims_lists():
     schema = JobSpec.model_json_schema()
-    scenario = schema["$defs"]["ScenarioSpec"]["properties"]
-    assert schema["properties"]["controller"]["enum"] == list(sim_names.CONTROLLERS)
-    assert schema["properties"]["layout"]["enum"] == list(LAYOUTS) == list(JOINT_SLOTS)
-    assert scenario["trajectory"]["enum"] == list(sim_names.TRAJECTORIES)
-    assert scenario["engine"]["enum"] == list(sim_names.ENGINES)
-    assert scenario["feedforward"]["enum"] == list(sim_names.FEEDFORWARD)
-    assert scenario["fic_form"]["enum"] == list(sim_names.FIC_FORMS)
+    defs = schema["$defs"]  # each enum named once, referenced where it is used
+    assert schema["properties"]["controller"]["$ref"] == "#/$defs/Controller"
+    assert defs["ScenarioSpec"]["properties"]["engine"]["$ref"] == "#/$defs/Engine"
+    assert defs["Controller"]["enum"] == list(sim_names.CONTROLLERS)
+    assert defs["Layout"]["enum"] == list(LAYOUTS) == list(JOINT_SLOTS)
+    assert defs["Trajectory"]["enum"] == list(sim_names.TRAJECTORIES)
+    assert defs["Engine"]["enum"] == list(sim_names.ENGINES)
+    assert defs["Feedforward"]["enum"] == list(sim_names.FEEDFORWARD)
+    assert defs["FicForm"]["enum"] == list(sim_names.FIC_FORMS)
     for (controller, _form), bounds in DEFAULT_BOUNDS.items():
         assert tuple(bounds) == sim_names.GAINS[controller]  # one list of gain names, in its order
 
