@@ -106,7 +106,7 @@ def _error_body(response: dict) -> str:
 
 def test_errors_are_declared_where_they_can_happen_with_their_bodies(document):
     conflicts = {"submit_job", "cancel_job", "delete_job", "get_front"}
-    for method, path, operation in _operations(document):
+    for _method, path, operation in _operations(document):
         responses = operation["responses"]
         name = operation["operationId"]
         if "{job_id}" in path:
@@ -122,7 +122,7 @@ def test_errors_are_declared_where_they_can_happen_with_their_bodies(document):
 
 
 def test_no_parameter_and_no_body_is_null(document):
-    for method, path, operation in _operations(document):
+    for _method, path, operation in _operations(document):
         for parameter in operation.get("parameters", []):
             assert "anyOf" not in parameter["schema"], (path, parameter["name"])
         body = operation.get("requestBody")
