@@ -119,6 +119,13 @@ ROBOT_FIELDS: dict[str, Ranged] = {
     "b": Ranged((), 0.0, 1e6, "viscous friction [N·m·s/rad] (default 0)"),
     "tau_max": Ranged((), 0.0, 1e9, "torque limit [N·m] (default 2000)", open_low=True),
     "g": Ranged((), 0.0, 100.0, "gravitational acceleration along -z of {W} [m/s²] (default 9.81)"),
+    "coulomb": Ranged((), 0.0, 1e6, "Coulomb friction τ_c [N·m] of b ψ' + τ_c tanh(ψ'/v) (default 0: none)"),
+    "coulomb_velocity": Ranged(
+        (), 0.0, 1e3, "the Coulomb term's smoothing velocity v [rad/s], at least RK4's limit (default 0.05)", True
+    ),
+    "actuator_time_constant": Ranged(
+        (), 0.0, 10.0, "T [s] of a first-order lag on the commanded torque (default 0: none)"
+    ),
 }
 """The fields of `sim.Robot` a spec may override (a test checks that they are the robot's fields)."""
 
