@@ -20,13 +20,13 @@ FastAPI's document is taken as it is, then:
 
 from __future__ import annotations
 
+import copy
 import json
 import sys
 from collections.abc import Iterator
 from typing import Any
 
 from fastapi import FastAPI
-from fastapi.openapi.utils import get_openapi
 from fastapi.routing import APIRoute
 
 __all__ = ["REGENERATE", "SECURITY", "operation_id", "install_contract", "contract", "render", "main"]
@@ -48,27 +48,23 @@ def operation_id(route: APIRoute) -> str:
 
 
 def install_contract(app: FastAPI) -> None:
-    """Make `app.openapi()` return `contract(app)`, built once."""
+    """Make `app.openapi()` return the contract: the document `app.openapi` gave so far (FastAPI's,
+    or another wrapper's), through `contract`, built once. Installed before or after another
+    wrapper of `app.openapi` (one that declares more answers), both apply."""
+    generate = app.openapi
+    built: list[dict[str, Any]] = []
 
     def openapi() -> dict[str, Any]:
-        if app.openapi_schema is None:
-            app.openapi_schema = contract(app)
-        return app.openapi_schema
+        if not built:
+            built.append(contract(copy.deepcopy(generate())))
+        app.openapi_schema = built[0]
+        return built[0]
 
     app.openapi = openapi  # type: ignore[method-assign]
 
 
-def contract(app: FastAPI) -> dict[str, Any]:
-    """The document of `app` (see the module's docstring)."""
-    document = get_openapi(
-        title=app.title,
-        version=app.version,
-        openapi_version=app.openapi_version,
-        summary=app.summary,
-        description=app.description,
-        routes=app.routes,
-        separate_input_output_schemas=app.separate_input_output_schemas,
-    )
+def contract(document: dict[str, Any]) -> dict[str, Any]:
+    """`document`, FastAPI's, made the contract (see the module's docstring), in place."""
     schemas = document.setdefault("components", {}).setdefault("schemas", {})
     for operation in _operations(document):
         _optional_security(operation)
