@@ -15,23 +15,22 @@ FastAPI's document is taken as it is, then:
 - integer limits are integers (FastAPI's document model writes every limit as a float).
 
 `docs/openapi.json` is the committed copy, checked by the tests against the served one:
-`python -m app.api.openapi > docs/openapi.json` writes it anew.
+`python -m app.api.document > docs/openapi.json` writes it anew.
 """
 
 from __future__ import annotations
 
 import copy
 import json
-import sys
 from collections.abc import Iterator
 from typing import Any
 
 from fastapi import FastAPI
 from fastapi.routing import APIRoute
 
-__all__ = ["REGENERATE", "SECURITY", "operation_id", "install_contract", "contract", "render", "main"]
+__all__ = ["REGENERATE", "SECURITY", "operation_id", "install_contract", "contract", "render"]
 
-REGENERATE = "python -m app.api.openapi > docs/openapi.json"
+REGENERATE = "python -m app.api.document > docs/openapi.json"
 """The command that writes the committed document anew."""
 
 SECURITY = [{}, {"HTTPBearer": []}]
@@ -243,19 +242,6 @@ def _integer_limits(node: Any) -> None:
             _integer_limits(value)
 
 
-def main() -> None:
-    """Print the document (`REGENERATE`), of an app that opens no store."""
-    from .main import create_app
-    from .settings import ApiSettings
-
-    app = create_app(ApiSettings(database_url="postgresql+psycopg://unused@127.0.0.1:1/unused"), migrate=False)
-    sys.stdout.write(render(app.openapi()))
-
-
 def render(document: dict[str, Any]) -> str:
     """The document as the committed file holds it."""
     return json.dumps(document, indent=2, ensure_ascii=False) + "\n"
-
-
-if __name__ == "__main__":
-    main()
