@@ -1,10 +1,11 @@
 """Plain help and forgiving choices for the commands.
 
 `PlainCommand` and `PlainGroup` give every value a plain metavar (`INTEGER`, `FLOAT`, `TEXT`,
-`PATH`, an argument's own name in capitals, or the one an option names itself), where recent
-typer writes `<int range>`, `<list[str]>` and `{job_id}`. `choice(names)` is the callback of a
-flag that takes one of `names`: it accepts any case (`--controller PID`) and passes on a value it
-does not know as it came, so the service's 422 names the field and its allowed values.
+`PATH`, an argument's own name in capitals, or the one an option names itself), where typer's
+releases write `<int range>`, `<list[str]>`, `INT` or `{job_id}` (the project allows several).
+`choice(names)` is the callback of a flag that takes one of `names`: it accepts any case
+(`--controller PID`) and passes on a value it does not know as it came, so the service's 422 names
+the field and its allowed values.
 
 Typer only: `--help` loads nothing more.
 """
@@ -19,6 +20,7 @@ from typer.core import TyperCommand, TyperGroup
 __all__ = ["PlainCommand", "PlainGroup", "choice", "choices_metavar"]
 
 _LABELS = {int: "INTEGER", float: "FLOAT", str: "TEXT", bool: "BOOLEAN"}
+_TYPE_NAMES = {"int": "INTEGER", "integer": "INTEGER", "float": "FLOAT", "str": "TEXT", "text": "TEXT"}
 
 
 def _annotation_label(annotation: Any) -> str:
@@ -31,26 +33,32 @@ def _annotation_label(annotation: Any) -> str:
 
 
 def _label(param) -> str:
-    descriptor = getattr(param, "type_descriptor", None)  # typer ≥ 0.2x keeps the annotation here
+    descriptor = getattr(param, "type_descriptor", None)  # typer 0.29 keeps the annotation here
     if descriptor is not None:
         return _annotation_label(descriptor.annotation)
-    kind = getattr(param, "type", None)  # older typer: a click ParamType, named INTEGER, FLOAT, …
-    return str(getattr(kind, "name", "value")).split()[0].upper()
+    # else a click ParamType, named `int`, `integer range`, `path`, … as the typer release has it
+    name = str(getattr(getattr(param, "type", None), "name", "value")).split()[0].lower()
+    return _TYPE_NAMES.get(name, name.upper())
 
 
 def _plain(params: Sequence[Any]) -> None:
     for param in params:
         if param.param_type_name == "argument":
             param.metavar = param.metavar or param.name.upper()
-            # typer ≥ 0.2x prints an argument as `NAME <int range>` and `{NAME}` in the usage line
-            if hasattr(param, "_usage_display_name"):
-                param._usage_display_name = lambda param=param: (
-                    (param.metavar if param.required else f"[{param.metavar}]") + ("..." if param.nargs != 1 else "")
-                )
-            if hasattr(param, "display_type_rich"):
+            if hasattr(param, "display_type_rich"):  # typer 0.29 lists an argument as `NAME <int range>`
                 param.display_type_rich = lambda ctx: None
         elif not (getattr(param, "is_flag", False) or getattr(param, "count", False)) and param.metavar is None:
             param.metavar = _label(param)
+
+
+def _usage_pieces(command, ctx) -> list[str]:
+    """`[OPTIONS] JOB_ID [REVISION]`: where typer writes `{JOB_ID}` for a required argument."""
+    pieces = [command.options_metavar] if command.options_metavar else []
+    for param in command.get_params(ctx):
+        if param.param_type_name == "argument":
+            name = param.metavar + ("..." if param.nargs != 1 else "")
+            pieces.append(name if param.required else f"[{name}]")
+    return pieces
 
 
 class PlainCommand(TyperCommand):
@@ -59,6 +67,9 @@ class PlainCommand(TyperCommand):
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         _plain(self.params)
+
+    def collect_usage_pieces(self, ctx) -> list[str]:
+        return _usage_pieces(self, ctx)
 
 
 class PlainGroup(TyperGroup):

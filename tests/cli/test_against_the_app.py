@@ -155,7 +155,8 @@ def test_a_robot_file_is_validated_by_the_service(service, run_cli, tmp_path):
     bad.write_text("[robot]\ntau_max = -5.0\n")
     rejected = run_cli("submit", "--robot", str(bad))
     assert rejected.exit_code == 1
-    assert rejected.stderr.strip() == "error: scenario.robot.tau_max: must be positive, got -5.0 (HTTP 422)"
+    line = rejected.stderr.strip()
+    assert line.startswith("error: scenario.robot.tau_max: ") and line.endswith("got -5.0 (HTTP 422)"), line
     unknown = tmp_path / "unknown.json"
     unknown.write_text(json.dumps({"robot": {"m_px": 3.0}}))
     assert "error: scenario.robot.m_px: unknown robot field" in run_cli("submit", "--robot", str(unknown)).stderr

@@ -52,7 +52,8 @@ def test_every_summary_in_a_command_list_is_whole(run_cli):
 def test_help_shows_plain_metavars(run_cli):
     for path in [(), *(path for path, _ in _commands(ROOT))]:
         text = run_cli(*path, "--help", env={"COLUMNS": "100"}).stdout
-        assert not re.search(r"<[a-z][\w\[\] ]*>|\{[a-z_]+\}", text), (path, text)  # no <int range>, {job_id}
+        # none of typer's `<int range>`, `<list[str]>`, `{job_id}`, `{JOB_ID}` or `INT`
+        assert not re.search(r"<[a-z][\w\[\] ]*>|\{[A-Za-z_]+\}| INT\b", text), (path, text)
     submit = run_cli("submit", "--help", env={"COLUMNS": "100"}).stdout
     for shown in ("--url URL", "--spec FILE", "--robot FILE", "--controller [pid|fic|observer_pd|model_based]"):
         assert shown in submit, shown
