@@ -29,6 +29,7 @@ Routes (JSON bodies; gains per joint in SI units, name -> six values; bounds log
   `psi_ref`, `tau` (T rows of 6). Bounded by HEXAROT_EVALUATE_MAX_SAMPLES (…_SERIES_SAMPLES).
 - `GET /healthz` → 200 `{"status": "ok", …}` when the store answers at this code's schema, else 503.
 - `GET /openapi.json`, `GET /docs`.
+- `GET /`: the dashboard (`app.api.dashboard`), its assets under `/dashboard/…`; public, they hold no data.
 
 Errors: 422 `{"detail": [{"loc": ["body", "ga", "population"], "msg", "type"}]}` (FastAPI's
 shape, for the workers' own checks too); 401, 404, 409, 503 `{"detail": "one line"}`. With
@@ -52,6 +53,7 @@ from workers.migrate import upgrade
 from workers.store import get_store
 from workers.versions import distribution_version
 
+from .dashboard import router as dashboard
 from .deps import require_token
 from .errors import RefusedToListen, install_handlers
 from .routes import evaluate, health, jobs, workers
@@ -104,6 +106,7 @@ def create_app(settings: ApiSettings | None = None, *, migrate: bool = True) -> 
     install_handlers(app)
     for module in (jobs, workers, evaluate, health):
         app.include_router(module.router)
+    app.include_router(dashboard)  # `/` and its assets: public, they hold no data (app.api.dashboard)
     return app
 
 

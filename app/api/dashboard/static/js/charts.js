@@ -1,0 +1,118 @@
+// Charts over uPlot (vendored; loaded as the global `uPlot` before these modules run).
+
+import { num } from "./format.js";
+
+export const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"];
+
+// A chart keeps the width of its box; the observer goes with the element when the view changes
+function follow(el, plot, height) {
+  let last = width(el);
+  new ResizeObserver(() => {
+    const now = width(el);
+    if (now !== last) plot.setSize({ width: (last = now), height });
+  }).observe(el);
+}
+
+function width(el) {
+  return Math.max(320, Math.floor(el.clientWidth || el.parentElement?.clientWidth || 640));
+}
+
+// Log-axis ticks a person can read: 1, 2, 5 times a power of ten (only the powers over wide ranges)
+function logTicks(u, splits) {
+  const [lo, hi] = [u.scales.y.min, u.scales.y.max];
+  const wide = hi / lo > 1e3;
+  return splits.map((v) => {
+    const mantissa = Math.round(v / 10 ** Math.floor(Math.log10(v) + 1e-9));
+    const shown = wide ? mantissa === 1 : [1, 2, 5].includes(mantissa);
+    return shown ? num(v, 2) : "";
+  });
+}
+
+function axes(xLabel, yLabel, log) {
+  const y = { label: yLabel, size: 64, values: log ? logTicks : (u, splits) => splits.map((v) => num(v, 3)) };
+  // uPlot thins a log axis's labels to the powers of ten; logTicks chooses which to show instead
+  if (log) y.filter = (u, splits) => splits;
+  return [{ label: xLabel }, y];
+}
+
+/**
+ * A line chart in `el`. series: [{label, stroke?, dash?, points?}]; data: [x, y1, y2, …] (arrays,
+ * null for a gap); log: a log10 y axis. Returns {plot, update(data)}; `el.dataset.points` holds the
+ * number of x values drawn (what the tests and the benchmark read).
+ */
+export function lineChart(el, { title, xLabel, yLabel, series, data, log = false, height = 280 }) {
+  const opts = {
+    title,
+    width: width(el),
+    height,
+    scales: { x: { time: false }, y: log ? { distr: 3, log: 10 } : { auto: true } },
+    axes: axes(xLabel, yLabel, log),
+    series: [
+      { label: xLabel, value: (u, v) => num(v, 4) },
+      ...series.map((s, i) => ({
+        label: s.label,
+        stroke: s.stroke || PALETTE[i % PALETTE.length],
+        width: s.width || 1.5,
+        dash: s.dash,
+        points: { show: s.points ?? false, size: 5 },
+        value: (u, v) => num(v, 4),
+        spanGaps: false,
+      })),
+    ],
+    legend: { live: true },
+  };
+  // a log scale cannot show zero or negatives: such a value is a gap
+  const clean = (d) => (log ? [d[0], ...d.slice(1).map((ys) => ys.map((y) => (y > 0 ? y : null)))] : d);
+  el.replaceChildren();
+  const plot = new uPlot(opts, clean(data), el);
+  el.dataset.points = String(data[0].length);
+  follow(el, plot, height);
+  return {
+    plot,
+    update(next) {
+      plot.setData(clean(next));
+      el.dataset.points = String(next[0].length);
+    },
+  };
+}
+
+/**
+ * A scatter plot of points (x[i], y[i]) in `el`, with `selected` (an index or null) marked; a click
+ * picks the point nearest the cursor and calls `onPick(i)`. Points are drawn in ascending x.
+ */
+export function scatterChart(el, { title, xLabel, yLabel, x, y, selected = null, onPick, height = 320 }) {
+  const order = x.map((_, i) => i).sort((a, b) => x[a] - x[b]);
+  const xs = order.map((i) => x[i]);
+  const ys = order.map((i) => y[i]);
+  const marked = (sel) => order.map((i) => (i === sel ? y[i] : null));
+  const opts = {
+    title,
+    width: width(el),
+    height,
+    scales: { x: { time: false }, y: { auto: true } },
+    axes: [
+      { label: xLabel, values: (u, s) => s.map((v) => num(v, 3)) },
+      { label: yLabel, size: 64, values: (u, s) => s.map((v) => num(v, 3)) },
+    ],
+    series: [
+      { label: xLabel, value: (u, v) => num(v, 4) },
+      { label: yLabel, stroke: PALETTE[0], paths: () => null, points: { show: true, size: 8, fill: PALETTE[0] }, value: (u, v) => num(v, 4) },
+      { label: "selected", stroke: PALETTE[1], paths: () => null, points: { show: true, size: 14, width: 3, fill: "#fff0" } },
+    ],
+    cursor: { dataIdx: (u, seriesIdx, closest) => closest },
+  };
+  el.replaceChildren();
+  const plot = new uPlot(opts, [xs, ys, marked(selected)], el);
+  el.dataset.points = String(xs.length);
+  follow(el, plot, height);
+  plot.over.addEventListener("click", () => {
+    const idx = plot.cursor.idx;
+    if (idx !== null && idx !== undefined && onPick) onPick(order[idx]);
+  });
+  return {
+    plot,
+    select(sel) {
+      plot.setData([xs, ys, marked(sel)]);
+    },
+  };
+}

@@ -1,0 +1,56 @@
+// A pareto job's front: J against E, each point selectable to show its gains, figures and tracking.
+
+import { api } from "../api.js";
+import { fill, h, table } from "../dom.js";
+import { num, percent } from "../format.js";
+import { scatterChart } from "../charts.js";
+import { explain } from "../ui.js";
+import { resultBlock } from "./figures.js";
+import { tracking } from "./tracking.js";
+
+/** Fill `el` with the front of the pareto job `job` (fails soft where the service has no front). */
+export async function front(el, job) {
+  fill(el, h("h2", {}, "Pareto front"), h("p", { class: "muted" }, "Loading the front…"));
+  let points;
+  try {
+    points = (await api(`/jobs/${job.id}/front`)).data;
+  } catch (error) {
+    const why = error.status === 404 || error.status === 409 ? "this service has no front for the job" : explain(error);
+    fill(el, h("h2", {}, "Pareto front"), h("p", { class: "muted" }, `No front to show: ${why}.`));
+    return;
+  }
+  if (!points.length) {
+    fill(el, h("h2", {}, "Pareto front"), h("p", { class: "muted" }, "The front is empty until the first generation ends."));
+    return;
+  }
+  const chartEl = h("div", { class: "chart", id: "front-chart" });
+  const detail = h("div", { id: "front-point" });
+  let chart = null;
+  const pick = (i) => {
+    chart?.select(i);
+    for (const tr of rows.querySelectorAll("tr[data-point]")) tr.classList.toggle("selected", Number(tr.dataset.point) === i);
+    const point = points[i];
+    const trackEl = h("div", { id: "front-tracking" });
+    fill(detail, h("h3", {}, `Point ${i + 1} of ${points.length}: J = ${num(point.cost)}, E = ${num(point.effort)}`), resultBlock(point, job.spec), h("h3", {}, "Tracking"), trackEl);
+    tracking(trackEl, { controller: job.spec.controller, scenario: job.spec.scenario, gains: point.gains });
+  };
+  const rows = table(
+    ["point", "J", "E", "e_MS [deg²]", "peak torque [N·m]", "saturation", ""],
+    points.map((p, i) =>
+      h(
+        "tr",
+        { "data-point": i },
+        h("td", {}, String(i + 1)),
+        h("td", { class: "num" }, num(p.cost)),
+        h("td", { class: "num" }, num(p.effort)),
+        h("td", { class: "num" }, num(p.e_ms)),
+        h("td", { class: "num" }, num(Math.max(...p.torque_peak))),
+        h("td", { class: "num" }, percent(p.saturation)),
+        h("td", {}, h("button", { type: "button", class: "small", onclick: () => pick(i) }, "show")),
+      ),
+    ),
+    { class: "front" },
+  );
+  fill(el, h("h2", {}, `Pareto front (${points.length} points)`), chartEl, h("details", {}, h("summary", {}, "The points"), rows), detail);
+  chart = scatterChart(chartEl, { title: "J against effort E", xLabel: "effort E", yLabel: "J", x: points.map((p) => p.effort), y: points.map((p) => p.cost), onPick: pick });
+}

@@ -1,0 +1,133 @@
+// Submit: a form for the common fields of a job spec, or a pasted spec; a 422 answer's messages
+// are shown beside the field each one names (its `loc`), the rest above the form.
+
+import { api } from "../api.js";
+import { fill, h } from "../dom.js";
+import { CHOICES, explain } from "../ui.js";
+
+// [spec path, label, kind (choices list | "number" | "integer"), hint]
+const FIELDS = [
+  ["controller", "controller", CHOICES.controllers, ""],
+  ["scenario.fic_form", "FIC form", CHOICES.fic_forms, "FIC only"],
+  ["layout", "gain layout", CHOICES.layouts, ""],
+  ["scenario.trajectory", "path", CHOICES.trajectories, ""],
+  ["scenario.duration", "duration [s]", "number", `empty: the whole path (at most ${CHOICES.max_duration} s)`],
+  ["scenario.noise_std", "sensor noise σ [rad]", "number", "default 1e-3"],
+  ["scenario.engine", "engine", CHOICES.engines, ""],
+  ["ga.population", "population", "integer", "default 100"],
+  ["ga.generations", "generations", "integer", "default 20"],
+  ["ga.seed", "seed", "integer", "empty: drawn at submission"],
+  ["objective.kind", "objective", CHOICES.objectives, "eq12: the paper's J"],
+  ["objective.torque_weight", "torque weight w", "number", "weighted objective only: J + w·E"],
+  ["algorithm.name", "optimiser", ["", ...CHOICES.algorithms], "empty: ga, or nsga2 for pareto"],
+  ["priority", "priority", "integer", "higher runs first"],
+];
+
+const DEFAULTS = { controller: "model_based", "scenario.trajectory": "spiral", "scenario.engine": "compiled", layout: "shared", "objective.kind": "eq12", "scenario.fic_form": "positional" };
+
+function input(path, kind) {
+  const id = `field-${path.replace(/\./g, "-")}`;
+  if (Array.isArray(kind)) return h("select", { id, name: path }, kind.map((c) => h("option", { value: c, selected: c === (DEFAULTS[path] ?? "") }, c || "default")));
+  return h("input", { id, name: path, type: "text", inputmode: kind === "integer" ? "numeric" : "decimal", autocomplete: "off" });
+}
+
+function setPath(obj, path, value) {
+  const parts = path.split(".");
+  let at = obj;
+  for (const part of parts.slice(0, -1)) at = at[part] ??= {};
+  at[parts.at(-1)] = value;
+}
+
+/** The spec the form's fields ask for: only what was filled in (the rest takes the service's defaults). */
+function specOf(form) {
+  const spec = {};
+  for (const [path, , kind] of FIELDS) {
+    const raw = form.elements[path].value.trim();
+    if (raw === "") continue;
+    if (path === "scenario.fic_form" && form.elements.controller.value !== "fic") continue;
+    // a number the browser cannot read goes as typed: the service says what is wrong with it
+    const value = Array.isArray(kind) ? raw : Number.isFinite(Number(raw)) ? Number(raw) : raw;
+    setPath(spec, path, value);
+  }
+  return spec;
+}
+
+export function submitView(el) {
+  const general = h("div", { id: "submit-errors", class: "error", hidden: true });
+  const fields = FIELDS.map(([path, label, kind, hint]) =>
+    h("div", { class: "field", "data-field": path }, h("label", { for: `field-${path.replace(/\./g, "-")}` }, label), input(path, kind), h("span", { class: "hint" }, hint), h("span", { class: "field-error", role: "alert" })),
+  );
+  const pasted = h("textarea", { id: "field-spec", name: "spec", rows: 10, spellcheck: "false", placeholder: '{"controller": "pid", "ga": {"population": 20}}' });
+  const pastedField = h("div", { class: "field wide", "data-field": "spec" }, h("label", { for: "field-spec" }, "or paste a whole spec (JSON; used instead of the fields above when not empty)"), pasted, h("span", { class: "field-error", role: "alert" }));
+  const form = h("form", { id: "submit-form", class: "submit", novalidate: true }, h("div", { class: "grid" }, fields), pastedField, h("div", { class: "actions" }, h("button", { type: "submit", id: "submit-button" }, "Submit the job")));
+  fill(el, h("h1", {}, "Submit a tuning job"), h("p", { class: "muted" }, "Every field is optional: an empty form is the default job (model_based on the spiral, population 100, 20 generations)."), general, form);
+
+  const toggle = () => {
+    const fic = form.elements.controller.value === "fic";
+    form.querySelector('[data-field="scenario.fic_form"]').hidden = !fic;
+  };
+  form.elements.controller.addEventListener("change", toggle);
+  toggle();
+
+  const clear = () => {
+    for (const span of form.querySelectorAll(".field-error")) span.textContent = "";
+    for (const field of form.querySelectorAll(".field")) field.classList.remove("invalid");
+    general.hidden = true;
+    general.replaceChildren();
+  };
+  const show = (path, message) => {
+    const field = form.querySelector(`.field[data-field="${CSS.escape(path)}"]`);
+    field.classList.add("invalid");
+    const span = field.querySelector(".field-error");
+    span.textContent = span.textContent ? `${span.textContent}; ${message}` : message;
+  };
+  const showErrors = (detail, usedPaste) => {
+    const paths = new Set(FIELDS.map(([p]) => p));
+    const others = [];
+    for (const item of Array.isArray(detail) ? detail : [{ loc: [], msg: String(detail) }]) {
+      const loc = (item.loc || []).slice(item.loc?.[0] === "body" ? 1 : 0).map(String);
+      if (usedPaste) {
+        show("spec", loc.length ? `${loc.join(".")}: ${item.msg}` : item.msg);
+        continue;
+      }
+      // the field itself, or the nearest enclosing field the form has (a path's reach → its path)
+      let at = loc.length;
+      while (at > 0 && !paths.has(loc.slice(0, at).join("."))) at--;
+      if (at > 0) show(loc.slice(0, at).join("."), at < loc.length ? `${loc.slice(at).join(".")}: ${item.msg}` : item.msg);
+      else others.push(`${loc.join(".") || "spec"}: ${item.msg}`);
+    }
+    if (others.length) {
+      general.hidden = false;
+      fill(general, h("strong", {}, "The service refused the spec: "), others.join("; "));
+    }
+  };
+
+  form.addEventListener("submit", async (event) => {
+    event.preventDefault();
+    clear();
+    const usedPaste = pasted.value.trim() !== "";
+    let spec;
+    if (usedPaste) {
+      try {
+        spec = JSON.parse(pasted.value);
+      } catch (error) {
+        show("spec", `not JSON: ${error.message}`);
+        return;
+      }
+    } else spec = specOf(form);
+    const button = form.querySelector("#submit-button");
+    button.disabled = true;
+    try {
+      const job = await api("/jobs", { method: "POST", body: spec });
+      location.hash = `#/jobs/${job.id}`;
+    } catch (error) {
+      if (error.status === 422) showErrors(error.detail, usedPaste);
+      else if (error.status !== 401) {
+        general.hidden = false;
+        fill(general, explain(error));
+      }
+    } finally {
+      button.disabled = false;
+    }
+  });
+}
