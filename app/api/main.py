@@ -29,7 +29,8 @@ Routes (JSON bodies; gains per joint in SI units, name -> six values; bounds log
   `psi_ref`, `tau` (T rows of 6). Bounded by HEXAROT_EVALUATE_MAX_SAMPLES (…_SERIES_SAMPLES).
 - `GET /healthz` → 200 `{"status": "ok", …}` when the store answers at this code's schema, else 503.
 - `GET /openapi.json`, `GET /docs`.
-- `GET /`: the dashboard (`app.api.dashboard`), its assets under `/dashboard/…`; public, they hold no data.
+- The dashboard at `/` (`app.api.dashboard`), its assets and licences under `/dashboard/…`: public,
+  they hold no data (its scripts send the token to the routes above).
 
 Errors: 422 `{"detail": [{"loc": ["body", "ga", "population"], "msg", "type"}]}` (FastAPI's
 shape, for the workers' own checks too); 401, 404, 409, 503 `{"detail": "one line"}`. With

@@ -6,7 +6,7 @@ import { num, when } from "../format.js";
 import { every, explain, say } from "../ui.js";
 
 export const STATUSES = ["queued", "running", "succeeded", "failed", "cancelled"];
-const PAGE = 25;
+const PAGE = 25; // jobs per page unless the URL says (`#/jobs?limit=50`); the service allows up to 500
 
 export function statusBadge(status) {
   return h("span", { class: `status status-${status}` }, status);
@@ -41,11 +41,13 @@ function row(job, selected, onToggle) {
 export function jobsView(el, params) {
   const status = params.get("status") || "";
   const offset = Math.max(0, Number(params.get("offset")) || 0);
+  const limit = Math.min(500, Math.max(1, Number(params.get("limit")) || PAGE));
   const selected = new Set();
   const go = (next) => {
     const q = new URLSearchParams();
     if (next.status) q.set("status", next.status);
     if (next.offset) q.set("offset", String(next.offset));
+    if (limit !== PAGE) q.set("limit", String(limit));
     location.hash = `#/jobs${q.toString() ? `?${q}` : ""}`;
   };
   const filter = h(
@@ -66,7 +68,7 @@ export function jobsView(el, params) {
 
   const head = ["", "id", "status", "controller", "FIC form", "path", "objective", "robot", "progress", "best J", "created"];
   const refresh = async () => {
-    const q = new URLSearchParams({ limit: String(PAGE), offset: String(offset) });
+    const q = new URLSearchParams({ limit: String(limit), offset: String(offset) });
     if (status) q.set("status", status);
     let page;
     try {
@@ -81,9 +83,9 @@ export function jobsView(el, params) {
     const last = Math.min(offset + page.data.length, page.count);
     fill(
       pager,
-      h("button", { type: "button", id: "page-prev", disabled: offset === 0, onclick: () => go({ status, offset: Math.max(0, offset - PAGE) }) }, "← Newer"),
+      h("button", { type: "button", id: "page-prev", disabled: offset === 0, onclick: () => go({ status, offset: Math.max(0, offset - limit) }) }, "← Newer"),
       h("span", { id: "page-range" }, page.count ? ` ${offset + 1}–${last} of ${page.count} ` : " 0 of 0 "),
-      h("button", { type: "button", id: "page-next", disabled: last >= page.count, onclick: () => go({ status, offset: offset + PAGE }) }, "Older →"),
+      h("button", { type: "button", id: "page-next", disabled: last >= page.count, onclick: () => go({ status, offset: offset + limit }) }, "Older →"),
     );
   };
   return every(2, refresh);
