@@ -153,6 +153,14 @@ def _submit(url: str, spec: dict) -> dict:
     return response.json()
 
 
+def _same_document(exported: dict, expected: dict, figures: dict) -> None:
+    """The dashboard's TOML is the command line's: every key of the CLI's document, equal; the
+    dashboard may also write the result's effort and saturation (the CLI's newer files have them)."""
+    extra = {key: exported.pop(key) for key in ("effort", "saturation") if key in exported and key not in expected}
+    assert exported == expected
+    assert all(value == figures[key] for key, value in extra.items())
+
+
 def _points(tab, selector: str) -> int:
     return int(tab.locator(selector).get_attribute("data-points") or 0)
 
@@ -235,7 +243,7 @@ def test_a_job_submitted_through_the_form_converges_live_then_shows_its_result(s
     with page.expect_download() as caught:
         page.click("#job-export")
     exported = tomllib.loads(Path(caught.value.path()).read_text())
-    assert exported == gains_document(job)
+    _same_document(exported, gains_document(job), job["result"])
 
 
 def test_a_running_job_is_cancelled_then_deleted(stack, page):
@@ -288,6 +296,12 @@ def test_a_pareto_jobs_front_shows_each_points_gains_and_tracking(stack, page):
     page.locator("#job-front tr[data-point='0'] button").click()
     page.wait_for_function("() => document.querySelector('#front-tracking #tracking-joints')?.dataset.points === '500'")
     assert "Point 1 of" in page.locator("#front-point h3").first.inner_text()
+    finished = httpx.get(f"{url}/jobs/{job['id']}").json()
+    first = httpx.get(f"{url}/jobs/{job['id']}/front").json()["data"][0]
+    with page.expect_download() as caught:
+        page.click("#point-export")
+    exported = tomllib.loads(Path(caught.value.path()).read_text())
+    assert exported == gains_document(finished, point=(1, first))
 
 
 def test_with_a_token_it_asks_once_and_sends_it_as_a_header(stack, page):

@@ -66,26 +66,30 @@ function tomlTable(object, path) {
 }
 
 /**
- * The tuned gains of `job` as the CLI's `result --toml` writes them (format 1): its result, or for
- * a job that ended without one (cancelled, failed) the best gains found so far.
+ * The tuned gains of `job` as the CLI's `result --toml` writes them (format 1): its result, or
+ * `point` ([K, a point of its front], K from 1 in the front's order by J), or for a job that ended
+ * without a result (cancelled, failed) the best gains found so far.
  */
-export function gainsToml(job) {
-  const result = job.result;
-  const spec = job.spec;
-  const best = result ?? { cost: job.progress.best_cost, gains: job.progress.best_gains, engine: spec.scenario.engine };
-  const doc = { format: 1, job: job.id, controller: spec.controller, layout: spec.layout, engine: best.engine };
+export function gainsToml(job, point = null) {
+  const { result, spec } = job;
+  const chosen = point ? point[1] : result ?? { cost: job.progress.best_cost, gains: job.progress.best_gains };
+  const doc = { format: 1, job: job.id, controller: spec.controller, layout: spec.layout, engine: result?.engine ?? spec.scenario.engine };
   if (result) doc.spec_hash = result.spec_hash;
-  doc.cost = best.cost;
-  if (result && result.e_ms !== null) doc.e_ms = result.e_ms;
-  if (result) doc.diverged = Boolean(result.diverged);
+  if (point) doc.point = point[0];
+  doc.cost = chosen.cost;
+  for (const name of ["e_ms", "effort", "saturation"]) if (chosen[name] !== undefined && chosen[name] !== null) doc[name] = chosen[name];
+  // a front point's e_MS is null only if it diverged
+  if (point) doc.diverged = chosen.e_ms === null;
+  else if (result) doc.diverged = Boolean(result.diverged);
+  const which = point ? `, point ${point[0]} of its Pareto front` : "";
   const header = [
-    `# Gains tuned by hexarot-tune job ${job.id}: ${spec.controller} controller, ${spec.layout} layout.`,
+    `# Gains tuned by hexarot-tune job ${job.id}${which}: ${spec.controller} controller, ${spec.layout} layout.`,
     "# [gains]: per joint (joints 1..6), SI units, as sim.evaluate takes them.",
-    "# cost: J of Eq. 12; e_ms: Eq. 13 [deg^2]; [scenario]: what the gains were tuned on.",
+    "# cost: J of Eq. 12; e_ms: Eq. 13 [deg^2]; effort: E; [scenario]: what the gains were tuned on.",
   ];
   if (!result) header.push(`# ${job.status} at generation ${job.progress.generation} of ${job.progress.generations}: the best found so far.`);
   const body = tomlTable(doc, "");
-  body.push("", ...tomlTable({ gains: best.gains, scenario: spec.scenario }, ""));
+  body.push("", ...tomlTable({ gains: chosen.gains, scenario: spec.scenario }, ""));
   return `${header.join("\n")}\n${body.join("\n")}\n`;
 }
 

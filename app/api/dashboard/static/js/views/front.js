@@ -2,7 +2,7 @@
 
 import { api } from "../api.js";
 import { fill, h, table } from "../dom.js";
-import { num, percent } from "../format.js";
+import { download, gainsToml, num, percent } from "../format.js";
 import { scatterChart } from "../charts.js";
 import { explain } from "../ui.js";
 import { resultBlock } from "./figures.js";
@@ -31,7 +31,15 @@ export async function front(el, job) {
     for (const tr of rows.querySelectorAll("tr[data-point]")) tr.classList.toggle("selected", Number(tr.dataset.point) === i);
     const point = points[i];
     const trackEl = h("div", { id: "front-tracking" });
-    fill(detail, h("h3", {}, `Point ${i + 1} of ${points.length}: J = ${num(point.cost)}, E = ${num(point.effort)}`), resultBlock(point, job.spec), h("h3", {}, "Tracking"), trackEl);
+    const exportPoint = () => download(`job-${job.id}-point-${i + 1}-gains.toml`, gainsToml(job, [i + 1, point]));
+    fill(
+      detail,
+      h("h3", {}, `Point ${i + 1} of ${points.length}: J = ${num(point.cost)}, E = ${num(point.effort)}`),
+      h("div", { class: "actions" }, job.result ? h("button", { type: "button", id: "point-export", onclick: exportPoint }, "Export this point's gains (TOML)") : null),
+      resultBlock(point, job.spec),
+      h("h3", {}, "Tracking"),
+      trackEl,
+    );
     tracking(trackEl, { controller: job.spec.controller, scenario: job.spec.scenario, gains: point.gains });
   };
   const rows = table(
