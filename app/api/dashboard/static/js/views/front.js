@@ -10,7 +10,7 @@ import { tracking } from "./tracking.js";
 
 /** Fill `el` with the front of the pareto job `job` (fails soft where the service has no front). */
 export async function front(el, job) {
-  fill(el, h("h2", {}, "Pareto front"), h("p", { class: "muted" }, "Loading the front…"));
+  fill(el, h("h2", {}, "Pareto front"), h("p", { class: "muted", id: "front-loading" }, "Loading the front…"));
   let points;
   try {
     points = (await api(`/jobs/${job.id}/front`)).data;
