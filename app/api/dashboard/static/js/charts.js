@@ -89,11 +89,9 @@ export function scatterChart(el, { title, xLabel, yLabel, x, y, selected = null,
     title,
     width: width(el),
     height,
-    scales: { x: { time: false }, y: { auto: true } },
-    axes: [
-      { label: xLabel, values: (u, s) => s.map((v) => num(v, 3)) },
-      { label: yLabel, size: 64, values: (u, s) => s.map((v) => num(v, 3)) },
-    ],
+    // J spans decades along a front: a log axis (every J of a front is positive)
+    scales: { x: { time: false }, y: { distr: 3, log: 10 } },
+    axes: [{ label: xLabel, values: (u, s) => s.map((v) => num(v, 3)) }, { label: yLabel, size: 64, values: logTicks, filter: (u, s) => s }],
     series: [
       { label: xLabel, value: (u, v) => num(v, 4) },
       { label: yLabel, stroke: PALETTE[0], paths: () => null, points: { show: true, size: 8, fill: PALETTE[0] }, value: (u, v) => num(v, 4) },
