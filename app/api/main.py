@@ -41,6 +41,8 @@ Routes (JSON bodies; gains per joint in SI units, name -> six values; bounds log
   Bounded by HEXAROT_EVALUATE_MAX_SAMPLES (…_SERIES_SAMPLES).
 - `GET /healthz` → 200 `{"status": "ok", …}` when the store answers at this code's schema, else 503.
 - `GET /openapi.json` (the contract, `app.api.openapi`; committed as docs/openapi.json), `GET /docs`.
+- The dashboard at `/` (`app.api.dashboard`), its assets and licences under `/dashboard/…`: public,
+  they hold no data (its scripts send the token to the routes above).
 
 Errors: 422 `{"detail": [{"loc": ["body", "ga", "population"], "msg", "type"}]}` (FastAPI's
 shape, for the workers' own checks too); 401, 404, 409, 503 `{"detail": "one line"}`. With
@@ -64,6 +66,7 @@ from workers.migrate import upgrade
 from workers.store import get_store
 from workers.versions import distribution_version
 
+from .dashboard import router as dashboard
 from .deps import require_token
 from .errors import RefusedToListen, install_handlers
 from .openapi import install_contract, operation_id
@@ -118,6 +121,7 @@ def create_app(settings: ApiSettings | None = None, *, migrate: bool = True) -> 
     install_handlers(app)
     for module in (jobs, algorithms, workers, evaluate, health):
         app.include_router(module.router)
+    app.include_router(dashboard)  # `/` and its assets: public, they hold no data (app.api.dashboard)
     install_contract(app)
     return app
 
