@@ -35,9 +35,11 @@ def finished(status: str) -> bool:
 
 
 def eta_text(seconds: float | None) -> str:
-    """`12 s`, `3 min 20 s`, `1 h 05 min`, or `?` when unknown."""
+    """`12 s`, `3 min 20 s`, `1 h 05 min`, `< 1 s` for a moment, `0 s` for done, or `?` when unknown."""
     if seconds is None or seconds != seconds or seconds < 0:
         return "?"
+    if 0 < seconds < 0.5:
+        return "< 1 s"
     seconds = round(seconds)
     if seconds < 60:
         return f"{seconds} s"

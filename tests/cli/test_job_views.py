@@ -9,7 +9,7 @@ import tomllib
 
 import pytest
 
-from app.cli.watch import RowEta
+from app.cli.watch import RowEta, eta_text
 
 from .conftest import job_resource
 
@@ -157,6 +157,17 @@ def test_the_eta_leaves_out_the_first_generations_start_up():
     joined = RowEta(20)  # a watch that joins at generation 5 spreads the start-up, then drops it
     assert joined(rows[4]) == pytest.approx(rows[4]["elapsed_s"] / 5 * 15)
     assert joined(rows[5]) == pytest.approx(0.07 * 14)
+
+
+def test_eta_text():
+    assert [eta_text(s) for s in (None, 0.0, 0.3, 1.26, 200, 3900)] == [
+        "?",
+        "0 s",
+        "< 1 s",
+        "1 s",
+        "3 min 20 s",
+        "1 h 05 min",
+    ]
 
 
 def test_watch_prints_an_eta_near_the_time_left(fake, run_cli, tiny_run):
