@@ -59,10 +59,14 @@ class Wakeup:
 
     def _listen(self) -> bool:
         if self._listening is None:
+            connection = None
             try:
                 connection = self.store.engine.connect().execution_options(isolation_level="AUTOCOMMIT")
                 connection.exec_driver_sql(f"LISTEN {CHANNEL}")
             except Exception:  # noqa: BLE001 - no server now, or a pooler without LISTEN: read instead
+                if connection is not None:  # connected, but LISTEN failed: do not leave it open
+                    with contextlib.suppress(Exception):
+                        connection.close()
                 return False
             self._listening = connection
         return True

@@ -42,7 +42,7 @@ BAD_SPECS = [
     ),
     pytest.param({"scenario": {"trajectory_params": {"radios": 0.1}}}, "scenario.trajectory_params.radios", "unknown"),
     pytest.param({"scenario": {"robot": {"mass": 3}}}, "scenario.robot.mass", "unknown robot field"),
-    pytest.param({"scenario": {"robot": {"m_p": -1}}}, "scenario.robot.m_p", "positive"),
+    pytest.param({"scenario": {"robot": {"m_p": -1}}}, "scenario.robot.m_p", "must be in [0.001, "),
     pytest.param({"scenario": {"duration": 2.5}}, "scenario.duration", "exceeds"),
     pytest.param({"scenario": {"duration": 0.0005}}, "scenario.duration", "whole number of samples"),
     pytest.param({"scenario": {"trajectory_params": {"duration": 1e6}}}, "scenario.trajectory_params.duration", "60"),
@@ -54,7 +54,7 @@ BAD_SPECS = [
     ),
     pytest.param({"scenario": {"noise_std": -1e-3}}, "scenario.noise_std", ""),
     # the actuator's robot fields and the sensor's scenario fields
-    pytest.param({"scenario": {"robot": {"coulomb": -1.0}}}, "scenario.robot.coulomb", "non-negative"),
+    pytest.param({"scenario": {"robot": {"coulomb": -1.0}}}, "scenario.robot.coulomb", "must be in [0.0, "),
     pytest.param(
         {"scenario": {"robot": {"coulomb": 200.0, "coulomb_velocity": 0.01}}},
         "scenario.robot.coulomb_velocity",

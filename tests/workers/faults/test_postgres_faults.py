@@ -122,10 +122,16 @@ def test_three_outages_in_one_job_with_the_default_settings(pg_server, own_pg_ur
     store = Store(own_pg_url)
     job_id = workers.submit(LONG, store=store)
     worker_thread(own_pg_url, **DEFAULT_QUEUE)
-    for generation in (4, 8, 12):
+    written = 0
+    for outage in range(3):
+        # each outage after the job has moved on from the last one: two kills close together would
+        # be one outage to the worker, still backing off from the first
         wait_until(
-            lambda at=generation: generations_of(store, job_id) >= at, timeout=120, what=f"generation {generation}"
+            lambda at=written + 3: generations_of(store, job_id) >= at,
+            timeout=120,
+            what=f"progress before outage {outage + 1}",
         )
+        written = generations_of(store, job_id)
         pg_server.kill()
         time.sleep(1.0)
         pg_server.start()
