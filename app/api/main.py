@@ -28,13 +28,14 @@ Routes (JSON bodies; gains per joint in SI units, name -> six values; bounds log
   "torque_rms", "engine", "series"}`; with `series=true`, `series` holds `t`, `X`, `X_ref`, `psi`,
   `psi_ref`, `tau` (T rows of 6). Bounded by HEXAROT_EVALUATE_MAX_SAMPLES (…_SERIES_SAMPLES).
 - `GET /healthz` → 200 `{"status": "ok", …}` when the store answers at this code's schema, else 503.
-- `GET /openapi.json`, `GET /docs`.
+- `GET /openapi.json`, `GET /docs` (Swagger UI), `GET /redoc`, `GET /licences`, `GET /static/…`: the
+  API's description and its pages, which work offline (`app.api.docs`).
 
 Errors: 422 `{"detail": [{"loc": ["body", "ga", "population"], "msg", "type"}]}` (FastAPI's
 shape, for the workers' own checks too); 401, 404, 409, 503 `{"detail": "one line"}`. With
-`HEXAROT_API_TOKEN` set, every route but /healthz needs `Authorization: Bearer <token>`, the API's
-description and its docs page included (a browser cannot send that header, so with a token the docs
-page is for clients that can, e.g. behind a proxy that adds it; `curl -H` fetches the document).
+`HEXAROT_API_TOKEN` set, every route that reads or changes jobs, workers or simulations needs
+`Authorization: Bearer <token>`; /healthz and what holds no data (the API's description, its pages
+and their assets) are public: a browser opens /docs, whose "Authorize" button takes the token.
 """
 
 from __future__ import annotations
@@ -43,16 +44,14 @@ import contextlib
 import ipaddress
 import logging
 
-from fastapi import Depends, FastAPI
-from fastapi.openapi.docs import get_swagger_ui_html
-from fastapi.responses import HTMLResponse, JSONResponse
+from fastapi import FastAPI
 from starlette.concurrency import run_in_threadpool
 
 from workers.migrate import upgrade
 from workers.store import get_store
 from workers.versions import distribution_version
 
-from .deps import require_token
+from .docs import install_docs
 from .errors import RefusedToListen, install_handlers
 from .routes import evaluate, health, jobs, workers
 from .settings import ApiSettings, get_settings
@@ -85,23 +84,16 @@ def create_app(settings: ApiSettings | None = None, *, migrate: bool = True) -> 
         version=distribution_version(),
         summary="Tune the controller gains of a hexarot parallel manipulator by genetic algorithm.",
         lifespan=lifespan,
-        # served below behind the token, like every route but /healthz
+        # served by app.api.docs, from the package's own assets
         openapi_url=None,
         docs_url=None,
         redoc_url=None,
     )
 
-    @app.get("/openapi.json", include_in_schema=False, dependencies=[Depends(require_token)])
-    def openapi_document() -> JSONResponse:
-        return JSONResponse(app.openapi())
-
-    @app.get("/docs", include_in_schema=False, dependencies=[Depends(require_token)])
-    def docs_page() -> HTMLResponse:
-        return get_swagger_ui_html(openapi_url="/openapi.json", title="hexarot-tune API")
-
     app.state.settings = settings
     app.state.store = store
     install_handlers(app)
+    install_docs(app)
     for module in (jobs, workers, evaluate, health):
         app.include_router(module.router)
     return app

@@ -1,5 +1,5 @@
-"""The token: with HEXAROT_API_TOKEN set, every route but /healthz (and the API's description)
-needs `Authorization: Bearer <token>`, else 401."""
+"""The token: with HEXAROT_API_TOKEN set, every route of the API's document but /healthz needs
+`Authorization: Bearer <token>`, else 401; the document and its pages do not."""
 
 from __future__ import annotations
 
@@ -52,13 +52,11 @@ def test_the_right_token_passes(guarded):
     assert guarded.get("/workers", headers=headers).status_code == 200
 
 
-def test_the_api_description_and_docs_need_the_token_too(guarded):
-    # the rule of docs/api.md: every request but /healthz
-    assert guarded.get("/openapi.json").status_code == 401
-    assert guarded.get("/docs").status_code == 401
-    headers = {"Authorization": f"Bearer {TOKEN}"}
-    assert guarded.get("/docs", headers=headers).status_code == 200
-    schemes = guarded.get("/openapi.json", headers=headers).json()["components"]["securitySchemes"]
+def test_the_api_description_and_docs_are_public(guarded):
+    # the rule of docs/api.md: what holds no data needs no token (tests/app/test_docs.py has the rest)
+    assert guarded.get("/openapi.json").status_code == 200
+    assert guarded.get("/docs").status_code == 200
+    schemes = guarded.get("/openapi.json").json()["components"]["securitySchemes"]
     assert schemes["HTTPBearer"]["type"] == "http" and schemes["HTTPBearer"]["scheme"] == "bearer"
 
 

@@ -67,4 +67,6 @@ def test_the_module_docstring_names_every_route():
     documented = set(re.findall(r"`(?:GET|POST|DELETE) (/[^ `?]*)", main.__doc__))
     app = create_app(ApiSettings())
     served = set(app.openapi()["paths"])
-    assert served == {path.replace("{id}", "{job_id}") for path in documented} - {"/openapi.json", "/docs"}
+    pages = {"/openapi.json", "/docs", "/redoc", "/licences", "/static/…"}  # app.api.docs: not in the document
+    assert pages <= documented
+    assert served == {path.replace("{id}", "{job_id}") for path in documented} - pages
