@@ -35,6 +35,7 @@ from sim.names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, GAINS, TRAJE
 
 from .algorithms import AlgorithmSpec, GAAlgorithm, default_algorithm
 from .goals import ConstraintsSpec, ObjectiveSpec, RobustSpec, ValidationSpec
+from .jsonable import excerpt
 from .spec_base import SEED_MAX, Integer, Number, SpecModel
 
 __all__ = [
@@ -131,7 +132,7 @@ def _json_value(value: Any) -> Any:
         raise PydanticCustomError(
             "json_number",
             "must be a finite number, a list of numbers or a list of lists of numbers, got {value}",
-            {"value": value},
+            {"value": excerpt(value)[0]},  # a short excerpt: the value may be megabytes, or nested deep
         )
     return value
 

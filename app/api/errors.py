@@ -10,8 +10,9 @@
   later, and the log has the detail (the answer does not name the store's address); a fault that
   passes with time (`workers.StoreUnavailable`: the server down or restarting, a dropped
   connection, a full disk, locked) says when to try again (`Retry-After`).
-Other errors are `{"detail": "one line"}`; a 405 lists in `Allow` every method of the path.
-Bodies never hold NaN or infinity (JSON has neither).
+Other errors are `{"detail": "one line"}`; a 405 lists in `Allow` every method of the path; a
+body nested deeper than the JSON parser goes → 400. Bodies never hold NaN or infinity (JSON has
+neither), and a 422 echoes at most a short excerpt of the input (`workers.jsonable.excerpt`).
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from workers.errors import (
     StoreError,
     StoreUnavailable,
 )
-from workers.jsonable import finite_json
+from workers.jsonable import EXCERPT_CHARS, excerpt, finite_json
 
 from .schemas import ErrorPublic
 
@@ -58,13 +59,42 @@ def _field_loc(field: str) -> list[str]:
     return ["body", *(part for part in field.split(".") if part)]
 
 
+MSG_CHARS = 300
+"""The longest `msg` of a 422 (the checks' own messages are one line, well under it)."""
+
+
+def _short(value: Any) -> Any:
+    """`value` if its JSON is short, else an excerpt of it (a string ending in "…")."""
+    if isinstance(value, str):
+        return value if len(value) <= EXCERPT_CHARS else value[: EXCERPT_CHARS - 1] + "…"
+    text, whole = excerpt(value)
+    return value if whole else text
+
+
+def _bounded(error: dict) -> dict:
+    # the echoed input and context are cut to a short excerpt: a body may be a megabyte, or nested
+    # a thousand levels deep (an answer must neither repeat the one nor recurse into the other)
+    error = dict(error)
+    if "input" in error:
+        error["input"] = _short(error["input"])
+    if isinstance(error.get("ctx"), dict):
+        error["ctx"] = {key: _short(value) for key, value in error["ctx"].items()}
+    if isinstance(error.get("msg"), str) and len(error["msg"]) > MSG_CHARS:
+        error["msg"] = error["msg"][: MSG_CHARS - 1] + "…"
+    return error
+
+
 def _unprocessable(details: list[dict]) -> JSONResponse:
-    return JSONResponse(status_code=status.HTTP_422_UNPROCESSABLE_CONTENT, content={"detail": finite_json(details)})
+    """422 with `details`, each cut short (`_bounded`)."""
+    bounded = [_bounded(error) for error in details]
+    return JSONResponse(status_code=status.HTTP_422_UNPROCESSABLE_CONTENT, content={"detail": finite_json(bounded)})
 
 
 async def _request_invalid(_request: Request, exc: RequestValidationError) -> JSONResponse:
-    # FastAPI's own answer, except that an echoed NaN (Python's JSON parser accepts `NaN`) is null
-    return _unprocessable(jsonable_encoder(exc.errors()))
+    # FastAPI's own answer, except that an echoed NaN (Python's JSON parser accepts `NaN`) is null,
+    # and inputs are cut short before they are encoded (the encoder recurses)
+    bounded = jsonable_encoder([_bounded(error) for error in exc.errors()])
+    return JSONResponse(status_code=status.HTTP_422_UNPROCESSABLE_CONTENT, content={"detail": finite_json(bounded)})
 
 
 async def _spec_invalid(_request: Request, exc: InvalidSpec) -> JSONResponse:
@@ -102,7 +132,13 @@ def _path_pattern(template: str) -> re.Pattern:
     return re.compile("^" + re.sub(r"\\{[^/]+?\\}", "[^/]+", re.escape(template)) + "$")
 
 
+TOO_DEEP = "the JSON body is nested too deeply to be read"
+
+
 async def _http_error(request: Request, exc: StarletteHTTPException) -> Response:
+    if exc.status_code == status.HTTP_400_BAD_REQUEST and isinstance(exc.__cause__, RecursionError):
+        # FastAPI's "There was an error parsing the body": say which error (JSON deeper than the parser goes)
+        return JSONResponse(status_code=exc.status_code, content={"detail": TOO_DEEP})
     if exc.status_code != status.HTTP_405_METHOD_NOT_ALLOWED:
         return await http_exception_handler(request, exc)
     # Starlette's `Allow` names the methods of the first route on the path only (GET /jobs hides
@@ -129,7 +165,7 @@ def install_handlers(app: FastAPI) -> None:
 
 
 _DESCRIPTIONS = {
-    400: "The body cannot be read (not UTF-8 text)",
+    400: "The body cannot be read (not UTF-8 text, or JSON nested too deeply)",
     401: "The token is missing or wrong (only when the service has one: HEXAROT_API_TOKEN)",
     404: "No job with this id",
     409: "The job's state does not allow this",
