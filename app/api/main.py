@@ -32,7 +32,8 @@ Routes (JSON bodies; gains per joint in SI units, name -> six values; bounds log
   API's description and its pages, which work offline (`app.api.docs`).
 
 Errors: 422 `{"detail": [{"loc": ["body", "ga", "population"], "msg", "type"}]}` (FastAPI's
-shape, for the workers' own checks too); 401, 404, 409, 503 `{"detail": "one line"}`. With
+shape, for the workers' own checks too); 400, 401, 404, 409, 413 (a body over
+HEXAROT_MAX_BODY_BYTES), 415 (a body not declared JSON), 503 `{"detail": "one line"}`. With
 `HEXAROT_API_TOKEN` set, every route that reads or changes jobs, workers or simulations needs
 `Authorization: Bearer <token>`; /healthz and what holds no data (the API's description, its pages
 and their assets) are public: a browser opens /docs, whose "Authorize" button takes the token.
@@ -53,6 +54,7 @@ from workers.versions import distribution_version
 
 from .docs import install_docs
 from .errors import RefusedToListen, install_handlers
+from .limits import BodyGuard, document_limits
 from .routes import evaluate, health, jobs, workers
 from .settings import ApiSettings, get_settings
 
@@ -94,6 +96,8 @@ def create_app(settings: ApiSettings | None = None, *, migrate: bool = True) -> 
     app.state.store = store
     install_handlers(app)
     install_docs(app)
+    app.add_middleware(BodyGuard, max_bytes=settings.max_body_bytes)
+    document_limits(app)
     for module in (jobs, workers, evaluate, health):
         app.include_router(module.router)
     return app

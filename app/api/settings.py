@@ -1,9 +1,10 @@
 """Settings of the HTTP service: the workers' settings (store URL, lease, …) plus its own.
 
 Read from `HEXAROT_*` environment variables, like the workers': `HEXAROT_HOST`, `HEXAROT_PORT`,
-`HEXAROT_API_TOKEN`, `HEXAROT_ALLOW_NO_TOKEN`, … Nothing is read at import time: `get_settings()`
-builds them on first use, on top of the workers' own `workers.settings.get_settings()`, and caches
-them; tests clear both caches or pass settings to `create_app`.
+`HEXAROT_API_TOKEN`, `HEXAROT_ALLOW_NO_TOKEN`, `HEXAROT_MAX_BODY_BYTES`, … Nothing is read at
+import time: `get_settings()` builds them on first use, on top of the workers' own
+`workers.settings.get_settings()`, and caches them; tests clear both caches or pass settings to
+`create_app`.
 """
 
 from __future__ import annotations
@@ -47,6 +48,12 @@ class ApiSettings(Settings):
     )
     evaluate_max_series_samples: int = Field(
         20_000, ge=1, description="most samples of POST /evaluate?series=true (its answer grows with them)"
+    )
+
+    max_body_bytes: int = Field(
+        1_048_576,
+        ge=1,
+        description="largest request body accepted, in bytes (else 413); a job spec is a few kB",
     )
 
     @field_validator("api_token", mode="before")

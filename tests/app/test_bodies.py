@@ -69,3 +69,99 @@ def test_a_short_input_is_echoed_whole(api):
     assert response.status_code == 422
     [error] = response.json()["detail"]
     assert error["loc"] == ["body", "ga", "population"] and error["input"] == 3
+
+
+LIMIT = 2000
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """The app with a body limit of LIMIT bytes."""
+    url = f"sqlite:///{tmp_path_factory.mktemp('small') / 'jobs.db'}"
+    with make_client(url, max_body_bytes=LIMIT) as client:
+        yield client
+
+
+def _padded(size: int) -> bytes:
+    """A valid spec (the smallest job), padded with spaces to `size` bytes."""
+    spec = json.dumps({"ga": {"population": 4, "generations": 1}}).encode()
+    return spec + b" " * (size - len(spec))
+
+
+def _chunks(body: bytes, size: int = 256):
+    for start in range(0, len(body), size):
+        yield body[start : start + size]
+
+
+TOO_LARGE = f"the request body is larger than {LIMIT} bytes (HEXAROT_MAX_BODY_BYTES)"
+JSON = {"Content-Type": "application/json"}
+
+
+def test_a_body_up_to_the_limit_is_read(small):
+    assert small.post("/jobs", content=_padded(LIMIT), headers=JSON).status_code == 201
+    assert small.post("/jobs", content=_chunks(_padded(LIMIT)), headers=JSON).status_code == 201
+
+
+@pytest.mark.parametrize("path", ["/jobs", "/evaluate"])
+@pytest.mark.parametrize("streamed", [False, True], ids=["content-length", "chunked"])
+def test_a_body_over_the_limit_is_413(small, path, streamed):
+    before = small.get("/jobs").json()["count"]
+    body = _padded(LIMIT + 1)
+    response = small.post(path, content=_chunks(body) if streamed else body, headers=JSON)
+    assert response.status_code == 413
+    assert response.json() == {"detail": TOO_LARGE}
+    assert response.headers["connection"] == "close"
+    assert small.get("/jobs").json()["count"] == before
+
+
+def test_five_megabytes_get_a_short_413(api):
+    response = api.post("/jobs", content=b'{"ga": "' + b"x" * 5_000_000 + b'"}', headers=JSON)
+    assert response.status_code == 413 and len(response.content) < 200
+    assert "1048576 bytes" in response.json()["detail"]
+
+
+@pytest.mark.parametrize("path", ["/jobs", "/evaluate"])
+@pytest.mark.parametrize(
+    ("request_", "shown"),
+    [
+        ({"content": b"{}", "headers": {"Content-Type": "text/plain"}}, "text/plain"),
+        ({"data": {"ga": "1"}}, "application/x-www-form-urlencoded"),
+        ({"files": {"spec": b"{}"}}, "multipart/form-data"),
+        ({"content": b"{}"}, "none"),
+    ],
+    ids=["text", "form", "multipart", "no-type"],
+)
+def test_a_body_that_is_not_json_is_415(api, path, request_, shown):
+    response = api.post(path, **request_)
+    assert response.status_code == 415
+    assert response.json() == {
+        "detail": f"the request body must be JSON: send `Content-Type: application/json` (got {shown})"
+    }
+    assert api.get("/jobs").json()["count"] == 0
+
+
+def test_no_body_is_the_default_job_whatever_its_type(api):
+    for headers in ({}, {"Content-Type": "text/plain"}, JSON):
+        response = api.post("/jobs", headers=headers)
+        assert response.status_code == 201, headers
+        assert response.json()["spec"]["ga"]["population"] == 100
+    assert api.post("/jobs", content=b"{}", headers={"Content-Type": "application/merge-patch+json"}).status_code == 201
+    for job in api.get("/jobs").json()["data"]:  # the module's other tests expect an empty store
+        api.post(f"/jobs/{job['id']}/cancel")
+        assert api.delete(f"/jobs/{job['id']}").status_code == 204
+
+
+def test_413_and_415_are_in_the_document(api):
+    document = api.get("/openapi.json").json()
+    with_body = [
+        (method, path)
+        for path, item in document["paths"].items()
+        for method, operation in item.items()
+        if "requestBody" in operation
+    ]
+    assert ("post", "/jobs") in with_body and ("post", "/evaluate") in with_body
+    for method, path in with_body:
+        responses = document["paths"][path][method]["responses"]
+        for code in ("413", "415"):
+            schema = responses[code]["content"]["application/json"]["schema"]
+            assert schema == {"$ref": "#/components/schemas/ErrorPublic"}, (method, path, code)
