@@ -12,13 +12,13 @@ import json
 import math
 import tomllib
 from collections.abc import Mapping
-from functools import cached_property
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import tomli_w
 
+from ._lazy import lazy_property
 from .errors import InvalidParameter
 
 __all__ = ["Robot"]
@@ -109,7 +109,7 @@ class Robot:
         return cls()
 
     # ----------------------------------------------------------------- derived, constant quantities
-    @cached_property
+    @lazy_property
     def platform_joints(self) -> np.ndarray:
         """(6, 3) positions of the spherical joints in {P} [m], legs 1…6 in order.
 
@@ -123,7 +123,7 @@ class Robot:
         p.flags.writeable = False
         return p
 
-    @cached_property
+    @lazy_property
     def arm_inertia(self) -> float:
         """Inertia of arm and rotor about the actuator axis [kg·m²]: m_u a_u²/3 + J_m."""
         return self.m_u * self.a_u**2 / 3.0 + self.J_m

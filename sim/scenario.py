@@ -10,12 +10,13 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
-from functools import cached_property
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from ._checks import checked_sample_time, number, positive, whole_samples
+from ._lazy import lazy_property
+from ._paths import checked_path, path_key
 from .controllers import feedforward_torque
 from .errors import InvalidParameter
 from .names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, INTEGRATORS, TRAJECTORIES, gain_names
@@ -120,21 +121,31 @@ class Scenario:
         when the plant has no torque limit and no `torque_ref` is given)."""
         return self.robot.tau_max if self.torque_ref is None else self.torque_ref
 
-    @cached_property
+    @lazy_property
     def reference(self) -> Trajectory:
-        """The reference path as simulated (its first `duration` seconds), checked against the workspace."""
-        if isinstance(self.trajectory, Trajectory):
-            path = self.trajectory
-        else:
-            path = make_trajectory(self.trajectory, sample_time=self.sample_time, **self.trajectory_params)
-        if self.duration is not None:
-            path = path.head(self.duration)
-        path.check_reach(self.robot)
+        """The reference path as simulated (its first `duration` seconds), checked against the
+        workspace; one path is shared by the scenarios that ask for the same (`sim._paths`)."""
+        robots = (self.robot,)
         if self.model_robot is not None and self.controller == "model_based":
-            path.check_reach(self.model_robot)
-        return path
+            robots = (self.robot, self.model_robot)
 
-    @cached_property
+        def build() -> Trajectory:
+            if isinstance(self.trajectory, Trajectory):
+                path = self.trajectory
+            else:
+                path = make_trajectory(self.trajectory, sample_time=self.sample_time, **self.trajectory_params)
+            if self.duration is not None:
+                path = path.head(self.duration)
+            for robot in robots:
+                path.check_reach(robot)
+            return path
+
+        if isinstance(self.trajectory, Trajectory):
+            return build()
+        key = path_key(self.trajectory, self.trajectory_params, self.sample_time, self.duration, robots)
+        return checked_path(key, build)
+
+    @lazy_property
     def prepared(self) -> Prepared:
         """The arrays every engine consumes: reference, joint reference, feedforward (u_ID of Eq. 10, for
         `model_based` only), noise. Computed once per scenario: they do not depend on the gains."""

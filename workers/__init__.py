@@ -29,7 +29,18 @@ from . import errors  # the standard library only; its names are listed once, in
 __getattr__, __dir__, __all__ = lazy_loader.attach(
     __name__,
     submod_attrs={
-        "api": ["submit", "submit_once", "get", "list_jobs", "history", "front", "cancel", "delete", "list_workers"],
+        "api": [
+            "submit",
+            "submit_once",
+            "submit_and_get",
+            "get",
+            "list_jobs",
+            "history",
+            "front",
+            "cancel",
+            "delete",
+            "list_workers",
+        ],
         "spec": ["JobSpec", "ScenarioSpec", "GASpec", "spec_hash", "default_bounds"],
         "goals": ["ObjectiveSpec", "ConstraintsSpec", "RobustSpec", "ValidationSpec"],
         "algorithms": ["algorithms", "AlgorithmInfo", "AlgorithmOption"],

@@ -1,6 +1,6 @@
 """The library API the HTTP service (and anyone in Python) calls: submit, get, history, cancel;
-for the service also submit_once (idempotent submission), list_jobs, delete, list_workers, and a
-pareto job's front (`front`).
+for the service also submit_once (idempotent submission), submit_and_get (either, and the job, in
+one transaction), list_jobs, delete, list_workers, and a pareto job's front (`front`).
 
 Each function takes the store by keyword (default: `get_store()`, from `HEXAROT_DATABASE_URL`),
 or a `session` the caller opened and will commit (writes need `Store.write()`'s kind on SQLite).
@@ -33,13 +33,15 @@ from .store import (
     insert_job,
     load_front,
     load_history,
+    load_inserted_job,
     load_job,
     load_jobs,
     request_cancel,
 )
 from .validation import parse_spec, validate_spec
 
-__all__ = ["submit", "submit_once", "get", "list_jobs", "history", "front", "cancel", "delete", "list_workers"]
+__all__ = ["submit", "submit_once", "submit_and_get", "get", "list_jobs", "history", "front", "cancel", "delete"]
+__all__ += ["list_workers"]
 
 
 @contextlib.contextmanager
@@ -81,26 +83,54 @@ def submit_once(
     repeat of a spec without `ga.seed` finds the job (and the seed) of the first submission.
     """
     parsed = parse_spec(spec)
-    digest = hashlib.sha256(canonical_json(parsed).encode()).hexdigest()
+    digest = _request_hash(parsed)
     checked = validate_spec(parsed)
     with _session(store, session, write=True) as s:
-        found = find_idempotency_key(s, key)
-        if found is None:
-            try:
-                with s.begin_nested():  # a savepoint: a lost race undoes the job with the key
-                    job_id = insert_job(s, spec=checked)
-                    insert_idempotency_key(s, key=key, request_hash=digest, job_id=job_id)
-                return job_id, True
-            except IntegrityError:
-                # PostgreSQL: another process stored this key since the lookup and committed first
-                # (SQLite's write transactions are serial, so there the lookup cannot be stale)
-                found = find_idempotency_key(s, key)
-                if found is None:
-                    raise
-        job_id, stored = found
-        if stored != digest:
-            raise IdempotencyConflict(key, job_id)
-        return job_id, False
+        return _insert_once(s, checked, key=key, digest=digest)
+
+
+def submit_and_get(
+    spec: JobSpec | Mapping[str, Any] | str | bytes | None = None,
+    *,
+    key: str | None = None,
+    store: Store | None = None,
+) -> tuple[Job, bool]:
+    """`submit` (no `key`) or `submit_once` (a `key`), and the job as stored, read in the same
+    write transaction: (the job, whether this call created it). What the service answers a
+    submission with, in one transaction rather than two."""
+    parsed = parse_spec(spec)
+    digest = None if key is None else _request_hash(parsed)
+    checked = validate_spec(parsed)  # before the transaction: the write lock is not held while it checks
+    with _session(store, None, write=True) as s:
+        if key is None:
+            job_id, created = insert_job(s, spec=checked), True
+        else:
+            job_id, created = _insert_once(s, checked, key=key, digest=digest)
+        return (load_inserted_job(s, job_id) if created else load_job(s, job_id)), created
+
+
+def _request_hash(parsed: JobSpec) -> str:
+    return hashlib.sha256(canonical_json(parsed).encode()).hexdigest()
+
+
+def _insert_once(s: Session, checked: JobSpec, *, key: str, digest: str) -> tuple[int, bool]:
+    found = find_idempotency_key(s, key)
+    if found is None:
+        try:
+            with s.begin_nested():  # a savepoint: a lost race undoes the job with the key
+                job_id = insert_job(s, spec=checked)
+                insert_idempotency_key(s, key=key, request_hash=digest, job_id=job_id)
+            return job_id, True
+        except IntegrityError:
+            # PostgreSQL: another process stored this key since the lookup and committed first
+            # (SQLite's write transactions are serial, so there the lookup cannot be stale)
+            found = find_idempotency_key(s, key)
+            if found is None:
+                raise
+    job_id, stored = found
+    if stored != digest:
+        raise IdempotencyConflict(key, job_id)
+    return job_id, False
 
 
 def get(job_id: int, *, store: Store | None = None, session: Session | None = None) -> Job:

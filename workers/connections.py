@@ -27,7 +27,7 @@ from sqlalchemy.engine import make_url
 
 from .errors import StoreError
 
-__all__ = ["IMMEDIATE", "make_engine", "is_full_disk", "give_back_wal_space"]
+__all__ = ["IMMEDIATE", "POOL_SIZE", "make_engine", "is_full_disk", "give_back_wal_space"]
 
 IMMEDIATE = "hexarot_begin_immediate"
 """Execution option: on SQLite, begin the transaction with `BEGIN IMMEDIATE`."""
@@ -83,6 +83,13 @@ def _configure_sqlite(engine: Engine, busy_timeout_seconds: float) -> None:
         connection.exec_driver_sql("BEGIN IMMEDIATE" if immediate else "BEGIN")
 
 
+POOL_SIZE = 40
+"""Connections an engine keeps open once it has opened them: as many as the threads of the
+service's threadpool (anyio's default, 40), so that a burst of requests reuses connections rather
+than opening and closing one per request past the pool (SQLAlchemy's default keeps 5). A worker
+opens only the few it uses. Up to `POOL_SIZE` more are opened for a moment under a larger burst."""
+
+
 def make_engine(url: str, *, busy_timeout_seconds: float = 30.0) -> Engine:
     """An engine for `url` with the store's connection settings (see the module docstring)."""
     parsed = make_url(url)
@@ -92,12 +99,25 @@ def make_engine(url: str, *, busy_timeout_seconds: float = 30.0) -> Engine:
         if not database or database == ":memory:" or database.startswith("file:"):
             raise StoreError(f"the job store needs an SQLite file shared by its processes, got {url!r}")
         Path(database).expanduser().parent.mkdir(parents=True, exist_ok=True)
-        engine = create_engine(parsed, json_serializer=serializer, connect_args={"timeout": busy_timeout_seconds})
+        engine = create_engine(
+            parsed,
+            json_serializer=serializer,
+            connect_args={"timeout": busy_timeout_seconds},
+            pool_size=POOL_SIZE,
+            max_overflow=POOL_SIZE,
+        )
         _configure_sqlite(engine, busy_timeout_seconds)
         return engine
     connect = {name: value for name, value in _PG_CONNECT.items() if name not in parsed.query}
     connect_args = connect if parsed.get_backend_name() == "postgresql" else {}
-    return create_engine(parsed, json_serializer=serializer, pool_pre_ping=True, connect_args=connect_args)
+    return create_engine(
+        parsed,
+        json_serializer=serializer,
+        pool_pre_ping=True,
+        connect_args=connect_args,
+        pool_size=POOL_SIZE,
+        max_overflow=POOL_SIZE,
+    )
 
 
 def give_back_wal_space(engine: Engine) -> None:

@@ -3,7 +3,9 @@
 SIGTERM or SIGINT asks every worker to stop: each finishes its current generation, writes it,
 releases its job back to the queue (another worker resumes it from that generation) and exits
 with status 0. With `concurrency` > 1 the parent starts that many worker processes (spawned, so
-none inherits the parent's database connections) and forwards the signal to them.
+none inherits the parent's database connections) and forwards the signal to them. The processes
+run at a lower scheduling priority (`HEXAROT_WORKER_NICE`, default 10), so that a service on the
+same host keeps answering while they simulate.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import multiprocessing.connection
+import os
 import signal
 import sys
 import threading
@@ -61,6 +64,14 @@ def _child(once: bool) -> None:
     sys.exit(_work(once=once, settings=settings))
 
 
+def _lower_priority(nice: int) -> None:
+    # simulating is batch work: a service (or a shell) on the same cores should not wait behind it.
+    # Children inherit the niceness, so the pool's processes all run at it
+    if nice > 0 and hasattr(os, "nice"):
+        os.nice(nice)
+        log.info("running at niceness %d (HEXAROT_WORKER_NICE)", os.nice(0))
+
+
 def run_pool(*, concurrency: int = 1, once: bool = False, settings: Settings | None = None) -> int:
     """Apply the migrations, then run `concurrency` workers until stopped; returns the exit status.
 
@@ -68,6 +79,7 @@ def run_pool(*, concurrency: int = 1, once: bool = False, settings: Settings | N
     """
     settings = settings or get_settings()
     _configure_logging(settings.log_level)
+    _lower_priority(settings.worker_nice)
     store = Store.from_settings(settings)
     upgrade(store)
     log.info("job store %s is at the current schema", store.display_url)

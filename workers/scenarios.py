@@ -9,6 +9,8 @@ the nominal plant with each validation seed.
 
 from __future__ import annotations
 
+import functools
+import json
 from collections.abc import Mapping
 from typing import Any
 
@@ -25,9 +27,17 @@ __all__ = ["build_scenario", "build_scenarios", "build_validation_scenarios", "t
 
 def _robot(overrides: Mapping[str, Any], field: str) -> sim.Robot:
     try:
-        return sim.Robot.from_dict(overrides)
+        return _robot_of(json.dumps(overrides, sort_keys=True, allow_nan=False))
     except sim.InvalidParameter as exc:
         raise InvalidSpec([(f"{field}.{exc.field}", exc.message)]) from exc
+
+
+@functools.lru_cache(maxsize=32)
+def _robot_of(overrides: str) -> sim.Robot:
+    # a robot is immutable (frozen, read-only arrays), and building one (checking its inertias)
+    # costs half a millisecond: a spec's three scenarios, and the submissions of the same plant,
+    # share it. Keyed by the overrides' JSON (a spec's are JSON already); a rejected one is not kept
+    return sim.Robot.from_dict(json.loads(overrides))
 
 
 def _scenario(spec: JobSpec, *, seed: int, robot: sim.Robot, model_robot: sim.Robot | None) -> sim.Scenario:

@@ -70,6 +70,15 @@ class Settings(BaseSettings):
     )
     sqlite_busy_timeout_seconds: float = Field(30.0, gt=0.0, description="[s] SQLite busy timeout")
     log_level: str = Field("INFO", description="the worker process's logging level")
+    worker_nice: int = Field(
+        10,
+        ge=0,
+        le=19,
+        description=(
+            "how much `hexarot-tune worker` lowers its processes' scheduling priority (os.nice): a service "
+            "on the same host then answers while the workers simulate (0: not at all)"
+        ),
+    )
 
     @model_validator(mode="after")
     def _heartbeat_within_lease(self):

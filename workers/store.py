@@ -15,16 +15,17 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import threading
 from collections.abc import Iterator
 from datetime import UTC, datetime
 
-from sqlalchemy import delete, func, insert, select, update
+from sqlalchemy import bindparam, delete, func, insert, select, update
 from sqlalchemy import exc as sa_exc
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session, aliased, sessionmaker
 
 from .connections import IMMEDIATE, give_back_wal_space, is_full_disk, make_engine
-from .errors import JobFinished, JobNotFinished, JobNotFound, JobNotPareto
+from .errors import JobFinished, JobNotFinished, JobNotFound, JobNotPareto, StoreUnavailable
 from .faults import store_error
 from .models import FrontRow, GenerationRow, IdempotencyKeyRow, JobRow, Transition
 from .records import FrontPoint, HistoryRow, Job, TuningResult
@@ -39,6 +40,7 @@ __all__ = [
     "utcnow",
     "insert_job",
     "load_job",
+    "load_inserted_job",
     "load_jobs",
     "load_history",
     "load_front",
@@ -76,6 +78,13 @@ class Store:
         self._read_sessions = sessionmaker(bind=self.engine, expire_on_commit=False)
         self._write_sessions = sessionmaker(bind=write_engine, expire_on_commit=False)
         self.write_engine = write_engine
+        # SQLite takes one writer at a time; its busy handler makes the others sleep and retry, in
+        # naps growing to 100 ms, so under a burst of writes from this process's threads a writer
+        # may sleep long after the lock is free. They queue on this lock instead (other processes
+        # still meet the busy timeout). Bounded like the busy timeout: a lock not had in that time is
+        # a store that cannot take the write now.
+        self._writers = threading.RLock() if self.backend == "sqlite" else None
+        self._writer_wait = busy_timeout_seconds
 
     @classmethod
     def from_settings(cls, settings: Settings | None = None) -> Store:
@@ -108,13 +117,29 @@ class Store:
 
         Raises `StoreUnavailable` for a fault that may pass (see `workers.faults`), else `StoreError`;
         either way nothing of the transaction is written."""
+        with self._local_writer():
+            try:
+                with self._write_sessions.begin() as session:
+                    yield session
+            except _STORE_ERRORS as exc:
+                if is_full_disk(exc):
+                    give_back_wal_space(self.engine)
+                raise store_error(exc, doing=f"writing to the job store {self.display_url}") from exc
+
+    @contextlib.contextmanager
+    def _local_writer(self) -> Iterator[None]:
+        if self._writers is None:
+            yield
+            return
+        if not self._writers.acquire(timeout=self._writer_wait):
+            raise StoreUnavailable(
+                f"writing to the job store {self.display_url} failed: this process's other writes held it "
+                f"longer than the busy timeout ({self._writer_wait:g} s)"
+            )
         try:
-            with self._write_sessions.begin() as session:
-                yield session
-        except _STORE_ERRORS as exc:
-            if is_full_disk(exc):
-                give_back_wal_space(self.engine)
-            raise store_error(exc, doing=f"writing to the job store {self.display_url}") from exc
+            yield
+        finally:
+            self._writers.release()
 
     def dispose(self) -> None:
         """Close the pooled connections (at exit, or before a process forks)."""
@@ -148,6 +173,9 @@ def insert_job(session: Session, *, spec: JobSpec, now: datetime | None = None) 
         releases=0,
         cancel_requested=False,
         created_at=now or utcnow(),
+        # the columns' server defaults, set here too: the row is then whole without a read back
+        store_faults=0,
+        lost_leases=0,
     )
     session.add(row)
     session.flush()
@@ -158,15 +186,20 @@ def _history_row(r: GenerationRow) -> HistoryRow:
     return HistoryRow.model_validate(r, from_attributes=True)  # the row's fields by name; its keys left out
 
 
+@functools.cache
+def _latest_statement():
+    # built once: composing the statement costs more than the query of a job with no history
+    newer = aliased(GenerationRow)
+    last = select(func.max(newer.generation)).where(newer.job_id == GenerationRow.job_id).scalar_subquery()
+    ids = bindparam("job_ids", expanding=True)
+    return select(GenerationRow).where(GenerationRow.job_id.in_(ids), GenerationRow.generation == last)
+
+
 def _latest_rows(session: Session, job_ids: list[int]) -> dict[int, HistoryRow]:
     """The last history row of each of `job_ids` that has one, in one query."""
     if not job_ids:
         return {}
-    newer = aliased(GenerationRow)
-    last = select(func.max(newer.generation)).where(newer.job_id == GenerationRow.job_id).scalar_subquery()
-    rows = session.scalars(
-        select(GenerationRow).where(GenerationRow.job_id.in_(job_ids), GenerationRow.generation == last)
-    ).all()
+    rows = session.scalars(_latest_statement(), {"job_ids": list(job_ids)}).all()
     return {r.job_id: _history_row(r) for r in rows}
 
 
@@ -202,6 +235,15 @@ def load_job(session: Session, job_id: int) -> Job:
     if row is None:
         raise JobNotFound(job_id)
     return _job(row, _latest_rows(session, [job_id]).get(job_id))
+
+
+def load_inserted_job(session: Session, job_id: int) -> Job:
+    """The job `job_id` that this session has just inserted (`insert_job`), as `load_job` would
+    read it, taken from the session without a query: a new job has no history yet."""
+    row = session.get(JobRow, job_id)
+    if row is None:
+        raise JobNotFound(job_id)
+    return _job(row, None)
 
 
 def load_jobs(

@@ -24,12 +24,14 @@ MAX_ID = 2**31 - 1
 """Largest job id: the store's ids are 32-bit integers, so a larger one is a 422, not a driver error."""
 
 
-def get_api_settings(request: Request) -> ApiSettings:
+# The dependencies are `async def`: they compute nothing that blocks, and a plain `def` would be run
+# in the threadpool, a thread hop each and a wait for a free thread behind the routes' work.
+async def get_api_settings(request: Request) -> ApiSettings:
     """The settings the app was created with."""
     return request.app.state.settings
 
 
-def get_store(request: Request) -> Store:
+async def get_store(request: Request) -> Store:
     """The app's job store: the workers' store of its settings (`workers.store.get_store`, taken by
     `create_app`), read from the app so that a test may give an app a store of its own."""
     return request.app.state.store
@@ -45,7 +47,7 @@ _bearer = HTTPBearer(
 )
 
 
-def require_token(
+async def require_token(
     settings: SettingsDep,
     credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
 ) -> None:

@@ -64,13 +64,10 @@ def submit_job(
     idempotency_key: IdempotencyKey = None,
 ) -> JobPublic:
     """Validate the spec and queue the job (201). Invalid fields → 422 with the field and its limit."""
-    if idempotency_key is None:
-        job_id = workers.submit(spec, store=store)
-    else:
-        job_id, created = workers.submit_once(spec, key=idempotency_key, store=store)
-        if not created:
-            response.status_code = status.HTTP_200_OK
-    return JobPublic.from_job(workers.get(job_id, store=store))
+    job, created = workers.submit_and_get(spec, key=idempotency_key, store=store)
+    if not created:
+        response.status_code = status.HTTP_200_OK
+    return JobPublic.from_job(job)
 
 
 @router.get("", response_model=JobsPublic, summary="List jobs, newest first")

@@ -1,0 +1,96 @@
+"""What keeps a burst of submissions fast: one transaction per submission (`submit_and_get`), the
+process's SQLite writers queued on a lock of their own, pooled connections kept, shared robots,
+and workers that yield the CPU to a service on the same host."""
+
+from __future__ import annotations
+
+import threading
+
+import pytest
+
+import workers
+from workers import process, scenarios
+from workers.connections import POOL_SIZE
+from workers.errors import IdempotencyConflict, StoreUnavailable
+from workers.settings import Settings
+from workers.spec import JobSpec
+from workers.store import Store
+
+from .conftest import TINY, spec_dict
+
+
+def test_submit_and_get_is_submit_then_get(store):
+    job, created = workers.submit_and_get(TINY, store=store)
+    assert created and job == workers.get(job.id, store=store)
+    assert job.status.value == "queued" and job.generations == 0 and job.latest is None
+
+
+def test_submit_and_get_with_a_key_is_submit_once(store):
+    first, created = workers.submit_and_get(TINY, key="k1", store=store)
+    again, repeated = workers.submit_and_get(TINY, key="k1", store=store)
+    assert created and not repeated and again == first == workers.get(first.id, store=store)
+    assert workers.submit_once(TINY, key="k1", store=store) == (first.id, False)
+    with pytest.raises(IdempotencyConflict):
+        workers.submit_and_get(spec_dict(seed=12), key="k1", store=store)
+    assert workers.list_jobs(store=store)[1] == 1
+
+
+def test_a_burst_of_threads_all_write(sqlite_store):
+    errors, ids = [], []
+
+    def submit(n):
+        try:
+            ids.append(workers.submit_and_get(spec_dict(seed=n + 1), key=f"k{n}", store=sqlite_store)[0].id)
+        except Exception as exc:  # noqa: BLE001 - the test reports any
+            errors.append(exc)
+
+    threads = [threading.Thread(target=submit, args=(n,)) for n in range(24)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert errors == [] and sorted(ids) == list(range(1, 25))
+
+
+def test_a_writer_waits_for_this_process_writers_no_longer_than_the_busy_timeout(sqlite_url):
+    holder = Store(sqlite_url, busy_timeout_seconds=0.2)
+    held, done = threading.Event(), threading.Event()
+
+    def hold():
+        with holder.write():
+            held.set()
+            done.wait(timeout=10)
+
+    thread = threading.Thread(target=hold)
+    thread.start()
+    try:
+        assert held.wait(timeout=10)
+        with pytest.raises(StoreUnavailable, match="busy timeout"):
+            with holder.write():
+                pass
+    finally:
+        done.set()
+        thread.join()
+    with holder.write():  # free again
+        pass
+    holder.dispose()
+
+
+def test_engines_keep_a_connection_per_service_thread(store):
+    assert store.engine.pool.size() == POOL_SIZE == 40
+
+
+def test_robots_of_equal_overrides_are_one_robot():
+    spec = JobSpec.model_validate(spec_dict(scenario={"robot": {"tau_max": 1500.0}, "engine": "numpy"}))
+    assert scenarios.build_scenario(spec).robot is scenarios.build_scenario(spec).robot
+    assert scenarios.build_scenario(spec).robot.tau_max == 1500.0
+    assert scenarios.build_scenario(JobSpec()).robot is not scenarios.build_scenario(spec).robot
+
+
+@pytest.mark.parametrize(("nice", "calls"), [(10, [10, 0]), (0, [])])
+def test_the_worker_pool_lowers_its_priority(monkeypatch, nice, calls):
+    seen = []
+    monkeypatch.setattr(process.os, "nice", lambda n: seen.append(n) or 10)
+    process._lower_priority(nice)
+    assert seen == calls
+    assert Settings().worker_nice == 10
