@@ -2,11 +2,16 @@
 
 Routes are `def` (FastAPI runs them in its threadpool) because the store's calls block; the event
 stream is an async generator that sleeps between reads of the store without holding a thread.
+Submissions run in the threadpool too, `SUBMIT_THREADS` at a time and the others in turn (under a
+burst, fewer threads contending for the interpreter answer sooner, the slowest most of all).
 """
 
 from __future__ import annotations
 
+import asyncio
+import functools
 import logging
+import weakref
 from collections.abc import AsyncIterator
 from typing import Annotated
 
@@ -29,6 +34,9 @@ __all__ = ["router"]
 
 log = logging.getLogger(__name__)
 
+SUBMIT_THREADS = 4
+"""Submissions validated and stored at once; the others wait their turn (benchmarks/submit_load.py)."""
+
 router = APIRouter(
     prefix="/jobs",
     tags=["jobs"],
@@ -47,6 +55,18 @@ IdempotencyKey = Annotated[
 ]
 
 
+_SUBMISSIONS: weakref.WeakKeyDictionary[asyncio.AbstractEventLoop, anyio.CapacityLimiter] = weakref.WeakKeyDictionary()
+
+
+def _submissions() -> anyio.CapacityLimiter:
+    # one limiter per event loop: a limiter belongs to the loop it waits in (tests run several)
+    loop = asyncio.get_running_loop()
+    limiter = _SUBMISSIONS.get(loop)
+    if limiter is None:
+        limiter = _SUBMISSIONS[loop] = anyio.CapacityLimiter(SUBMIT_THREADS)
+    return limiter
+
+
 @router.post(
     "",
     response_model=JobPublic,
@@ -57,14 +77,15 @@ IdempotencyKey = Annotated[
     },
     summary="Submit a tuning job",
 )
-def submit_job(
+async def submit_job(
     store: StoreDep,
     response: Response,
     spec: Annotated[JobCreate | None, Body(description="the job spec; no body or `{}`: the default job")] = None,
     idempotency_key: IdempotencyKey = None,
 ) -> JobPublic:
     """Validate the spec and queue the job (201). Invalid fields → 422 with the field and its limit."""
-    job, created = workers.submit_and_get(spec, key=idempotency_key, store=store)
+    submit = functools.partial(workers.submit_and_get, spec, key=idempotency_key, store=store)
+    job, created = await anyio.to_thread.run_sync(submit, limiter=_submissions())
     if not created:
         response.status_code = status.HTTP_200_OK
     return JobPublic.from_job(job)
