@@ -25,18 +25,18 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, Field, ValidationInfo, field_validator, model_validator
 from pydantic_core import PydanticCustomError
+from typing_extensions import TypeAliasType
 
-from sim.names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, GAINS, TRAJECTORIES
+from sim.names import GAINS
 
 from .algorithms import AlgorithmSpec, GAAlgorithm, default_algorithm
 from .goals import ConstraintsSpec, ObjectiveSpec, RobustSpec, ValidationSpec
-from .jsonable import excerpt
 from .spec_base import SEED_MAX, Integer, Number, SpecModel
+from .spec_types import Controller, Engine, Feedforward, FicForm, RobotOverrides, Trajectory, TrajectoryParams
 
 __all__ = [
     "SPEC_VERSION",
@@ -44,8 +44,13 @@ __all__ = [
     "VERSION_2_FIELDS",
     "JOINT_SLOTS",
     "LAYOUTS",
+    "Layout",
+    "SpecVersion",
     "LOG10_RANGE",
     "MAX_DURATION",
+    "MAX_ENCODER_RESOLUTION",
+    "MAX_DELAY_SAMPLES",
+    "ADDED_SCENARIO_FIELDS",
     "DEFAULT_BOUNDS",
     "default_bounds",
     "JobSpec",
@@ -80,6 +85,17 @@ LOG10_RANGE = (-6.0, 12.0)
 
 MAX_DURATION = 60.0
 """[s] longest simulated path a job may ask for (so a typo cannot ask for a day of compute)."""
+
+MAX_ENCODER_RESOLUTION = 0.1
+"""[rad] coarsest encoder a job may ask for (`sim.scenario.MAX_ENCODER_RESOLUTION`, not imported: no numpy here)."""
+
+MAX_DELAY_SAMPLES = 1000
+"""Longest measurement delay a job may ask for, in samples (`sim.scenario.MAX_DELAY_SAMPLES`)."""
+
+ADDED_SCENARIO_FIELDS = {"encoder_resolution": None, "delay_samples": 0}
+"""Fields of `scenario` added after specs were first stored, with their defaults: at those values they
+stay out of the stored and hashed JSON, so a spec that does not use them keeps its spec hash. A
+version-1 spec may not set them."""
 
 # The default boxes (log10 SI) of docs/model.md, found on the spiral with σ = 1e-3 rad. The FIC's
 # two forms differ: the incremental form is a fuzzy PI and needs other scale gains than the positional PD.
@@ -118,29 +134,10 @@ def _ordered(bound: tuple[float, float]) -> tuple[float, float]:
     return bound
 
 
-def _json_value(value: Any) -> Any:
-    """A finite number, a list of them (a 6-vector) or a list of such lists (a 3×3 matrix)."""
-
-    def number(v):
-        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-    ok = number(value) or (
-        isinstance(value, list)
-        and (all(number(v) for v in value) or all(isinstance(v, list) and all(number(w) for w in v) for v in value))
-    )
-    if not ok:
-        raise PydanticCustomError(
-            "json_number",
-            "must be a finite number, a list of numbers or a list of lists of numbers, got {value}",
-            {"value": excerpt(value)[0]},  # a short excerpt: the value may be megabytes, or nested deep
-        )
-    return value
-
-
 Log10 = Annotated[Number, Field(ge=LOG10_RANGE[0], le=LOG10_RANGE[1], allow_inf_nan=False)]
 Bound = Annotated[tuple[Log10, Log10], AfterValidator(_ordered)]
-# a trajectory parameter or a robot field: a number, a 6-vector or a 3×3 matrix, as JSON gives them
-Value = Annotated[Any, AfterValidator(_json_value)]
+Layout = TypeAliasType("Layout", Literal[LAYOUTS])
+SpecVersion = TypeAliasType("SpecVersion", Literal[SPEC_VERSIONS])
 
 
 class ScenarioSpec(SpecModel):
@@ -150,21 +147,26 @@ class ScenarioSpec(SpecModel):
     path's own seed is here); duration [s]: simulate only the path's first `duration` seconds
     (null: the whole path); sample_time [s]; noise_std [rad]; seed: the sensor noise's seed;
     feedforward and fic_form: options of the model-based and FIC controllers; engine: "compiled"
-    (numba) or "numpy"; robot: overrides of the default robot's fields; model_robot: what the
-    feedforward believes, as overrides of the default robot (null: the plant itself).
+    (numba) or "numpy"; robot: overrides of the default robot's fields (its actuator's `coulomb`,
+    `coulomb_velocity` and `actuator_time_constant` among them); model_robot: what the
+    feedforward believes, as overrides of the default robot (null: the plant itself);
+    encoder_resolution [rad]: the step the measured angle is rounded to (null or 0: none);
+    delay_samples: the measurement delay in whole samples.
     """
 
-    trajectory: Literal[TRAJECTORIES] = "spiral"
-    trajectory_params: dict[str, Value] = Field(default_factory=dict)
+    trajectory: Trajectory = "spiral"
+    trajectory_params: TrajectoryParams = Field(default_factory=dict)
     duration: Number | None = Field(None, gt=0.0, le=MAX_DURATION, allow_inf_nan=False)
     sample_time: Number = Field(1e-3, ge=1e-4, le=0.1, allow_inf_nan=False)
     noise_std: Number = Field(1e-3, ge=0.0, le=0.1, allow_inf_nan=False)
     seed: Integer = Field(0, ge=0, le=SEED_MAX)
-    feedforward: Literal[FEEDFORWARD] = "gravity"
-    fic_form: Literal[FIC_FORMS] = "positional"
-    engine: Literal[ENGINES] = "compiled"
-    robot: dict[str, Value] = Field(default_factory=dict)
-    model_robot: dict[str, Value] | None = None
+    feedforward: Feedforward = "gravity"
+    fic_form: FicForm = "positional"
+    engine: Engine = "compiled"
+    robot: RobotOverrides = Field(default_factory=dict)
+    model_robot: RobotOverrides | None = None
+    encoder_resolution: Number | None = Field(None, ge=0.0, le=MAX_ENCODER_RESOLUTION, allow_inf_nan=False)
+    delay_samples: Integer = Field(0, ge=0, le=MAX_DELAY_SAMPLES)
 
 
 GA_CROSSOVER_PROB = 0.8
@@ -198,9 +200,9 @@ class JobSpec(SpecModel):
     (default: ga, or nsga2 for a pareto objective). Version 1 has none of these five.
     """
 
-    spec_version: Literal[SPEC_VERSIONS] = SPEC_VERSION
-    controller: Literal[CONTROLLERS] = "model_based"
-    layout: Literal[LAYOUTS] = "shared"
+    spec_version: SpecVersion = SPEC_VERSION
+    controller: Controller = "model_based"
+    layout: Layout = "shared"
     bounds: dict[str, Bound] = Field(default_factory=dict)
     scenario: ScenarioSpec = Field(default_factory=ScenarioSpec)
     ga: GASpec = Field(default_factory=GASpec)
@@ -246,6 +248,11 @@ class JobSpec(SpecModel):
                     raise _field_error("version_2_field", name, "needs spec_version 2; a version-1 spec has none")
             if self.validation.noise_seeds:
                 raise _field_error("version_2_field", "validation", "needs spec_version 2; a version-1 spec has none")
+            for name, unset in ADDED_SCENARIO_FIELDS.items():
+                if getattr(self.scenario, name) not in (unset, 0):
+                    raise _field_error(
+                        "version_2_field", f"scenario.{name}", "needs spec_version 2; a version-1 spec has none"
+                    )
             # a version-1 spec never validates: its meaning is the one it was stored with
             object.__setattr__(self, "validation", ValidationSpec(noise_seeds=[]))
             return self
@@ -275,9 +282,13 @@ def _field_error(kind: str, field: str, message: str) -> PydanticCustomError:
 
 
 def stored_json(spec: JobSpec) -> dict:
-    """The spec's JSON fields as stored and hashed: a version-1 spec without the version-2 fields."""
-    exclude = set(VERSION_2_FIELDS) if spec.spec_version == 1 else None
-    return spec.model_dump(mode="json", exclude=exclude)
+    """The spec's JSON fields as stored and hashed: a version-1 spec without the version-2 fields, and
+    no spec with the `ADDED_SCENARIO_FIELDS` at their defaults (an encoder of resolution 0 is none)."""
+    exclude: dict[str, Any] = {name: True for name in VERSION_2_FIELDS} if spec.spec_version == 1 else {}
+    unused = {name for name, unset in ADDED_SCENARIO_FIELDS.items() if getattr(spec.scenario, name) in (unset, 0)}
+    if unused:
+        exclude["scenario"] = unused
+    return spec.model_dump(mode="json", exclude=exclude or None)
 
 
 def canonical_json(spec: JobSpec) -> str:

@@ -9,11 +9,22 @@ Routes (JSON bodies; gains per joint in SI units, name -> six values; bounds log
 - `GET /jobs?status=&limit=50&offset=0` → `{"data": [job, …], "count": total matching}`, newest first.
 - `GET /jobs/{id}` → the job: `{"id", "status", "spec", "progress": {"generation", "generations",
   "best_cost", "best_gains"}, "result": {"cost", "e_ms", "diverged", "gains", "torque_peak",
-  "torque_rms", "at_bound", "engine", "spec_hash"} | null, "error", "created_at", "started_at",
-  "finished_at", "attempts", "store_faults", "lost_leases", "links": {"self", "history", "events",
-  "cancel"}}`.
+  "torque_rms", "effort", "saturation", "objective_value", "feasible", "constraint_violation",
+  "scenario_costs", "validation", "at_bound", "engine", "spec_hash"} | null, "error", "created_at",
+  "started_at", "finished_at", "attempts", "store_faults", "lost_leases", "links": {"self",
+  "history", "events", "cancel"}}`.
 - `GET /jobs/{id}/history` → `{"data": [row, …], "count": n}`, rows `{"generation",
-  "evaluations", "best_cost", "mean_cost", "median_cost", "n_diverged", "best_gains", "elapsed_s"}`.
+  "evaluations", "best_cost", "mean_cost", "median_cost", "n_diverged", "best_gains", "elapsed_s",
+  "objective_value", "validation_cost", "front_size", "hypervolume", "best_effort"}`.
+- `GET /jobs/{id}/front` → `{"data": [{"cost", "effort", "e_ms", "gains", "torque_peak",
+  "torque_rms", "saturation"}, …], "count": n}`, a pareto job's front so far, sorted by cost; 409
+  for a job whose objective is not pareto.
+- `POST /jobs/{id}/reevaluate` — body `{"gains": [{"K_P": [6 values], …}, …]}` → `{"data":
+  [figures, …], "count": n}`: each gain set re-simulated exactly as the job simulates
+  (`workers.reevaluate`: the result's simulated fields and `validation_costs`). Bounded by
+  HEXAROT_REEVALUATE_MAX_SAMPLES.
+- `GET /algorithms` → `{"data": [{"name", "title", "objectives", "description", "options":
+  [{"name", "type", "default", "meaning", "choices"}]}, …], "count"}`: the optimisers a job may choose.
 - `POST /jobs/{id}/cancel` → the job (queued: cancelled now; running: at its next generation);
   a finished job → 409.
 - `DELETE /jobs/{id}` → 204: a finished job and its history are gone; queued or running → 409
@@ -24,12 +35,16 @@ Routes (JSON bodies; gains per joint in SI units, name -> six values; bounds log
   fails. `Last-Event-ID: n` resumes after generation n.
 - `GET /workers` → `{"data": [{"name", "started_at", "last_heartbeat_at", "job_id", "alive"}], "count"}`.
 - `POST /evaluate?series=false` — body `{"controller", "scenario" (as in a job spec), "gains":
-  {"K_P": [6 values], …}}` → `{"cost", "e_ms" (null if diverged), "diverged", "torque_peak",
-  "torque_rms", "engine", "series"}`; with `series=true`, `series` holds `t`, `X`, `X_ref`, `psi`,
-  `psi_ref`, `tau` (T rows of 6). Bounded by HEXAROT_EVALUATE_MAX_SAMPLES (…_SERIES_SAMPLES).
+  {"K_P": [6 values], …}, "torque_ref" (N·m, null: τ_max)}` → `{"cost", "e_ms" (null if
+  diverged), "diverged", "torque_peak", "torque_rms", "effort", "saturation", "engine", "series"}`;
+  with `series=true`, `series` holds `t`, `X`, `X_ref`, `psi`, `psi_ref`, `tau` (T rows of 6).
+  Bounded by HEXAROT_EVALUATE_MAX_SAMPLES (…_SERIES_SAMPLES).
 - `GET /healthz` → 200 `{"status": "ok", …}` when the store answers at this code's schema, else 503.
-- `GET /openapi.json`, `GET /docs` (Swagger UI), `GET /redoc`, `GET /licences`, `GET /static/…`: the
-  API's description and its pages, which work offline (`app.api.docs`).
+- `GET /openapi.json` (the contract, `app.api.openapi`; committed as docs/openapi.json), `GET /docs`
+  (Swagger UI), `GET /redoc`, `GET /licences`, `GET /static/…`: the API's description and its
+  pages, which work offline (`app.api.docs`).
+- The dashboard at `/` (`app.api.dashboard`), its assets and licences under `/dashboard/…`: public,
+  they hold no data (its scripts send the token to the routes above).
 
 Errors: 422 `{"detail": [{"loc": ["body", "ga", "population"], "msg", "type"}]}` (FastAPI's
 shape, for the workers' own checks too); 400, 401, 404, 409, 413 (a body over
@@ -52,10 +67,12 @@ from workers.migrate import upgrade
 from workers.store import get_store
 from workers.versions import distribution_version
 
+from .dashboard import router as dashboard
 from .docs import install_docs
 from .errors import RefusedToListen, install_handlers
 from .limits import BodyGuard, document_limits
-from .routes import evaluate, health, jobs, workers
+from .openapi import install_contract, operation_id
+from .routes import algorithms, evaluate, health, jobs, workers
 from .settings import ApiSettings, get_settings
 
 __all__ = ["create_app", "run_server", "check_listen", "RefusedToListen"]
@@ -86,6 +103,7 @@ def create_app(settings: ApiSettings | None = None, *, migrate: bool = True) -> 
         version=distribution_version(),
         summary="Tune the controller gains of a hexarot parallel manipulator by genetic algorithm.",
         lifespan=lifespan,
+        generate_unique_id_function=operation_id,
         # served by app.api.docs, from the package's own assets
         openapi_url=None,
         docs_url=None,
@@ -97,9 +115,11 @@ def create_app(settings: ApiSettings | None = None, *, migrate: bool = True) -> 
     install_handlers(app)
     install_docs(app)
     app.add_middleware(BodyGuard, max_bytes=settings.max_body_bytes)
-    document_limits(app)
-    for module in (jobs, workers, evaluate, health):
+    document_limits(app)  # before the contract: it applies to the answers declared here too
+    for module in (jobs, algorithms, workers, evaluate, health):
         app.include_router(module.router)
+    app.include_router(dashboard)  # `/` and its assets: public, they hold no data (app.api.dashboard)
+    install_contract(app)
     return app
 
 

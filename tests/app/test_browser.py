@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 import socket
 import subprocess
 import threading
@@ -22,13 +21,11 @@ import uvicorn
 from app.api.main import create_app
 from app.api.settings import ApiSettings
 
+from .chromium import CHROMIUM, CHROMIUM_ARGS
 from .conftest import TEST_SETTINGS
 
-BROWSER = next(
-    (found for name in ("chromium", "chromium-browser", "google-chrome") if (found := shutil.which(name))), None
-)
 pytestmark = pytest.mark.skipif(
-    BROWSER is None, reason="no Chromium on PATH (Debian: apt-get install chromium); the browser tests need one"
+    CHROMIUM is None, reason="no Chromium on PATH (Debian: apt-get install chromium); the browser tests need one"
 )
 
 SUMMARY = "Submit a tuning job"
@@ -60,14 +57,9 @@ def chromium(url: str, tmp_path, *action: str) -> tuple[str, str]:
     """Run headless Chromium on `url` with `action` (`--dump-dom`, `--screenshot=…`): (stdout, the
     browser's log, where the page's console messages and policy violations are)."""
     args = [
-        BROWSER,
+        CHROMIUM,
         "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        "--no-first-run",
+        *CHROMIUM_ARGS,
         f"--user-data-dir={tmp_path / 'profile'}",
         "--enable-logging=stderr",
         "--v=0",

@@ -110,6 +110,7 @@ def test_status_list_and_history(fake, run_cli, tiny_run):
     assert "jobs 1–2 of 2" in listing and listing.index("queued") < listing.index("succeeded")
     table = run_cli("history", "1").stdout
     assert "2 generation(s)" in table and f"{history[-1]['best_cost']:.6g}" in table
+    assert "validation J" in table and f"{history[-1]['validation_cost']:.6g}" in table and "hypervolume" not in table
     assert json.loads(run_cli("history", "1", "--json").stdout) == history
 
 
@@ -152,26 +153,37 @@ def test_verify_local_reproduces_the_stored_cost(fake, run_cli, tiny_run):
     fake.add(job_resource(1, spec, history=history, result=result), history)
     verified = run_cli("verify", "1", "--local")
     assert verified.exit_code == 0, verified.output
-    assert "relative difference 0 " in verified.stdout and "reproduced" in verified.stdout
-    assert repr(result["cost"]) in verified.stdout
+    assert f"best J: stored {result['cost']!r}, re-simulated {result['cost']!r}, relative difference 0\n" in (
+        verified.stdout
+    )
+    assert f"best E: stored {result['effort']!r}" in verified.stdout
+    seed = result["validation"]["noise_seeds"][0]
+    assert f"validation J, seed {seed}: stored {result['validation']['costs'][0]!r}" in verified.stdout
+    assert "validation J, mean" in verified.stdout and "all 8 figures reproduced (tolerance 1e-09)" in verified.stdout
+    assert not fake.reevaluated  # simulated in this process
 
-    tampered = dict(result, cost=result["cost"] * (1 + 1e-6))
-    fake.add(job_resource(2, spec, history=history, result=tampered), history)
-    failed = run_cli("verify", "2", "--local")
-    assert failed.exit_code == 1
-    assert "NOT reproduced" in failed.stdout and "stored best J" in failed.stdout
+    for field, changed in [("cost", result["cost"] * (1 + 1e-6)), ("effort", result["effort"] * (1 + 1e-6))]:
+        fake.add(job_resource(2, spec, history=history, result=dict(result, **{field: changed})), history)
+        failed = run_cli("verify", "2", "--local")
+        assert failed.exit_code == 1
+        label = {"cost": "best J", "effort": "best E"}[field]
+        assert f"NOT reproduced (tolerance 1e-09): {label}\n" in failed.stdout
+    validation = dict(result["validation"], costs=[c * 1.001 for c in result["validation"]["costs"]])
+    fake.add(job_resource(3, spec, history=history, result=dict(result, validation=validation)), history)
+    failed = run_cli("verify", "3", "--local")
+    assert failed.exit_code == 1 and f"validation J, seed {seed}, " in failed.stdout
 
 
 def test_verify_through_the_service(fake, run_cli, tiny_run):
     spec, history, result = tiny_run
     fake.add(job_resource(1, spec, history=history, result=result), history)
-    fake.evaluate_answer = {"cost": result["cost"], "e_ms": result["e_ms"], "diverged": False, "engine": "compiled"}
-    assert run_cli("verify", "1").exit_code == 0
-    sent = json.loads(fake.requests[-1].content)
-    assert sent["controller"] == "model_based" and sent["gains"] == result["gains"]
-    assert sent["scenario"] == spec["scenario"]
-    fake.evaluate_answer = dict(fake.evaluate_answer, cost=result["cost"] * 1.01)
-    assert run_cli("verify", "1").exit_code == 1
+    verified = run_cli("verify", "1")
+    assert verified.exit_code == 0, verified.output
+    assert "re-simulated by http://fake" in verified.stdout
+    assert fake.reevaluated == [[result["gains"]]]  # POST /jobs/1/reevaluate with the best gains
+    fake.tamper = lambda figures: dict(figures, effort=figures["effort"] * 1.01)
+    failed = run_cli("verify", "1")
+    assert failed.exit_code == 1 and "NOT reproduced (tolerance 1e-09): best E" in failed.stdout
 
 
 def test_verify_a_cancelled_job_uses_its_latest_generation(fake, run_cli, tiny_run):
@@ -228,3 +240,55 @@ def test_help_lists_every_command(run_cli):
     text = run_cli("--help").stdout
     for command in "serve worker db submit watch status list history result cancel delete verify plot health".split():
         assert command in text
+
+
+def test_submit_maps_the_goal_flags_into_the_spec(fake, run_cli):
+    flags = ["--objective", "weighted", "--torque-weight", "0.01", "--torque-rms-max", "400"]
+    flags += ["--noise-seed-count", "10", "--algorithm", "de"]
+    assert run_cli("submit", *flags, "-q").exit_code == 0
+    assert json.loads(fake.requests[-1].content) == {
+        "objective": {"kind": "weighted", "torque_weight": 0.01},
+        "constraints": {"torque_rms_max": 400.0},
+        "robust": {"noise_seed_count": 10},
+        "algorithm": {"name": "de"},
+    }
+
+
+def test_the_help_names_the_workers_objectives_and_optimisers(run_cli):
+    from app.cli.jobs import ALGORITHMS, OBJECTIVES
+    from workers.algorithms import ALGORITHMS as WORKERS_ALGORITHMS
+    from workers.goals import OBJECTIVES as WORKERS_OBJECTIVES
+
+    assert (OBJECTIVES, ALGORITHMS) == (WORKERS_OBJECTIVES, WORKERS_ALGORITHMS)
+    assert "algorithms" in run_cli("--help").stdout
+
+
+def test_algorithms_lists_the_optimisers_and_their_options(fake, run_cli):
+    shown = run_cli("algorithms")
+    assert shown.exit_code == 0, shown.output
+    for name in ("ga", "de", "cmaes", "pso", "nsga2", "CR=0.2", "sigma=0.1", "crossover_eta=15.0"):
+        assert name in shown.stdout, name
+    listed = json.loads(run_cli("algorithms", "--json").stdout)
+    assert [a["name"] for a in listed] == ["ga", "de", "cmaes", "pso", "nsga2"]
+
+
+def test_result_shows_what_the_job_optimised(fake, run_cli, tiny_run):
+    spec, history, result = tiny_run
+    fake.add(job_resource(1, spec, history=history, result=result), history)
+    shown = run_cli("result", "1").stdout
+    assert "objective eq12, optimiser ga" in shown and "feasible (no constraints)" in shown
+    assert f"effort E {result['effort']:.6g}" in shown
+    seeds = ", ".join(str(s) for s in result["validation"]["noise_seeds"])
+    assert f"validation on noise seeds {seeds}: mean J {result['validation']['mean']:.6g}" in shown
+    assert "Pareto front" not in shown
+    constrained = dict(
+        result, feasible=False, constraint_violation={"torque_rms_max": 12.5, "torque_peak_max": 0.0}, validation=None
+    )
+    limits = {"torque_rms_max": 400.0, "torque_peak_max": 3000.0}
+    fake.add(job_resource(2, dict(spec, constraints=limits), history=history, result=constrained), history)
+    shown = run_cli("result", "2").stdout
+    assert "NOT feasible: torque_rms_max 400: missed by 12.5; torque_peak_max 3000: met" in shown
+    assert "validation off" in shown
+    line = _one_error_line(run_cli("result", "1", "--toml", "x.toml", "--point", "1"))
+    assert "job 1 is not a pareto job" in line
+    assert "give the file with --toml FILE" in _one_error_line(run_cli("result", "1", "--point", "1"))
