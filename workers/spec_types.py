@@ -22,6 +22,7 @@ from typing_extensions import TypeAliasType
 
 from sim.names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, TRAJECTORIES
 
+from .jsonable import excerpt
 from .spec_base import SEED_MAX, Number
 
 __all__ = [
@@ -190,7 +191,7 @@ def _json_value(value: Any) -> Any:
         raise PydanticCustomError(
             "json_number",
             "must be a finite number, a list of numbers or a list of lists of numbers, got {value}",
-            {"value": value},
+            {"value": excerpt(value)[0]},  # a short excerpt: the value may be megabytes, or nested deep
         )
     return value
 

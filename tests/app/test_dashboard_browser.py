@@ -13,7 +13,6 @@ Skipped, saying why, where Playwright or Chromium is missing (`.ci/run` installs
 from __future__ import annotations
 
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -27,9 +26,10 @@ import pytest
 from app.cli.export import gains_document
 from tests.e2e.conftest import FAST_QUEUE, REPO, free_port
 
+from .chromium import CHROMIUM, CHROMIUM_ARGS
+
 playwright_api = pytest.importorskip("playwright.sync_api", reason="Playwright for Python is not installed")
 
-CHROMIUM = next((p for p in ("/usr/bin/chromium", shutil.which("chromium") or "") if p and os.path.exists(p)), None)
 pytestmark = [
     pytest.mark.processes,
     pytest.mark.skipif(
@@ -37,14 +37,6 @@ pytestmark = [
     ),
 ]
 
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 TOKEN = "browser-token-42"
 CANCELLED = 7
 SMALL = {"scenario": {"duration": 0.5}, "ga": {"population": 12, "generations": 3}}

@@ -3,11 +3,16 @@ the re-evaluation of gains as the job simulates them, and the event stream.
 
 Routes are `def` (FastAPI runs them in its threadpool) because the store's calls block; the event
 stream is an async generator that sleeps between reads of the store without holding a thread.
+Submissions run in the threadpool too, `SUBMIT_THREADS` at a time and the others in turn (under a
+burst, fewer threads contending for the interpreter answer sooner, the slowest most of all).
 """
 
 from __future__ import annotations
 
+import asyncio
+import functools
 import logging
+import weakref
 from collections.abc import AsyncIterator
 from typing import Annotated
 
@@ -40,6 +45,9 @@ __all__ = ["router"]
 
 log = logging.getLogger(__name__)
 
+SUBMIT_THREADS = 4
+"""Submissions validated and stored at once; the others wait their turn (benchmarks/submit_load.py)."""
+
 router = APIRouter(
     prefix="/jobs",
     tags=["jobs"],
@@ -56,6 +64,18 @@ IdempotencyKey = Annotated[
         description="a client's unique key for this submission: a repeat answers 200 with the same job",
     ),
 ]
+
+
+_SUBMISSIONS: weakref.WeakKeyDictionary[asyncio.AbstractEventLoop, anyio.CapacityLimiter] = weakref.WeakKeyDictionary()
+
+
+def _submissions() -> anyio.CapacityLimiter:
+    # one limiter per event loop: a limiter belongs to the loop it waits in (tests run several)
+    loop = asyncio.get_running_loop()
+    limiter = _SUBMISSIONS.get(loop)
+    if limiter is None:
+        limiter = _SUBMISSIONS[loop] = anyio.CapacityLimiter(SUBMIT_THREADS)
+    return limiter
 
 
 async def body_not_null(request: Request) -> None:
@@ -76,7 +96,7 @@ async def body_not_null(request: Request) -> None:
     },
     summary="Submit a tuning job",
 )
-def submit_job(
+async def submit_job(
     store: StoreDep,
     response: Response,
     # optional: the document declares the body JobSpec, not required (app.api.openapi), never null
@@ -84,13 +104,11 @@ def submit_job(
     idempotency_key: IdempotencyKey = None,
 ) -> JobPublic:
     """Validate the spec and queue the job (201). Invalid fields → 422 with the field and its limit."""
-    if idempotency_key is None:
-        job_id = workers.submit(spec, store=store)
-    else:
-        job_id, created = workers.submit_once(spec, key=idempotency_key, store=store)
-        if not created:
-            response.status_code = status.HTTP_200_OK
-    return JobPublic.from_job(workers.get(job_id, store=store))
+    submit = functools.partial(workers.submit_and_get, spec, key=idempotency_key, store=store)
+    job, created = await anyio.to_thread.run_sync(submit, limiter=_submissions())
+    if not created:
+        response.status_code = status.HTTP_200_OK
+    return JobPublic.from_job(job)
 
 
 @router.get("", response_model=JobsPublic, summary="List jobs, newest first")
