@@ -154,7 +154,12 @@ def test_reevaluate_names_a_wrong_gain_and_bounds_its_work(tmp_path):
 
 
 def test_the_front_so_far_while_the_job_runs(sqlite_client):
-    spec = {**JOBS["pareto"], "ga": {"population": 8, "generations": 200, "seed": 4}}
+    # generations long enough (the whole 2 s spiral) that three reads fit between two of them
+    spec = {
+        **JOBS["pareto"],
+        "scenario": {"engine": ENGINE, "duration": 2.0},
+        "ga": {"population": 40, "generations": 200, "seed": 4},
+    }
     job_id = sqlite_client.post("/jobs", json=spec).json()["id"]
     worker = worker_for(sqlite_client)
     thread = threading.Thread(target=worker.run, kwargs={"once": True})
@@ -165,12 +170,12 @@ def test_the_front_so_far_while_the_job_runs(sqlite_client):
         while seen is None and time.monotonic() < deadline:
             before = sqlite_client.get(f"/jobs/{job_id}/history").json()["data"]
             front = sqlite_client.get(f"/jobs/{job_id}/front").json()
+            status = sqlite_client.get(f"/jobs/{job_id}").json()["status"]
             after = sqlite_client.get(f"/jobs/{job_id}/history").json()["data"]
-            if before and len(before) == len(after):  # no generation recorded in between
+            if before and len(before) == len(after) and status == "running":  # running, no generation in between
                 seen = before[-1], front
-        assert seen is not None, "no generation recorded in 60 s"
+        assert seen is not None, "no generation recorded of the running job in 60 s"
         row, front = seen
-        assert sqlite_client.get(f"/jobs/{job_id}").json()["status"] == "running"
         assert front["count"] == row["front_size"] >= 1
         assert min(p["effort"] for p in front["data"]) == row["best_effort"]
     finally:
