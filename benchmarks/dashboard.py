@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import os
 import signal
-import socket
 import statistics
 import subprocess
 import sys
@@ -35,6 +34,8 @@ sys.path.insert(0, str(REPO))
 
 import httpx  # noqa: E402
 
+from benchmarks._serving import free_port  # noqa: E402
+
 CHROMIUM_ARGS = [
     "--no-sandbox",
     "--disable-gpu",
@@ -44,12 +45,6 @@ CHROMIUM_ARGS = [
     "--no-first-run",
 ]
 FAST_QUEUE = {"HEXAROT_POLL_SECONDS": "0.1", "HEXAROT_LEASE_SECONDS": "5", "HEXAROT_HEARTBEAT_SECONDS": "0.5"}
-
-
-def _port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
 
 
 def _spawn(folder: Path, env: dict, *args: str) -> subprocess.Popen:
@@ -152,7 +147,7 @@ def main() -> None:
     subprocess.run(
         [sys.executable, "-m", "app.cli", "db", "upgrade"], cwd=folder, env=env, check=True, capture_output=True
     )
-    port = _port()
+    port = free_port()
     url = f"http://127.0.0.1:{port}"
     serve = _spawn(folder, env, "serve", "--port", str(port))
     worker = _spawn(folder, env, "worker")

@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import os
 import signal
-import socket
 import statistics
 import subprocess
 import sys
@@ -33,9 +32,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-import httpx  # noqa: E402
 
 import workers  # noqa: E402
+from benchmarks._serving import free_port, wait_healthy  # noqa: E402
 from workers import migrate  # noqa: E402
 from workers.settings import Settings  # noqa: E402
 from workers.store import Store  # noqa: E402
@@ -44,26 +43,6 @@ from workers.worker import Worker  # noqa: E402
 TARGET = 0.5
 SPEC = {"ga": {"seed": 1}}
 CLI = [sys.executable, "-m", "app.cli"]
-
-
-def _free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
-
-
-def _wait_healthy(url: str, server: subprocess.Popen, timeout: float = 60.0) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if server.poll() is not None:
-            raise SystemExit(f"the service exited with status {server.returncode}")
-        try:
-            if httpx.get(f"{url}/healthz", timeout=2.0).status_code == 200:
-                return
-        except httpx.TransportError:
-            pass
-        time.sleep(0.1)
-    raise SystemExit(f"the service at {url} did not become healthy in {timeout:g} s")
 
 
 def _submit_wait(url: str, env: dict, *args: str) -> tuple[float, float]:
@@ -101,7 +80,7 @@ def main() -> None:
 
     with tempfile.TemporaryDirectory() as tmp:
         service_url = args.database_url or f"sqlite:///{Path(tmp) / 'service.db'}"
-        port = _free_port()
+        port = free_port()
         url = f"http://127.0.0.1:{port}"
         env = {**os.environ, "HEXAROT_DATABASE_URL": service_url, "HEXAROT_PORT": str(port)}
         env["PYTHONPATH"] = os.pathsep.join([str(REPO), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
@@ -109,7 +88,7 @@ def main() -> None:
         server = subprocess.Popen([*CLI, "serve"], cwd=REPO, env=env, stdout=log, stderr=subprocess.STDOUT)
         worker = subprocess.Popen([*CLI, "worker"], cwd=REPO, env=env, stdout=log, stderr=subprocess.STDOUT)
         try:
-            _wait_healthy(url, server)
+            wait_healthy(url, server)
             # compile (or load) the kernel in the worker and here, outside the timing
             _submit_wait(url, env, "--population", "4", "--generations", "1")
             in_process(f"sqlite:///{Path(tmp) / 'warm.db'}")

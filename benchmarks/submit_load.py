@@ -26,7 +26,6 @@ import asyncio
 import os
 import secrets
 import signal
-import socket
 import statistics
 import subprocess
 import sys
@@ -42,16 +41,12 @@ import httpx  # noqa: E402
 from sqlalchemy import create_engine, text  # noqa: E402
 from sqlalchemy.engine import make_url  # noqa: E402
 
+from benchmarks._serving import free_port, wait_healthy  # noqa: E402
+
 CLI = [sys.executable, "-m", "app.cli"]
 PG_URL = os.environ.get("HEXAROT_TEST_POSTGRES_URL", "postgresql+psycopg://postgres@127.0.0.1:5432/test")
 TARGETS = {"idle": 0.5, "busy": 1.0}
 LONG_JOB = {"priority": 100, "ga": {"population": 100, "generations": 200, "seed": 1}}
-
-
-def _free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
 
 
 @contextmanager
@@ -69,20 +64,6 @@ def _store_url(backend: str, folder: Path):
         with admin.connect() as connection:
             connection.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
         admin.dispose()
-
-
-def _wait_healthy(url: str, server: subprocess.Popen, timeout: float = 90.0) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if server.poll() is not None:
-            raise SystemExit(f"the service exited with status {server.returncode}")
-        try:
-            if httpx.get(f"{url}/healthz", timeout=2).status_code == 200:
-                return
-        except httpx.HTTPError:
-            pass
-        time.sleep(0.1)
-    raise SystemExit("the service did not become healthy")
 
 
 def _wait_running(url: str, job_ids: list[int], timeout: float = 120.0) -> None:
@@ -138,7 +119,7 @@ def _quantile(values: list[float], q: float) -> float:
 
 def run(backend: str, condition: str, clients: int, requests: int) -> dict:
     with tempfile.TemporaryDirectory(prefix="submit-load-") as tmp, _store_url(backend, Path(tmp)) as store_url:
-        port = _free_port()
+        port = free_port()
         url = f"http://127.0.0.1:{port}"
         env = {
             **os.environ,
@@ -150,7 +131,7 @@ def run(backend: str, condition: str, clients: int, requests: int) -> dict:
         log = open(Path(tmp) / "processes.log", "w")  # noqa: SIM115 - closed below
         processes = [subprocess.Popen([*CLI, "serve"], cwd=REPO, env=env, stdout=log, stderr=subprocess.STDOUT)]
         try:
-            _wait_healthy(url, processes[0])
+            wait_healthy(url, processes[0])
             if condition == "busy":
                 long_jobs = [
                     httpx.post(f"{url}/jobs", json={**LONG_JOB, "ga": {**LONG_JOB["ga"], "seed": s}}).json()["id"]
