@@ -43,7 +43,6 @@ import sim  # noqa: E402
 import workers  # noqa: E402
 from workers import migrate  # noqa: E402
 from workers import problem as problem_module  # noqa: E402
-from workers import tuning as tuning_module  # noqa: E402
 from workers.settings import Settings  # noqa: E402
 from workers.store import Store  # noqa: E402
 from workers.tuning import Tuner  # noqa: E402
@@ -96,8 +95,9 @@ class _TimedStore(Store):
 def _instrumented(clock: _Clock):
     """Time the simulation, pymoo's calls and the tuner's own work, then put them back."""
     restore = [
-        clock.wrap(problem_module, "evaluate_scenarios", "simulation: generations"),
-        clock.wrap(tuning_module, "evaluate_scenarios", "simulation: validation"),
+        # the generations' one batched call each, with the figures computed from it
+        clock.wrap(problem_module.TuningProblem, "simulate", "simulation: generations"),
+        clock.wrap(Tuner, "_validate_best", "simulation: validation"),
         clock.wrap(Algorithm, "ask", "pymoo ask"),
         clock.wrap(Evaluator, "eval", "pymoo evaluator"),  # includes the generations' simulation
         clock.wrap(Algorithm, "tell", "pymoo tell"),
@@ -155,7 +155,7 @@ def report_default(args, urls) -> None:
     print(f"job {job.status}: best cost {result.cost:.6g}, e_ms {result.e_ms:.4g} deg², validation gap {gap:+.3g}")
     print(f"{args.repeat} runs, wall times {', '.join(f'{run[0]:.3f}' for run in runs)} s; the median run:")
     print(_line("wall time", wall, wall))
-    print(_line("simulation: the generations' batched calls", generations, wall))
+    print(_line("simulation: the generations' batched calls (and figures)", generations, wall))
     print(_line("simulation: validation of each new best", validation, wall))
     print(_line(f"overhead (GA + store), target < {TARGET:.0%}", overhead, wall))
     print(_line("  pymoo: ask (mating, duplicates)", s["pymoo ask"], wall))
