@@ -23,7 +23,6 @@ import typer
 from . import options
 from .errors import CommandError
 from .options import DEFAULT_URL, JobId, Token, Url, reports_errors
-from .resimulate import Resimulator
 
 if TYPE_CHECKING:
     from .client import Client
@@ -149,6 +148,8 @@ def verify(job_id: JobId, url: Url = DEFAULT_URL, token: Token = None, local: Lo
         best = best_of(job, client)
         pareto = (job["spec"].get("objective") or {}).get("kind") == "pareto"
         front = client.front(job_id) if pareto else []
+        from .resimulate import Resimulator  # deferred for start-up speed
+
         resimulator = Resimulator(client, local=local)
         again = resimulator.job_figures(job, [best.gains, *(p["gains"] for p in front)])
     figures = reported_figures(best, again[0])
@@ -210,6 +211,8 @@ def plot(
         front = client.front(job_id) if pareto else None
         errors = None
         if tracking:
+            from .resimulate import Resimulator  # deferred for start-up speed
+
             again = Resimulator(client, local=local).run(job["spec"], best_of(job, client).gains, series=True)
             errors = tracking_errors(again.series)
     spec = job["spec"]

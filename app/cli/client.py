@@ -108,7 +108,10 @@ class Client:
         if token:
             headers["Authorization"] = f"Bearer {token}"
         if http is None:
-            http = httpx.Client(base_url=self.url, headers=headers, timeout=_TIMEOUT)
+            # a plain-HTTP service needs no TLS context, and building one (loading the CA bundle)
+            # is a tenth of a command's start-up; the client follows no redirect to another scheme
+            tls = {} if self.url.lower().startswith("https://") else {"verify": False}
+            http = httpx.Client(base_url=self.url, headers=headers, timeout=_TIMEOUT, **tls)
         elif token:
             http.headers["Authorization"] = f"Bearer {token}"
         self.http = http

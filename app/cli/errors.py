@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["CommandError", "ClientError", "Unreachable", "ServiceError"]
+__all__ = ["CommandError", "ClientError", "Unreachable", "ServiceError", "LocalError", "SpecInputError"]
 
 
 class CommandError(RuntimeError):
@@ -30,3 +30,11 @@ class ServiceError(ClientError):
         super().__init__(message)
         self.status_code = status_code
         self.detail = detail
+
+
+class LocalError(ValueError):
+    """The stored spec or gains could not be simulated here (e.g. written by another spec version)."""
+
+
+class SpecInputError(ValueError):
+    """The spec file or a spec flag cannot be read; the message says which and why."""

@@ -13,11 +13,9 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from .errors import LocalError
+
 __all__ = ["LocalError", "simulate", "reevaluate"]
-
-
-class LocalError(ValueError):
-    """The stored spec or gains could not be simulated here (e.g. written by another spec version)."""
 
 
 def simulate(spec: Mapping[str, Any], gains: Mapping[str, Any], *, engine: str | None = None, series: bool = False):

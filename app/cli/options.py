@@ -13,9 +13,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from .errors import ClientError, CommandError
-from .local import LocalError
-from .spec_input import SpecInputError
+from .errors import ClientError, CommandError, LocalError, SpecInputError
 
 if TYPE_CHECKING:
     from rich.console import Console

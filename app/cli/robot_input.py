@@ -15,7 +15,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from .spec_input import SpecInputError, read_spec_file
+from .errors import SpecInputError
 
 __all__ = ["DEFAULT_TAU_MAX", "read_robot_file", "tau_max", "custom_robot"]
 
@@ -32,6 +32,8 @@ def _finite(value: Any) -> bool:
 
 def read_robot_file(path: Path) -> dict:
     """The robot fields of a TOML or JSON robot file, as the spec's `scenario.robot` takes them."""
+    from .spec_input import read_spec_file  # deferred for start-up speed: only `submit --robot` reads one
+
     document = read_spec_file(path, what="robot file")
     fields = document.get("robot", document)
     if not isinstance(fields, dict):

@@ -11,11 +11,9 @@ import json
 from pathlib import Path
 from typing import Any
 
+from .errors import SpecInputError
+
 __all__ = ["SpecInputError", "read_spec_file", "build_spec"]
-
-
-class SpecInputError(ValueError):
-    """The spec file or a spec flag cannot be read; the message says which and why."""
 
 
 def read_spec_file(path: Path, *, what: str = "spec file") -> dict:
