@@ -13,7 +13,6 @@ Skipped, saying why, where Playwright or Chromium is missing (`.ci/run` installs
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -24,6 +23,7 @@ import httpx
 import pytest
 
 from app.cli.export import gains_document
+from tests.cli_processes import start_cli, stop_all
 from tests.e2e.conftest import FAST_QUEUE, REPO, free_port
 
 from .chromium import CHROMIUM, CHROMIUM_ARGS
@@ -42,32 +42,6 @@ CANCELLED = 7
 SMALL = {"scenario": {"duration": 0.5}, "ga": {"population": 12, "generations": 3}}
 
 
-def _start(workdir, env, name, args):
-    log = open(workdir / f"{name}.log", "wb")  # noqa: SIM115 - closed in _stop
-    process = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", *args],
-        cwd=workdir,
-        env=env,
-        stdin=subprocess.DEVNULL,
-        stdout=log,
-        stderr=subprocess.STDOUT,
-    )
-    return process, log
-
-
-def _stop(processes):
-    for process, _ in processes:
-        if process.poll() is None:
-            process.send_signal(signal.SIGTERM)
-    for process, log in processes:
-        try:
-            process.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
-        log.close()
-
-
 def _wait_up(url: str, processes) -> None:
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
@@ -79,7 +53,7 @@ def _wait_up(url: str, processes) -> None:
         if any(p.poll() is not None for p, _ in processes):
             break
         time.sleep(0.1)
-    _stop(processes)
+    stop_all(processes)
     pytest.fail(f"the service at {url} did not come up")
 
 
@@ -96,8 +70,8 @@ def stack(tmp_path_factory):
     subprocess.run([sys.executable, "-m", "app.cli", "db", "upgrade"], cwd=workdir, env=env, check=True, timeout=120)
     open_port, token_port = free_port(), free_port()
     processes = [
-        _start(workdir, env, "serve", ["serve", "--port", str(open_port)]),
-        _start(workdir, {**env, "HEXAROT_API_TOKEN": TOKEN}, "serve-token", ["serve", "--port", str(token_port)]),
+        start_cli(workdir, env, "serve", ["serve", "--port", str(open_port)]),
+        start_cli(workdir, {**env, "HEXAROT_API_TOKEN": TOKEN}, "serve-token", ["serve", "--port", str(token_port)]),
     ]
     urls = {"open": f"http://127.0.0.1:{open_port}", "token": f"http://127.0.0.1:{token_port}"}
     for url in urls.values():
@@ -106,9 +80,9 @@ def stack(tmp_path_factory):
     for _ in range(CANCELLED):
         job = _submit(urls["open"], SMALL)
         assert httpx.post(f"{urls['open']}/jobs/{job['id']}/cancel").json()["status"] == "cancelled"
-    processes.append(_start(workdir, env, "worker", ["worker"]))
+    processes.append(start_cli(workdir, env, "worker", ["worker"]))
     yield urls
-    _stop(processes)
+    stop_all(processes)
 
 
 @pytest.fixture(scope="module")

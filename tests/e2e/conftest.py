@@ -8,7 +8,6 @@ too), so none of them compiles the kernel. Their logs are printed when a test fa
 from __future__ import annotations
 
 import os
-import signal
 import socket
 import subprocess
 import sys
@@ -16,6 +15,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+
+from tests.cli_processes import start_cli, stop_all
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -70,38 +71,17 @@ def service(tmp_path_factory):
     env["HEXAROT_DATABASE_URL"] = f"sqlite:///{workdir / 'jobs.db'}"
     env["PYTHONPATH"] = os.pathsep.join([str(REPO), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     subprocess.run([sys.executable, "-m", "app.cli", "db", "upgrade"], cwd=workdir, env=env, check=True, timeout=120)
-    processes = []
-    for name, args in [("serve", ["serve", "--port", str(port)]), ("worker", ["worker"])]:
-        log = open(workdir / f"{name}.log", "wb")  # noqa: SIM115 - closed with the process below
-        process = subprocess.Popen(
-            [sys.executable, "-m", "app.cli", *args],
-            cwd=workdir,
-            env=env,
-            stdin=subprocess.DEVNULL,
-            stdout=log,
-            stderr=subprocess.STDOUT,
-        )
-        processes.append((process, log))
+    processes = [
+        start_cli(workdir, env, name, args)
+        for name, args in [("serve", ["serve", "--port", str(port)]), ("worker", ["worker"])]
+    ]
     running = Service(url=f"http://127.0.0.1:{port}", env=env, workdir=workdir, processes=processes)
     up = running.cli("health", "--wait", "60", timeout=90)
     if up.returncode != 0:
-        _stop(processes)
+        stop_all(processes)
         pytest.fail(f"the service did not come up: {up.stderr}\n{running.logs()}")
     yield running
-    _stop(processes)
-
-
-def _stop(processes) -> None:
-    for process, _ in processes:
-        if process.poll() is None:
-            process.send_signal(signal.SIGTERM)  # the worker finishes its generation and exits
-    for process, log in processes:
-        try:
-            process.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
-        log.close()
+    stop_all(processes)
 
 
 @pytest.hookimpl(tryfirst=True, hookwrapper=True)

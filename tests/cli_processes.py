@@ -1,0 +1,40 @@
+"""The `hexarot-tune` processes the end-to-end and browser tests run (service, workers): started
+with their output in a log file of the working folder, stopped with SIGTERM as an operator would."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+from pathlib import Path
+from typing import IO
+
+__all__ = ["start_cli", "stop_all"]
+
+
+def start_cli(workdir: Path, env: dict, name: str, args: list[str]) -> tuple[subprocess.Popen, IO[bytes]]:
+    """`python -m app.cli ARGS` in `workdir`, its output in `workdir/NAME.log`; (process, log)."""
+    log = open(workdir / f"{name}.log", "wb")  # noqa: SIM115 - closed by stop_all
+    process = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", *args],
+        cwd=workdir,
+        env=env,
+        stdin=subprocess.DEVNULL,
+        stdout=log,
+        stderr=subprocess.STDOUT,
+    )
+    return process, log
+
+
+def stop_all(processes: list[tuple[subprocess.Popen, IO[bytes]]]) -> None:
+    """SIGTERM every process (a worker finishes its generation and exits), wait, kill the stragglers."""
+    for process, _ in processes:
+        if process.poll() is None:
+            process.send_signal(signal.SIGTERM)
+    for process, log in processes:
+        try:
+            process.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+        log.close()
