@@ -24,7 +24,19 @@ from .names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, INTEGRATORS, TR
 from .robot import Robot
 from .trajectories import Trajectory, make_trajectory
 
-__all__ = ["Scenario", "Prepared", "Result", "Series", "check_gains", "MAX_ENCODER_RESOLUTION", "MAX_DELAY_SAMPLES"]
+__all__ = [
+    "Scenario",
+    "Prepared",
+    "Result",
+    "Series",
+    "check_gains",
+    "MAX_NOISE_STD",
+    "MAX_ENCODER_RESOLUTION",
+    "MAX_DELAY_SAMPLES",
+]
+
+MAX_NOISE_STD = 0.5
+"""[rad] largest sensor noise std: beyond it the measured angle is not a measurement."""
 
 MAX_ENCODER_RESOLUTION = 0.1
 """[rad] coarsest encoder accepted (about 6°, 63 levels a turn): beyond it the value is a typo."""
@@ -107,8 +119,8 @@ class Scenario:
             whole_samples(duration, ts, "duration")
             object.__setattr__(self, "duration", duration)
         noise_std = number(self.noise_std, "noise_std")
-        if not 0.0 <= noise_std <= 0.1:
-            raise InvalidParameter("noise_std", f"must be between 0 and 0.1 rad, got {noise_std}")
+        if not 0.0 <= noise_std <= MAX_NOISE_STD:
+            raise InvalidParameter("noise_std", f"must be between 0 and {MAX_NOISE_STD:g} rad, got {noise_std}")
         object.__setattr__(self, "noise_std", noise_std)
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise InvalidParameter("seed", f"must be a non-negative integer, got {self.seed!r}")

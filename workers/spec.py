@@ -86,6 +86,10 @@ LOG10_RANGE = (-6.0, 12.0)
 MAX_DURATION = 60.0
 """[s] longest simulated path a job may ask for (so a typo cannot ask for a day of compute)."""
 
+MAX_NOISE_STD = 0.5
+"""[rad] largest sensor noise a job may ask for (`sim.scenario.MAX_NOISE_STD`): the study of
+docs/results.md needs σ up to about 0.2 rad to reach the paper's error magnitudes."""
+
 MAX_ENCODER_RESOLUTION = 0.1
 """[rad] coarsest encoder a job may ask for (`sim.scenario.MAX_ENCODER_RESOLUTION`, not imported: no numpy here)."""
 
@@ -158,7 +162,7 @@ class ScenarioSpec(SpecModel):
     trajectory_params: TrajectoryParams = Field(default_factory=dict)
     duration: Number | None = Field(None, gt=0.0, le=MAX_DURATION, allow_inf_nan=False)
     sample_time: Number = Field(1e-3, ge=1e-4, le=0.1, allow_inf_nan=False)
-    noise_std: Number = Field(1e-3, ge=0.0, le=0.1, allow_inf_nan=False)
+    noise_std: Number = Field(1e-3, ge=0.0, le=MAX_NOISE_STD, allow_inf_nan=False)
     seed: Integer = Field(0, ge=0, le=SEED_MAX)
     feedforward: Feedforward = "gravity"
     fic_form: FicForm = "positional"

@@ -1,0 +1,192 @@
+"""What the study runs: its settings (`Study`), the controllers it compares (`StudyVariant`), the
+conditions it tunes them under (`Condition`) and the job spec of each (`Study.spec`).
+
+A condition is one controller tuned on one path at one noise level, perhaps with a realism
+setting of the plant or sensor, or an RMS-torque limit; it is tuned once per GA seed, each job
+robust over the study's tuning noise seeds and validated on the held-out seeds the workers draw.
+Its gains are then evaluated on noise seeds that neither the tuning nor the validation saw.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+__all__ = ["StudyVariant", "VARIANTS", "Condition", "Study", "REALISM", "PAPER_E_MS"]
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class StudyVariant:
+    """One controller as the study tunes it: the sim controller, its feedforward and FIC form."""
+
+    key: str
+    label: str
+    short: str  # for rankings: "MB < OPD < PID < FIC"
+    controller: str
+    feedforward: str = "gravity"
+    fic_form: str = "positional"
+
+
+VARIANTS = (
+    StudyVariant(key="pid", label="PID", short="PID", controller="pid"),
+    StudyVariant(key="fic", label="FIC (positional)", short="FIC", controller="fic"),
+    StudyVariant(key="observer_pd", label="observer-PD", short="OPD", controller="observer_pd"),
+    StudyVariant(key="model_based", label="model-based (gravity)", short="MB", controller="model_based"),
+    StudyVariant(
+        key="model_based_full", label="model-based (full)", short="MBf", controller="model_based", feedforward="full"
+    ),
+)
+"""The paper's four controllers, and the model-based one with the full inverse dynamics of Eq. 8."""
+
+PAPER_E_MS = {"pid": (55.0,), "fic": (20.0,), "observer_pd": (12.0,), "model_based": (4.0, 7.0)}
+"""[deg²] the paper's e_MS on the spiral with noise (Fig. 8; model-based: 4 in the abstract, 7 in the text)."""
+
+REALISM = {
+    "coulomb": ({"robot": {"coulomb": 50.0}}, {"robot": {"coulomb": 200.0}}),
+    "encoder": ({"encoder_resolution": 2 * math.pi / 4096}, {"encoder_resolution": 2 * math.pi / 1024}),
+    "delay": ({"delay_samples": 1}, {"delay_samples": 3}),
+    "actuator_lag": ({"robot": {"actuator_time_constant": 0.002}}, {"robot": {"actuator_time_constant": 0.01}}),
+}
+"""The realism settings of the sensitivity study, a milder and a stronger level each (scenario fields):
+Coulomb friction 50 and 200 N·m; a 12- and a 10-bit encoder; a delay of 1 and 3 samples; an
+actuator lag of 2 and 10 ms."""
+
+
+def realism_label(setting: dict[str, Any]) -> str:
+    """A scenario change as text, e.g. "delay_samples = 3" or "robot.coulomb = 200"."""
+    parts = []
+    for name, value in sorted(setting.items()):
+        if isinstance(value, dict):
+            parts += [f"robot.{k} = {v:g}" for k, v in sorted(value.items())]
+        else:
+            parts.append(f"{name} = {value:.4g}")
+    return ", ".join(parts) or "none"
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Condition:
+    """One tuning condition: `variant` (a `VARIANTS` key) tuned on `path` at noise `noise_std`
+    [rad]; `setting`: a realism change of the scenario (JSON fields, as a sorted tuple of items so
+    the condition can key a dict); `torque_rms_max` [N·m]: the RMS-torque limit, or None; `part`
+    names the study part it belongs to ("map", "search", "operating", "effort", "sensitivity")."""
+
+    part: str
+    variant: str
+    path: str
+    noise_std: float
+    setting: tuple = ()
+    torque_rms_max: float | None = None
+
+    @property
+    def scenario_changes(self) -> dict[str, Any]:
+        return {name: (dict(value) if isinstance(value, tuple) else value) for name, value in self.setting}
+
+    def as_json(self) -> dict[str, Any]:
+        return {
+            "part": self.part,
+            "variant": self.variant,
+            "path": self.path,
+            "noise_std": self.noise_std,
+            "setting": self.scenario_changes,
+            "torque_rms_max": self.torque_rms_max,
+        }
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> Condition:
+        return cls(
+            part=data["part"],
+            variant=data["variant"],
+            path=data["path"],
+            noise_std=data["noise_std"],
+            setting=frozen_setting(data["setting"]),
+            torque_rms_max=data["torque_rms_max"],
+        )
+
+
+def frozen_setting(setting: dict[str, Any]) -> tuple:
+    """A scenario change (JSON fields) as a hashable, sorted tuple of items (nested dicts too)."""
+    return tuple(
+        sorted((name, tuple(sorted(value.items())) if isinstance(value, dict) else value) for name, value in setting.items())
+    )
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Study:
+    """The study's settings; the defaults are the committed study of docs/results.md.
+
+    population, generations: the paper's GA budget per job; ga_seeds: GA seeds per condition of the
+    ranking map and the effort and sensitivity parts, ga_seeds_operating at the operating point;
+    tuning_seeds: the noise seeds every job tunes over (robust, mean); evaluation_seeds: the noise
+    seeds of every evaluation, disjoint from those and from the validation seeds the workers draw;
+    map_noise, paper_noise: [rad] σ of the ranking map and of the paper's-gains sweep; search_noise:
+    [rad] the operating-point search's first grid, search_steps its refinements; duration: [s] cut
+    every path to its first seconds (reduced runs; None: whole paths); tuning_duration: [s] per
+    path, the part tuned on (the random path is long; it is evaluated whole); widen_rounds: how
+    often a condition whose gains end at a bound is tuned again in a wider box; widen_decades: by
+    how much a box widens at that bound.
+    """
+
+    population: int = 100
+    generations: int = 20
+    ga_seeds: int = 3
+    ga_seeds_operating: int = 5
+    tuning_seeds: tuple[int, ...] = (0, 1, 2)
+    evaluation_seeds: tuple[int, ...] = tuple(range(1000, 1010))
+    map_noise: tuple[float, ...] = (1e-4, 1e-3, 1e-2, 3e-2)
+    paper_noise: tuple[float, ...] = (0.0, 1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1)
+    map_paths: tuple[str, ...] = ("spiral", "square")
+    paths: tuple[str, ...] = ("spiral", "square", "sine", "random")
+    search_noise: tuple[float, ...] = (0.05, 0.1, 0.2, 0.4)
+    search_steps: int = 2
+    duration: float | None = None
+    tuning_duration: tuple[tuple[str, float], ...] = (("random", 4.0),)
+    widen_rounds: int = 2
+    widen_decades: float = 1.0
+    engine: str = "compiled"
+
+    def __post_init__(self):
+        overlap = set(self.tuning_seeds) & set(self.evaluation_seeds)
+        if overlap:
+            raise ValueError(f"evaluation_seeds must be disjoint from tuning_seeds, both hold {sorted(overlap)}")
+        if self.ga_seeds < 1 or self.ga_seeds_operating < 1:
+            raise ValueError("ga_seeds and ga_seeds_operating must be at least 1")
+
+    def variant(self, key: str) -> StudyVariant:
+        return next(v for v in VARIANTS if v.key == key)
+
+    def tuned_duration(self, path: str) -> float | None:
+        """[s] the part of `path` a job tunes on (None: all of it)."""
+        own = dict(self.tuning_duration).get(path)
+        if self.duration is None:
+            return own
+        return self.duration if own is None else min(own, self.duration)
+
+    def spec(self, condition: Condition, *, ga_seed: int, bounds: dict[str, list[float]] | None = None) -> dict:
+        """The job spec (JSON fields) that tunes `condition` with GA seed `ga_seed` in `bounds`
+        (log10 boxes; None: the default box)."""
+        variant = self.variant(condition.variant)
+        scenario: dict[str, Any] = {
+            "trajectory": condition.path,
+            "noise_std": condition.noise_std,
+            "seed": self.tuning_seeds[0],
+            "feedforward": variant.feedforward,
+            "fic_form": variant.fic_form,
+            "engine": self.engine,
+        }
+        duration = self.tuned_duration(condition.path)
+        if duration is not None:
+            scenario["duration"] = duration
+        for name, value in condition.scenario_changes.items():
+            scenario[name] = value
+        spec: dict[str, Any] = {
+            "controller": variant.controller,
+            "scenario": scenario,
+            "robust": {"noise_seeds": list(self.tuning_seeds)},
+            "ga": {"population": self.population, "generations": self.generations, "seed": ga_seed},
+        }
+        if bounds:
+            spec["bounds"] = {name: list(box) for name, box in bounds.items()}
+        if condition.torque_rms_max is not None:
+            spec["constraints"] = {"torque_rms_max": condition.torque_rms_max}
+        return spec

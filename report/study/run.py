@@ -1,0 +1,379 @@
+"""The study, part by part: tune every condition (widening a box where gains end at its bound),
+then evaluate the tuned gains on held-out noise seeds.
+
+Parts, in the order they run (each waits only for what it needs):
+1. the ranking map (every variant at each σ of `Study.map_noise` on the spiral and the square)
+   and the first grid of the operating-point search, tuned together;
+2. the search's refinements: the σ at which the tuned e_MS on the spiral come closest to the
+   paper's (`distance`);
+3. the operating point: every variant tuned on every path at that σ;
+4. at the operating point, the equal-effort comparison (every variant tuned under one RMS-torque
+   limit) and the re-tuning under the realism setting that changed e_MS most at fixed gains.
+The paper's Table 4 gains are evaluated at every σ of `Study.paper_noise` and at the operating point.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from workers.spec import LOG10_RANGE
+
+from .evaluate import end_effector_errors, evaluate
+from .jobs import JobCache, StoredJob, tune_specs
+from .paper import PAPER_CONTROLLERS, TABLE_4
+from .plan import PAPER_E_MS, REALISM, VARIANTS, Condition, Study, frozen_setting
+from .stats import mean_or_inf
+
+__all__ = ["StudyResult", "Tuned", "run_study", "distance", "select", "shipped"]
+
+SEARCH_VARIANTS = ("pid", "fic", "observer_pd", "model_based")
+"""The controllers whose e_MS the operating-point search matches to the paper's."""
+
+
+@dataclasses.dataclass(kw_only=True)
+class Tuned:
+    """A condition's finished jobs (one per GA seed, in seed order) and the boxes it was tuned in
+    (`boxes[-1]` the last; an empty list: the default box only)."""
+
+    condition: Condition
+    jobs: list[StoredJob]
+    boxes: list[dict[str, list[float]]]
+
+
+@dataclasses.dataclass(kw_only=True)
+class StudyResult:
+    """What the study found: every condition's jobs, every evaluation (JSON fields), the search."""
+
+    study: Study
+    tuned: dict[Condition, Tuned]
+    evaluations: list[dict[str, Any]]
+    search: list[dict[str, Any]]
+    operating_noise: float
+    effort_limit: float
+    sensitive_setting: str
+    wall_time_s: float = 0.0
+
+    def select(self, **fields) -> list[dict[str, Any]]:
+        """The evaluations whose fields equal the given values (`select`)."""
+        return select(self.evaluations, **fields)
+
+    def conditions(self, part: str) -> list[Condition]:
+        return [c for c in self.tuned if c.part == part]
+
+
+def select(evaluations: list[dict[str, Any]], **fields) -> list[dict[str, Any]]:
+    """The evaluations whose fields equal the given values; a `cond_` prefix names a field of the condition."""
+
+    def matches(e: dict[str, Any]) -> bool:
+        for name, value in fields.items():
+            if name.startswith("cond_"):
+                if (e.get("condition") or {}).get(name[5:]) != value:
+                    return False
+            elif e.get(name) != value:
+                return False
+        return True
+
+    return [e for e in evaluations if matches(e)]
+
+
+def distance(e_ms: dict[str, float]) -> float:
+    """How far tuned e_MS [deg²] on the spiral are from the paper's: the mean over the four
+    controllers of the squared log10 ratio (model-based: the nearer of its two figures)."""
+    terms = []
+    for key in SEARCH_VARIANTS:
+        value = e_ms[key]
+        if not math.isfinite(value) or value <= 0:
+            return math.inf
+        terms.append(min(math.log10(value / p) ** 2 for p in PAPER_E_MS[key]))
+    return float(np.mean(terms))
+
+
+def shipped(tuned: Tuned) -> int:
+    """The index of the job an engineer would ship: the lowest mean cost on the validation seeds."""
+
+    def score(job: StoredJob) -> float:
+        validation = job["result"].get("validation")
+        return validation["mean"] if validation else job["result"]["best_cost"]
+
+    return min(range(len(tuned.jobs)), key=lambda i: score(tuned.jobs[i]))
+
+
+def _widened(study: Study, jobs: list[StoredJob]) -> dict[str, list[float]] | None:
+    """A wider box where any job's gains end at its bound (by `widen_decades` at that side), else None."""
+    box = {name: list(bound) for name, bound in jobs[0]["spec"]["bounds"].items()}
+    changed = False
+    for job in jobs:
+        for name in job["result"]["at_bound"]:
+            lo, hi = box[name]
+            value = math.log10(max(job["result"]["gains"][name][0], 10.0 ** LOG10_RANGE[0]))
+            if abs(value - hi) <= abs(value - lo) and hi < LOG10_RANGE[1]:
+                box[name][1] = min(hi + study.widen_decades, LOG10_RANGE[1])
+                changed = True
+            elif abs(value - hi) > abs(value - lo) and lo > LOG10_RANGE[0]:
+                box[name][0] = max(lo - study.widen_decades, LOG10_RANGE[0])
+                changed = True
+    return box if changed else None
+
+
+def tune_conditions(
+    study: Study, wanted: list[tuple[Condition, int]], *, backend, cache: JobCache, log, what: str
+) -> dict[Condition, Tuned]:
+    """Tune each condition with GA seeds 1 … n, all at once; again in a wider box (up to
+    `widen_rounds` times) where its gains end at a bound."""
+    out = {c: Tuned(condition=c, jobs=[], boxes=[]) for c, _ in wanted}
+    seeds = dict(wanted)
+    pending = [c for c, _ in wanted]
+    for round_ in range(study.widen_rounds + 1):
+        specs, owners = [], []
+        for c in pending:
+            box = out[c].boxes[-1] if out[c].boxes else None
+            for ga_seed in range(1, seeds[c] + 1):
+                specs.append(study.spec(c, ga_seed=ga_seed, bounds=box))
+                owners.append(c)
+        label = what if round_ == 0 else f"{what}, wider boxes ({round_})"
+        jobs = tune_specs(specs, backend=backend, cache=cache, log=log, what=label)
+        for c in pending:
+            out[c].jobs = [job for owner, job in zip(owners, jobs, strict=True) if owner == c]
+        if round_ == study.widen_rounds:
+            break
+        again = []
+        for c in pending:
+            wider = _widened(study, out[c].jobs)
+            if wider is not None:
+                out[c].boxes.append(wider)
+                again.append(c)
+        pending = again
+        if not pending:
+            break
+    return out
+
+
+class _Runner:
+    """Holds what the parts share: the study, who tunes, the cache, the log, the evaluations."""
+
+    def __init__(self, study: Study, backend, cache: JobCache, log: Callable[[str], None]):
+        self.study, self.backend, self.cache, self.log = study, backend, cache, log
+        self.evaluations: list[dict[str, Any]] = []
+        self.tuned: dict[Condition, Tuned] = {}
+
+    def tune(self, wanted: list[tuple[Condition, int]], what: str) -> dict[Condition, Tuned]:
+        tuned = tune_conditions(self.study, wanted, backend=self.backend, cache=self.cache, log=self.log, what=what)
+        self.tuned.update(tuned)
+        return tuned
+
+    def evaluate_tuned(
+        self, tuned: Tuned, *, what: str = "tuned", path: str | None = None, changes=None, seeds=None, **override
+    ) -> dict[str, Any]:
+        """Evaluate every GA seed's gains of a condition (on its own path by default) over the
+        evaluation seeds and without noise, and record it."""
+        c = tuned.condition
+        path = path or c.path
+        changes = {**c.scenario_changes, **(changes or {})}
+        seeds = list(self.study.evaluation_seeds) + [None] if seeds is None else seeds
+        figures = evaluate(
+            tuned.jobs[0]["spec"],
+            [job["result"]["gains"] for job in tuned.jobs],
+            path=path,
+            noise_std=c.noise_std,
+            seeds=seeds,
+            duration=self.study.duration,
+            changes=changes,
+            **override,
+        )
+        entry = {
+            "what": what,
+            "part": c.part,
+            "variant": c.variant,
+            "condition": c.as_json(),
+            "jobs": [job["result"]["spec_hash"] for job in tuned.jobs],
+            "path": path,
+            "noise_std": c.noise_std,
+            "seeds": seeds,
+            "duration": self.study.duration,
+            "changes": changes,
+            "controller": override.get("controller"),
+            "feedforward": override.get("feedforward"),
+            **figures,
+        }
+        self.evaluations.append(entry)
+        return entry
+
+    def evaluate_paper(self, key: str, *, path: str, noise_std: float) -> None:
+        label, spec = PAPER_CONTROLLERS[key]
+        seeds = [None] if noise_std == 0 else list(self.study.evaluation_seeds)
+        figures = evaluate(
+            spec, [TABLE_4[key]], path=path, noise_std=noise_std, seeds=seeds, duration=self.study.duration
+        )
+        self.evaluations.append(
+            {
+                "what": "paper",
+                "part": "paper",
+                "variant": key,
+                "condition": None,
+                "jobs": None,
+                "path": path,
+                "noise_std": noise_std,
+                "seeds": seeds,
+                "duration": self.study.duration,
+                "changes": {},
+                "controller": None,
+                "feedforward": None,
+                **figures,
+            }
+        )
+
+    def select(self, **fields) -> list[dict[str, Any]]:
+        return select(self.evaluations, **fields)
+
+    def noisy_mean(self, entry: dict[str, Any], index: int | None = None) -> float:
+        """Mean e_MS over the evaluation seeds of one GA seed's gains (None: the mean over the GA seeds)."""
+        count = len(self.study.evaluation_seeds)
+        rows = entry["e_ms"] if index is None else [entry["e_ms"][index]]
+        return mean_or_inf([v for row in rows for v in row[:count]])
+
+    def noisy_torque(self, entry: dict[str, Any], index: int) -> float:
+        count = len(self.study.evaluation_seeds)
+        return float(np.mean(entry["torque_rms"][index][:count]))
+
+
+def _signif(value: float, digits: int = 2) -> float:
+    return float(f"{value:.{digits}g}")
+
+
+def _search(run: _Runner, first: dict[Condition, Tuned]) -> tuple[list[dict[str, Any]], float]:
+    study = run.study
+    points: dict[float, dict[str, Any]] = {}
+
+    def measure(tuned: dict[Condition, Tuned]) -> None:
+        by_noise: dict[float, dict[str, float]] = {}
+        for c, t in tuned.items():
+            entry = run.evaluate_tuned(t, seeds=list(study.evaluation_seeds))
+            by_noise.setdefault(c.noise_std, {})[c.variant] = run.noisy_mean(entry)
+        for noise, e_ms in by_noise.items():
+            points[noise] = {"noise_std": noise, "e_ms": e_ms, "distance": distance(e_ms)}
+
+    measure(first)
+    for step in range(study.search_steps):
+        ordered = sorted(points)
+        best = min(ordered, key=lambda s: points[s]["distance"])
+        i = ordered.index(best)
+        new = []
+        for j in (i - 1, i + 1):
+            if 0 <= j < len(ordered):
+                candidate = _signif(math.sqrt(best * ordered[j]))
+                if candidate not in points and candidate not in new:
+                    new.append(candidate)
+        if not new:
+            break
+        wanted = [(Condition(part="search", variant=v, path="spiral", noise_std=s), 1) for s in new for v in SEARCH_VARIANTS]
+        measure(run.tune(wanted, f"operating-point search, step {step + 1}"))
+    rows = [points[s] for s in sorted(points)]
+    return rows, min(rows, key=lambda r: r["distance"])["noise_std"]
+
+
+def _strongest_setting(run: _Runner, operating: dict[str, Tuned]) -> str:
+    """Evaluate the operating point's spiral gains under every realism level; the setting whose
+    stronger level moves e_MS most (mean |log10 ratio| over the variants)."""
+    nominal = {k: run.noisy_mean(run.select(what="tuned", part="operating", variant=k, path="spiral")[0]) for k in operating}
+    effect = {}
+    for name, levels in REALISM.items():
+        for level in levels:
+            for key, tuned in operating.items():
+                run.evaluate_tuned(tuned, what=f"sensitivity:{name}", changes=level, seeds=list(run.study.evaluation_seeds))
+        moved = []
+        for key in operating:
+            [entry] = [
+                e
+                for e in run.select(what=f"sensitivity:{name}", variant=key)
+                if e["changes"] == {**levels[-1]}
+            ]
+            value = run.noisy_mean(entry)
+            moved.append(math.inf if not math.isfinite(value) else abs(math.log10(value / nominal[key])))
+        effect[name] = float(np.mean(moved))
+    return max(effect, key=lambda n: effect[n])
+
+
+def run_study(study: Study, *, backend, cache: JobCache | None = None, log: Callable[[str], None] = print) -> StudyResult:
+    """Run the whole study: tune (by `backend`, e.g. `ProcessTuning()` or the service) and evaluate
+    (in this process); jobs already in `cache` are not tuned again."""
+    start = time.perf_counter()
+    run = _Runner(study, backend, cache or JobCache(None), log)
+    keys = [v.key for v in VARIANTS]
+    wanted = [
+        (Condition(part="map", variant=k, path=p, noise_std=s), study.ga_seeds)
+        for s in study.map_noise
+        for p in study.map_paths
+        for k in keys
+    ]
+    wanted += [(Condition(part="search", variant=v, path="spiral", noise_std=s), 1) for s in study.search_noise for v in SEARCH_VARIANTS]
+    first = run.tune(wanted, "ranking map and search grid")
+    for c in [c for c in run.tuned if c.part == "map"]:
+        run.evaluate_tuned(run.tuned[c])
+        if c.variant == "model_based":
+            run.evaluate_tuned(run.tuned[c], what="ablation:none", controller="observer_pd")
+            run.evaluate_tuned(run.tuned[c], what="ablation:full", feedforward="full")
+    log(f"ranking map evaluated ({time.perf_counter() - start:.0f} s)")
+    search, sigma = _search(run, {c: t for c, t in first.items() if c.part == "search"})
+    log(f"operating point: σ = {sigma:g} rad ({time.perf_counter() - start:.0f} s)")
+
+    op = run.tune(
+        [(Condition(part="operating", variant=k, path=p, noise_std=sigma), study.ga_seeds_operating) for p in study.paths for k in keys],
+        "operating point",
+    )
+    for c, tuned in op.items():
+        run.evaluate_tuned(tuned)
+        if c.variant == "model_based":
+            run.evaluate_tuned(tuned, what="ablation:none", controller="observer_pd")
+            run.evaluate_tuned(tuned, what="ablation:full", feedforward="full")
+        best = tuned.jobs[shipped(tuned)]
+        rms, late = [], []
+        for seed in study.evaluation_seeds:
+            t, error = end_effector_errors(best["spec"], best["result"]["gains"], path=c.path, noise_std=sigma, seed=seed, duration=study.duration)
+            third = t.size - t.size // 3
+            rms.append(float(np.sqrt(np.mean(error**2))))
+            late.append(float(np.sqrt(np.mean(error[third:] ** 2))))
+        run.evaluations.append(
+            {"what": "end_effector", "part": "operating", "variant": c.variant, "condition": c.as_json(), "jobs": [best["result"]["spec_hash"]],
+             "path": c.path, "noise_std": sigma, "seeds": list(study.evaluation_seeds), "duration": study.duration,
+             "ee_rms": rms, "ee_rms_late": late}
+        )
+    for key in PAPER_CONTROLLERS:
+        for path in study.map_paths:
+            for noise in sorted({*study.paper_noise, sigma}):
+                run.evaluate_paper(key, path=path, noise_std=noise)
+    log(f"operating point evaluated ({time.perf_counter() - start:.0f} s)")
+
+    spiral = {c.variant: t for c, t in op.items() if c.path == "spiral"}
+    torque = []
+    for key, tuned in spiral.items():
+        entry = run.select(what="tuned", part="operating", variant=key, path="spiral")[0]
+        torque.append(run.noisy_torque(entry, shipped(tuned)))
+    limit = _signif(0.5 * min(torque))
+    setting = _strongest_setting(run, spiral)
+    log(f"equal effort: RMS torque at most {limit:g} N·m; re-tuned under {setting} ({time.perf_counter() - start:.0f} s)")
+    strong = REALISM[setting][-1]
+    last = run.tune(
+        [(Condition(part="effort", variant=k, path="spiral", noise_std=sigma, torque_rms_max=limit), study.ga_seeds) for k in keys]
+        + [(Condition(part="sensitivity", variant=k, path="spiral", noise_std=sigma, setting=frozen_setting(strong)), study.ga_seeds) for k in keys],
+        "equal effort and sensitivity",
+    )
+    for tuned in last.values():
+        run.evaluate_tuned(tuned)
+    wall = time.perf_counter() - start
+    log(f"study done in {wall:.0f} s")
+    return StudyResult(
+        study=study,
+        tuned=run.tuned,
+        evaluations=run.evaluations,
+        search=search,
+        operating_noise=sigma,
+        effort_limit=limit,
+        sensitive_setting=setting,
+        wall_time_s=wall,
+    )
