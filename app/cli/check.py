@@ -248,6 +248,26 @@ def compare(
     duration: Annotated[
         float | None, typer.Option(help="[s] simulate only every path's first seconds (quick runs).")
     ] = None,
+    full: Annotated[
+        bool,
+        typer.Option(
+            "--full",
+            help="Run the whole study of docs/results.md instead: the ranking map over σ × path, the "
+            "operating-point search, the operating point, equal effort and the realism settings, "
+            "several GA seeds each (about 25 minutes on two cores).",
+        ),
+    ] = False,
+    processes: Annotated[
+        int | None, typer.Option(min=1, help="With --full --local: tuning processes (default: one per core).")
+    ] = None,
+    cache: Annotated[
+        Path | None,
+        typer.Option(
+            metavar="DIR",
+            help="With --full: where finished jobs are kept, so that an interrupted study resumes "
+            "(default: DIR/jobs of --out).",
+        ),
+    ] = None,
 ) -> None:
     """Reproduce the paper's comparison of the four controllers.
 
@@ -259,12 +279,17 @@ def compare(
     writes tables (CSV, Markdown), figures (PNG), report.md and campaign.json into --out. Without
     --local the jobs run on the service, side by side on its workers, and the service re-simulates
     their gains (POST /evaluate); the numbers are the same either way.
+
+    With --full, runs the study that answers the comparison (docs/results.md): every controller
+    tuned over GA seeds under each condition, evaluated on held-out noise seeds, with paired
+    differences and their intervals; progress is printed as it goes, and run again it tunes
+    only what it had not finished.
     """
     import shlex
 
     import report
 
-    from .compare import run_compare
+    from .compare import run_compare, run_full_study
 
     campaign = report.Campaign(
         population=population,
@@ -276,6 +301,18 @@ def compare(
     )
     command = shlex.join(["hexarot-tune", *sys.argv[1:]]) if sys.argv[1:2] == ["compare"] else "hexarot-tune compare"
     log = options.stderr().print
+    if full:  # the study's own seeds and noise levels; the GA budget and the paths' length as asked
+        from report.study import Study
+
+        plan = Study(population=population, generations=generations, duration=duration)
+        cache_dir = cache or out / "jobs"
+        if local:
+            tables = run_full_study(out=out, study=plan, cache=cache_dir, processes=processes, command=command, log=log)
+        else:
+            with options.connect(url, token) as client:
+                tables = run_full_study(out=out, study=plan, cache=cache_dir, client=client, command=command, log=log)
+        typer.echo(report.tables.to_markdown(tables[0]))  # the claims: the study's answer
+        return
     if local:
         _, tables = run_compare(out=out, local=True, sweep=sweep, campaign=campaign, command=command, log=log)
     else:

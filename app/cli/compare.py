@@ -25,14 +25,22 @@ from .errors import ClientError
 from .resimulate import Resimulator
 from .watch import finished
 
-__all__ = ["ServiceTuning", "run_compare"]
+__all__ = ["ServiceTuning", "run_compare", "run_full_study"]
 
 
 class ServiceTuning:
     """A `report.TuningBackend` that runs the jobs on a hexarot-tune service."""
 
-    def __init__(self, client: Client, *, poll_seconds: float = 1.0, timeout_seconds: float = 6 * 3600.0):
+    def __init__(
+        self,
+        client: Client,
+        *,
+        poll_seconds: float = 1.0,
+        timeout_seconds: float = 6 * 3600.0,
+        idempotent: bool = False,
+    ):
         self.client = client
+        self.idempotent = idempotent  # one job per spec: a study run again attaches to the jobs it submitted
         self.poll_seconds = poll_seconds
         self.timeout_seconds = timeout_seconds
 
@@ -40,7 +48,12 @@ class ServiceTuning:
         self, specs: Sequence[dict[str, Any]], *, on_done: Callable[[int], None] | None = None
     ) -> list[FinishedJob]:
         """Submit every spec, wait until all are finished; each one's records, in order."""
-        ids = [self.client.submit(spec)["id"] for spec in specs]
+        from report.study.jobs import spec_key
+
+        ids = [
+            self.client.submit(spec, idempotency_key=f"study-{spec_key(spec)}" if self.idempotent else None)["id"]
+            for spec in specs
+        ]
         pending = dict(enumerate(ids))
         succeeded: dict[int, dict] = {}
         deadline = time.monotonic() + self.timeout_seconds
@@ -91,3 +104,24 @@ def run_compare(
     path = report.write_report(result, out, command=command)
     log(f"report written to {path} ({result.wall_time_s:.1f} s)")
     return path, report.tables.tables(result)
+
+
+def run_full_study(
+    *,
+    out,
+    study,
+    cache,
+    client: Client | None = None,
+    processes: int | None = None,
+    command: str = "",
+    log: Callable[[str], None] = print,
+):
+    """Run the study `study` (a `report.study.Study`, tuned in `processes` local processes, or on the service through
+    `client`), keeping finished jobs in `cache`, and write its report into `out`; returns its tables."""
+    from report.study import JobCache, ProcessTuning, run_study, write_study
+
+    backend = ProcessTuning(processes) if client is None else ServiceTuning(client, idempotent=True)
+    result = run_study(study, backend=backend, cache=JobCache(cache), log=log)
+    tables = write_study(result, out, command=command)
+    log(f"study written to {out} ({result.wall_time_s:.0f} s)")
+    return tables

@@ -10,6 +10,7 @@ which every number is recomputed (`tests/report/study`). `hexarot-tune compare -
 
 from .jobs import JobCache, ProcessTuning, tune_specs
 from .plan import PAPER_E_MS, REALISM, VARIANTS, Condition, Study, StudyVariant
+from .record import load_study, write_study
 from .run import StudyResult, Tuned, run_study, shipped
 
 __all__ = [
@@ -26,4 +27,6 @@ __all__ = [
     "run_study",
     "shipped",
     "tune_specs",
+    "load_study",
+    "write_study",
 ]

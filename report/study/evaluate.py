@@ -122,7 +122,9 @@ def running_rms(t: np.ndarray, error: np.ndarray, window: float) -> np.ndarray:
     index = np.arange(1, error.size + 1)
     start = np.maximum(index - width, 0)
     with np.errstate(invalid="ignore"):
-        return np.sqrt((squared[index] - squared[start]) / (index - start))
+        rms = np.sqrt((squared[index] - squared[start]) / (index - start))
+    rms[~np.isfinite(rms)] = np.nan
+    return rms
 
 
 def end_effector_errors(

@@ -119,7 +119,8 @@ class Study:
     ranking map and the effort and sensitivity parts, ga_seeds_operating at the operating point;
     tuning_seeds: the noise seeds every job tunes over (robust, mean); evaluation_seeds: the noise
     seeds of every evaluation, disjoint from those and from the validation seeds the workers draw;
-    map_noise, paper_noise: [rad] σ of the ranking map and of the paper's-gains sweep; search_noise:
+    map_variants: the variants of the ranking map (the full feedforward is in
+    the operating point and the ablation); map_noise, paper_noise: [rad] σ of the ranking map and of the paper's-gains sweep; search_noise:
     [rad] the operating-point search's first grid, search_steps its refinements; duration: [s] cut
     every path to its first seconds (reduced runs; None: whole paths); tuning_duration: [s] per
     path, the part tuned on (the random path is long; it is evaluated whole); widen_rounds: how
@@ -136,12 +137,13 @@ class Study:
     map_noise: tuple[float, ...] = (1e-4, 1e-3, 1e-2, 3e-2)
     paper_noise: tuple[float, ...] = (0.0, 1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1)
     map_paths: tuple[str, ...] = ("spiral", "square")
+    map_variants: tuple[str, ...] = ("pid", "fic", "observer_pd", "model_based")
     paths: tuple[str, ...] = ("spiral", "square", "sine", "random")
     search_noise: tuple[float, ...] = (0.05, 0.1, 0.2, 0.4)
     search_steps: int = 2
     duration: float | None = None
-    tuning_duration: tuple[tuple[str, float], ...] = (("random", 4.0),)
-    widen_rounds: int = 2
+    tuning_duration: tuple[tuple[str, float], ...] = (("random", 2.0),)
+    widen_rounds: int = 1
     widen_decades: float = 1.0
     engine: str = "compiled"
 

@@ -44,6 +44,7 @@ class Tuned:
     condition: Condition
     jobs: list[StoredJob]
     boxes: list[dict[str, list[float]]]
+    superseded: list[StoredJob] = dataclasses.field(default_factory=list)  # tuned in a box later widened
 
 
 @dataclasses.dataclass(kw_only=True)
@@ -139,6 +140,7 @@ def tune_conditions(
         label = what if round_ == 0 else f"{what}, wider boxes ({round_})"
         jobs = tune_specs(specs, backend=backend, cache=cache, log=log, what=label)
         for c in pending:
+            out[c].superseded += out[c].jobs
             out[c].jobs = [job for owner, job in zip(owners, jobs, strict=True) if owner == c]
         if round_ == study.widen_rounds:
             break
@@ -309,7 +311,7 @@ def run_study(study: Study, *, backend, cache: JobCache | None = None, log: Call
         (Condition(part="map", variant=k, path=p, noise_std=s), study.ga_seeds)
         for s in study.map_noise
         for p in study.map_paths
-        for k in keys
+        for k in study.map_variants
     ]
     wanted += [(Condition(part="search", variant=v, path="spiral", noise_std=s), 1) for s in study.search_noise for v in SEARCH_VARIANTS]
     first = run.tune(wanted, "ranking map and search grid")

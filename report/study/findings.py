@@ -1,0 +1,118 @@
+"""The numbers the study's tables, figures and page say, computed from a `StudyResult`'s
+evaluations: e_MS per condition (over GA seeds and evaluation seeds), rankings, and the paired
+differences behind every "A beats B".
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .plan import VARIANTS
+from .run import StudyResult, Tuned, select, shipped
+from .stats import Difference, mean_or_inf, paired_difference
+
+__all__ = [
+    "PAPER_ORDER",
+    "noisy",
+    "clean",
+    "per_ga_seed",
+    "condition_e_ms",
+    "ranking",
+    "paper_order",
+    "difference_over_seeds",
+    "difference_over_ga_seeds",
+    "tuned_of",
+]
+
+PAPER_ORDER = ("model_based", "observer_pd", "fic", "pid")
+"""The paper's ranking on the spiral, best first (Fig. 8: 4 or 7, 12, 20, 55 deg²)."""
+
+_FOUR = ("pid", "fic", "observer_pd", "model_based")
+
+
+def noisy(result: StudyResult, entry: dict[str, Any], index: int) -> list[float | None]:
+    """One gain set's e_MS [deg²] on each evaluation seed (None: diverged)."""
+    return entry["e_ms"][index][: len(result.study.evaluation_seeds)]
+
+
+def clean(entry: dict[str, Any], index: int) -> float | None:
+    """One gain set's e_MS without noise (the entry's last seed is None), or None if not evaluated."""
+    return entry["e_ms"][index][-1] if entry["seeds"][-1] is None else None
+
+
+def per_ga_seed(result: StudyResult, entry: dict[str, Any]) -> list[float]:
+    """Each GA seed's gains: mean e_MS over the evaluation seeds (inf if a run diverged)."""
+    return [mean_or_inf(noisy(result, entry, i)) for i in range(len(entry["e_ms"]))]
+
+
+def tuned_of(result: StudyResult, part: str, variant: str, path: str, noise_std: float, **more) -> Tuned:
+    return next(
+        t
+        for c, t in result.tuned.items()
+        if c.part == part
+        and c.variant == variant
+        and c.path == path
+        and c.noise_std == noise_std
+        and all(getattr(c, k) == v for k, v in more.items())
+    )
+
+
+def entry_of(result: StudyResult, part: str, variant: str, path: str, noise_std: float, what: str = "tuned"):
+    found = select(
+        result.evaluations, what=what, part=part, variant=variant, path=path, cond_path=path, noise_std=noise_std
+    )
+    return found[0] if found else None
+
+
+def condition_e_ms(result: StudyResult, part: str, variant: str, path: str, noise_std: float) -> float:
+    """The tuning outcome: the mean over GA seeds of the mean e_MS over evaluation seeds [deg²];
+    NaN where the variant is not tuned in that part (the map leaves out the full feedforward)."""
+    entry = entry_of(result, part, variant, path, noise_std)
+    if entry is None:
+        return math.nan
+    values = per_ga_seed(result, entry)
+    return math.inf if any(math.isinf(v) for v in values) else float(np.mean(values))
+
+
+def ranking(result: StudyResult, part: str, path: str, noise_std: float, variants=_FOUR) -> list[str]:
+    """The variant keys, best (lowest tuned e_MS) first."""
+    return sorted(variants, key=lambda k: condition_e_ms(result, part, k, path, noise_std))
+
+
+def paper_order(order: list[str]) -> str:
+    """How much of the paper's ranking an order of the four controllers keeps: "holds" (the same
+    order), "partly" (model-based best and PID worst), or "no"."""
+    four = [k for k in order if k in PAPER_ORDER]
+    if tuple(four) == PAPER_ORDER:
+        return "holds"
+    if four[0] == "model_based" and four[-1] == "pid":
+        return "partly"
+    return "no"
+
+
+def difference_over_seeds(result: StudyResult, part: str, a: str, b: str, path: str, noise_std: float) -> Difference:
+    """A − B at fixed gains (each one's shipped gains), paired over the evaluation seeds [deg²]."""
+    values = []
+    for key in (a, b):
+        tuned = tuned_of(result, part, key, path, noise_std)
+        values.append(noisy(result, entry_of(result, part, key, path, noise_std), shipped(tuned)))
+    return paired_difference(*values)
+
+
+def difference_over_ga_seeds(result: StudyResult, part: str, a: str, b: str, path: str, noise_std: float) -> Difference:
+    """A − B as tuning outcomes, paired by GA seed (each seed's mean e_MS over the evaluation seeds) [deg²]."""
+    return paired_difference(
+        per_ga_seed(result, entry_of(result, part, a, path, noise_std)),
+        per_ga_seed(result, entry_of(result, part, b, path, noise_std)),
+    )
+
+
+def label(key: str) -> str:
+    return next(v.label for v in VARIANTS if v.key == key)
+
+
+def short(key: str) -> str:
+    return next(v.short for v in VARIANTS if v.key == key)

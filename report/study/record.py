@@ -1,0 +1,98 @@
+"""The study's record and report files: `write_study` writes the tables (CSV, Markdown), the
+figures and `study.json.gz` (every job, superseded ones included, every evaluation, the search);
+`load_study` reads the record back into a `StudyResult`, from which every table and figure is
+computed again.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import gzip
+import json
+from pathlib import Path
+
+from ..tables import to_csv, to_markdown
+from .plan import Condition, Study
+from .run import StudyResult, Tuned
+from .tables import study_tables
+
+__all__ = ["RECORD", "write_study", "load_study", "record"]
+
+RECORD = "study.json.gz"
+
+
+def record(result: StudyResult, *, command: str = "") -> dict:
+    """The study as JSON fields. Jobs are listed once (by spec hash); conditions name theirs."""
+    jobs: dict[str, dict] = {}
+    conditions = []
+    for tuned in result.tuned.values():
+        for job in [*tuned.superseded, *tuned.jobs]:
+            jobs.setdefault(job["result"]["spec_hash"], job)
+        conditions.append(
+            {
+                "condition": tuned.condition.as_json(),
+                "boxes": tuned.boxes,
+                "jobs": [job["result"]["spec_hash"] for job in tuned.jobs],
+                "superseded": [job["result"]["spec_hash"] for job in tuned.superseded],
+            }
+        )
+    return {
+        "command": command,
+        "study": dataclasses.asdict(result.study),
+        "wall_time_s": result.wall_time_s,
+        "operating_noise": result.operating_noise,
+        "effort_limit": result.effort_limit,
+        "sensitive_setting": result.sensitive_setting,
+        "search": result.search,
+        "conditions": conditions,
+        "jobs": list(jobs.values()),
+        "evaluations": result.evaluations,
+    }
+
+
+def _tuple(value):
+    return tuple(_tuple(v) for v in value) if isinstance(value, list) else value
+
+
+def load_study(path) -> tuple[StudyResult, dict]:
+    """A written record back as the `StudyResult` it was written from, and the record itself."""
+    data = json.loads(gzip.decompress(Path(path).read_bytes()))
+    study = Study(**{name: _tuple(value) for name, value in data["study"].items()})
+    jobs = {job["result"]["spec_hash"]: job for job in data["jobs"]}
+    tuned = {}
+    for entry in data["conditions"]:
+        condition = Condition.from_json(entry["condition"])
+        tuned[condition] = Tuned(
+            condition=condition,
+            jobs=[jobs[h] for h in entry["jobs"]],
+            boxes=entry["boxes"],
+            superseded=[jobs[h] for h in entry["superseded"]],
+        )
+    result = StudyResult(
+        study=study,
+        tuned=tuned,
+        evaluations=data["evaluations"],
+        search=data["search"],
+        operating_noise=data["operating_noise"],
+        effort_limit=data["effort_limit"],
+        sensitive_setting=data["sensitive_setting"],
+        wall_time_s=data["wall_time_s"],
+    )
+    return result, data
+
+
+def write_study(result: StudyResult, directory, *, command: str = "", figures: bool = True) -> list:
+    """Write the study's tables, figures and record into `directory`; returns its tables."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    tables = study_tables(result)
+    for table in tables:
+        (directory / f"{table.name}.csv").write_text(to_csv(table))
+        (directory / f"{table.name}.md").write_text(to_markdown(table))
+    if figures:
+        from .figures import write_study_figures
+
+        write_study_figures(result, directory)
+    text = json.dumps(record(result, command=command), allow_nan=False)
+    (directory / RECORD).write_bytes(gzip.compress(text.encode(), mtime=0))
+    return tables

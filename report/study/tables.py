@@ -1,0 +1,328 @@
+"""The study's tables, computed from a `StudyResult` (`study_tables`): rows of plain values, written
+as CSV (full precision) and Markdown by `report.tables`.
+
+e_MS is in deg² (Eq. 13) throughout; "tuned" figures are the mean over GA seeds of each seed's
+mean over the evaluation seeds (± the std over GA seeds); "shipped" figures are those of the GA
+seed with the lowest validation cost, over the evaluation seeds; intervals are 95 % t intervals
+of paired differences (`report.study.stats`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..tables import Table
+from . import findings as f
+from .paper import PAPER_CONTROLLERS
+from .plan import PAPER_E_MS, REALISM, VARIANTS, realism_label
+from .run import StudyResult, select, shipped
+from .stats import mean_or_inf, paired_difference
+
+__all__ = ["study_tables", "PAIRS"]
+
+PAIRS = (
+    ("model_based", "observer_pd"),
+    ("observer_pd", "fic"),
+    ("fic", "pid"),
+    ("model_based", "pid"),
+    ("model_based_full", "model_based"),
+)
+"""The comparisons behind the paper's ranking (A, B: "A beats B" where A − B < 0), and the full
+feedforward against the gravity one."""
+
+_KEYS = tuple(v.key for v in VARIANTS)
+
+
+def _diverged(entry, index: int) -> str | None:
+    times = [t for t in entry["diverged_at"][index] if t is not None]
+    return f"diverged at {min(times):.2g} s" if times else None
+
+
+def _paper_gains(result: StudyResult) -> Table:
+    noises = sorted({e["noise_std"] for e in select(result.evaluations, what="paper")})
+    rows = []
+    for key, (label, _) in PAPER_CONTROLLERS.items():
+        for path in result.study.map_paths:
+            cells = []
+            for noise in noises:
+                [entry] = select(result.evaluations, what="paper", variant=key, path=path, noise_std=noise)
+                cells.append(_diverged(entry, 0) or mean_or_inf(entry["e_ms"][0]))
+            rows.append((label, path, *cells))
+    return Table(
+        "paper_gains",
+        "The paper's Table 4 gains on this plant: e_MS [deg²] by sensor noise σ [rad], mean over the evaluation seeds",
+        ("controller", "path", *(f"σ = {s:g}" for s in noises)),
+        rows,
+        note="model-based runs the observer-PD's gains with the gravity feedforward; the FIC is the paper's "
+        f"incremental form. σ = {result.operating_noise:g} is the operating point. The paper: PID 55, FIC 20, "
+        "observer-PD 12, model-based 4 or 7 (spiral); PID 78, observer-PD 52 (square).",
+    )
+
+
+def _search(result: StudyResult) -> Table:
+    rows = [
+        (
+            p["noise_std"],
+            *(p["e_ms"][k] for k in ("pid", "fic", "observer_pd", "model_based")),
+            p["distance"],
+            "operating point" if p["noise_std"] == result.operating_noise else "",
+        )
+        for p in result.search
+    ]
+    paper = ", ".join(f"{f.label(k)} {' or '.join(f'{v:g}' for v in vs)}" for k, vs in PAPER_E_MS.items())
+    return Table(
+        "search",
+        "The operating-point search: each controller tuned on the spiral at σ (one GA seed), e_MS [deg²]",
+        ("σ [rad]", "PID", "FIC", "observer-PD", "model-based", "distance", ""),
+        rows,
+        note=f"distance: the mean squared log10 ratio to the paper's e_MS ({paper}).",
+    )
+
+
+def _e_ms_cells(result: StudyResult, part: str, key: str, path: str, noise: float) -> tuple[float, float]:
+    entry = f.entry_of(result, part, key, path, noise)
+    if entry is None:
+        return math.nan, math.nan  # not tuned in this part (the map leaves out the full feedforward)
+    values = f.per_ga_seed(result, entry)
+    if any(math.isinf(v) for v in values):
+        return math.inf, math.nan
+    return float(np.mean(values)), float(np.std(values))
+
+
+def _order_text(order: list[str]) -> str:
+    return " < ".join(f.short(k) for k in order)
+
+
+def _ranking_map(result: StudyResult) -> Table:
+    rows = []
+    cells = [("map", s, p) for s in result.study.map_noise for p in result.study.map_paths]
+    cells += [("operating", result.operating_noise, p) for p in result.study.paths]
+    for part, noise, path in cells:
+        values = []
+        for key in _KEYS:
+            values += _e_ms_cells(result, part, key, path, noise)
+        order = f.ranking(result, part, path, noise)
+        mb_pid = f.difference_over_ga_seeds(result, part, "model_based", "pid", path, noise)
+        rows.append((noise, path, *values, _order_text(order), f.paper_order(order), mb_pid.text()))
+    headers = []
+    for v in VARIANTS:
+        headers += [f"{v.label} mean", f"{v.label} std"]
+    return Table(
+        "ranking_map",
+        "The ranking map: each controller tuned at σ on the path (GA seeds: "
+        f"{result.study.ga_seeds}, {result.study.ga_seeds_operating} at the operating point), e_MS [deg²]",
+        ("σ [rad]", "path", *headers, "ranking", "paper's ranking", "MB − PID over GA seeds"),
+        rows,
+        note="ranking: the four controllers of the paper, best first; paper's ranking: 'holds' (MB < OPD < FIC "
+        "< PID), 'partly' (model-based best and PID worst) or 'no'. The last column: the mean difference of "
+        "the tuned e_MS and its 95 % interval.",
+    )
+
+
+def _differences(result: StudyResult, part: str, cells) -> Table:
+    rows = []
+    for noise, path in cells:
+        for a, b in PAIRS:
+            if f.entry_of(result, part, a, path, noise) is None:
+                continue
+            fixed = f.difference_over_seeds(result, part, a, b, path, noise)
+            tuned = f.difference_over_ga_seeds(result, part, a, b, path, noise)
+            verdict = {"A": f"{f.short(a)} lower", "B": f"{f.short(b)} lower", "tie": "no result"}
+            rows.append((noise, path, f.short(a), f.short(b), fixed.text(), verdict[fixed.verdict], tuned.text(), verdict[tuned.verdict]))
+    name = {"map": "differences_map", "operating": "differences", "effort": "differences_effort"}[part]
+    title = {
+        "map": "Paired differences over the ranking map, A − B e_MS [deg²] with 95 % intervals",
+        "operating": "Paired differences at the operating point, A − B e_MS [deg²] with 95 % intervals",
+        "effort": "Paired differences at equal effort (spiral), A − B e_MS [deg²] with 95 % intervals",
+    }[part]
+    return Table(
+        name,
+        title,
+        ("σ [rad]", "path", "A", "B", "at fixed gains", "result", "over GA seeds", "result "),
+        rows,
+        note="at fixed gains: each controller's shipped gains (lowest validation cost), paired over the "
+        f"{len(result.study.evaluation_seeds)} evaluation seeds; over GA seeds: each seed's tuned gains, their "
+        "mean e_MS over the evaluation seeds, paired by GA seed. A result only where the interval excludes zero.",
+    )
+
+
+def _operating(result: StudyResult) -> Table:
+    rows = []
+    noise = result.operating_noise
+    for path in result.study.paths:
+        for key in _KEYS:
+            tuned = f.tuned_of(result, "operating", key, path, noise)
+            entry = f.entry_of(result, "operating", key, path, noise)
+            best = shipped(tuned)
+            seeds = f.noisy(result, entry, best)
+            finite = all(v is not None for v in seeds)
+            paper = {"spiral": PAPER_E_MS, "square": {"pid": (78.0,), "observer_pd": (52.0,)}}.get(path, {}).get(key)
+            rows.append(
+                (
+                    path,
+                    f.label(key),
+                    *_e_ms_cells(result, "operating", key, path, noise),
+                    float(np.mean(seeds)) if finite else math.inf,
+                    float(np.std(seeds)) if finite else math.nan,
+                    f.clean(entry, best),
+                    float(np.mean(entry["torque_rms"][best][: len(seeds)])),
+                    " or ".join(f"{p:g}" for p in paper) if paper else "",
+                )
+            )
+    return Table(
+        "operating",
+        f"At the operating point (σ = {noise:g} rad): each controller tuned on each path, e_MS [deg²]",
+        ("path", "controller", "tuned mean", "tuned std", "shipped mean", "shipped std", "shipped, no noise", "RMS τ [N·m]", "paper"),
+        rows,
+        note="tuned: mean ± std over GA seeds; shipped: the GA seed with the lowest validation cost, mean ± std "
+        "over the evaluation seeds; RMS τ: its largest per-joint RMS torque (τ_max = 2000 N·m).",
+    )
+
+
+def _ablation(result: StudyResult) -> Table:
+    rows = []
+    cells = [("map", s, p) for s in result.study.map_noise for p in result.study.map_paths]
+    cells += [("operating", result.operating_noise, p) for p in result.study.paths]
+    for part, noise, path in cells:
+        tuned = f.tuned_of(result, part, "model_based", path, noise)
+        best = shipped(tuned)
+        values = {}
+        for what in ("ablation:none", "tuned", "ablation:full"):
+            entry = f.entry_of(result, part, "model_based", path, noise, what=what)
+            values[what] = f.noisy(result, entry, best)
+        full = paired_difference(values["ablation:full"], values["tuned"])
+        none = paired_difference(values["ablation:none"], values["tuned"])
+        rows.append((noise, path, *(mean_or_inf(v) for v in values.values()), none.text(), full.text()))
+    return Table(
+        "ablation",
+        "The feedforward at fixed gains: model-based's shipped gains without it, with gravity, with full inverse dynamics, e_MS [deg²]",
+        ("σ [rad]", "path", "none (observer-PD)", "gravity", "full", "none − gravity", "full − gravity"),
+        rows,
+        note="mean over the evaluation seeds; differences paired over them, with 95 % intervals.",
+    )
+
+
+def _effort(result: StudyResult) -> Table:
+    noise = result.operating_noise
+    rows = []
+    for key in _KEYS:
+        free = f.tuned_of(result, "operating", key, "spiral", noise)
+        free_entry = f.entry_of(result, "operating", key, "spiral", noise)
+        capped = f.tuned_of(result, "effort", key, "spiral", noise)
+        capped_entry = f.entry_of(result, "effort", key, "spiral", noise)
+        count = len(result.study.evaluation_seeds)
+        best = shipped(capped)
+        rows.append(
+            (
+                f.label(key),
+                *_e_ms_cells(result, "operating", key, "spiral", noise),
+                float(np.mean(free_entry["torque_rms"][shipped(free)][:count])),
+                *_e_ms_cells(result, "effort", key, "spiral", noise),
+                float(np.mean(capped_entry["torque_rms"][best][:count])),
+                all(job["result"]["feasible"] for job in capped.jobs),
+            )
+        )
+    order = f.ranking(result, "effort", "spiral", noise)
+    return Table(
+        "effort",
+        f"Equal effort on the spiral at σ = {noise:g} rad: tuned freely and under RMS torque ≤ {result.effort_limit:g} N·m",
+        ("controller", "free mean", "free std", "free RMS τ [N·m]", "limited mean", "limited std", "limited RMS τ [N·m]", "feasible"),
+        rows,
+        note=f"e_MS [deg²], mean ± std over GA seeds. Ranking under the limit: {_order_text(order)} "
+        f"(paper's ranking: {f.paper_order(order)}). The limit is half the lowest RMS torque of the free "
+        "controllers; it holds on the tuning seeds (worst joint, worst seed).",
+    )
+
+
+def _sensitivity(result: StudyResult) -> Table:
+    noise = result.operating_noise
+    rows = []
+    nominal = {k: f.entry_of(result, "operating", k, "spiral", noise) for k in _KEYS}
+    base = {k: float(np.mean(f.per_ga_seed(result, e))) for k, e in nominal.items()}
+    rows.append(("none", *base.values(), _order_text(sorted(_KEYS[:4], key=base.get)), "fixed"))
+    for name, levels in REALISM.items():
+        for level in levels:
+            values = {}
+            for key in _KEYS:
+                [entry] = [e for e in select(result.evaluations, what=f"sensitivity:{name}", variant=key) if e["changes"] == level]
+                values[key] = mean_or_inf(f.per_ga_seed(result, entry))
+            rows.append((realism_label(level), *values.values(), _order_text(sorted(_KEYS[:4], key=values.get)), "fixed"))
+    strong = REALISM[result.sensitive_setting][-1]
+    retuned = {k: f.condition_e_ms(result, "sensitivity", k, "spiral", noise) for k in _KEYS}
+    rows.append((realism_label(strong), *retuned.values(), _order_text(sorted(_KEYS[:4], key=retuned.get)), "re-tuned"))
+    return Table(
+        "sensitivity",
+        f"Realism settings on the spiral at σ = {noise:g} rad: e_MS [deg²] at the operating point's gains, and re-tuned",
+        ("setting", *(v.label for v in VARIANTS), "ranking", "gains"),
+        rows,
+        note="fixed: every GA seed's operating-point gains under the setting, mean over GA and evaluation seeds; "
+        f"re-tuned: every controller tuned anew under the setting that moved e_MS most ({result.sensitive_setting}).",
+    )
+
+
+def _widened(result: StudyResult) -> Table:
+    rows = []
+    for c, tuned in result.tuned.items():
+        if tuned.boxes:
+            first = tuned.jobs[0]["spec"]["bounds"]
+            at = sorted({n for job in tuned.jobs for n in job["result"]["at_bound"]})
+            box = "; ".join(f"{n} [{lo:g}, {hi:g}]" for n, (lo, hi) in first.items())
+            rows.append((c.part, f.label(c.variant), c.path, c.noise_std, len(tuned.boxes), box, ", ".join(at) or "-"))
+    return Table(
+        "widened",
+        "Conditions tuned again in a wider box because their gains ended at a bound",
+        ("part", "controller", "path", "σ [rad]", "widenings", "final box (log10 SI)", "still at a bound"),
+        rows,
+        note=f"each widening moves the bound the gains ended at by {result.study.widen_decades:g} decade(s); at most "
+        f"{result.study.widen_rounds}.",
+    )
+
+
+def _end_effector(result: StudyResult) -> Table:
+    noise = result.operating_noise
+    rows = []
+    for path in result.study.paths:
+        for key in _KEYS:
+            [entry] = select(result.evaluations, what="end_effector", variant=key, path=path, noise_std=noise)
+            rows.append(
+                (
+                    path,
+                    f.label(key),
+                    1e3 * float(np.mean(entry["ee_rms"])),
+                    1e3 * float(np.std(entry["ee_rms"])),
+                    1e3 * float(np.mean(entry["ee_rms_late"])),
+                    1e3 * float(np.std(entry["ee_rms_late"])),
+                )
+            )
+    return Table(
+        "end_effector",
+        f"End-effector position error at the operating point (σ = {noise:g} rad), shipped gains, RMS [mm]",
+        ("path", "controller", "whole path mean", "whole path std", "last third mean", "last third std"),
+        rows,
+        note="mean ± std over the evaluation seeds; the paper's Fig. 11 claims are tested in the claims table.",
+    )
+
+
+def study_tables(result: StudyResult) -> list[Table]:
+    """Every table of the study, in the order the page shows them."""
+    from .claims import claims_table
+
+    noise = result.operating_noise
+    map_cells = [(s, p) for s in result.study.map_noise for p in result.study.map_paths]
+    return [
+        claims_table(result),
+        _paper_gains(result),
+        _search(result),
+        _ranking_map(result),
+        _operating(result),
+        _differences(result, "operating", [(noise, p) for p in result.study.paths]),
+        _differences(result, "map", map_cells),
+        _ablation(result),
+        _effort(result),
+        _differences(result, "effort", [(noise, "spiral")]),
+        _sensitivity(result),
+        _end_effector(result),
+        _widened(result),
+    ]
