@@ -34,6 +34,7 @@ def record(result: StudyResult, *, command: str = "") -> dict:
                 "boxes": tuned.boxes,
                 "jobs": [job["result"]["spec_hash"] for job in tuned.jobs],
                 "superseded": [job["result"]["spec_hash"] for job in tuned.superseded],
+                "inherited": tuned.inherited,
             }
         )
     return {
@@ -67,6 +68,7 @@ def load_study(path) -> tuple[StudyResult, dict]:
             jobs=[jobs[h] for h in entry["jobs"]],
             boxes=entry["boxes"],
             superseded=[jobs[h] for h in entry["superseded"]],
+            inherited=entry["inherited"],
         )
     result = StudyResult(
         study=study,

@@ -45,6 +45,7 @@ class Tuned:
     jobs: list[StoredJob]
     boxes: list[dict[str, list[float]]]
     superseded: list[StoredJob] = dataclasses.field(default_factory=list)  # tuned in a box later widened
+    inherited: bool = False  # boxes[0] is the final box of the condition it started from, not the default
 
 
 @dataclasses.dataclass(kw_only=True)
@@ -123,11 +124,22 @@ def _widened(study: Study, jobs: list[StoredJob]) -> dict[str, list[float]] | No
 
 
 def tune_conditions(
-    study: Study, wanted: list[tuple[Condition, int]], *, backend, cache: JobCache, log, what: str
+    study: Study,
+    wanted: list[tuple[Condition, int]],
+    *,
+    backend,
+    cache: JobCache,
+    log,
+    what: str,
+    starts: dict[Condition, dict[str, list[float]]] | None = None,
 ) -> dict[Condition, Tuned]:
-    """Tune each condition with GA seeds 1 … n, all at once; again in a wider box (up to
-    `widen_rounds` times) where its gains end at a bound."""
-    out = {c: Tuned(condition=c, jobs=[], boxes=[]) for c, _ in wanted}
+    """Tune each condition with GA seeds 1 … n, all at once, in its box of `starts` (default: the
+    default box); again in a wider box (up to `widen_rounds` times) where its gains end at a bound."""
+    starts = starts or {}
+    out = {
+        c: Tuned(condition=c, jobs=[], boxes=[starts[c]] if c in starts else [], inherited=c in starts)
+        for c, _ in wanted
+    }
     seeds = dict(wanted)
     pending = [c for c, _ in wanted]
     for round_ in range(study.widen_rounds + 1):
@@ -164,8 +176,10 @@ class _Runner:
         self.evaluations: list[dict[str, Any]] = []
         self.tuned: dict[Condition, Tuned] = {}
 
-    def tune(self, wanted: list[tuple[Condition, int]], what: str) -> dict[Condition, Tuned]:
-        tuned = tune_conditions(self.study, wanted, backend=self.backend, cache=self.cache, log=self.log, what=what)
+    def tune(self, wanted: list[tuple[Condition, int]], what: str, *, starts=None) -> dict[Condition, Tuned]:
+        tuned = tune_conditions(
+            self.study, wanted, backend=self.backend, cache=self.cache, log=self.log, what=what, starts=starts
+        )
         self.tuned.update(tuned)
         return tuned
 
@@ -301,6 +315,17 @@ def _strongest_setting(run: _Runner, operating: dict[str, Tuned]) -> str:
     return max(effect, key=lambda n: effect[n])
 
 
+def _starts(wanted: list[tuple[Condition, int]], before: dict[str, Tuned]) -> dict[Condition, dict]:
+    """Each wanted condition's start box: the last box of `before`'s condition of its variant (the
+    full feedforward's: the gravity one's) where that one was tuned in a box other than the default."""
+    out = {}
+    for c, _ in wanted:
+        source = before.get(c.variant) or before.get("model_based" if c.variant == "model_based_full" else "")
+        if source is not None and source.boxes:
+            out[c] = source.boxes[-1]
+    return out
+
+
 def run_study(study: Study, *, backend, cache: JobCache | None = None, log: Callable[[str], None] = print) -> StudyResult:
     """Run the whole study: tune (by `backend`, e.g. `ProcessTuning()` or the service) and evaluate
     (in this process); jobs already in `cache` are not tuned again."""
@@ -324,10 +349,14 @@ def run_study(study: Study, *, backend, cache: JobCache | None = None, log: Call
     search, sigma = _search(run, {c: t for c, t in first.items() if c.part == "search"})
     log(f"operating point: σ = {sigma:g} rad ({time.perf_counter() - start:.0f} s)")
 
-    op = run.tune(
-        [(Condition(part="operating", variant=k, path=p, noise_std=sigma), study.ga_seeds_operating) for p in study.paths for k in keys],
-        "operating point",
-    )
+    # the search's box at σ (widened where its gains ended at a bound) is where the operating point starts
+    searched = {c.variant: t for c, t in run.tuned.items() if c.part == "search" and c.noise_std == sigma}
+    wanted = [
+        (Condition(part="operating", variant=k, path=p, noise_std=sigma), study.ga_seeds_operating)
+        for p in study.paths
+        for k in keys
+    ]
+    op = run.tune(wanted, "operating point", starts=_starts(wanted, searched))
     for c, tuned in op.items():
         run.evaluate_tuned(tuned)
         if c.variant == "model_based":
@@ -359,12 +388,16 @@ def run_study(study: Study, *, backend, cache: JobCache | None = None, log: Call
     limit = _signif(0.5 * min(torque))
     setting = _strongest_setting(run, spiral)
     log(f"equal effort: RMS torque at most {limit:g} N·m; re-tuned under {setting} ({time.perf_counter() - start:.0f} s)")
-    strong = REALISM[setting][-1]
-    last = run.tune(
-        [(Condition(part="effort", variant=k, path="spiral", noise_std=sigma, torque_rms_max=limit), study.ga_seeds) for k in keys]
-        + [(Condition(part="sensitivity", variant=k, path="spiral", noise_std=sigma, setting=frozen_setting(strong)), study.ga_seeds) for k in keys],
-        "equal effort and sensitivity",
-    )
+    strong = frozen_setting(REALISM[setting][-1])
+    wanted = [
+        (Condition(part="effort", variant=k, path="spiral", noise_std=sigma, torque_rms_max=limit), study.ga_seeds)
+        for k in keys
+    ]
+    wanted += [
+        (Condition(part="sensitivity", variant=k, path="spiral", noise_std=sigma, setting=strong), study.ga_seeds)
+        for k in keys
+    ]
+    last = run.tune(wanted, "equal effort and sensitivity", starts=_starts(wanted, spiral))
     for tuned in last.values():
         run.evaluate_tuned(tuned)
     wall = time.perf_counter() - start

@@ -269,11 +269,14 @@ def _widened(result: StudyResult) -> Table:
             first = tuned.jobs[0]["spec"]["bounds"]
             at = sorted({n for job in tuned.jobs for n in job["result"]["at_bound"]})
             box = "; ".join(f"{n} [{lo:g}, {hi:g}]" for n, (lo, hi) in first.items())
-            rows.append((c.part, f.label(c.variant), c.path, c.noise_std, len(tuned.boxes), box, ", ".join(at) or "-"))
+            widenings = len(tuned.boxes) - tuned.inherited
+            start = ("the search's" if c.part == "operating" else "the operating point's") if tuned.inherited else "default"
+            rows.append((c.part, f.label(c.variant), c.path, c.noise_std, start, widenings, box, ", ".join(at) or "-"))
     return Table(
         "widened",
-        "Conditions tuned again in a wider box because their gains ended at a bound",
-        ("part", "controller", "path", "σ [rad]", "widenings", "final box (log10 SI)", "still at a bound"),
+        "Conditions tuned in a box other than the default: widened because their gains ended at a bound, "
+        "or started from the box of the condition before them",
+        ("part", "controller", "path", "σ [rad]", "first box", "widenings", "final box (log10 SI)", "still at a bound"),
         rows,
         note=f"each widening moves the bound the gains ended at by {result.study.widen_decades:g} decade(s); at most "
         f"{result.study.widen_rounds}.",

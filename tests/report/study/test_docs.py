@@ -1,0 +1,73 @@
+"""docs/results.md quotes the study's tables as `hexarot-tune compare --full` wrote them, shows its
+figures, and the committed record behind them reproduces: its tables are computed again from it
+alone, and its evaluations are re-simulated from the stored gains."""
+
+import math
+from pathlib import Path
+
+import pytest
+
+from report.study.evaluate import evaluate
+from report.study.figures import FIGURES
+from report.study.paper import PAPER_CONTROLLERS, TABLE_4
+from report.study.record import RECORD, load_study
+from report.study.tables import study_tables
+from report.tables import to_markdown
+
+RESULTS = Path(__file__).resolve().parents[3] / "docs" / "results"
+COMMAND = "hexarot-tune compare --full --local --out docs/results --cache out/study-cache"
+
+
+@pytest.fixture(scope="module")
+def committed():
+    return load_study(RESULTS / RECORD)
+
+
+def test_the_page_quotes_every_table_of_the_study(committed):
+    result, _ = committed
+    page = (RESULTS.parent / "results.md").read_text()
+    for table in study_tables(result):
+        text = (RESULTS / f"{table.name}.md").read_text()
+        assert text == to_markdown(table), f"{table.name}.md is not what the record gives"
+        assert text in page, f"results.md does not quote {table.name}.md"
+
+
+def test_the_page_shows_every_figure_of_the_study():
+    page = (RESULTS.parent / "results.md").read_text()
+    for name in FIGURES:
+        assert f"(results/{name})" in page and (RESULTS / name).stat().st_size > 10_000
+
+
+def test_the_committed_study_ran_within_half_an_hour_with_the_documented_command(committed):
+    _, record = committed
+    assert record["command"] == COMMAND
+    assert COMMAND in (RESULTS.parent / "results.md").read_text()
+    assert record["wall_time_s"] <= 1800.0
+
+
+def test_the_committed_evaluations_reproduce(committed):
+    _, record = committed
+    jobs = {job["result"]["spec_hash"]: job for job in record["jobs"]}
+    sample = [e for e in record["evaluations"] if e["what"] != "end_effector"][::40]
+    for entry in sample:
+        if entry["what"] == "paper":
+            spec, gains = PAPER_CONTROLLERS[entry["variant"]][1], [TABLE_4[entry["variant"]]]
+        else:
+            spec = jobs[entry["jobs"][0]]["spec"]
+            gains = [jobs[h]["result"]["gains"] for h in entry["jobs"]]
+        fresh = evaluate(
+            spec,
+            gains,
+            path=entry["path"],
+            noise_std=entry["noise_std"],
+            seeds=entry["seeds"],
+            duration=entry["duration"],
+            changes=entry["changes"],
+            controller=entry["controller"],
+            feedforward=entry["feedforward"],
+        )
+        # to 1e-9, not bit for bit: another machine's libm may round sin/atan2 differently
+        for row, stored in zip(fresh["e_ms"], entry["e_ms"], strict=True):
+            assert [math.inf if v is None else v for v in row] == pytest.approx(
+                [math.inf if v is None else v for v in stored], rel=1e-9
+            )
