@@ -124,8 +124,8 @@ class Study:
     [rad] the operating-point search's first grid, search_steps its refinements; duration: [s] cut
     every path to its first seconds (reduced runs; None: whole paths); tuning_duration: [s] per
     path, the part tuned on (the random path is long; it is evaluated whole); widen_rounds: how
-    often a condition whose gains end at a bound is tuned again in a wider box; widen_decades: by
-    how much a box widens at that bound.
+    often a condition whose gains end at a bound (for most of its GA seeds) is tuned again in a
+    wider box; widen_decades: by how much a box widens at that bound.
     """
 
     population: int = 100
@@ -139,7 +139,7 @@ class Study:
     map_paths: tuple[str, ...] = ("spiral", "square")
     map_variants: tuple[str, ...] = ("pid", "fic", "observer_pd", "model_based")
     paths: tuple[str, ...] = ("spiral", "square", "sine", "random")
-    search_noise: tuple[float, ...] = (0.05, 0.1, 0.2, 0.4)
+    search_noise: tuple[float, ...] = (0.05, 0.1, 0.2)
     search_steps: int = 2
     duration: float | None = None
     tuning_duration: tuple[tuple[str, float], ...] = (("random", 2.0),)

@@ -87,6 +87,8 @@ def write_study(result: StudyResult, directory, *, command: str = "", figures: b
     """Write the study's tables, figures and record into `directory`; returns its tables."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
+    text = json.dumps(record(result, command=command), allow_nan=False)
+    (directory / RECORD).write_bytes(gzip.compress(text.encode(), mtime=0))  # first: all the rest comes from it
     tables = study_tables(result)
     for table in tables:
         (directory / f"{table.name}.csv").write_text(to_csv(table))
@@ -95,6 +97,4 @@ def write_study(result: StudyResult, directory, *, command: str = "", figures: b
         from .figures import write_study_figures
 
         write_study_figures(result, directory)
-    text = json.dumps(record(result, command=command), allow_nan=False)
-    (directory / RECORD).write_bytes(gzip.compress(text.encode(), mtime=0))
     return tables

@@ -33,7 +33,8 @@ from .stats import mean_or_inf
 __all__ = ["StudyResult", "Tuned", "run_study", "distance", "select", "shipped"]
 
 SEARCH_VARIANTS = ("pid", "fic", "observer_pd", "model_based")
-"""The controllers whose e_MS the operating-point search matches to the paper's."""
+"""The paper's four controllers: those the operating-point search matches to the paper's e_MS,
+and those compared at equal effort and re-tuned under a realism setting."""
 
 
 @dataclasses.dataclass(kw_only=True)
@@ -107,19 +108,28 @@ def shipped(tuned: Tuned) -> int:
 
 
 def _widened(study: Study, jobs: list[StoredJob]) -> dict[str, list[float]] | None:
-    """A wider box where any job's gains end at its bound (by `widen_decades` at that side), else None."""
+    """A wider box where most GA seeds' gains end at the same side of a bound (moved there by
+    `widen_decades`), else None. One seed at a bound is the GA's luck, not the box's fault; the
+    report lists it as still at a bound."""
     box = {name: list(bound) for name, bound in jobs[0]["spec"]["bounds"].items()}
-    changed = False
+    sides: dict[tuple[str, int], int] = {}
     for job in jobs:
         for name in job["result"]["at_bound"]:
             lo, hi = box[name]
             value = math.log10(max(job["result"]["gains"][name][0], 10.0 ** LOG10_RANGE[0]))
-            if abs(value - hi) <= abs(value - lo) and hi < LOG10_RANGE[1]:
-                box[name][1] = min(hi + study.widen_decades, LOG10_RANGE[1])
-                changed = True
-            elif abs(value - hi) > abs(value - lo) and lo > LOG10_RANGE[0]:
-                box[name][0] = max(lo - study.widen_decades, LOG10_RANGE[0])
-                changed = True
+            side = 1 if abs(value - hi) <= abs(value - lo) else 0
+            sides[(name, side)] = sides.get((name, side), 0) + 1
+    changed = False
+    for (name, side), count in sorted(sides.items()):
+        if 2 * count <= len(jobs):
+            continue
+        lo, hi = box[name]
+        if side == 1 and hi < LOG10_RANGE[1]:
+            box[name][1] = min(hi + study.widen_decades, LOG10_RANGE[1])
+            changed = True
+        elif side == 0 and lo > LOG10_RANGE[0]:
+            box[name][0] = max(lo - study.widen_decades, LOG10_RANGE[0])
+            changed = True
     return box if changed else None
 
 
@@ -381,21 +391,22 @@ def run_study(study: Study, *, backend, cache: JobCache | None = None, log: Call
     log(f"operating point evaluated ({time.perf_counter() - start:.0f} s)")
 
     spiral = {c.variant: t for c, t in op.items() if c.path == "spiral"}
+    four = {k: spiral[k] for k in SEARCH_VARIANTS}
     torque = []
-    for key, tuned in spiral.items():
+    for key, tuned in four.items():
         entry = run.select(what="tuned", part="operating", variant=key, path="spiral")[0]
         torque.append(run.noisy_torque(entry, shipped(tuned)))
     limit = _signif(0.5 * min(torque))
-    setting = _strongest_setting(run, spiral)
+    setting = _strongest_setting(run, four)
     log(f"equal effort: RMS torque at most {limit:g} N·m; re-tuned under {setting} ({time.perf_counter() - start:.0f} s)")
     strong = frozen_setting(REALISM[setting][-1])
     wanted = [
         (Condition(part="effort", variant=k, path="spiral", noise_std=sigma, torque_rms_max=limit), study.ga_seeds)
-        for k in keys
+        for k in SEARCH_VARIANTS
     ]
     wanted += [
         (Condition(part="sensitivity", variant=k, path="spiral", noise_std=sigma, setting=strong), study.ga_seeds)
-        for k in keys
+        for k in SEARCH_VARIANTS
     ]
     last = run.tune(wanted, "equal effort and sensitivity", starts=_starts(wanted, spiral))
     for tuned in last.values():

@@ -207,7 +207,7 @@ def _ablation(result: StudyResult) -> Table:
 def _effort(result: StudyResult) -> Table:
     noise = result.operating_noise
     rows = []
-    for key in _KEYS:
+    for key in _KEYS[:4]:
         free = f.tuned_of(result, "operating", key, "spiral", noise)
         free_entry = f.entry_of(result, "operating", key, "spiral", noise)
         capped = f.tuned_of(result, "effort", key, "spiral", noise)
@@ -239,23 +239,23 @@ def _effort(result: StudyResult) -> Table:
 def _sensitivity(result: StudyResult) -> Table:
     noise = result.operating_noise
     rows = []
-    nominal = {k: f.entry_of(result, "operating", k, "spiral", noise) for k in _KEYS}
+    nominal = {k: f.entry_of(result, "operating", k, "spiral", noise) for k in _KEYS[:4]}
     base = {k: float(np.mean(f.per_ga_seed(result, e))) for k, e in nominal.items()}
     rows.append(("none", *base.values(), _order_text(sorted(_KEYS[:4], key=base.get)), "fixed"))
     for name, levels in REALISM.items():
         for level in levels:
             values = {}
-            for key in _KEYS:
+            for key in _KEYS[:4]:
                 [entry] = [e for e in select(result.evaluations, what=f"sensitivity:{name}", variant=key) if e["changes"] == level]
                 values[key] = mean_or_inf(f.per_ga_seed(result, entry))
             rows.append((realism_label(level), *values.values(), _order_text(sorted(_KEYS[:4], key=values.get)), "fixed"))
     strong = REALISM[result.sensitive_setting][-1]
-    retuned = {k: f.condition_e_ms(result, "sensitivity", k, "spiral", noise) for k in _KEYS}
+    retuned = {k: f.condition_e_ms(result, "sensitivity", k, "spiral", noise) for k in _KEYS[:4]}
     rows.append((realism_label(strong), *retuned.values(), _order_text(sorted(_KEYS[:4], key=retuned.get)), "re-tuned"))
     return Table(
         "sensitivity",
         f"Realism settings on the spiral at σ = {noise:g} rad: e_MS [deg²] at the operating point's gains, and re-tuned",
-        ("setting", *(v.label for v in VARIANTS), "ranking", "gains"),
+        ("setting", *(v.label for v in VARIANTS[:4]), "ranking", "gains"),
         rows,
         note="fixed: every GA seed's operating-point gains under the setting, mean over GA and evaluation seeds; "
         f"re-tuned: every controller tuned anew under the setting that moved e_MS most ({result.sensitive_setting}).",

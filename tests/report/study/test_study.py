@@ -131,14 +131,17 @@ def _job(gains, bounds, at_bound):
     return {"spec": {"bounds": bounds}, "result": {"gains": gains, "at_bound": at_bound}}
 
 
-def test_a_box_widens_at_the_bound_its_gains_end_at():
+def test_a_box_widens_at_the_bound_most_ga_seeds_end_at():
     plan = Study(widen_decades=1.0)
     bounds = {"K_P": [3.0, 5.0], "K_D": [1.0, 3.0]}
     high = _job({"K_P": [1e5] * 6, "K_D": [100.0] * 6}, bounds, ["K_P"])
     low = _job({"K_P": [1e4] * 6, "K_D": [10.0] * 6}, bounds, ["K_D"])
+    inside = _job({"K_P": [1e4] * 6, "K_D": [100.0] * 6}, bounds, [])
     assert _widened(plan, [high]) == {"K_P": [3.0, 6.0], "K_D": [1.0, 3.0]}
-    assert _widened(plan, [high, low]) == {"K_P": [3.0, 6.0], "K_D": [0.0, 3.0]}
-    assert _widened(plan, [_job({"K_P": [1e4] * 6, "K_D": [100.0] * 6}, bounds, [])]) is None
+    assert _widened(plan, [high, high, low]) == {"K_P": [3.0, 6.0], "K_D": [1.0, 3.0]}
+    assert _widened(plan, [low, low, high]) == {"K_P": [3.0, 5.0], "K_D": [0.0, 3.0]}
+    assert _widened(plan, [high, low, inside]) is None  # one seed at a bound: the GA's luck
+    assert _widened(plan, [inside]) is None
 
 
 def test_distance_is_zero_at_the_papers_figures_and_grows_with_the_log_ratio():
