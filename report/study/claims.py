@@ -61,10 +61,10 @@ def claims_table(result: StudyResult) -> Table:
     pid = f.condition_e_ms(result, "operating", "pid", "spiral", noise)
     mb = f.condition_e_ms(result, "operating", "model_based", "spiral", noise)
     ratio = pid / mb if math.isfinite(pid) and math.isfinite(mb) and mb > 0 else math.inf
-    ratios = [
-        f"{f.condition_e_ms(result, 'map', 'pid', 'spiral', s) / f.condition_e_ms(result, 'map', 'model_based', 'spiral', s):.2g}"
-        for s in result.study.map_noise
-    ]
+    ratios = []
+    for s in result.study.map_noise:
+        map_pid = f.condition_e_ms(result, "map", "pid", "spiral", s)
+        ratios.append(f"{map_pid / f.condition_e_ms(result, 'map', 'model_based', 'spiral', s):.2g}")
     rows.append(
         (
             "PID's e_MS is 8 to 14 times model-based's on the spiral",
@@ -100,7 +100,11 @@ def claims_table(result: StudyResult) -> Table:
         (
             "PID is the worst on the random path",
             "Fig. 11",
-            "others − PID: " + "; ".join(f"{f.short(k)} {d.text()} m" for k, d in zip(("fic", "observer_pd", "model_based"), pid_worst)),
+            "others − PID: "
+            + "; ".join(
+                f"{f.short(k)} {d.text()} m"
+                for k, d in zip(("fic", "observer_pd", "model_based"), pid_worst, strict=True)
+            ),
             "holds" if verdicts == {"holds"} else ("contradicted" if "contradicted" in verdicts else "unresolved"),
             "",
         )
@@ -112,7 +116,8 @@ def claims_table(result: StudyResult) -> Table:
         (
             "the FIC overtakes PID and observer-PD in the long run (random path, last third)",
             "Fig. 11",
-            "FIC − other: " + "; ".join(f"{f.short(k)} {d.text()} m" for k, d in zip(("pid", "observer_pd"), fic_late)),
+            "FIC − other: "
+            + "; ".join(f"{f.short(k)} {d.text()} m" for k, d in zip(("pid", "observer_pd"), fic_late, strict=True)),
             "holds" if verdicts == {"holds"} else ("contradicted" if "contradicted" in verdicts else "unresolved"),
             "",
         )

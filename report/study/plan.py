@@ -107,7 +107,10 @@ class Condition:
 def frozen_setting(setting: dict[str, Any]) -> tuple:
     """A scenario change (JSON fields) as a hashable, sorted tuple of items (nested dicts too)."""
     return tuple(
-        sorted((name, tuple(sorted(value.items())) if isinstance(value, dict) else value) for name, value in setting.items())
+        sorted(
+            (name, tuple(sorted(value.items())) if isinstance(value, dict) else value)
+            for name, value in setting.items()
+        )
     )
 
 
@@ -119,9 +122,9 @@ class Study:
     ranking map and the effort and sensitivity parts, ga_seeds_operating at the operating point;
     tuning_seeds: the noise seeds every job tunes over (robust, mean); evaluation_seeds: the noise
     seeds of every evaluation, disjoint from those and from the validation seeds the workers draw;
-    map_variants: the variants of the ranking map (the full feedforward is in
-    the operating point and the ablation); map_noise, paper_noise: [rad] σ of the ranking map and of the paper's-gains sweep; search_noise:
-    [rad] the operating-point search's first grid, search_steps its refinements; duration: [s] cut
+    map_variants: the variants of the ranking map (the full feedforward is in the operating point
+    and the ablation); map_noise, paper_noise: [rad] σ of the ranking map and of the paper's-gains
+    sweep; search_noise: [rad] the operating-point search's first grid, search_steps its refinements; duration: [s] cut
     every path to its first seconds (reduced runs; None: whole paths); tuning_duration: [s] per
     path, the part tuned on (the random path is long; it is evaluated whole); widen_rounds: how
     often a condition whose gains end at a bound (for most of its GA seeds) is tuned again in a

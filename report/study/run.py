@@ -297,7 +297,9 @@ def _search(run: _Runner, first: dict[Condition, Tuned]) -> tuple[list[dict[str,
                     new.append(candidate)
         if not new:
             break
-        wanted = [(Condition(part="search", variant=v, path="spiral", noise_std=s), 1) for s in new for v in SEARCH_VARIANTS]
+        wanted = [
+            (Condition(part="search", variant=v, path="spiral", noise_std=s), 1) for s in new for v in SEARCH_VARIANTS
+        ]
         measure(run.tune(wanted, f"operating-point search, step {step + 1}"))
     rows = [points[s] for s in sorted(points)]
     return rows, min(rows, key=lambda r: r["distance"])["noise_std"]
@@ -306,19 +308,19 @@ def _search(run: _Runner, first: dict[Condition, Tuned]) -> tuple[list[dict[str,
 def _strongest_setting(run: _Runner, operating: dict[str, Tuned]) -> str:
     """Evaluate the operating point's spiral gains under every realism level; the setting whose
     stronger level moves e_MS most (mean |log10 ratio| over the variants)."""
-    nominal = {k: run.noisy_mean(run.select(what="tuned", part="operating", variant=k, path="spiral")[0]) for k in operating}
+    nominal = {
+        k: run.noisy_mean(run.select(what="tuned", part="operating", variant=k, path="spiral")[0]) for k in operating
+    }
     effect = {}
     for name, levels in REALISM.items():
         for level in levels:
-            for key, tuned in operating.items():
-                run.evaluate_tuned(tuned, what=f"sensitivity:{name}", changes=level, seeds=list(run.study.evaluation_seeds))
+            for tuned in operating.values():
+                run.evaluate_tuned(
+                    tuned, what=f"sensitivity:{name}", changes=level, seeds=list(run.study.evaluation_seeds)
+                )
         moved = []
         for key in operating:
-            [entry] = [
-                e
-                for e in run.select(what=f"sensitivity:{name}", variant=key)
-                if e["changes"] == {**levels[-1]}
-            ]
+            [entry] = [e for e in run.select(what=f"sensitivity:{name}", variant=key) if e["changes"] == {**levels[-1]}]
             value = run.noisy_mean(entry)
             moved.append(math.inf if not math.isfinite(value) else abs(math.log10(value / nominal[key])))
         effect[name] = float(np.mean(moved))
@@ -336,7 +338,9 @@ def _starts(wanted: list[tuple[Condition, int]], before: dict[str, Tuned]) -> di
     return out
 
 
-def run_study(study: Study, *, backend, cache: JobCache | None = None, log: Callable[[str], None] = print) -> StudyResult:
+def run_study(
+    study: Study, *, backend, cache: JobCache | None = None, log: Callable[[str], None] = print
+) -> StudyResult:
     """Run the whole study: tune (by `backend`, e.g. `ProcessTuning()` or the service) and evaluate
     (in this process); jobs already in `cache` are not tuned again."""
     start = time.perf_counter()
@@ -348,7 +352,11 @@ def run_study(study: Study, *, backend, cache: JobCache | None = None, log: Call
         for p in study.map_paths
         for k in study.map_variants
     ]
-    wanted += [(Condition(part="search", variant=v, path="spiral", noise_std=s), 1) for s in study.search_noise for v in SEARCH_VARIANTS]
+    wanted += [
+        (Condition(part="search", variant=v, path="spiral", noise_std=s), 1)
+        for s in study.search_noise
+        for v in SEARCH_VARIANTS
+    ]
     first = run.tune(wanted, "ranking map and search grid")
     for c in [c for c in run.tuned if c.part == "map"]:
         run.evaluate_tuned(run.tuned[c])
@@ -375,14 +383,26 @@ def run_study(study: Study, *, backend, cache: JobCache | None = None, log: Call
         best = tuned.jobs[shipped(tuned)]
         rms, late = [], []
         for seed in study.evaluation_seeds:
-            t, error = end_effector_errors(best["spec"], best["result"]["gains"], path=c.path, noise_std=sigma, seed=seed, duration=study.duration)
+            t, error = end_effector_errors(
+                best["spec"], best["result"]["gains"], path=c.path, noise_std=sigma, seed=seed, duration=study.duration
+            )
             third = t.size - t.size // 3
             rms.append(float(np.sqrt(np.mean(error**2))))
             late.append(float(np.sqrt(np.mean(error[third:] ** 2))))
         run.evaluations.append(
-            {"what": "end_effector", "part": "operating", "variant": c.variant, "condition": c.as_json(), "jobs": [best["result"]["spec_hash"]],
-             "path": c.path, "noise_std": sigma, "seeds": list(study.evaluation_seeds), "duration": study.duration,
-             "ee_rms": rms, "ee_rms_late": late}
+            {
+                "what": "end_effector",
+                "part": "operating",
+                "variant": c.variant,
+                "condition": c.as_json(),
+                "jobs": [best["result"]["spec_hash"]],
+                "path": c.path,
+                "noise_std": sigma,
+                "seeds": list(study.evaluation_seeds),
+                "duration": study.duration,
+                "ee_rms": rms,
+                "ee_rms_late": late,
+            }
         )
     for key in PAPER_CONTROLLERS:
         for path in study.map_paths:
@@ -398,7 +418,8 @@ def run_study(study: Study, *, backend, cache: JobCache | None = None, log: Call
         torque.append(run.noisy_torque(entry, shipped(tuned)))
     limit = _signif(0.5 * min(torque))
     setting = _strongest_setting(run, four)
-    log(f"equal effort: RMS torque at most {limit:g} N·m; re-tuned under {setting} ({time.perf_counter() - start:.0f} s)")
+    elapsed = time.perf_counter() - start
+    log(f"equal effort: RMS torque at most {limit:g} N·m; re-tuned under {setting} ({elapsed:.0f} s)")
     strong = frozen_setting(REALISM[setting][-1])
     wanted = [
         (Condition(part="effort", variant=k, path="spiral", noise_std=sigma, torque_rms_max=limit), study.ga_seeds)

@@ -130,7 +130,18 @@ def _differences(result: StudyResult, part: str, cells) -> Table:
             fixed = f.difference_over_seeds(result, part, a, b, path, noise)
             tuned = f.difference_over_ga_seeds(result, part, a, b, path, noise)
             verdict = {"A": f"{f.short(a)} lower", "B": f"{f.short(b)} lower", "tie": "no result"}
-            rows.append((noise, path, f.short(a), f.short(b), fixed.text(), verdict[fixed.verdict], tuned.text(), verdict[tuned.verdict]))
+            rows.append(
+                (
+                    noise,
+                    path,
+                    f.short(a),
+                    f.short(b),
+                    fixed.text(),
+                    verdict[fixed.verdict],
+                    tuned.text(),
+                    verdict[tuned.verdict],
+                )
+            )
     name = {"map": "differences_map", "operating": "differences", "effort": "differences_effort"}[part]
     title = {
         "map": "Paired differences over the ranking map, A − B e_MS [deg²] with 95 % intervals",
@@ -174,7 +185,17 @@ def _operating(result: StudyResult) -> Table:
     return Table(
         "operating",
         f"At the operating point (σ = {noise:g} rad): each controller tuned on each path, e_MS [deg²]",
-        ("path", "controller", "tuned mean", "tuned std", "shipped mean", "shipped std", "shipped, no noise", "RMS τ [N·m]", "paper"),
+        (
+            "path",
+            "controller",
+            "tuned mean",
+            "tuned std",
+            "shipped mean",
+            "shipped std",
+            "shipped, no noise",
+            "RMS τ [N·m]",
+            "paper",
+        ),
         rows,
         note="tuned: mean ± std over GA seeds; shipped: the GA seed with the lowest validation cost, mean ± std "
         "over the evaluation seeds; RMS τ: its largest per-joint RMS torque (τ_max = 2000 N·m).",
@@ -197,7 +218,8 @@ def _ablation(result: StudyResult) -> Table:
         rows.append((noise, path, *(mean_or_inf(v) for v in values.values()), none.text(), full.text()))
     return Table(
         "ablation",
-        "The feedforward at fixed gains: model-based's shipped gains without it, with gravity, with full inverse dynamics, e_MS [deg²]",
+        "The feedforward at fixed gains: model-based's shipped gains without it, with gravity, with full "
+        "inverse dynamics, e_MS [deg²]",
         ("σ [rad]", "path", "none (observer-PD)", "gravity", "full", "none − gravity", "full − gravity"),
         rows,
         note="mean over the evaluation seeds; differences paired over them, with 95 % intervals.",
@@ -227,8 +249,18 @@ def _effort(result: StudyResult) -> Table:
     order = f.ranking(result, "effort", "spiral", noise)
     return Table(
         "effort",
-        f"Equal effort on the spiral at σ = {noise:g} rad: tuned freely and under RMS torque ≤ {result.effort_limit:g} N·m",
-        ("controller", "free mean", "free std", "free RMS τ [N·m]", "limited mean", "limited std", "limited RMS τ [N·m]", "feasible"),
+        f"Equal effort on the spiral at σ = {noise:g} rad: tuned freely and under RMS torque "
+        f"≤ {result.effort_limit:g} N·m",
+        (
+            "controller",
+            "free mean",
+            "free std",
+            "free RMS τ [N·m]",
+            "limited mean",
+            "limited std",
+            "limited RMS τ [N·m]",
+            "feasible",
+        ),
         rows,
         note=f"e_MS [deg²], mean ± std over GA seeds. Ranking under the limit: {_order_text(order)} "
         f"(paper's ranking: {f.paper_order(order)}). The limit is half the lowest RMS torque of the free "
@@ -246,15 +278,22 @@ def _sensitivity(result: StudyResult) -> Table:
         for level in levels:
             values = {}
             for key in _KEYS[:4]:
-                [entry] = [e for e in select(result.evaluations, what=f"sensitivity:{name}", variant=key) if e["changes"] == level]
+                [entry] = [
+                    e
+                    for e in select(result.evaluations, what=f"sensitivity:{name}", variant=key)
+                    if e["changes"] == level
+                ]
                 values[key] = mean_or_inf(f.per_ga_seed(result, entry))
-            rows.append((realism_label(level), *values.values(), _order_text(sorted(_KEYS[:4], key=values.get)), "fixed"))
+            rows.append(
+                (realism_label(level), *values.values(), _order_text(sorted(_KEYS[:4], key=values.get)), "fixed")
+            )
     strong = REALISM[result.sensitive_setting][-1]
     retuned = {k: f.condition_e_ms(result, "sensitivity", k, "spiral", noise) for k in _KEYS[:4]}
     rows.append((realism_label(strong), *retuned.values(), _order_text(sorted(_KEYS[:4], key=retuned.get)), "re-tuned"))
     return Table(
         "sensitivity",
-        f"Realism settings on the spiral at σ = {noise:g} rad: e_MS [deg²] at the operating point's gains, and re-tuned",
+        f"Realism settings on the spiral at σ = {noise:g} rad: e_MS [deg²] at the operating point's gains, "
+        "and re-tuned",
         ("setting", *(v.label for v in VARIANTS[:4]), "ranking", "gains"),
         rows,
         note="fixed: every GA seed's operating-point gains under the setting, mean over GA and evaluation seeds; "
@@ -270,7 +309,9 @@ def _widened(result: StudyResult) -> Table:
             at = sorted({n for job in tuned.jobs for n in job["result"]["at_bound"]})
             box = "; ".join(f"{n} [{lo:g}, {hi:g}]" for n, (lo, hi) in first.items())
             widenings = len(tuned.boxes) - tuned.inherited
-            start = ("the search's" if c.part == "operating" else "the operating point's") if tuned.inherited else "default"
+            start = (
+                ("the search's" if c.part == "operating" else "the operating point's") if tuned.inherited else "default"
+            )
             rows.append((c.part, f.label(c.variant), c.path, c.noise_std, start, widenings, box, ", ".join(at) or "-"))
     return Table(
         "widened",

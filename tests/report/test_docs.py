@@ -1,5 +1,6 @@
-"""docs/results.md shows the tables exactly as `hexarot-tune compare --sweep` wrote them, and the
-committed record behind them reproduces."""
+"""The quick campaign of docs/results/baseline (`hexarot-tune compare --sweep`): docs/results.md
+quotes two of its tables as the command wrote them, its report shows its figures, and the committed
+record behind them reproduces."""
 
 from pathlib import Path
 
@@ -8,23 +9,29 @@ import pytest
 import report
 from report.campaign import Tuned, Variant, evaluate_tuned
 
-RESULTS = Path(__file__).resolve().parents[2] / "docs" / "results"
+RESULTS = Path(__file__).resolve().parents[2] / "docs" / "results" / "baseline"
+PAGE = RESULTS.parents[1] / "results.md"
+
+
+@pytest.mark.parametrize("name", ["sine_peak_error", "robustness"])
+def test_results_page_quotes_the_generated_tables(name):
+    assert (RESULTS / f"{name}.md").read_text() in PAGE.read_text()
 
 
 @pytest.mark.parametrize("name", ["tuning", "e_ms", "sine_peak_error", "robustness", "sweep"])
-def test_results_page_quotes_the_generated_tables(name):
-    assert (RESULTS / f"{name}.md").read_text() in (RESULTS.parent / "results.md").read_text()
+def test_the_campaigns_report_holds_its_tables(name):
+    assert (RESULTS / f"{name}.md").read_text() in (RESULTS / "report.md").read_text()
 
 
-def test_figures_of_the_results_page_exist():
-    text = (RESULTS.parent / "results.md").read_text()
+def test_figures_of_the_campaign_exist():
+    text = (RESULTS / "report.md").read_text()
     for name in report.figures.FIGURES:
-        assert f"(results/{name})" in text and (RESULTS / name).stat().st_size > 10_000
+        assert f"({name})" in text and (RESULTS / name).stat().st_size > 10_000
 
 
 def test_the_committed_record_reproduces():
     record = report.load_record(RESULTS / "campaign.json")
-    assert record["command"] == "hexarot-tune compare --local --sweep --out docs/results"
+    assert record["command"] == "hexarot-tune compare --local --sweep --out docs/results/baseline"
     jobs = {
         job["result"]["spec_hash"]: Tuned(
             variant=Variant(**job["variant"]), spec=job["spec"], history=job["history"], result=job["result"]

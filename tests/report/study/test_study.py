@@ -41,7 +41,12 @@ def test_every_evaluation_is_recomputed_from_the_stored_gains(tiny_run):
             rms = []
             for seed in entry["seeds"]:
                 t, error = end_effector_errors(
-                    spec, gains[0], path=entry["path"], noise_std=entry["noise_std"], seed=seed, duration=entry["duration"]
+                    spec,
+                    gains[0],
+                    path=entry["path"],
+                    noise_std=entry["noise_std"],
+                    seed=seed,
+                    duration=entry["duration"],
                 )
                 rms.append(float(np.sqrt(np.mean(error**2))))
             assert rms == pytest.approx(entry["ee_rms"], rel=1e-9)
@@ -117,7 +122,9 @@ def test_run_again_it_tunes_nothing_and_gives_the_same_numbers(tiny_run, tiny_pl
 
 def test_worker_processes_tune_exactly_as_this_process(tmp_path):
     plan = Study(population=6, generations=2, duration=0.05)
-    specs = [plan.spec(Condition(part="map", variant=k, path="spiral", noise_std=1e-3), ga_seed=1) for k in ("pid", "fic")]
+    specs = [
+        plan.spec(Condition(part="map", variant=k, path="spiral", noise_std=1e-3), ga_seed=1) for k in ("pid", "fic")
+    ]
     here = tune_specs(specs, backend=LocalTuning(), cache=JobCache(None), log=lambda line: None, what="here")
     cache = JobCache(tmp_path)
     there = tune_specs(specs, backend=ProcessTuning(2), cache=cache, log=lambda line: None, what="there")
@@ -183,7 +190,7 @@ def test_running_rms_is_the_rms_over_the_window():
 
 
 def test_the_papers_gains_are_table_4s_pattern():
-    for key, gains in TABLE_4.items():
+    for gains in TABLE_4.values():
         for values in gains.values():
             assert values == values[::-1]  # [a, b, c, c, b, a]
     assert TABLE_4["pid"]["K_P"][:3] == [1e5, 1e6, 2e5]
