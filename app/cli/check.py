@@ -240,8 +240,10 @@ def compare(
     out: Annotated[Path, typer.Option("--out", "-o", metavar="DIR", help="Directory of the report.")] = Path(
         "out/compare"
     ),
-    population: Annotated[int, typer.Option(min=2, help="GA population per job.")] = 100,
-    generations: Annotated[int, typer.Option(min=1, help="GA generations per job.")] = 20,
+    population: Annotated[int | None, typer.Option(min=2, help="GA population per job (default 100).")] = None,
+    generations: Annotated[
+        int | None, typer.Option(min=1, help="GA generations per job (default 20; 15 with --full).")
+    ] = None,
     seed: Annotated[int, typer.Option(min=0, help="The GA's seed of every job.")] = 1,
     noise_std: Annotated[float, typer.Option(min=0.0, help="[rad] sensor noise when tuning and evaluating.")] = 1e-3,
     noise_seeds: Annotated[int, typer.Option(min=1, help="Noise realisations per evaluation.")] = 10,
@@ -292,8 +294,8 @@ def compare(
     from .compare import run_compare, run_full_study
 
     campaign = report.Campaign(
-        population=population,
-        generations=generations,
+        population=100 if population is None else population,
+        generations=20 if generations is None else generations,
         seed=seed,
         noise_std=noise_std,
         noise_seeds=noise_seeds,
@@ -304,7 +306,8 @@ def compare(
     if full:  # the study's own seeds and noise levels; the GA budget and the paths' length as asked
         from report.study import Study
 
-        plan = Study(population=population, generations=generations, duration=duration)
+        budget = {"population": population, "generations": generations}
+        plan = Study(duration=duration, **{name: value for name, value in budget.items() if value is not None})
         cache_dir = cache or out / "jobs"
         if local:
             tables = run_full_study(out=out, study=plan, cache=cache_dir, processes=processes, command=command, log=log)

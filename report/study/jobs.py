@@ -69,6 +69,14 @@ class JobCache:
             partial.replace(self.directory / f"{key}.json")  # whole or absent, whenever it is interrupted
 
 
+def _share_cores(threads: int) -> None:
+    import numba
+
+    # the kernel runs its lanes on numba's threads: a worker with all of them would contend with
+    # the other workers (and pymoo's serial part of each generation would leave them idle)
+    numba.set_num_threads(threads)
+
+
 def _tune_in_worker(spec: dict[str, Any]) -> StoredJob:
     from workers.tuning import run as run_job
     from workers.validation import validate_spec
@@ -105,7 +113,11 @@ class ProcessTuning:
         # this process could inherit OpenMP's threads, which GNU OpenMP refuses)
         context = multiprocessing.get_context("forkserver")
         context.set_forkserver_preload(["workers.tuning", "workers.validation"])
-        with concurrent.futures.ProcessPoolExecutor(min(self.processes, len(specs)), mp_context=context) as pool:
+        workers = min(self.processes, len(specs))
+        threads = max(1, (os.cpu_count() or 1) // workers)
+        with concurrent.futures.ProcessPoolExecutor(
+            workers, mp_context=context, initializer=_share_cores, initargs=(threads,)
+        ) as pool:
             futures = {pool.submit(_tune_in_worker, spec): i for i, spec in enumerate(specs)}
             for future in concurrent.futures.as_completed(futures):
                 index = futures[future]

@@ -118,8 +118,10 @@ def frozen_setting(setting: dict[str, Any]) -> tuple:
 class Study:
     """The study's settings; the defaults are the committed study of docs/results.md.
 
-    population, generations: the paper's GA budget per job; ga_seeds: GA seeds per condition of the
-    ranking map and the effort and sensitivity parts, ga_seeds_operating at the operating point;
+    population, generations: the GA budget per job: the paper's population, 15 generations rather
+    than its 20 (measured on 313 jobs of 20 generations, the last five lower the best cost by 0.12 %
+    in the median job and 1.6 % at the 90th percentile; they would cost a third more time);
+    ga_seeds: GA seeds per condition of the ranking map and the effort and sensitivity parts, ga_seeds_operating at the operating point;
     tuning_seeds: the noise seeds every job tunes over (robust, mean); evaluation_seeds: the noise
     seeds of every evaluation, disjoint from those and from the validation seeds the workers draw;
     map_variants: the variants of the ranking map (the full feedforward is in the operating point
@@ -127,12 +129,12 @@ class Study:
     sweep; search_noise: [rad] the operating-point search's first grid, search_steps its refinements; duration: [s] cut
     every path to its first seconds (reduced runs; None: whole paths); tuning_duration: [s] per
     path, the part tuned on (the random path is long; it is evaluated whole); widen_rounds: how
-    often a condition whose gains end at a bound (for most of its GA seeds) is tuned again in a
-    wider box; widen_decades: by how much a box widens at that bound.
+    often a condition whose first GA seed's gains end at a bound is tuned again in a wider box
+    (`run.tune_conditions`); widen_decades: by how much a box widens at that bound.
     """
 
     population: int = 100
-    generations: int = 20
+    generations: int = 15
     ga_seeds: int = 3
     ga_seeds_operating: int = 5
     tuning_seeds: tuple[int, ...] = (0, 1, 2)

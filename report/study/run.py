@@ -108,9 +108,8 @@ def shipped(tuned: Tuned) -> int:
 
 
 def _widened(study: Study, jobs: list[StoredJob]) -> dict[str, list[float]] | None:
-    """A wider box where most GA seeds' gains end at the same side of a bound (moved there by
-    `widen_decades`), else None. One seed at a bound is the GA's luck, not the box's fault; the
-    report lists it as still at a bound."""
+    """A wider box where most of `jobs` (GA seeds of one condition; the study passes its pilot
+    seed) end at the same side of a bound (moved there by `widen_decades`), else None."""
     box = {name: list(bound) for name, bound in jobs[0]["spec"]["bounds"].items()}
     sides: dict[tuple[str, int], int] = {}
     for job in jobs:
@@ -143,27 +142,28 @@ def tune_conditions(
     what: str,
     starts: dict[Condition, dict[str, list[float]]] | None = None,
 ) -> dict[Condition, Tuned]:
-    """Tune each condition with GA seeds 1 … n, all at once, in its box of `starts` (default: the
-    default box); again in a wider box (up to `widen_rounds` times) where its gains end at a bound."""
+    """Tune each condition with GA seeds 1 … n in its box of `starts` (default: the default box).
+
+    GA seed 1 goes first, as a pilot: where its gains end at a bound, the box widens there and the
+    pilot runs again (up to `widen_rounds` times); then the other seeds run in the final box. So a
+    wrong box costs one job, not n. Each step hands all its conditions' jobs over at once.
+    """
     starts = starts or {}
     out = {
         c: Tuned(condition=c, jobs=[], boxes=[starts[c]] if c in starts else [], inherited=c in starts)
         for c, _ in wanted
     }
-    seeds = dict(wanted)
+
+    def box(c: Condition) -> dict[str, list[float]] | None:
+        return out[c].boxes[-1] if out[c].boxes else None
+
     pending = [c for c, _ in wanted]
     for round_ in range(study.widen_rounds + 1):
-        specs, owners = [], []
-        for c in pending:
-            box = out[c].boxes[-1] if out[c].boxes else None
-            for ga_seed in range(1, seeds[c] + 1):
-                specs.append(study.spec(c, ga_seed=ga_seed, bounds=box))
-                owners.append(c)
-        label = what if round_ == 0 else f"{what}, wider boxes ({round_})"
-        jobs = tune_specs(specs, backend=backend, cache=cache, log=log, what=label)
-        for c in pending:
+        label = f"{what}, first GA seed" + (f", wider boxes ({round_})" if round_ else "")
+        specs = [study.spec(c, ga_seed=1, bounds=box(c)) for c in pending]
+        for c, job in zip(pending, tune_specs(specs, backend=backend, cache=cache, log=log, what=label), strict=True):
             out[c].superseded += out[c].jobs
-            out[c].jobs = [job for owner, job in zip(owners, jobs, strict=True) if owner == c]
+            out[c].jobs = [job]
         if round_ == study.widen_rounds:
             break
         again = []
@@ -175,6 +175,12 @@ def tune_conditions(
         pending = again
         if not pending:
             break
+    rest = [(c, seed) for c, n in wanted for seed in range(2, n + 1)]
+    specs = [study.spec(c, ga_seed=seed, bounds=box(c)) for c, seed in rest]
+    for (c, _), job in zip(
+        rest, tune_specs(specs, backend=backend, cache=cache, log=log, what=f"{what}, other GA seeds"), strict=True
+    ):
+        out[c].jobs.append(job)
     return out
 
 

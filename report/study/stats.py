@@ -28,7 +28,7 @@ class Difference:
 
     @property
     def verdict(self) -> str:
-        """"A" or "B" (who is lower, where the interval excludes zero), else "tie"."""
+        """ "A" or "B" (who is lower, where the interval excludes zero), else "tie"."""
         if math.isinf(self.mean):
             return "B" if self.mean > 0 else "A"
         if not (math.isfinite(self.lo) and math.isfinite(self.hi)):
