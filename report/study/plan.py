@@ -121,7 +121,8 @@ class Study:
     population, generations: the GA budget per job: the paper's population, 15 generations rather
     than its 20 (measured on 313 jobs of 20 generations, the last five lower the best cost by 0.12 %
     in the median job and 1.6 % at the 90th percentile; they would cost a third more time);
-    ga_seeds: GA seeds per condition of the ranking map and the effort and sensitivity parts, ga_seeds_operating at the operating point;
+    ga_seeds: GA seeds per condition of the ranking map and the effort and sensitivity parts,
+    ga_seeds_operating at the operating point;
     tuning_seeds: the noise seeds every job tunes over (robust, mean); evaluation_seeds: the noise
     seeds of every evaluation, disjoint from those and from the validation seeds the workers draw;
     map_variants: the variants of the ranking map (the full feedforward is in the operating point
