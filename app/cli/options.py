@@ -103,7 +103,7 @@ def stderr() -> Console:
     """A console on stderr, for progress and the campaign's log."""
     from rich.console import Console
 
-    return Console(stderr=True, highlight=False, markup=False)
+    return Console(stderr=True, highlight=False, markup=False, soft_wrap=True)  # a log line stays one line
 
 
 def print_json(value: Any) -> None:
