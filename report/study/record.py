@@ -11,6 +11,8 @@ import gzip
 import json
 from pathlib import Path
 
+from workers.jsonable import finite_json
+
 from ..tables import to_csv, to_markdown
 from .plan import Condition, Study
 from .run import StudyResult, Tuned
@@ -55,6 +57,16 @@ def _tuple(value):
     return tuple(_tuple(v) for v in value) if isinstance(value, list) else value
 
 
+def _search_row(row: dict) -> dict:
+    """A search point as written (a diverged e_MS or distance is JSON null) back with inf."""
+    inf = float("inf")
+    return {
+        "noise_std": row["noise_std"],
+        "e_ms": {k: inf if v is None else v for k, v in row["e_ms"].items()},
+        "distance": inf if row["distance"] is None else row["distance"],
+    }
+
+
 def load_study(path) -> tuple[StudyResult, dict]:
     """A written record back as the `StudyResult` it was written from, and the record itself."""
     data = json.loads(gzip.decompress(Path(path).read_bytes()))
@@ -74,7 +86,7 @@ def load_study(path) -> tuple[StudyResult, dict]:
         study=study,
         tuned=tuned,
         evaluations=data["evaluations"],
-        search=data["search"],
+        search=[_search_row(row) for row in data["search"]],
         operating_noise=data["operating_noise"],
         effort_limit=data["effort_limit"],
         sensitive_setting=data["sensitive_setting"],
@@ -87,7 +99,7 @@ def write_study(result: StudyResult, directory, *, command: str = "", figures: b
     """Write the study's tables, figures and record into `directory`; returns its tables."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(record(result, command=command), allow_nan=False)
+    text = json.dumps(finite_json(record(result, command=command)), allow_nan=False)
     (directory / RECORD).write_bytes(gzip.compress(text.encode(), mtime=0))  # first: all the rest comes from it
     tables = study_tables(result)
     for table in tables:

@@ -311,6 +311,13 @@ def _search(run: _Runner, first: dict[Condition, Tuned]) -> tuple[list[dict[str,
     return rows, min(rows, key=lambda r: r["distance"])["noise_std"]
 
 
+def _moved(value: float, nominal: float) -> float:
+    """|log10(value / nominal)| of two mean e_MS; inf where only one of them diverged, 0 where both did."""
+    if math.isfinite(value) and math.isfinite(nominal):
+        return abs(math.log10(value / nominal))
+    return 0.0 if math.isinf(value) and math.isinf(nominal) else math.inf
+
+
 def _strongest_setting(run: _Runner, operating: dict[str, Tuned]) -> str:
     """Evaluate the operating point's spiral gains under every realism level; the setting whose
     stronger level moves e_MS most (mean |log10 ratio| over the variants)."""
@@ -327,8 +334,7 @@ def _strongest_setting(run: _Runner, operating: dict[str, Tuned]) -> str:
         moved = []
         for key in operating:
             [entry] = [e for e in run.select(what=f"sensitivity:{name}", variant=key) if e["changes"] == {**levels[-1]}]
-            value = run.noisy_mean(entry)
-            moved.append(math.inf if not math.isfinite(value) else abs(math.log10(value / nominal[key])))
+            moved.append(_moved(run.noisy_mean(entry), nominal[key]))
         effect[name] = float(np.mean(moved))
     return max(effect, key=lambda n: effect[n])
 
