@@ -1,10 +1,11 @@
 """The paper's claims, each tested on this plant: at the operating point, and where in the ranking
 map it holds (`claims_table`).
 
-A claim about two controllers holds where the 95 % interval of their paired difference over GA
-seeds (the tuning outcome) excludes zero in the claimed direction, is contradicted where it
-excludes zero the other way, and is unresolved otherwise. The end-effector claims (Fig. 11) are
-paired over the evaluation seeds of the shipped gains.
+A claim about two controllers holds where their paired difference over GA seeds (the tuning
+outcome) favours the claimed one: its 95 % interval excludes zero in the claimed direction, or only
+the other one diverged (`report.study.stats`); it is contradicted where the same favours the other
+one, and is unresolved otherwise. The end-effector claims (Fig. 11) are paired over the evaluation
+seeds of the shipped gains.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 from ..tables import Table
 from . import findings as f
 from .run import StudyResult, select
-from .stats import Difference, paired_difference
+from .stats import finite_mean, paired_difference
 
 __all__ = ["claims_table", "PAIR_CLAIMS"]
 
@@ -29,9 +30,13 @@ PAIR_CLAIMS = (
 )
 """(path, A, B, the claim "A beats B", the paper's figures [deg²])."""
 
+_VERDICT = {"A": "holds", "B": "contradicted", "tie": "unresolved"}
 
-def _verdict(d: Difference) -> str:
-    return {"A": "holds", "B": "contradicted", "tie": "unresolved"}[d.verdict]
+
+def _joint(verdicts: set[str]) -> str:
+    if verdicts == {"holds"}:
+        return "holds"
+    return "contradicted" if "contradicted" in verdicts else "unresolved"
 
 
 def _where(result: StudyResult, path: str, a: str, b: str) -> str:
@@ -43,9 +48,16 @@ def _where(result: StudyResult, path: str, a: str, b: str) -> str:
     return ", ".join(held) if held else "nowhere"
 
 
-def _ee(result: StudyResult, key: str, path: str, field: str) -> list[float]:
+def _ee(result: StudyResult, key: str, path: str, field: str) -> np.ndarray:
     [entry] = select(result.evaluations, what="end_effector", variant=key, path=path, noise_std=result.operating_noise)
-    return entry[field]
+    return np.array([math.nan if v is None else v for v in entry[field]], dtype=float)  # NaN: diverged
+
+
+def _ratio(result: StudyResult, part: str, noise: float) -> str:
+    pid = f.summary(result, part, "pid", "spiral", noise)
+    mb = f.summary(result, part, "model_based", "spiral", noise)
+    ratio = f"{pid[0] / mb[0]:.2g}"
+    return ratio + (f" (PID diverged {pid[2]}/{pid[3]})" if pid[2] else "")
 
 
 def claims_table(result: StudyResult) -> Table:
@@ -54,71 +66,66 @@ def claims_table(result: StudyResult) -> Table:
     for path, a, b, claim, paper in PAIR_CLAIMS:
         d = f.difference_over_ga_seeds(result, "operating", a, b, path, noise)
         here = (
-            f"{f.condition_e_ms(result, 'operating', a, path, noise):.3g} vs "
-            f"{f.condition_e_ms(result, 'operating', b, path, noise):.3g}; A − B {d.text()}"
+            f"{f.summary_text(result, 'operating', a, path, noise)} vs "
+            f"{f.summary_text(result, 'operating', b, path, noise)}; A − B {d.text()}"
         )
-        rows.append((claim, paper, here, _verdict(d), _where(result, path, a, b)))
-    pid = f.condition_e_ms(result, "operating", "pid", "spiral", noise)
-    mb = f.condition_e_ms(result, "operating", "model_based", "spiral", noise)
-    ratio = pid / mb if math.isfinite(pid) and math.isfinite(mb) and mb > 0 else math.inf
-    ratios = []
-    for s in result.study.map_noise:
-        map_pid = f.condition_e_ms(result, "map", "pid", "spiral", s)
-        ratios.append(f"{map_pid / f.condition_e_ms(result, 'map', 'model_based', 'spiral', s):.2g}")
+        rows.append((claim, paper, here, _VERDICT[d.verdict], _where(result, path, a, b)))
+    pid = f.summary(result, "operating", "pid", "spiral", noise)
+    mb = f.summary(result, "operating", "model_based", "spiral", noise)
+    ratio = pid[0] / mb[0]
     rows.append(
         (
             "PID's e_MS is 8 to 14 times model-based's on the spiral",
             "55 / 7 ≈ 8, 55 / 4 ≈ 14",
-            f"{ratio:.3g}",
-            "holds" if 8.0 <= ratio <= 14.0 else "does not hold",
-            "ratios at σ = " + ", ".join(f"{s:g}" for s in result.study.map_noise) + ": " + ", ".join(ratios),
+            _ratio(result, "operating", noise),
+            "holds" if 8.0 <= ratio <= 14.0 and not pid[2] else "does not hold",
+            "ratios at σ = "
+            + ", ".join(f"{s:g}" for s in result.study.map_noise)
+            + ": "
+            + ", ".join(_ratio(result, "map", s) for s in result.study.map_noise),
         )
     )
     # Fig. 11: end-effector position error on the random path, shipped gains, paired over evaluation seeds
-    others = [k for k in ("pid", "fic", "observer_pd")]
-    mb_rms = np.array(_ee(result, "model_based", "random", "ee_rms"))
-    worst_margin = max(
-        (paired_difference(mb_rms, (2.0 / 3.0) * np.array(_ee(result, k, "random", "ee_rms"))) for k in others),
-        key=lambda d: d.mean,
-    )
-    shares = ", ".join(
-        f"{f.short(k)} {float(np.mean(mb_rms) / np.mean(_ee(result, k, 'random', 'ee_rms'))):.2f}" for k in others
-    )
+    others = ("pid", "fic", "observer_pd")
+    rms = {k: _ee(result, k, "random", "ee_rms") for k in (*others, "model_based")}
+    third = [paired_difference(rms["model_based"], (2.0 / 3.0) * rms[k]) for k in others]
+    shares = []
+    for k in others:
+        mean, diverged = finite_mean(rms[k])
+        shares.append(
+            f"{f.short(k)} diverged" if diverged else f"{f.short(k)} {finite_mean(rms['model_based'])[0] / mean:.2f}"
+        )
     rows.append(
         (
             "model-based lowers the end-effector error by more than a third against the others (random path)",
             "Fig. 11",
-            f"MB / other RMS error: {shares}; worst MB − ⅔·other {worst_margin.text()} m",
-            _verdict(worst_margin),
+            "MB / other RMS error: " + ", ".join(shares),
+            _joint({_VERDICT[d.verdict] for d in third}),
             "",
         )
     )
-    rms = {k: np.array(_ee(result, k, "random", "ee_rms")) for k in ("pid", "fic", "observer_pd", "model_based")}
-    pid_worst = [paired_difference(rms[k], rms["pid"]) for k in ("fic", "observer_pd", "model_based")]
-    verdicts = {_verdict(d) for d in pid_worst}
+    worst = [paired_difference(rms[k], rms["pid"]) for k in ("fic", "observer_pd", "model_based")]
     rows.append(
         (
             "PID is the worst on the random path",
             "Fig. 11",
-            "others − PID: "
+            "other − PID [m]: "
             + "; ".join(
-                f"{f.short(k)} {d.text()} m"
-                for k, d in zip(("fic", "observer_pd", "model_based"), pid_worst, strict=True)
+                f"{f.short(k)} {d.text()}" for k, d in zip(("fic", "observer_pd", "model_based"), worst, strict=True)
             ),
-            "holds" if verdicts == {"holds"} else ("contradicted" if "contradicted" in verdicts else "unresolved"),
+            _joint({_VERDICT[d.verdict] for d in worst}),
             "",
         )
     )
-    late = {k: np.array(_ee(result, k, "random", "ee_rms_late")) for k in ("pid", "fic", "observer_pd")}
-    fic_late = [paired_difference(late["fic"], late[k]) for k in ("pid", "observer_pd")]
-    verdicts = {_verdict(d) for d in fic_late}
+    late = {k: _ee(result, k, "random", "ee_rms_late") for k in ("pid", "fic", "observer_pd")}
+    overtakes = [paired_difference(late["fic"], late[k]) for k in ("pid", "observer_pd")]
     rows.append(
         (
             "the FIC overtakes PID and observer-PD in the long run (random path, last third)",
             "Fig. 11",
-            "FIC − other: "
-            + "; ".join(f"{f.short(k)} {d.text()} m" for k, d in zip(("pid", "observer_pd"), fic_late, strict=True)),
-            "holds" if verdicts == {"holds"} else ("contradicted" if "contradicted" in verdicts else "unresolved"),
+            "FIC − other [m]: "
+            + "; ".join(f"{f.short(k)} {d.text()}" for k, d in zip(("pid", "observer_pd"), overtakes, strict=True)),
+            _joint({_VERDICT[d.verdict] for d in overtakes}),
             "",
         )
     )
@@ -127,6 +134,9 @@ def claims_table(result: StudyResult) -> Table:
         f"The paper's claims on this plant, at the operating point (σ = {noise:g} rad) and over the ranking map",
         ("claim", "paper [deg²]", "here at the operating point [deg²]", "verdict", "holds in the map at σ [rad]"),
         rows,
-        note="A − B: the paired difference of the tuned e_MS over GA seeds, mean [95 % interval]; holds / "
-        "contradicted: the interval excludes zero in / against the claimed direction; unresolved: it does not.",
+        note="A − B: the paired difference of the tuned e_MS over GA seeds, mean [95 % interval] over the "
+        "pairs where both stayed stable, with the pairs in which one diverged; holds / contradicted: the "
+        "interval excludes zero in / against the claimed direction, or only the other one diverged; "
+        "unresolved: neither.",
     )
+

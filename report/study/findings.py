@@ -12,7 +12,7 @@ import numpy as np
 
 from .plan import VARIANTS
 from .run import StudyResult, Tuned, select, shipped
-from .stats import Difference, mean_or_inf, paired_difference
+from .stats import Difference, finite_mean, mean_or_inf, paired_difference
 
 __all__ = [
     "PAPER_ORDER",
@@ -20,6 +20,9 @@ __all__ = [
     "clean",
     "per_ga_seed",
     "condition_e_ms",
+    "summary",
+    "summary_text",
+    "runs_cell",
     "ranking",
     "paper_order",
     "difference_over_seeds",
@@ -46,6 +49,45 @@ def clean(entry: dict[str, Any], index: int) -> float | None:
 def per_ga_seed(result: StudyResult, entry: dict[str, Any]) -> list[float]:
     """Each GA seed's gains: mean e_MS over the evaluation seeds (inf if a run diverged)."""
     return [mean_or_inf(noisy(result, entry, i)) for i in range(len(entry["e_ms"]))]
+
+
+def runs_cell(values) -> float | str:
+    """A table cell of runs' e_MS: their mean, or the mean of those that stayed stable with how many
+    diverged ("0.12 (3/10 diverged)"), or "diverged" when all did."""
+    flat = [v for v in values]
+    mean, diverged = finite_mean(flat)
+    if diverged == 0:
+        return mean
+    if diverged == len(flat):
+        return "diverged"
+    return f"{mean:.4g} ({diverged}/{len(flat)} diverged)"
+
+
+def summary(result: StudyResult, part: str, variant: str, path: str, noise_std: float):
+    """The tuning outcome of a condition: (mean, std) over GA seeds of each seed's mean e_MS over the
+    evaluation seeds where it stayed stable [deg²], and (diverged, runs) over all GA × evaluation
+    seeds; None where the variant is not tuned in that part."""
+    entry = entry_of(result, part, variant, path, noise_std)
+    if entry is None:
+        return None
+    means, diverged, runs = [], 0, 0
+    for i in range(len(entry["e_ms"])):
+        mean, k = finite_mean(noisy(result, entry, i))
+        means.append(mean)
+        diverged += k
+        runs += len(noisy(result, entry, i))
+    finite = [m for m in means if math.isfinite(m)]
+    if not finite:
+        return math.nan, math.nan, diverged, runs
+    return float(np.mean(finite)), float(np.std(finite)), diverged, runs
+
+
+def summary_text(result: StudyResult, part: str, variant: str, path: str, noise_std: float) -> str:
+    """A condition's tuned e_MS as text: "2.91", "18.8 (1/50 diverged)" or "diverged"."""
+    mean, _, diverged, runs = summary(result, part, variant, path, noise_std)
+    if diverged == runs:
+        return "diverged"
+    return f"{mean:.3g}" + (f" ({diverged}/{runs} diverged)" if diverged else "")
 
 
 def tuned_of(result: StudyResult, part: str, variant: str, path: str, noise_std: float, **more) -> Tuned:
@@ -78,8 +120,14 @@ def condition_e_ms(result: StudyResult, part: str, variant: str, path: str, nois
 
 
 def ranking(result: StudyResult, part: str, path: str, noise_std: float, variants=_FOUR) -> list[str]:
-    """The variant keys, best (lowest tuned e_MS) first."""
-    return sorted(variants, key=lambda k: condition_e_ms(result, part, k, path, noise_std))
+    """The variant keys, best first: those that never diverged by their tuned e_MS, then those that
+    did (by their share of diverged runs)."""
+
+    def key(k: str):
+        mean, _, diverged, runs = summary(result, part, k, path, noise_std)
+        return (diverged / runs, mean if math.isfinite(mean) else math.inf)
+
+    return sorted(variants, key=key)
 
 
 def paper_order(order: list[str]) -> str:

@@ -28,7 +28,7 @@ from .evaluate import end_effector_errors, evaluate
 from .jobs import JobCache, StoredJob, tune_specs
 from .paper import PAPER_CONTROLLERS, TABLE_4
 from .plan import PAPER_E_MS, REALISM, VARIANTS, Condition, Study, frozen_setting
-from .stats import mean_or_inf
+from .stats import finite_mean, mean_or_inf
 
 __all__ = ["StudyResult", "Tuned", "run_study", "distance", "select", "shipped"]
 
@@ -311,19 +311,26 @@ def _search(run: _Runner, first: dict[Condition, Tuned]) -> tuple[list[dict[str,
     return rows, min(rows, key=lambda r: r["distance"])["noise_std"]
 
 
-def _moved(value: float, nominal: float) -> float:
-    """|log10(value / nominal)| of two mean e_MS; inf where only one of them diverged, 0 where both did."""
-    if math.isfinite(value) and math.isfinite(nominal):
-        return abs(math.log10(value / nominal))
-    return 0.0 if math.isinf(value) and math.isinf(nominal) else math.inf
+def _effect(runs: list[float | None], nominal: list[float | None]) -> float:
+    """How much a setting changes one controller's runs (e_MS per GA × evaluation seed, None:
+    diverged): the change in the share of runs that diverged, plus |log10| of the ratio of the
+    means of the stable runs (0 where either has none)."""
+    mean, diverged = finite_mean(runs)
+    base, base_diverged = finite_mean(nominal)
+    share = abs(diverged / len(runs) - base_diverged / len(nominal))
+    ratio = abs(math.log10(mean / base)) if math.isfinite(mean) and math.isfinite(base) else 0.0
+    return share + ratio
 
 
 def _strongest_setting(run: _Runner, operating: dict[str, Tuned]) -> str:
     """Evaluate the operating point's spiral gains under every realism level; the setting whose
-    stronger level moves e_MS most (mean |log10 ratio| over the variants)."""
-    nominal = {
-        k: run.noisy_mean(run.select(what="tuned", part="operating", variant=k, path="spiral")[0]) for k in operating
-    }
+    stronger level changes the runs most (`_effect`, averaged over the controllers)."""
+
+    def runs(entry: dict[str, Any]) -> list[float | None]:
+        count = len(run.study.evaluation_seeds)
+        return [v for row in entry["e_ms"] for v in row[:count]]
+
+    nominal = {k: runs(run.select(what="tuned", part="operating", variant=k, path="spiral")[0]) for k in operating}
     effect = {}
     for name, levels in REALISM.items():
         for level in levels:
@@ -334,7 +341,7 @@ def _strongest_setting(run: _Runner, operating: dict[str, Tuned]) -> str:
         moved = []
         for key in operating:
             [entry] = [e for e in run.select(what=f"sensitivity:{name}", variant=key) if e["changes"] == {**levels[-1]}]
-            moved.append(_moved(run.noisy_mean(entry), nominal[key]))
+            moved.append(_effect(runs(entry), nominal[key]))
         effect[name] = float(np.mean(moved))
     return max(effect, key=lambda n: effect[n])
 

@@ -18,7 +18,7 @@ from . import findings as f
 from .paper import PAPER_CONTROLLERS
 from .plan import PAPER_E_MS, REALISM, VARIANTS, realism_label
 from .run import StudyResult, select, shipped
-from .stats import mean_or_inf, paired_difference
+from .stats import finite_mean, paired_difference
 
 __all__ = ["study_tables", "PAIRS"]
 
@@ -35,9 +35,12 @@ feedforward against the gravity one."""
 _KEYS = tuple(v.key for v in VARIANTS)
 
 
-def _diverged(entry, index: int) -> str | None:
-    times = [t for t in entry["diverged_at"][index] if t is not None]
-    return f"diverged at {min(times):.2g} s" if times else None
+def _paper_cell(entry) -> float | str:
+    """The paper's gains on one path and σ: mean e_MS, or with how many runs diverged, or when."""
+    times = [t for t in entry["diverged_at"][0] if t is not None]
+    if len(times) == len(entry["e_ms"][0]):
+        return f"diverged at {min(times):.2g} s"
+    return f.runs_cell(entry["e_ms"][0])
 
 
 def _paper_gains(result: StudyResult) -> Table:
@@ -48,7 +51,7 @@ def _paper_gains(result: StudyResult) -> Table:
             cells = []
             for noise in noises:
                 [entry] = select(result.evaluations, what="paper", variant=key, path=path, noise_std=noise)
-                cells.append(_diverged(entry, 0) or mean_or_inf(entry["e_ms"][0]))
+                cells.append(_paper_cell(entry))
             rows.append((label, path, *cells))
     return Table(
         "paper_gains",
@@ -81,14 +84,13 @@ def _search(result: StudyResult) -> Table:
     )
 
 
-def _e_ms_cells(result: StudyResult, part: str, key: str, path: str, noise: float) -> tuple[float, float]:
-    entry = f.entry_of(result, part, key, path, noise)
-    if entry is None:
-        return math.nan, math.nan  # not tuned in this part (the map leaves out the full feedforward)
-    values = f.per_ga_seed(result, entry)
-    if any(math.isinf(v) for v in values):
-        return math.inf, math.nan
-    return float(np.mean(values)), float(np.std(values))
+def _e_ms_cells(result: StudyResult, part: str, key: str, path: str, noise: float) -> tuple:
+    """Tuned mean, std over GA seeds and the diverged runs ("3/50", "" if none) of a condition."""
+    found = f.summary(result, part, key, path, noise)
+    if found is None:
+        return math.nan, math.nan, ""  # not tuned in this part (the map leaves out the full feedforward)
+    mean, std, diverged, runs = found
+    return mean, std, f"{diverged}/{runs}" if diverged else ""
 
 
 def _order_text(order: list[str]) -> str:
@@ -108,14 +110,16 @@ def _ranking_map(result: StudyResult) -> Table:
         rows.append((noise, path, *values, _order_text(order), f.paper_order(order), mb_pid.text()))
     headers = []
     for v in VARIANTS:
-        headers += [f"{v.label} mean", f"{v.label} std"]
+        headers += [f"{v.label} mean", f"{v.label} std", f"{v.short} diverged"]
     return Table(
         "ranking_map",
         "The ranking map: each controller tuned at σ on the path (GA seeds: "
         f"{result.study.ga_seeds}, {result.study.ga_seeds_operating} at the operating point), e_MS [deg²]",
         ("σ [rad]", "path", *headers, "ranking", "paper's ranking", "MB − PID over GA seeds"),
         rows,
-        note="ranking: the four controllers of the paper, best first; paper's ranking: 'holds' (MB < OPD < FIC "
+        note="mean ± std over GA seeds of each seed's mean over the evaluation seeds where it stayed stable; "
+        "diverged: runs (GA × evaluation seeds) that diverged. ranking: the four controllers of the paper, "
+        "best first (one that diverged in any run after those that did not); paper's ranking: 'holds' (MB < OPD < FIC "
         "< PID), 'partly' (model-based best and PID worst) or 'no'. The last column: the mean difference of "
         "the tuned e_MS and its 95 % interval.",
     )
@@ -168,15 +172,16 @@ def _operating(result: StudyResult) -> Table:
             entry = f.entry_of(result, "operating", key, path, noise)
             best = shipped(tuned)
             seeds = f.noisy(result, entry, best)
-            finite = all(v is not None for v in seeds)
+            finite = [v for v in seeds if v is not None]
             paper = {"spiral": PAPER_E_MS, "square": {"pid": (78.0,), "observer_pd": (52.0,)}}.get(path, {}).get(key)
             rows.append(
                 (
                     path,
                     f.label(key),
                     *_e_ms_cells(result, "operating", key, path, noise),
-                    float(np.mean(seeds)) if finite else math.inf,
-                    float(np.std(seeds)) if finite else math.nan,
+                    float(np.mean(finite)) if finite else math.nan,
+                    float(np.std(finite)) if finite else math.nan,
+                    f"{len(seeds) - len(finite)}/{len(seeds)}" if len(finite) < len(seeds) else "",
                     f.clean(entry, best),
                     float(np.mean(entry["torque_rms"][best][: len(seeds)])),
                     " or ".join(f"{p:g}" for p in paper) if paper else "",
@@ -190,15 +195,19 @@ def _operating(result: StudyResult) -> Table:
             "controller",
             "tuned mean",
             "tuned std",
+            "tuned diverged",
             "shipped mean",
             "shipped std",
+            "shipped diverged",
             "shipped, no noise",
             "RMS τ [N·m]",
             "paper",
         ),
         rows,
-        note="tuned: mean ± std over GA seeds; shipped: the GA seed with the lowest validation cost, mean ± std "
-        "over the evaluation seeds; RMS τ: its largest per-joint RMS torque (τ_max = 2000 N·m).",
+        note="tuned: mean ± std over GA seeds (each seed's mean over the evaluation seeds where it stayed "
+        "stable); shipped: the GA seed with the lowest validation cost, mean ± std over the evaluation seeds "
+        "where it stayed stable; diverged: runs that diverged; RMS τ: the shipped gains' largest per-joint "
+        "RMS torque (τ_max = 2000 N·m).",
     )
 
 
@@ -215,7 +224,7 @@ def _ablation(result: StudyResult) -> Table:
             values[what] = f.noisy(result, entry, best)
         full = paired_difference(values["ablation:full"], values["tuned"])
         none = paired_difference(values["ablation:none"], values["tuned"])
-        rows.append((noise, path, *(mean_or_inf(v) for v in values.values()), none.text(), full.text()))
+        rows.append((noise, path, *(f.runs_cell(v) for v in values.values()), none.text(), full.text()))
     return Table(
         "ablation",
         "The feedforward at fixed gains: model-based's shipped gains without it, with gravity, with full "
@@ -255,49 +264,67 @@ def _effort(result: StudyResult) -> Table:
             "controller",
             "free mean",
             "free std",
+            "free diverged",
             "free RMS τ [N·m]",
             "limited mean",
             "limited std",
+            "limited diverged",
             "limited RMS τ [N·m]",
             "feasible",
         ),
         rows,
-        note=f"e_MS [deg²], mean ± std over GA seeds. Ranking under the limit: {_order_text(order)} "
+        note=f"e_MS [deg²], mean ± std over GA seeds (where stable); diverged: runs that diverged; RMS τ: the "
+        f"shipped gains'. Ranking under the limit: {_order_text(order)} "
         f"(paper's ranking: {f.paper_order(order)}). The limit is half the lowest RMS torque of the free "
         "controllers; it holds on the tuning seeds (worst joint, worst seed).",
     )
 
 
+def _runs(result: StudyResult, entry) -> list:
+    """Every run of an evaluation: each GA seed's gains on each evaluation seed (None: diverged)."""
+    return [v for i in range(len(entry["e_ms"])) for v in f.noisy(result, entry, i)]
+
+
+def _order_of_runs(runs: dict[str, list]) -> str:
+    """The ranking of runs by their share of diverged ones, then their mean where stable."""
+
+    def key(k: str):
+        mean, diverged = finite_mean(runs[k])
+        return (diverged / len(runs[k]), mean if math.isfinite(mean) else math.inf)
+
+    return _order_text(sorted(runs, key=key))
+
+
 def _sensitivity(result: StudyResult) -> Table:
     noise = result.operating_noise
-    rows = []
-    nominal = {k: f.entry_of(result, "operating", k, "spiral", noise) for k in _KEYS[:4]}
-    base = {k: float(np.mean(f.per_ga_seed(result, e))) for k, e in nominal.items()}
-    rows.append(("none", *base.values(), _order_text(sorted(_KEYS[:4], key=base.get)), "fixed"))
+    four = _KEYS[:4]
+    nominal = {k: _runs(result, f.entry_of(result, "operating", k, "spiral", noise)) for k in four}
+    rows = [("none", *(f.runs_cell(v) for v in nominal.values()), _order_of_runs(nominal), "fixed")]
     for name, levels in REALISM.items():
         for level in levels:
-            values = {}
-            for key in _KEYS[:4]:
+            runs = {}
+            for key in four:
                 [entry] = [
                     e
                     for e in select(result.evaluations, what=f"sensitivity:{name}", variant=key)
                     if e["changes"] == level
                 ]
-                values[key] = mean_or_inf(f.per_ga_seed(result, entry))
-            rows.append(
-                (realism_label(level), *values.values(), _order_text(sorted(_KEYS[:4], key=values.get)), "fixed")
-            )
+                runs[key] = _runs(result, entry)
+            rows.append((realism_label(level), *(f.runs_cell(v) for v in runs.values()), _order_of_runs(runs), "fixed"))
     strong = REALISM[result.sensitive_setting][-1]
-    retuned = {k: f.condition_e_ms(result, "sensitivity", k, "spiral", noise) for k in _KEYS[:4]}
-    rows.append((realism_label(strong), *retuned.values(), _order_text(sorted(_KEYS[:4], key=retuned.get)), "re-tuned"))
+    retuned = {k: _runs(result, f.entry_of(result, "sensitivity", k, "spiral", noise)) for k in four}
+    rows.append(
+        (realism_label(strong), *(f.runs_cell(v) for v in retuned.values()), _order_of_runs(retuned), "re-tuned")
+    )
     return Table(
         "sensitivity",
         f"Realism settings on the spiral at σ = {noise:g} rad: e_MS [deg²] at the operating point's gains, "
         "and re-tuned",
         ("setting", *(v.label for v in VARIANTS[:4]), "ranking", "gains"),
         rows,
-        note="fixed: every GA seed's operating-point gains under the setting, mean over GA and evaluation seeds; "
-        f"re-tuned: every controller tuned anew under the setting that moved e_MS most ({result.sensitive_setting}).",
+        note="fixed: every GA seed's operating-point gains under the setting, mean over GA and evaluation seeds "
+        "(where stable); re-tuned: every controller tuned anew under the setting that moved e_MS most "
+        f"({result.sensitive_setting}).",
     )
 
 
@@ -330,22 +357,25 @@ def _end_effector(result: StudyResult) -> Table:
     for path in result.study.paths:
         for key in _KEYS:
             [entry] = select(result.evaluations, what="end_effector", variant=key, path=path, noise_std=noise)
-            rows.append(
-                (
-                    path,
-                    f.label(key),
-                    1e3 * float(np.mean(entry["ee_rms"])),
-                    1e3 * float(np.std(entry["ee_rms"])),
-                    1e3 * float(np.mean(entry["ee_rms_late"])),
-                    1e3 * float(np.std(entry["ee_rms_late"])),
-                )
+            cells = []
+            for field in ("ee_rms", "ee_rms_late"):
+                values = np.array([math.nan if v is None else v for v in entry[field]], dtype=float)
+                stable = 1e3 * values[np.isfinite(values)]
+                cells += [
+                    float(stable.mean()) if stable.size else math.nan,
+                    float(stable.std()) if stable.size else math.nan,
+                ]
+            diverged = int(
+                np.count_nonzero(~np.isfinite(np.array([math.nan if v is None else v for v in entry["ee_rms"]])))
             )
+            rows.append((path, f.label(key), *cells, f"{diverged}/{len(entry['ee_rms'])}" if diverged else ""))
     return Table(
         "end_effector",
         f"End-effector position error at the operating point (σ = {noise:g} rad), shipped gains, RMS [mm]",
-        ("path", "controller", "whole path mean", "whole path std", "last third mean", "last third std"),
+        ("path", "controller", "whole path mean", "whole path std", "last third mean", "last third std", "diverged"),
         rows,
-        note="mean ± std over the evaluation seeds; the paper's Fig. 11 claims are tested in the claims table.",
+        note="mean ± std over the evaluation seeds where the run stayed stable; the paper's Fig. 11 claims "
+        "are tested in the claims table.",
     )
 
 
