@@ -26,6 +26,7 @@ def test_bad_durations(duration):
         ({"trajectory": "circle"}, "trajectory"),
         ({"noise_std": -1e-3}, "noise_std"),
         ({"noise_std": math.inf}, "noise_std"),
+        ({"noise_std": 0.51}, "noise_std.*0.5 rad"),
         ({"seed": -1}, "seed"),
         ({"sample_time": 0.0}, "sample_time"),
         ({"robot": "default"}, "robot"),
@@ -38,6 +39,10 @@ def test_bad_durations(duration):
 def test_bad_scenarios_name_the_field(keywords, field):
     with pytest.raises(sim.InvalidParameter, match=field):
         sim.Scenario(**keywords)
+
+
+def test_noise_up_to_half_a_radian_is_accepted():
+    assert sim.Scenario(noise_std=sim.scenario.MAX_NOISE_STD).noise_std == 0.5
 
 
 def test_the_effort_s_reference_torque():

@@ -282,6 +282,8 @@ def test_the_sensor_fields_are_stored_and_hashed_when_set():
         ({"delay_samples": 1001}, "scenario.delay_samples"),
         ({"delay_samples": 1.0}, "scenario.delay_samples"),
         ({"delay_samples": True}, "scenario.delay_samples"),
+        ({"noise_std": 0.51}, "scenario.noise_std"),
+        ({"noise_std": -1e-3}, "scenario.noise_std"),
     ],
 )
 def test_bad_sensor_fields_name_the_field(scenario, field):
