@@ -269,8 +269,9 @@ def _cell_text(result: StudyResult, part: str, name: str, sigma: float) -> tuple
 
 def ranking_map(result: StudyResult, path: Path) -> Path:
     """Where does the paper's ranking hold? Per path (rows) and σ (columns: the map's, then the
-    operating point's): the paper's four controllers ranked by tuned e_MS, best first, on the
-    colour of the best; bold border where the paper's order holds, dashed where it partly does."""
+    operating point's): the paper's four controllers ranked best first (fewest diverged runs, then
+    lowest tuned e_MS, as `findings.ranking`), on the colour of the best; bold border where the
+    paper's order holds, dashed where it partly does."""
     study = result.study
     columns = [("map", s, f"σ = {s:g} rad") for s in sorted(study.map_noise)]
     columns.append(("operating", result.operating_noise, f"operating point\nσ = {result.operating_noise:g} rad"))

@@ -323,7 +323,8 @@ def _sensitivity(result: StudyResult) -> Table:
         ("setting", *(v.label for v in VARIANTS[:4]), "ranking", "gains"),
         rows,
         note="fixed: every GA seed's operating-point gains under the setting, mean over GA and evaluation seeds "
-        "(where stable); re-tuned: every controller tuned anew under the setting that moved e_MS most "
+        "(where stable); re-tuned: every controller tuned anew under the stronger level of the setting that "
+        "changed the runs most "
         f"({result.sensitive_setting}).",
     )
 

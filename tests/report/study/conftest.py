@@ -1,0 +1,45 @@
+"""One tiny study for the study's tests: population 8, 2 generations, 0.1 s paths, two GA seeds
+(three at the operating point), two evaluation seeds, one map σ and a two-point search grid."""
+
+import pytest
+
+from report.study import JobCache, Study, run_study, write_study
+from report.tuning import LocalTuning
+
+TINY = Study(
+    population=8,
+    generations=2,
+    ga_seeds=2,
+    ga_seeds_operating=3,
+    evaluation_seeds=(1000, 1001),
+    map_noise=(1e-3,),
+    paper_noise=(0.0, 1e-3),
+    search_noise=(0.05, 0.2),
+    search_steps=1,
+    duration=0.1,
+    widen_rounds=1,
+)
+
+
+@pytest.fixture(scope="session")
+def tiny_plan():
+    return TINY
+
+
+@pytest.fixture(scope="session")
+def tiny_cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("study-jobs")
+
+
+@pytest.fixture(scope="session")
+def tiny_run(tmp_path_factory, tiny_cache):
+    """The tiny study's result and the directory its report was written to."""
+    directory = tmp_path_factory.mktemp("study")
+    result = run_study(TINY, backend=LocalTuning(), cache=JobCache(tiny_cache), log=lambda line: None)
+    write_study(result, directory, command="hexarot-tune compare --full (tiny)")
+    return result, directory
+
+
+@pytest.fixture(scope="session")
+def tiny_study(tiny_run):
+    return tiny_run[0]
