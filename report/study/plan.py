@@ -119,8 +119,8 @@ class Study:
     """The study's settings; the defaults are the committed study of docs/results.md.
 
     population, generations: the GA budget per job: the paper's population, 15 generations rather
-    than its 20 (measured on 313 jobs of 20 generations, the last five lower the best cost by 0.12 %
-    in the median job and 1.6 % at the 90th percentile; they would cost a third more time);
+    than its 20 (in an earlier 20-generation run of the study, 313 jobs, the last five lowered the
+    best cost by 0.12 % in the median job and 1.6 % at the 90th percentile; they cost a third more);
     ga_seeds: GA seeds per condition of the ranking map and the effort and sensitivity parts,
     ga_seeds_operating at the operating point;
     tuning_seeds: the noise seeds every job tunes over (robust, mean); evaluation_seeds: the noise
