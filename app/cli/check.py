@@ -256,7 +256,7 @@ def compare(
             "--full",
             help="Run the whole study of docs/results.md instead: the ranking map over σ × path, the "
             "operating-point search, the operating point, equal effort and the realism settings, "
-            "several GA seeds each (about 25 minutes on two cores).",
+            "several GA seeds each (22 minutes on two cores).",
         ),
     ] = False,
     processes: Annotated[
