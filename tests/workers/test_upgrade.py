@@ -17,6 +17,7 @@ import pytest
 from sqlalchemy import insert, select
 
 import workers
+from tests.recorded import approx_recorded
 from workers import migrate
 from workers.models import CheckpointRow, GenerationRow, JobRow
 from workers.settings import Settings
@@ -90,7 +91,7 @@ def test_stored_jobs_keep_their_spec_hash_and_their_results_read(upgraded):
     assert done.result.objective_value == done.result.cost and done.result.scenario_costs == [done.result.cost]
     assert done.result.feasible and done.result.validation is None and done.result.effort is None
     history = workers.history(DONE, store=upgraded)
-    assert _old_fields(history) == FIXTURE["reference"]["1"]["history"]
+    assert _old_fields(history) == FIXTURE["reference"]["1"]["history"]  # stored, not computed: exact
     assert all(row.objective_value == row.best_cost and row.validation_cost is None for row in history)
 
 
@@ -101,8 +102,9 @@ def test_queued_and_half_run_jobs_run_after_the_upgrade_with_the_old_numbers(upg
         job = workers.get(job_id, store=upgraded)
         assert job.status is workers.JobStatus.SUCCEEDED, job.error
         reference = FIXTURE["reference"][str(job_id)]
-        assert _old_fields(workers.history(job_id, store=upgraded)) == reference["history"]
-        assert job.result.model_dump(mode="json", include=OLD_RESULT_FIELDS) == reference["result"]
+        # computed again here: to 1e-9 of the numbers recorded on the machine that wrote the store
+        assert _old_fields(workers.history(job_id, store=upgraded)) == approx_recorded(reference["history"])
+        assert job.result.model_dump(mode="json", include=OLD_RESULT_FIELDS) == approx_recorded(reference["result"])
     # the half-run job's format-1 checkpoint could not be resumed: its second attempt ran it all again
     half = workers.get(HALF, store=upgraded)
     assert half.attempts == 2 and half.provenance == workers.get(QUEUED, store=upgraded).provenance  # this software's

@@ -15,6 +15,7 @@ import sim.engines.numpy
 from sim.engines import compiled
 from sim.engines.compiled import _kernel
 from sim.scenario import check_gains
+from tests.recorded import ACROSS_MACHINES
 
 DAMPED = sim.Robot.default().replace(b=100.0)
 
@@ -279,7 +280,7 @@ def test_scenarios_with_different_effects_share_one_call():
 
 def test_the_default_plant_keeps_its_numbers():
     """The default robot's digest and a default run's figures, as computed before the actuator and sensor
-    effects existed: with every effect off, both engines still compute the same bits."""
+    effects existed: with every effect off, both engines still compute the same numbers."""
     assert sim.Robot.default().digest() == "c0a6dc83161b9bd445415c897511ed1920c78a21ec4ca352a202ba60233ea2e0"
     gains = batch(CASES["model_based_gravity"][2])
     expected = {
@@ -289,4 +290,6 @@ def test_the_default_plant_keeps_its_numbers():
     for engine, (cost, e_ms, rms) in expected.items():
         result = sim.evaluate(sim.Scenario(duration=0.3, engine=engine), gains)
         got = [result.cost[0], result.e_ms[0], result.torque_rms[0, 0]]
-        np.testing.assert_allclose(got, [cost, e_ms, rms], rtol=1e-14)
+        # to 1e-9 (ACROSS_MACHINES), not to the last bit: recorded on an AVX-512 machine, whose
+        # vector instructions round the compiled engine's sums differently (1.3e-14 seen on AVX2)
+        np.testing.assert_allclose(got, [cost, e_ms, rms], rtol=ACROSS_MACHINES)
