@@ -16,6 +16,7 @@ from app.cli.client import Client
 from app.cli.compare import ServiceTuning
 from app.cli.resimulate import Resimulator
 from report import FinishedJob
+from report.study.jobs import spec_key
 from workers.records import HistoryRow, TuningResult
 from workers.spec import JobSpec
 
@@ -70,3 +71,24 @@ def test_the_services_re_simulations_equal_the_local_ones(tmp_path, monkeypatch)
             assert str(on_service.series[key][name].tolist()) == str(series[name].tolist()), (key, name)
     tables = [report.tables.to_markdown(t) for t in report.tables.tables(local)]
     assert [report.tables.to_markdown(t) for t in report.tables.tables(on_service)] == tables
+
+
+def test_a_study_on_the_service_submits_each_spec_under_its_own_idempotency_key(fake, tiny_run):
+    """`compare --full` on a service: run again after an interruption, it attaches to the jobs it
+    had submitted instead of queueing them twice (the service answers a repeated key with its job)."""
+    spec, history, result = tiny_run
+    submit = fake.handle
+    keys = []
+
+    def handle(request):
+        answer = submit(request)
+        if request.method == "POST" and request.url.path == "/jobs":
+            keys.append(request.headers.get("Idempotency-Key"))
+            fake.add(job_resource(answer.json()["id"], spec, history=history, result=result), history)
+        return answer
+
+    fake.handle = handle
+    with options.connect("http://fake", None) as client:
+        ServiceTuning(client, poll_seconds=0.0, idempotent=True).tune([TINY_SPEC])
+        ServiceTuning(client, poll_seconds=0.0).tune([TINY_SPEC])
+    assert keys == [f"study-{spec_key(TINY_SPEC)}", None]
