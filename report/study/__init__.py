@@ -8,10 +8,11 @@ evaluates the tuned gains and the paper's own (Table 4) on held-out noise seeds;
 which every number is recomputed (`tests/report/study`). `hexarot-tune compare --full` runs it.
 """
 
+from .conditions import Tuned, shipped
 from .jobs import JobCache, ProcessTuning, tune_specs
 from .plan import PAPER_E_MS, REALISM, VARIANTS, Condition, Study, StudyVariant
 from .record import load_study, write_study
-from .run import StudyResult, Tuned, run_study, shipped
+from .run import StudyResult, run_study
 
 __all__ = [
     "PAPER_E_MS",

@@ -16,10 +16,11 @@ import numpy as np
 
 from ..tables import Table
 from . import findings as f
+from .plan import VARIANTS
 from .run import StudyResult, select
 from .stats import finite_mean, paired_difference
 
-__all__ = ["claims_table", "PAIR_CLAIMS"]
+__all__ = ["claims_table", "end_effector_table", "PAIR_CLAIMS"]
 
 PAIR_CLAIMS = (
     ("spiral", "model_based", "observer_pd", "model-based beats observer-PD on the spiral", "7 (or 4) vs 12"),
@@ -140,3 +141,31 @@ def claims_table(result: StudyResult) -> Table:
         "unresolved: neither.",
     )
 
+
+def end_effector_table(result: StudyResult) -> Table:
+    """The end-effector position errors of the shipped gains at the operating point, behind the Fig. 11 claims."""
+    noise = result.operating_noise
+    rows = []
+    for path in result.study.paths:
+        for key in (v.key for v in VARIANTS):
+            [entry] = select(result.evaluations, what="end_effector", variant=key, path=path, noise_std=noise)
+            cells = []
+            for field in ("ee_rms", "ee_rms_late"):
+                values = np.array([math.nan if v is None else v for v in entry[field]], dtype=float)
+                stable = 1e3 * values[np.isfinite(values)]
+                cells += [
+                    float(stable.mean()) if stable.size else math.nan,
+                    float(stable.std()) if stable.size else math.nan,
+                ]
+            diverged = int(
+                np.count_nonzero(~np.isfinite(np.array([math.nan if v is None else v for v in entry["ee_rms"]])))
+            )
+            rows.append((path, f.label(key), *cells, f"{diverged}/{len(entry['ee_rms'])}" if diverged else ""))
+    return Table(
+        "end_effector",
+        f"End-effector position error at the operating point (σ = {noise:g} rad), shipped gains, RMS [mm]",
+        ("path", "controller", "whole path mean", "whole path std", "last third mean", "last third std", "diverged"),
+        rows,
+        note="mean ± std over the evaluation seeds where the run stayed stable; the paper's Fig. 11 claims "
+        "are tested in the claims table.",
+    )

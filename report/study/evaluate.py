@@ -21,7 +21,9 @@ import sim
 from workers.scenarios import build_scenario
 from workers.spec import JobSpec
 
-__all__ = ["evaluate", "evaluation_scenarios", "end_effector_errors", "running_rms"]
+from .paper import PAPER_CONTROLLERS, TABLE_4
+
+__all__ = ["evaluate", "evaluation_scenarios", "rerun", "end_effector_errors", "running_rms"]
 
 
 def _changed_spec(
@@ -111,6 +113,28 @@ def evaluate(
     diverged_at = [[float(r.diverged_at[i] * ts) if r.diverged[i] else None for r in results] for i in range(n)]
     torque_rms = [[float(np.max(r.torque_rms[i])) for r in results] for i in range(n)]
     return {"e_ms": e_ms, "diverged_at": diverged_at, "torque_rms": torque_rms}
+
+
+def rerun(entry: Mapping[str, Any], jobs: Mapping[str, Mapping[str, Any]]) -> dict[str, list]:
+    """A recorded evaluation (of the study's record; not an end-effector one) simulated again from
+    its stored gains: its jobs' (`jobs`: spec hash -> stored job) or the paper's Table 4. Returns
+    what `evaluate` returns, to compare with the record's."""
+    if entry["what"] == "paper":
+        spec, gains = PAPER_CONTROLLERS[entry["variant"]][1], [TABLE_4[entry["variant"]]]
+    else:
+        found = [jobs[h] for h in entry["jobs"]]
+        spec, gains = found[0]["spec"], [job["result"]["gains"] for job in found]
+    return evaluate(
+        spec,
+        gains,
+        path=entry["path"],
+        noise_std=entry["noise_std"],
+        seeds=entry["seeds"],
+        duration=entry["duration"],
+        changes=entry["changes"],
+        controller=entry["controller"],
+        feedforward=entry["feedforward"],
+    )
 
 
 def running_rms(t: np.ndarray, error: np.ndarray, window: float) -> np.ndarray:

@@ -18,9 +18,10 @@ from mpl_toolkits.mplot3d.art3d import Line3DCollection  # noqa: E402
 import sim  # noqa: E402
 
 from . import findings  # noqa: E402
+from .conditions import shipped  # noqa: E402
 from .evaluate import end_effector_errors, running_rms  # noqa: E402
 from .plan import VARIANTS  # noqa: E402
-from .run import StudyResult, shipped  # noqa: E402
+from .run import StudyResult  # noqa: E402
 
 __all__ = ["FIGURES", "write_study_figures"]
 

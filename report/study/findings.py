@@ -10,8 +10,9 @@ from typing import Any
 
 import numpy as np
 
+from .conditions import Tuned, shipped
 from .plan import VARIANTS
-from .run import StudyResult, Tuned, select, shipped
+from .run import StudyResult, select
 from .stats import Difference, finite_mean, mean_or_inf, paired_difference
 
 __all__ = [

@@ -131,7 +131,7 @@ class Study:
     every path to its first seconds (reduced runs; None: whole paths); tuning_duration: [s] per
     path, the part tuned on (the random path is long; it is evaluated whole); widen_rounds: how
     often a condition whose first GA seed's gains end at a bound is tuned again in a wider box
-    (`run.tune_conditions`); widen_decades: by how much a box widens at that bound.
+    (`conditions.tune_conditions`); widen_decades: by how much a box widens at that bound.
     """
 
     population: int = 100

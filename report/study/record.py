@@ -14,8 +14,9 @@ from pathlib import Path
 from workers.jsonable import finite_json
 
 from ..tables import to_csv, to_markdown
+from .conditions import Tuned
 from .plan import Condition, Study
-from .run import StudyResult, Tuned
+from .run import StudyResult
 from .tables import study_tables
 
 __all__ = ["RECORD", "write_study", "load_study", "record"]

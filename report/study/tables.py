@@ -15,9 +15,10 @@ import numpy as np
 
 from ..tables import Table
 from . import findings as f
+from .conditions import shipped
 from .paper import PAPER_CONTROLLERS
 from .plan import PAPER_E_MS, REALISM, VARIANTS, realism_label
-from .run import StudyResult, select, shipped
+from .run import StudyResult, select
 from .stats import finite_mean, paired_difference
 
 __all__ = ["study_tables", "PAIRS"]
@@ -352,37 +353,9 @@ def _widened(result: StudyResult) -> Table:
     )
 
 
-def _end_effector(result: StudyResult) -> Table:
-    noise = result.operating_noise
-    rows = []
-    for path in result.study.paths:
-        for key in _KEYS:
-            [entry] = select(result.evaluations, what="end_effector", variant=key, path=path, noise_std=noise)
-            cells = []
-            for field in ("ee_rms", "ee_rms_late"):
-                values = np.array([math.nan if v is None else v for v in entry[field]], dtype=float)
-                stable = 1e3 * values[np.isfinite(values)]
-                cells += [
-                    float(stable.mean()) if stable.size else math.nan,
-                    float(stable.std()) if stable.size else math.nan,
-                ]
-            diverged = int(
-                np.count_nonzero(~np.isfinite(np.array([math.nan if v is None else v for v in entry["ee_rms"]])))
-            )
-            rows.append((path, f.label(key), *cells, f"{diverged}/{len(entry['ee_rms'])}" if diverged else ""))
-    return Table(
-        "end_effector",
-        f"End-effector position error at the operating point (σ = {noise:g} rad), shipped gains, RMS [mm]",
-        ("path", "controller", "whole path mean", "whole path std", "last third mean", "last third std", "diverged"),
-        rows,
-        note="mean ± std over the evaluation seeds where the run stayed stable; the paper's Fig. 11 claims "
-        "are tested in the claims table.",
-    )
-
-
 def study_tables(result: StudyResult) -> list[Table]:
     """Every table of the study, in the order the page shows them."""
-    from .claims import claims_table
+    from .claims import claims_table, end_effector_table
 
     noise = result.operating_noise
     map_cells = [(s, p) for s in result.study.map_noise for p in result.study.map_paths]
@@ -398,6 +371,6 @@ def study_tables(result: StudyResult) -> list[Table]:
         _effort(result),
         _differences(result, "effort", [(noise, "spiral")]),
         _sensitivity(result),
-        _end_effector(result),
+        end_effector_table(result),
         _widened(result),
     ]

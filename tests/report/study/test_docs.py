@@ -7,9 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from report.study.evaluate import evaluate
+from report.study.evaluate import rerun
 from report.study.figures import FIGURES
-from report.study.paper import PAPER_CONTROLLERS, TABLE_4
 from report.study.record import RECORD, load_study
 from report.study.tables import study_tables
 from report.tables import to_markdown
@@ -50,22 +49,7 @@ def test_the_committed_evaluations_reproduce(committed):
     jobs = {job["result"]["spec_hash"]: job for job in record["jobs"]}
     sample = [e for e in record["evaluations"] if e["what"] != "end_effector"][::40]
     for entry in sample:
-        if entry["what"] == "paper":
-            spec, gains = PAPER_CONTROLLERS[entry["variant"]][1], [TABLE_4[entry["variant"]]]
-        else:
-            spec = jobs[entry["jobs"][0]]["spec"]
-            gains = [jobs[h]["result"]["gains"] for h in entry["jobs"]]
-        fresh = evaluate(
-            spec,
-            gains,
-            path=entry["path"],
-            noise_std=entry["noise_std"],
-            seeds=entry["seeds"],
-            duration=entry["duration"],
-            changes=entry["changes"],
-            controller=entry["controller"],
-            feedforward=entry["feedforward"],
-        )
+        fresh = rerun(entry, jobs)
         # to 1e-9, not bit for bit: another machine's libm may round sin/atan2 differently
         for row, stored in zip(fresh["e_ms"], entry["e_ms"], strict=True):
             assert [math.inf if v is None else v for v in row] == pytest.approx(

@@ -8,25 +8,18 @@ import pytest
 from scipy import stats
 
 from report.study import JobCache, ProcessTuning, run_study
-from report.study.evaluate import end_effector_errors, evaluate, running_rms
+from report.study.conditions import widened_box
+from report.study.evaluate import end_effector_errors, rerun, running_rms
 from report.study.findings import paper_order
 from report.study.jobs import spec_key, tune_specs
-from report.study.paper import PAPER_CONTROLLERS, TABLE_4
+from report.study.paper import TABLE_4
 from report.study.plan import Condition, Study
 from report.study.record import RECORD, load_study
-from report.study.run import _widened, distance
+from report.study.run import distance
 from report.study.stats import paired_difference
 from report.study.tables import study_tables
 from report.tables import to_markdown
 from report.tuning import LocalTuning
-
-
-def _recomputed(entry, jobs):
-    if entry["what"] == "paper":
-        _, spec = PAPER_CONTROLLERS[entry["variant"]]
-        return spec, [TABLE_4[entry["variant"]]]
-    found = [jobs[h] for h in entry["jobs"]]
-    return found[0]["spec"], [job["result"]["gains"] for job in found]
 
 
 def test_every_evaluation_is_recomputed_from_the_stored_gains(tiny_run):
@@ -35,14 +28,14 @@ def test_every_evaluation_is_recomputed_from_the_stored_gains(tiny_run):
     jobs = {job["result"]["spec_hash"]: job for job in record["jobs"]}
     kinds = set()
     for entry in record["evaluations"]:
-        spec, gains = _recomputed(entry, jobs)
         kinds.add(entry["what"].split(":")[0])
-        if entry["what"] == "end_effector":
+        if entry["what"] == "end_effector":  # the shipped gains' error, one run per seed
+            [job] = [jobs[h] for h in entry["jobs"]]
             rms = []
             for seed in entry["seeds"]:
                 t, error = end_effector_errors(
-                    spec,
-                    gains[0],
+                    job["spec"],
+                    job["result"]["gains"],
                     path=entry["path"],
                     noise_std=entry["noise_std"],
                     seed=seed,
@@ -51,17 +44,7 @@ def test_every_evaluation_is_recomputed_from_the_stored_gains(tiny_run):
                 rms.append(float(np.sqrt(np.mean(error**2))))
             assert rms == pytest.approx(entry["ee_rms"], rel=1e-9)
             continue
-        fresh = evaluate(
-            spec,
-            gains,
-            path=entry["path"],
-            noise_std=entry["noise_std"],
-            seeds=entry["seeds"],
-            duration=entry["duration"],
-            changes=entry["changes"],
-            controller=entry["controller"],
-            feedforward=entry["feedforward"],
-        )
+        fresh = rerun(entry, jobs)
         for row, stored in zip(fresh["e_ms"], entry["e_ms"], strict=True):
             assert [math.inf if v is None else v for v in row] == pytest.approx(
                 [math.inf if v is None else v for v in stored], rel=1e-9
@@ -144,11 +127,11 @@ def test_a_box_widens_at_the_bound_most_ga_seeds_end_at():
     high = _job({"K_P": [1e5] * 6, "K_D": [100.0] * 6}, bounds, ["K_P"])
     low = _job({"K_P": [1e4] * 6, "K_D": [10.0] * 6}, bounds, ["K_D"])
     inside = _job({"K_P": [1e4] * 6, "K_D": [100.0] * 6}, bounds, [])
-    assert _widened(plan, [high]) == {"K_P": [3.0, 6.0], "K_D": [1.0, 3.0]}
-    assert _widened(plan, [high, high, low]) == {"K_P": [3.0, 6.0], "K_D": [1.0, 3.0]}
-    assert _widened(plan, [low, low, high]) == {"K_P": [3.0, 5.0], "K_D": [0.0, 3.0]}
-    assert _widened(plan, [high, low, inside]) is None  # one seed at a bound: the GA's luck
-    assert _widened(plan, [inside]) is None
+    assert widened_box(plan, [high]) == {"K_P": [3.0, 6.0], "K_D": [1.0, 3.0]}
+    assert widened_box(plan, [high, high, low]) == {"K_P": [3.0, 6.0], "K_D": [1.0, 3.0]}
+    assert widened_box(plan, [low, low, high]) == {"K_P": [3.0, 5.0], "K_D": [0.0, 3.0]}
+    assert widened_box(plan, [high, low, inside]) is None  # one seed at a bound: the GA's luck
+    assert widened_box(plan, [inside]) is None
 
 
 def test_distance_is_zero_at_the_papers_figures_and_grows_with_the_log_ratio():
