@@ -80,32 +80,16 @@ def _stacked(gain_sets: Sequence[Mapping[str, Sequence[float]]]) -> dict[str, np
 
 
 def evaluate(
-    spec: Mapping[str, Any],
-    gain_sets: Sequence[Mapping[str, Sequence[float]]],
-    *,
-    path: str,
-    noise_std: float,
-    seeds: Sequence[int | None],
-    duration: float | None,
-    changes: Mapping[str, Any] | None = None,
-    controller: str | None = None,
-    feedforward: str | None = None,
+    spec: Mapping[str, Any], gain_sets: Sequence[Mapping[str, Sequence[float]]], **where: Any
 ) -> dict[str, list]:
-    """Simulate N gain sets (name -> six per-joint SI values each) on S seeds in one engine call.
+    """Simulate N gain sets (name -> six per-joint SI values each) on S seeds in one engine call,
+    on the scenarios `evaluation_scenarios(spec, **where)` builds (path, noise_std, seeds, duration,
+    changes, controller, feedforward).
 
     Returns JSON fields, each (N, S) nested lists: e_ms [deg², None if diverged]; diverged_at [s,
     None if not]; torque_rms [N·m, the largest per-joint RMS torque].
     """
-    scenarios = evaluation_scenarios(
-        spec,
-        path=path,
-        noise_std=noise_std,
-        seeds=seeds,
-        duration=duration,
-        changes=changes,
-        controller=controller,
-        feedforward=feedforward,
-    )
+    scenarios = evaluation_scenarios(spec, **where)
     results = sim.evaluate_scenarios(scenarios, _stacked(gain_sets))
     ts = scenarios[0].sample_time
     n = len(gain_sets)
