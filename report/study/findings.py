@@ -20,7 +20,6 @@ __all__ = [
     "noisy",
     "clean",
     "per_ga_seed",
-    "condition_e_ms",
     "summary",
     "summary_text",
     "runs_cell",
@@ -108,16 +107,6 @@ def entry_of(result: StudyResult, part: str, variant: str, path: str, noise_std:
         result.evaluations, what=what, part=part, variant=variant, path=path, cond_path=path, noise_std=noise_std
     )
     return found[0] if found else None
-
-
-def condition_e_ms(result: StudyResult, part: str, variant: str, path: str, noise_std: float) -> float:
-    """The tuning outcome: the mean over GA seeds of the mean e_MS over evaluation seeds [deg²];
-    NaN where the variant is not tuned in that part (the map leaves out the full feedforward)."""
-    entry = entry_of(result, part, variant, path, noise_std)
-    if entry is None:
-        return math.nan
-    values = per_ga_seed(result, entry)
-    return math.inf if any(math.isinf(v) for v in values) else float(np.mean(values))
 
 
 def ranking(result: StudyResult, part: str, path: str, noise_std: float, variants=_FOUR) -> list[str]:

@@ -53,9 +53,6 @@ class StudyResult:
         """The evaluations whose fields equal the given values (`select`)."""
         return select(self.evaluations, **fields)
 
-    def conditions(self, part: str) -> list[Condition]:
-        return [c for c in self.tuned if c.part == part]
-
 
 def select(evaluations: list[dict[str, Any]], **fields) -> list[dict[str, Any]]:
     """The evaluations whose fields equal the given values; a `cond_` prefix names a field of the condition."""
