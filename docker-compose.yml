@@ -69,7 +69,7 @@ services:
     stop_grace_period: 2m
     healthcheck:
       # the worker has no port: healthy while its store answers
-      test: ["CMD", "python", "-c", "from workers.migrate import check_schema; from workers.store import Store; check_schema(Store.from_settings())"]
+      test: ["CMD", "python", "-c", "from workers.store.migrate import check_schema; from workers.store.database import Store; check_schema(Store.from_settings())"]
       interval: 30s
       timeout: 10s
       retries: 3

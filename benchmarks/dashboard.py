@@ -176,7 +176,7 @@ def main() -> None:
             )
 
             import workers
-            from workers.store import Store
+            from workers.store.database import Store
 
             store = Store(env["HEXAROT_DATABASE_URL"])
             start = time.monotonic()

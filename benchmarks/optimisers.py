@@ -46,7 +46,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import sim  # noqa: E402
 import workers  # noqa: E402
-from workers.tuning import software_versions  # noqa: E402
+from workers.spec.jobspec import stored_json  # noqa: E402
+from workers.tuning.tuner import software_versions  # noqa: E402
 
 CONTROLLERS = ("pid", "fic", "observer_pd", "model_based")
 OPTIMISERS = ("ga", "de", "cmaes", "pso")
@@ -189,7 +190,7 @@ def run_one(controller: str, optimiser: str, seed: int, args) -> tuple[Run, dict
         curve_best=best,
     )
     job = {
-        "spec": workers.spec.stored_json(spec),
+        "spec": stored_json(spec),
         "history": [row.model_dump(mode="json") for row in history],
         "result": result.model_dump(mode="json"),
     }

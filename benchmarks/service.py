@@ -35,10 +35,10 @@ sys.path.insert(0, str(REPO))
 
 import workers  # noqa: E402
 from benchmarks._serving import free_port, wait_healthy  # noqa: E402
-from workers import migrate  # noqa: E402
+from workers.runtime.worker import Worker  # noqa: E402
 from workers.settings import Settings  # noqa: E402
-from workers.store import Store  # noqa: E402
-from workers.worker import Worker  # noqa: E402
+from workers.store import migrate  # noqa: E402
+from workers.store.database import Store  # noqa: E402
 
 TARGET = 0.5
 SPEC = {"ga": {"seed": 1}}

@@ -41,12 +41,12 @@ from pymoo.core.evaluator import Evaluator  # noqa: E402
 
 import sim  # noqa: E402
 import workers  # noqa: E402
-from workers import migrate  # noqa: E402
-from workers import problem as problem_module  # noqa: E402
+from workers.runtime.worker import Worker  # noqa: E402
 from workers.settings import Settings  # noqa: E402
-from workers.store import Store  # noqa: E402
-from workers.tuning import Tuner  # noqa: E402
-from workers.worker import Worker  # noqa: E402
+from workers.store import migrate  # noqa: E402
+from workers.store.database import Store  # noqa: E402
+from workers.tuning import problem as problem_module  # noqa: E402
+from workers.tuning.tuner import Tuner  # noqa: E402
 
 TARGET = 0.05
 ROBUST_TARGET = 8.5

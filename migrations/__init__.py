@@ -1,5 +1,5 @@
-"""Alembic migrations of the job store (`workers.models`): env.py and versions/.
+"""Alembic migrations of the job store (`workers.store.models`): env.py and versions/.
 
-A package so that an installed hexarot-tune carries them; `workers.migrate` runs them
+A package so that an installed hexarot-tune carries them; `workers.store.migrate` runs them
 (`hexarot-tune db upgrade`), and the worker applies them when it starts.
 """

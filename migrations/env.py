@@ -1,6 +1,6 @@
 """Alembic environment of the job store.
 
-Run through `workers.migrate` (which passes its `Store` in `config.attributes["store"]`), or by
+Run through `workers.store.migrate` (which passes its `Store` in `config.attributes["store"]`), or by
 the alembic command line with `HEXAROT_DATABASE_URL` set. The whole upgrade runs in one
 transaction that first takes a lock, so several workers starting at once on an empty database
 apply it once: PostgreSQL takes a transaction-scoped advisory lock; on SQLite the store's write
@@ -13,8 +13,8 @@ from __future__ import annotations
 from alembic import context
 from sqlalchemy import text
 
-from workers.models import Base
-from workers.store import Store
+from workers.store.database import Store
+from workers.store.models import Base
 
 # an arbitrary constant: the advisory lock key of hexarot-tune's migrations
 _PG_LOCK_KEY = 0x6865786172

@@ -13,7 +13,7 @@ import dataclasses
 import json
 from pathlib import Path
 
-from workers.jsonable import finite_json
+from workers.spec.jsonable import finite_json
 
 from .campaign import (
     MAIN_VARIANTS,

@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 
 import sim
-from workers.spec import JobSpec
-from workers.validation import build_scenario
+from workers.spec.jobspec import JobSpec
+from workers.tuning.validation import build_scenario
 
 from .evaluation import Evaluated, Evaluator, LocalEvaluator
 from .tuning import FinishedJob, LocalTuning, TuningBackend

@@ -15,8 +15,8 @@ import dataclasses
 from collections.abc import Mapping, Sequence
 from typing import Any, Protocol
 
-from workers.reevaluate import simulate
-from workers.validation import parse_spec
+from workers.tuning.reevaluate import simulate
+from workers.tuning.validation import parse_spec
 
 __all__ = ["Evaluated", "Evaluator", "LocalRun", "LocalEvaluator"]
 

@@ -7,10 +7,10 @@ import dataclasses
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
-from workers.records import HistoryRow, TuningResult
-from workers.spec import JobSpec
-from workers.tuning import run as run_job
-from workers.validation import validate_spec
+from workers.spec.jobspec import JobSpec
+from workers.spec.records import HistoryRow, TuningResult
+from workers.tuning.tuner import run as run_job
+from workers.tuning.validation import validate_spec
 
 __all__ = ["FinishedJob", "TuningBackend", "LocalTuning"]
 

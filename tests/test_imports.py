@@ -101,3 +101,90 @@ def test_no_module_imports_another_that_imports_it_back():
 
 def test_the_cycle_finder_finds_a_cycle():
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+# `workers`' rooms, bottom up: a module may import its own room and the rooms below it, never one
+# beside it or above it (docs/architecture.md, "workers in rooms").
+WORKERS_LEVELS = {
+    "workers.errors": 0,
+    "workers.settings": 0,
+    "workers.versions": 0,
+    "workers.spec": 1,
+    "workers.tuning": 2,
+    "workers.store": 2,
+    "workers.runtime": 3,
+    "workers.library": 4,
+    "workers": 5,  # the package's table of public names
+}
+# what of sim the spec may import: the numpy-free modules, so that the CLI and the schema stay light
+SPEC_MAY_IMPORT_OF_SIM = {"sim", "sim.names", "sim.limits", "sim.errors"}
+
+
+def _room(module: str) -> str:
+    """The room of a module of workers: its subpackage, or the top-level module itself."""
+    parts = module.split(".")
+    return ".".join(parts[:2])
+
+
+def _upward_imports(graph: dict[str, set[str]]) -> list[tuple[str, str]]:
+    """(importer, imported) pairs inside workers that import a room beside or above the importer's."""
+    found = []
+    for importer, imported in graph.items():
+        if not importer.startswith("workers"):
+            continue
+        for target in imported:
+            if not target.startswith("workers"):
+                continue
+            here, there = _room(importer), _room(target)
+            if here != there and WORKERS_LEVELS[there] >= WORKERS_LEVELS[here]:
+                found.append((importer, target))
+    return sorted(found)
+
+
+def _graph() -> dict[str, set[str]]:
+    modules = {name: path for name, path in _modules().items() if name not in GENERATED}
+    return {name: _imports(name, path, modules) for name, path in modules.items()}
+
+
+def test_every_module_of_workers_is_in_a_room():
+    assert {_room(name) for name in _modules() if name.startswith("workers")} == set(WORKERS_LEVELS)
+
+
+def test_no_module_of_workers_imports_a_room_beside_or_above_its_own():
+    assert _upward_imports(_graph()) == []
+
+
+def test_the_order_finder_finds_an_upward_import():
+    graph = {"workers.spec.jobspec": {"workers.tuning.tuner"}, "workers.store.database": {"workers.tuning.problem"}}
+    assert _upward_imports(graph) == [
+        ("workers.spec.jobspec", "workers.tuning.tuner"),
+        ("workers.store.database", "workers.tuning.problem"),
+    ]
+
+
+def test_the_spec_imports_only_the_numpy_free_modules_of_sim():
+    graph = _graph()
+    imported = {target for name, targets in graph.items() if name.startswith("workers.spec") for target in targets}
+    assert {target for target in imported if target.split(".")[0] == "sim"} <= SPEC_MAY_IMPORT_OF_SIM
+
+
+def test_workers_does_not_import_the_migrations_that_import_it():
+    graph = _graph()
+    assert not [
+        (name, target)
+        for name, targets in graph.items()
+        if name.startswith("workers")
+        for target in targets
+        if target.startswith("migrations")
+    ]
+    assert any(target.startswith("workers.store") for target in graph["migrations.env"])
+
+
+def test_a_room_of_workers_is_its_docstring_only():
+    # so that `import workers.spec.states` (the CLI's) loads that module and nothing beside it
+    for room in WORKERS_LEVELS:
+        path = ROOT / room.replace(".", "/") / "__init__.py"
+        if room == "workers" or not path.exists():
+            continue
+        body = ast.parse(path.read_text()).body
+        assert len(body) == 1 and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant), room

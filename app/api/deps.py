@@ -14,7 +14,7 @@ from typing import Annotated
 from fastapi import Depends, HTTPException, Path, Request, status
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
-from workers.store import Store
+from workers.store.database import Store
 
 from .settings import ApiSettings
 
@@ -32,7 +32,7 @@ async def get_api_settings(request: Request) -> ApiSettings:
 
 
 async def get_store(request: Request) -> Store:
-    """The app's job store: the workers' store of its settings (`workers.store.get_store`, taken by
+    """The app's job store: the workers' store of its settings (`workers.store.database.get_store`, taken by
     `create_app`), read from the app so that a test may give an app a store of its own."""
     return request.app.state.store
 

@@ -12,7 +12,7 @@
   connection, a full disk, locked) says when to try again (`Retry-After`).
 Other errors are `{"detail": "one line"}`; a 405 lists in `Allow` every method of the path; a
 body nested deeper than the JSON parser goes → 400. Bodies never hold NaN or infinity (JSON has
-neither), and a 422 echoes at most a short excerpt of the input (`workers.jsonable.excerpt`).
+neither), and a 422 echoes at most a short excerpt of the input (`workers.spec.jsonable.excerpt`).
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ from workers.errors import (
     StoreUnavailable,
     spec_field_path,
 )
-from workers.jsonable import EXCERPT_CHARS, excerpt, finite_json
+from workers.spec.jsonable import EXCERPT_CHARS, excerpt, finite_json
 
 from .schemas import ErrorPublic
 

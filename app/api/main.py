@@ -2,7 +2,7 @@
 
 Routes (JSON bodies; gains per joint in SI units, name -> six values; bounds log10 of the SI gain):
 
-- `POST /jobs` — body: a job spec (`workers.spec.JobSpec`; no body or `{}`: the default job) →
+- `POST /jobs` — body: a job spec (`workers.spec.jobspec.JobSpec`; no body or `{}`: the default job) →
   201 with the job. Header `Idempotency-Key: <visible ASCII, ≤ 255>`: a repeat with an equal spec
   → 200 with the same job; with another spec → 409. Keys live in the store (across restarts and
   processes) until their job is deleted.
@@ -63,8 +63,8 @@ import logging
 from fastapi import FastAPI
 from starlette.concurrency import run_in_threadpool
 
-from workers.migrate import upgrade
-from workers.store import get_store
+from workers.store.database import get_store
+from workers.store.migrate import upgrade
 from workers.versions import distribution_version
 
 from .dashboard import router as dashboard
@@ -81,7 +81,7 @@ __all__ = ["create_app", "run_server", "check_listen", "RefusedToListen"]
 def create_app(settings: ApiSettings | None = None, *, migrate: bool = True) -> FastAPI:
     """The service for `settings` (default: `get_settings()`, from the environment).
 
-    The store is the workers' store of the settings' URL (`workers.store.get_store`: no connection
+    The store is the workers' store of the settings' URL (`workers.store.database.get_store`: no connection
     yet); it is migrated when the app starts (its lifespan), unless `migrate` is false, and its
     connections are closed when the app stops. A uvicorn factory:
     `uvicorn --factory app.api.main:create_app`.

@@ -1,7 +1,7 @@
 """The service's request and response bodies (pydantic), apart from the store's tables.
 
 Families per resource, as the routes use them: the body of POST /jobs is the public job spec
-(`workers.spec.JobSpec`, the very schema of a job's `spec`, so a stored spec posts back as it is),
+(`workers.spec.jobspec.JobSpec`, the very schema of a job's `spec`, so a stored spec posts back as it is),
 `JobPublic` (a job), `JobsPublic`, `HistoryPublic` and `FrontPublic`
 (lists: `data` and `count`, the total that matches); `ReevaluateRequest`/`ReevaluatePublic` (a
 job's figures of given gains); `AlgorithmsPublic`; `WorkerPublic`/`WorkersPublic`;
@@ -14,7 +14,7 @@ History rows, results, front points, re-evaluations and the optimisers' listing 
 records (`workers.HistoryRow`, `workers.TuningResult`, `workers.FrontPoint`, `workers.Reevaluation`,
 `workers.AlgorithmInfo`): they are already the public shapes (their fields are documented in
 docs/api.md) and hold no store detail.
-Gains are per joint in SI units (name -> six values, joints 1…6: `workers.spec_types.Gains`).
+Gains are per joint in SI units (name -> six values, joints 1…6: `workers.spec.types.Gains`).
 No body holds NaN or infinity: a figure that has none (e_ms of a diverged run, a sample after divergence) is null.
 """
 
@@ -26,13 +26,13 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 import sim
-from workers.algorithms import AlgorithmInfo
-from workers.jsonable import finite_json
-from workers.records import FrontPoint, HistoryRow, Job, TuningResult, WorkerSeen
-from workers.reevaluate import Reevaluation
-from workers.spec import JobSpec, Number, ScenarioSpec
-from workers.spec_types import Controller, Engine, Gains
-from workers.states import JobStatus
+from workers.spec.algorithms import AlgorithmInfo
+from workers.spec.jobspec import JobSpec, Number, ScenarioSpec
+from workers.spec.jsonable import finite_json
+from workers.spec.records import FrontPoint, HistoryRow, Job, TuningResult, WorkerSeen
+from workers.spec.states import JobStatus
+from workers.spec.types import Controller, Engine, Gains
+from workers.tuning.reevaluate import Reevaluation
 
 __all__ = [
     "JobLinks",
@@ -165,7 +165,7 @@ class ReevaluatePublic(_Public):
 
 class AlgorithmsPublic(_Public):
     """The optimisers a job's `algorithm.name` may choose, with their options (the fields beside
-    the name, with pymoo's defaults), in the order of `workers.algorithms.ALGORITHMS`."""
+    the name, with pymoo's defaults), in the order of `workers.spec.algorithms.ALGORITHMS`."""
 
     data: list[AlgorithmInfo]
     count: int

@@ -16,9 +16,9 @@ from typing import Any
 
 import report
 from report.tuning import FinishedJob
-from workers.records import HistoryRow, TuningResult
-from workers.spec import JobSpec
-from workers.states import JobStatus
+from workers.spec.jobspec import JobSpec
+from workers.spec.records import HistoryRow, TuningResult
+from workers.spec.states import JobStatus
 
 from .client import Client
 from .errors import ClientError

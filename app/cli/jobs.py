@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from sim.names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, TRAJECTORIES
-from workers.states import JobStatus
+from workers.spec.states import JobStatus
 
 from . import options
 from .errors import ClientError, Unreachable
@@ -41,14 +41,14 @@ __all__ = [
 
 OBJECTIVES = ("eq12", "weighted", "pareto")
 """The spec's `objective.kind`s, for the help of `submit --objective` (the client commands load no
-pydantic: a test checks this against `workers.goals.OBJECTIVES`)."""
+pydantic: a test checks this against `workers.spec.goals.OBJECTIVES`)."""
 
 ALGORITHMS = ("ga", "de", "cmaes", "pso", "nsga2")
 """The spec's `algorithm.name`s, for the help of `submit --algorithm` (checked against
-`workers.algorithms.ALGORITHMS` by a test; `hexarot-tune algorithms` lists them from the service)."""
+`workers.spec.algorithms.ALGORITHMS` by a test; `hexarot-tune algorithms` lists them from the service)."""
 
 LAYOUTS = ("shared", "paper", "per_joint")
-"""The spec's gain layouts (checked against `workers.spec.LAYOUTS` by a test)."""
+"""The spec's gain layouts (checked against `workers.spec.jobspec.LAYOUTS` by a test)."""
 
 
 def _answer(value: Any, *, as_json: bool, show: Callable[[], None]) -> None:

@@ -28,7 +28,7 @@ def simulate(spec: Mapping[str, Any], gains: Mapping[str, Any], *, engine: str |
     import sim  # heavy: only the commands that simulate load numpy, numba and the plant
     import workers
     from workers.errors import InvalidSpec
-    from workers.validation import parse_spec
+    from workers.tuning.validation import parse_spec
 
     try:
         fields = dict(spec)
@@ -47,7 +47,7 @@ def reevaluate(spec: Mapping[str, Any], gains: Sequence[Mapping[str, Any]]) -> l
     import sim
     import workers
     from workers.errors import InvalidSpec
-    from workers.validation import parse_spec
+    from workers.tuning.validation import parse_spec
 
     try:
         checked = parse_spec(dict(spec))

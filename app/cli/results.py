@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from workers.states import JobStatus
+from workers.spec.states import JobStatus
 
 from . import options
 from .errors import CommandError

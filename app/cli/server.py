@@ -59,8 +59,8 @@ def run_workers(
     current generation, hands the job back to the queue and exits. Settings come from HEXAROT_*
     variables (HEXAROT_DATABASE_URL, HEXAROT_LEASE_SECONDS, …).
     """
-    from workers import process
     from workers.errors import StoreError
+    from workers.runtime import process
 
     try:
         status = process.run_pool(concurrency=concurrency, once=once)
@@ -77,9 +77,9 @@ def upgrade_store(
 
     Creates the schema in an empty database, or brings an older one up to date.
     """
-    from workers import migrate
     from workers.errors import StoreError
-    from workers.store import Store
+    from workers.store import migrate
+    from workers.store.database import Store
 
     try:
         store = Store.from_settings()

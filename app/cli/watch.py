@@ -18,7 +18,7 @@ from typing import Any
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
-from workers.states import JobStatus
+from workers.spec.states import JobStatus
 
 from .client import Client
 from .errors import ServiceError, Unreachable

@@ -10,7 +10,7 @@ from __future__ import annotations
 import sqlalchemy as sa
 from alembic import op
 
-from workers.models import UTCDateTime
+from workers.store.models import UTCDateTime
 
 revision = "0001"
 down_revision = None

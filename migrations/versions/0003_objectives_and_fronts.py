@@ -9,8 +9,8 @@ objective value is its best cost; it had no validation and no front (those colum
 Every generation written since has an objective value; the column is nullable only so that SQLite
 adds it without rebuilding the table.
 Jobs, specs, results and checkpoints are not rewritten: version-1 specs keep their meaning, old
-results are read as they are (`workers.records.TuningResult.from_stored`), and a checkpoint of the
-old format makes its job start afresh (`workers.tuning.Tuner.resume`).
+results are read as they are (`workers.spec.records.TuningResult.from_stored`), and a checkpoint of the
+old format makes its job start afresh (`workers.tuning.tuner.Tuner.resume`).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from __future__ import annotations
 import sqlalchemy as sa
 from alembic import op
 
-from workers.models import UTCDateTime
+from workers.store.models import UTCDateTime
 
 revision = "0003"
 down_revision = "0002"

@@ -24,7 +24,7 @@ down_revision = "0003"
 branch_labels = None
 depends_on = None
 
-# the channel `workers.wakeup` listens on; spelled here too, as a migration must not change with the code
+# the channel `workers.runtime.wakeup` listens on; spelled here too, as a migration must not change with the code
 _CHANNEL = "hexarot_jobs"
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from workers.spec import LOG10_RANGE
+from workers.spec.jobspec import LOG10_RANGE
 
 from .jobs import JobCache, StoredJob, tune_specs
 from .plan import Condition, Study

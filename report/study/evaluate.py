@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 import sim
-from workers.scenarios import build_scenario
-from workers.spec import JobSpec
+from workers.spec.jobspec import JobSpec
+from workers.tuning.scenarios import build_scenario
 
 from .paper import PAPER_CONTROLLERS, TABLE_4
 

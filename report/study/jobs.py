@@ -15,8 +15,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from workers.records import HistoryRow, TuningResult
-from workers.spec import JobSpec
+from workers.spec.jobspec import JobSpec
+from workers.spec.records import HistoryRow, TuningResult
 
 from ..tuning import FinishedJob, TuningBackend
 
@@ -78,8 +78,8 @@ def _share_cores(threads: int) -> None:
 
 
 def _tune_in_worker(spec: dict[str, Any]) -> StoredJob:
-    from workers.tuning import run as run_job
-    from workers.validation import validate_spec
+    from workers.tuning.tuner import run as run_job
+    from workers.tuning.validation import validate_spec
 
     checked = validate_spec(spec)
     history, result = run_job(checked)
@@ -112,7 +112,7 @@ class ProcessTuning:
         # forkserver: workers forked from a clean server that has imported the tuner (a fork of
         # this process could inherit OpenMP's threads, which GNU OpenMP refuses)
         context = multiprocessing.get_context("forkserver")
-        context.set_forkserver_preload(["workers.tuning", "workers.validation"])
+        context.set_forkserver_preload(["workers.tuning.tuner", "workers.tuning.validation"])
         workers = min(self.processes, len(specs))
         threads = max(1, (os.cpu_count() or 1) // workers)
         with concurrent.futures.ProcessPoolExecutor(

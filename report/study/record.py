@@ -11,7 +11,7 @@ import gzip
 import json
 from pathlib import Path
 
-from workers.jsonable import finite_json
+from workers.spec.jsonable import finite_json
 
 from ..tables import to_csv, to_markdown
 from .conditions import Tuned

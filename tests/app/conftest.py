@@ -13,9 +13,9 @@ from fastapi.testclient import TestClient
 
 from app.api.main import create_app
 from app.api.settings import ApiSettings, get_settings
+from workers.runtime.worker import Worker
 from workers.settings import Settings
 from workers.settings import get_settings as get_worker_settings
-from workers.worker import Worker
 
 # the workers' PostgreSQL fixtures: pg_admin (skips without a server) and pg_url (a fresh database)
 from ..workers.conftest import ENGINE, FAST_QUEUE, pg_admin, pg_url, spec_dict  # noqa: F401

@@ -15,7 +15,7 @@ from openapi_spec_validator.validation import OpenAPIV31SpecValidator
 
 import sim
 from app.api.openapi import REGENERATE, SECURITY
-from workers.spec_types import ROBOT_FIELDS, TRAJECTORY_PARAMETERS
+from workers.spec.types import ROBOT_FIELDS, TRAJECTORY_PARAMETERS
 
 from .conftest import make_client
 

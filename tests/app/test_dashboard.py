@@ -11,7 +11,7 @@ import pytest
 
 from app.api import dashboard
 from sim.names import CONTROLLERS, TRAJECTORIES
-from workers.spec import LAYOUTS
+from workers.spec.jobspec import LAYOUTS
 
 from .conftest import make_client
 

@@ -20,8 +20,8 @@ from mypy import api as mypy_api
 
 from app.api.main import create_app
 from app.api.settings import ApiSettings
+from workers.runtime.worker import Worker
 from workers.settings import Settings
-from workers.worker import Worker
 
 from .conftest import ENGINE, FAST_QUEUE, TEST_SETTINGS
 

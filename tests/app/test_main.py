@@ -11,8 +11,8 @@ import uvicorn
 import app.api.main as main
 from app.api.main import RefusedToListen, check_listen, create_app, run_server
 from app.api.settings import ApiSettings, get_settings
-from workers import migrate
-from workers.store import Store
+from workers.store import migrate
+from workers.store.database import Store
 
 from .conftest import UNREACHABLE_URL
 

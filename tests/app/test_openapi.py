@@ -26,8 +26,8 @@ from hypothesis import HealthCheck, settings
 
 from app.api.main import create_app
 from app.api.settings import ApiSettings
-from workers.migrate import upgrade
-from workers.store import Store
+from workers.store.database import Store
+from workers.store.migrate import upgrade
 
 from .conftest import SPEC, TEST_SETTINGS, make_client, run_jobs
 

@@ -10,7 +10,7 @@ from app.api.main import create_app
 from app.api.settings import ApiSettings, get_settings
 from workers.settings import Settings
 from workers.settings import get_settings as get_worker_settings
-from workers.store import get_store
+from workers.store.database import get_store
 
 
 def test_the_token_is_hidden_an_empty_one_is_none_and_the_port_is_read(monkeypatch):

@@ -16,8 +16,8 @@ from app.api.main import create_app
 from app.api.settings import ApiSettings
 from app.cli import options
 from app.cli.client import Client
+from workers.runtime.worker import Worker
 from workers.settings import Settings
-from workers.worker import Worker
 
 # the TestClient warns that it ignores per-request timeouts; the client sets them for a real network
 pytestmark = pytest.mark.filterwarnings("ignore:You should not use the .timeout. argument")

@@ -9,7 +9,7 @@ import tomllib
 import numpy as np
 
 import sim
-from workers.validation import build_scenario, parse_spec
+from workers.tuning.validation import build_scenario, parse_spec
 
 from .conftest import job_resource
 
@@ -256,8 +256,8 @@ def test_submit_maps_the_goal_flags_into_the_spec(fake, run_cli):
 
 def test_the_help_names_the_workers_objectives_and_optimisers(run_cli):
     from app.cli.jobs import ALGORITHMS, OBJECTIVES
-    from workers.algorithms import ALGORITHMS as WORKERS_ALGORITHMS
-    from workers.goals import OBJECTIVES as WORKERS_OBJECTIVES
+    from workers.spec.algorithms import ALGORITHMS as WORKERS_ALGORITHMS
+    from workers.spec.goals import OBJECTIVES as WORKERS_OBJECTIVES
 
     assert (OBJECTIVES, ALGORITHMS) == (WORKERS_OBJECTIVES, WORKERS_ALGORITHMS)
     assert "algorithms" in run_cli("--help").stdout

@@ -17,8 +17,8 @@ from app.cli.compare import ServiceTuning
 from app.cli.resimulate import Resimulator
 from report import FinishedJob
 from report.study.jobs import spec_key
-from workers.records import HistoryRow, TuningResult
-from workers.spec import JobSpec
+from workers.spec.jobspec import JobSpec
+from workers.spec.records import HistoryRow, TuningResult
 
 from .conftest import TINY_SPEC, job_resource
 

@@ -93,7 +93,7 @@ def test_the_clients_lists_agree_with_the_workers():
     import sim
     from app.cli.jobs import LAYOUTS
     from app.cli.robot_input import DEFAULT_TAU_MAX
-    from workers.spec import LAYOUTS as WORKERS_LAYOUTS
+    from workers.spec.jobspec import LAYOUTS as WORKERS_LAYOUTS
 
     assert LAYOUTS == WORKERS_LAYOUTS
     assert DEFAULT_TAU_MAX == sim.Robot.default().tau_max

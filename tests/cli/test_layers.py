@@ -15,7 +15,8 @@ APP = Path(__file__).resolve().parents[2] / "app"
 # `workers` it may load only the pure-Python lists of names and of job states
 HEAVY = ("numpy", "numba", "sqlalchemy", "fastapi", "uvicorn", "matplotlib", "app.api", "report", "sim.", "workers.")
 # modules of the standard library only, which the CLI may load for the names and errors it shares
-LIGHT = {"sim.names", "sim.errors", "workers.states", "workers.errors", "workers.versions"}
+# (and the rooms of workers they are in, which are their docstrings only: tests/test_imports.py)
+LIGHT = {"sim.names", "sim.errors", "workers.spec", "workers.spec.states", "workers.errors", "workers.versions"}
 
 
 def _imports(path: Path) -> set[str]:

@@ -25,9 +25,9 @@ from sqlalchemy.engine import make_url
 
 import sim
 import workers
-from workers import migrate
 from workers.settings import get_settings
-from workers.store import Store
+from workers.store import migrate
+from workers.store.database import Store
 
 ENGINE = os.environ.get("HEXAROT_TEST_ENGINE", "compiled")
 

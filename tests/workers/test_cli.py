@@ -11,9 +11,9 @@ import pytest
 from typer.testing import CliRunner
 
 from app.cli import app
-from workers import migrate
 from workers.settings import get_settings
-from workers.store import Store
+from workers.store import migrate
+from workers.store.database import Store
 
 from .conftest import REPO
 

@@ -9,12 +9,13 @@ import threading
 import pytest
 
 import workers
-from workers import process, scenarios
-from workers.connections import POOL_SIZE
 from workers.errors import IdempotencyConflict, StoreUnavailable
+from workers.runtime import process
 from workers.settings import Settings
-from workers.spec import JobSpec
-from workers.store import Store
+from workers.spec.jobspec import JobSpec
+from workers.store.connections import POOL_SIZE
+from workers.store.database import Store
+from workers.tuning import scenarios
 
 from .conftest import TINY, spec_dict
 

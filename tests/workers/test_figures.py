@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import workers
-from workers.figures import Figures, aggregate
-from workers.goals import CONSTRAINTS
-from workers.scenarios import build_scenarios
+from workers.spec.goals import CONSTRAINTS
+from workers.tuning.metrics import Figures, aggregate
+from workers.tuning.scenarios import build_scenarios
 
 from .conftest import spec_dict
 

@@ -8,12 +8,12 @@ import pytest
 from pymoo.indicators.hv import HV
 
 import workers
-from workers import queue
 from workers.errors import JobNotFound, JobNotPareto
-from workers.models import JobRow
+from workers.runtime import queue
+from workers.runtime.worker import Worker
 from workers.settings import Settings
-from workers.tuning import Tuner
-from workers.worker import Worker
+from workers.store.models import JobRow
+from workers.tuning.tuner import Tuner
 
 from .conftest import spec_dict
 

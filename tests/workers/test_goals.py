@@ -8,10 +8,10 @@ import pytest
 
 import sim
 import workers
-from workers import validation
 from workers.errors import InvalidSpec
-from workers.goals import default_validation_seeds
-from workers.scenarios import build_scenario, build_scenarios, build_validation_scenarios, hold_cost
+from workers.spec.goals import default_validation_seeds
+from workers.tuning import validation
+from workers.tuning.scenarios import build_scenario, build_scenarios, build_validation_scenarios, hold_cost
 
 from .conftest import spec_dict
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 import math
 
-from workers.jsonable import excerpt, finite_json
+from workers.spec.jsonable import excerpt, finite_json
 
 
 def test_finite_json():

@@ -13,10 +13,10 @@ from alembic.runtime.migration import MigrationContext
 from sqlalchemy import inspect, text
 
 import workers
-from workers import migrate
 from workers.errors import SchemaOutdated, StoreError
-from workers.models import Base
-from workers.store import Store
+from workers.store import migrate
+from workers.store.database import Store
+from workers.store.models import Base
 
 from .conftest import REPO, TINY
 

@@ -12,7 +12,7 @@ from pymoo.algorithms.soo.nonconvex.de import Variant
 from pymoo.algorithms.soo.nonconvex.pso import PSO
 
 import workers
-from workers.tuning import Tuner
+from workers.tuning.tuner import Tuner
 
 from .conftest import loaded_by, spec_dict, without_elapsed
 

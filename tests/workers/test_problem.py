@@ -7,8 +7,8 @@ import pytest
 
 import sim
 import workers
-from workers.problem import JOINT_SLOTS, GainLayout
-from workers.spec import JobSpec
+from workers.spec.jobspec import JobSpec
+from workers.tuning.problem import JOINT_SLOTS, GainLayout
 
 from .conftest import spec_dict
 

@@ -12,11 +12,11 @@ import pytest
 from sqlalchemy import select
 
 import workers
-from workers import migrate
-from workers.models import GenerationRow
-from workers.states import JobStatus
-from workers.store import Store
-from workers.tuning import Tuner
+from workers.spec.states import JobStatus
+from workers.store import migrate
+from workers.store.database import Store
+from workers.store.models import GenerationRow
+from workers.tuning.tuner import Tuner
 
 from .conftest import ENGINE, SMALL, TINY, log_text, spec_dict, wait_until, without_elapsed
 

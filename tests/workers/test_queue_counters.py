@@ -14,12 +14,13 @@ from sqlalchemy import text
 from sqlalchemy.engine import make_url
 
 import workers
-from workers import migrate, queue
 from workers.errors import LeaseLost
+from workers.runtime import queue
+from workers.runtime.wakeup import CHANNEL, Wakeup
 from workers.settings import Settings
-from workers.states import JobStatus
-from workers.store import Store
-from workers.wakeup import CHANNEL, Wakeup
+from workers.spec.states import JobStatus
+from workers.store import migrate
+from workers.store.database import Store
 
 from .conftest import TINY
 

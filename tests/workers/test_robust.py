@@ -12,10 +12,10 @@ import pytest
 
 import sim
 import workers
-from workers.scenarios import build_scenarios, build_validation_scenarios
+from workers.runtime.worker import Worker
 from workers.settings import Settings
-from workers.tuning import Tuner
-from workers.worker import Worker
+from workers.tuning.scenarios import build_scenarios, build_validation_scenarios
+from workers.tuning.tuner import Tuner
 
 from .conftest import ENGINE
 

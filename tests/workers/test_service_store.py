@@ -10,13 +10,14 @@ import pytest
 from sqlalchemy import func, select
 
 import workers
-from workers import queue, registry
 from workers.errors import IdempotencyConflict, InvalidSpec, JobNotFinished, JobNotFound
-from workers.models import GenerationRow, IdempotencyKeyRow
-from workers.records import HistoryRow
+from workers.runtime import queue
+from workers.runtime.worker import Worker
 from workers.settings import Settings
-from workers.states import JobStatus
-from workers.worker import Worker
+from workers.spec.records import HistoryRow
+from workers.spec.states import JobStatus
+from workers.store import registry
+from workers.store.models import GenerationRow, IdempotencyKeyRow
 
 from .conftest import FAST_QUEUE, TINY, spec_dict
 

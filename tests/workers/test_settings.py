@@ -6,7 +6,7 @@ import pytest
 from pydantic import ValidationError
 
 from workers.settings import Settings, default_database_path, get_settings
-from workers.store import get_store
+from workers.store.database import get_store
 
 from .conftest import loaded_by
 
@@ -63,4 +63,4 @@ def test_importing_the_settings_builds_nothing_heavy():
 
 
 def test_the_modules_the_cli_imports_load_no_pydantic_sql_numpy_or_sim():
-    assert loaded_by("import workers.states, workers.versions") == []
+    assert loaded_by("import workers.spec.states, workers.versions") == []

@@ -8,9 +8,9 @@ import pytest
 
 import sim
 from sim import names as sim_names
-from workers import spec as spec_module
 from workers.errors import InvalidSpec
-from workers.spec import (
+from workers.spec import jobspec as spec_module
+from workers.spec.jobspec import (
     DEFAULT_BOUNDS,
     JOINT_SLOTS,
     LAYOUTS,
@@ -20,7 +20,7 @@ from workers.spec import (
     spec_hash,
     stored_json,
 )
-from workers.validation import parse_spec
+from workers.tuning.validation import parse_spec
 
 from .conftest import loaded_by
 
@@ -219,7 +219,7 @@ def test_json_text_is_accepted():
 
 
 def test_the_spec_and_its_lists_from_sim_load_no_numpy():
-    assert loaded_by("import workers.spec", of=("numpy", "sqlalchemy", "pymoo")) == []
+    assert loaded_by("import workers.spec.jobspec", of=("numpy", "sqlalchemy", "pymoo")) == []
 
 
 @pytest.mark.parametrize("text", list(VERSION_1_HASHES))

@@ -11,10 +11,10 @@ import pytest
 from sqlalchemy import select
 
 import workers
-from workers import queue
-from workers.models import JobRow, Transition
-from workers.states import JobStatus
-from workers.store import request_cancel
+from workers.runtime import queue
+from workers.spec.states import JobStatus
+from workers.store.database import request_cancel
+from workers.store.models import JobRow, Transition
 
 from .conftest import TINY
 

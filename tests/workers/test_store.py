@@ -12,12 +12,13 @@ from sqlalchemy import func, select
 from sqlalchemy.exc import IntegrityError
 
 import workers
-from workers import migrate, queue
 from workers.errors import JobNotFound, LeaseLost, SchemaOutdated, StoreError
-from workers.models import GenerationRow, JobRow
-from workers.records import HistoryRow, TuningResult
-from workers.states import JobStatus
-from workers.store import Store
+from workers.runtime import queue
+from workers.spec.records import HistoryRow, TuningResult
+from workers.spec.states import JobStatus
+from workers.store import migrate
+from workers.store.database import Store
+from workers.store.models import GenerationRow, JobRow
 
 from .conftest import TINY, spec_dict
 

@@ -13,8 +13,8 @@ import sim
 import workers
 from tests.recorded import approx_recorded
 from workers.errors import IncompatibleCheckpoint, InvalidSpec
-from workers.records import HistoryRow
-from workers.tuning import Tuner
+from workers.spec.records import HistoryRow
+from workers.tuning.tuner import Tuner
 
 from .conftest import ENGINE, SMALL, spec_dict, without_elapsed
 
@@ -147,7 +147,7 @@ def test_a_checkpoint_resumes_only_its_own_spec_and_versions(monkeypatch):
         Tuner(other, checkpoint=blob)
     with pytest.raises(IncompatibleCheckpoint, match="cannot be read"):
         Tuner(spec, checkpoint=b"garbage")
-    monkeypatch.setattr("workers.tuning.software_versions", lambda: {"numpy": "0.0", "pymoo": "0.6.2"})
+    monkeypatch.setattr("workers.tuning.tuner.software_versions", lambda: {"numpy": "0.0", "pymoo": "0.6.2"})
     with pytest.raises(IncompatibleCheckpoint, match="numpy"):
         Tuner(spec, checkpoint=blob)
 

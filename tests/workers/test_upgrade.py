@@ -18,12 +18,12 @@ from sqlalchemy import insert, select
 
 import workers
 from tests.recorded import approx_recorded
-from workers import migrate
-from workers.models import CheckpointRow, GenerationRow, JobRow
+from workers.runtime.worker import Worker
 from workers.settings import Settings
-from workers.spec import spec_hash
-from workers.store import Store
-from workers.worker import Worker
+from workers.spec.jobspec import spec_hash
+from workers.store import migrate
+from workers.store.database import Store
+from workers.store.models import CheckpointRow, GenerationRow, JobRow
 
 FIXTURE = json.loads((Path(__file__).parent / "data" / "store_0002.json").read_text())
 OLD_ROW_FIELDS = set(FIXTURE["reference"]["1"]["history"][0])

@@ -9,8 +9,8 @@ from sqlalchemy import func, select
 
 import workers
 from workers.errors import InvalidSpec
-from workers.models import JobRow
-from workers.validation import MAX_SAMPLES, validate_spec
+from workers.store.models import JobRow
+from workers.tuning.validation import MAX_SAMPLES, validate_spec
 
 BAD_SPECS = [
     # bounds: lo >= hi, non-finite, outside the sane log10 range [-6, 12]

@@ -9,13 +9,14 @@ import numpy as np
 
 import sim
 import workers
-from workers import migrate, queue
-from workers.models import JobRow
+from workers.runtime import queue
+from workers.runtime.worker import Outcome, Worker
 from workers.settings import Settings
-from workers.states import JobStatus
-from workers.store import Store
-from workers.tuning import Tuner
-from workers.worker import Outcome, Worker
+from workers.spec.states import JobStatus
+from workers.store import migrate
+from workers.store.database import Store
+from workers.store.models import JobRow
+from workers.tuning.tuner import Tuner
 
 from .conftest import FAST_QUEUE, SMALL, TINY, spec_dict, wait_until, without_elapsed
 

@@ -1,6 +1,6 @@
 """/evaluate: simulate one set of gains on a scenario, synchronously (N = 1), as a job would.
 
-The scenario goes through the job spec's checks of a scenario (`workers.validation.check_scenario`),
+The scenario goes through the job spec's checks of a scenario (`workers.tuning.validation.check_scenario`),
 so what a job may run /evaluate may run, and what a job rejects (a path out of reach, a bad robot override) it rejects
 with the same field. The work is bounded: at most `HEXAROT_EVALUATE_MAX_SAMPLES` samples
 (`HEXAROT_EVALUATE_MAX_SERIES_SAMPLES` with the time series), else 422. The route is a `def`: the
@@ -15,9 +15,9 @@ from fastapi import APIRouter, Depends, Query
 
 import sim
 from workers.errors import InvalidSpec
-from workers.goals import ObjectiveSpec
-from workers.spec import JobSpec
-from workers.validation import check_scenario
+from workers.spec.goals import ObjectiveSpec
+from workers.spec.jobspec import JobSpec
+from workers.tuning.validation import check_scenario
 
 from ..deps import SettingsDep, require_token
 from ..errors import error_responses

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Response, status
 
-from workers import migrate
 from workers.errors import StoreError
+from workers.store import migrate
 
 from ..deps import StoreDep
 from ..schemas import HealthPublic

@@ -23,12 +23,12 @@ from starlette.concurrency import run_in_threadpool
 
 import workers
 from workers.errors import InvalidSpec, JobNotFound, StoreError
-from workers.records import HistoryRow, Job
-from workers.scenarios import build_scenarios, build_validation_scenarios
-from workers.spec import JobSpec
-from workers.states import JobStatus
-from workers.store import Store
-from workers.validation import check_scenario
+from workers.spec.jobspec import JobSpec
+from workers.spec.records import HistoryRow, Job
+from workers.spec.states import JobStatus
+from workers.store.database import Store
+from workers.tuning.scenarios import build_scenarios, build_validation_scenarios
+from workers.tuning.validation import check_scenario
 
 from ..deps import MAX_ID, JobId, SettingsDep, StoreDep, require_token
 from ..errors import error_responses

@@ -8,7 +8,7 @@ import pytest
 
 import sim
 import workers
-from workers.tuning import Tuner
+from workers.tuning.tuner import Tuner
 
 from ..conftest import ENGINE, SPEC, make_client, run_jobs
 

@@ -8,7 +8,7 @@ from sqlalchemy import text
 
 from app.api.main import create_app
 from app.api.settings import ApiSettings
-from workers import migrate
+from workers.store import migrate
 
 from ..conftest import UNREACHABLE_URL, make_client
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from datetime import timedelta
 
-from workers import registry
-from workers.store import utcnow
+from workers.store import registry
+from workers.store.database import utcnow
 
 from ..conftest import SPEC, worker_for
 

@@ -31,12 +31,12 @@ from sqlalchemy import create_engine, select, text
 from sqlalchemy.pool import NullPool
 
 import workers
-from workers import migrate
-from workers.models import CheckpointRow, GenerationRow
+from workers.runtime.worker import Worker
 from workers.settings import Settings
-from workers.states import JobStatus
-from workers.store import Store
-from workers.worker import Worker
+from workers.spec.states import JobStatus
+from workers.store import migrate
+from workers.store.database import Store
+from workers.store.models import CheckpointRow, GenerationRow
 
 from ..conftest import FAST_QUEUE, spec_dict, wait_until, without_elapsed
 

@@ -1,5 +1,5 @@
 """Which store errors pass with time (`StoreUnavailable`) and which do not (`StoreError`), on real
-errors of real stores: `workers.faults.is_transient` is the one place that decides."""
+errors of real stores: `workers.store.faults.is_transient` is the one place that decides."""
 
 from __future__ import annotations
 
@@ -9,10 +9,10 @@ import pytest
 from sqlalchemy import text
 
 import workers
-from workers import migrate
 from workers.errors import StoreError, StoreUnavailable
-from workers.faults import fault_text, is_transient
-from workers.store import Store
+from workers.store import migrate
+from workers.store.database import Store
+from workers.store.faults import fault_text, is_transient
 
 from ..conftest import TINY
 from .conftest import fill

@@ -16,8 +16,8 @@ import pytest
 from sqlalchemy import text
 
 import workers
-from workers.states import JobStatus
-from workers.store import Store
+from workers.spec.states import JobStatus
+from workers.store.database import Store
 
 from ..conftest import log_text, wait_until
 from .conftest import (

@@ -8,7 +8,7 @@ from fastapi.testclient import TestClient
 import workers
 from app.api.main import create_app
 from app.api.settings import ApiSettings
-from workers.store import Store
+from workers.store.database import Store
 
 from ..conftest import TINY
 from .conftest import fill

@@ -13,8 +13,8 @@ import time
 import pytest
 
 import workers
-from workers import migrate
-from workers.store import Store
+from workers.store import migrate
+from workers.store.database import Store
 
 from ..conftest import spec_dict, wait_until
 from .conftest import (

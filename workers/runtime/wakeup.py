@@ -18,9 +18,9 @@ import time
 
 from sqlalchemy import Connection
 
-from .errors import StoreError
+from ..errors import StoreError
+from ..store.database import Store
 from .queue import has_queued
-from .store import Store
 
 __all__ = ["CHANNEL", "Wakeup"]
 

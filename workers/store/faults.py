@@ -28,7 +28,7 @@ import time
 
 from sqlalchemy import exc as sa_exc
 
-from .errors import StoreError, StoreUnavailable
+from ..errors import StoreError, StoreUnavailable
 
 __all__ = ["is_transient", "store_error", "fault_text", "StoreHealth"]
 

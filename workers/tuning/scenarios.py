@@ -20,8 +20,8 @@ import numpy as np
 import sim
 from sim.cost import sample_cost
 
-from .errors import InvalidSpec
-from .spec import JobSpec
+from ..errors import InvalidSpec
+from ..spec.jobspec import JobSpec
 
 __all__ = ["build_scenario", "build_scenarios", "build_validation_scenarios", "tuning_seeds", "hold_cost"]
 
@@ -76,7 +76,7 @@ def _plants(spec: JobSpec) -> tuple[sim.Robot, sim.Robot | None]:
 def build_scenario(spec: JobSpec) -> sim.Scenario:
     """The spec's own scenario: its seed on its plant. Raises `InvalidSpec` (with the spec's
     field) for what sim rejects. The reference path is not built here (it is lazy in
-    `sim.Scenario`); `workers.validation.check_scenario` builds it."""
+    `sim.Scenario`); `workers.tuning.validation.check_scenario` builds it."""
     robot, model = _plants(spec)
     return _scenario(spec, seed=spec.scenario.seed, robot=robot, model_robot=model)
 

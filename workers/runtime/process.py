@@ -18,9 +18,9 @@ import signal
 import sys
 import threading
 
-from .migrate import upgrade
-from .settings import Settings, get_settings
-from .store import Store
+from ..settings import Settings, get_settings
+from ..store.database import Store
+from ..store.migrate import upgrade
 from .worker import Worker
 
 __all__ = ["run_pool"]

@@ -10,8 +10,8 @@ set and the held-out validation (spec version 2; docs/model.md, "Tuning goals").
 - `validation`: noise seeds on the nominal plant, disjoint from the tuning seeds, on which each
   generation's best is re-simulated.
 
-Pure pydantic, like `workers.spec`: the checks that need the plant (τ_ref, the reference path) are
-`workers.validation`'s.
+Pure pydantic, like `workers.spec.jobspec`: the checks that need the plant (τ_ref, the reference path) are
+`workers.tuning.validation`'s.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from pydantic import AfterValidator, Field, model_validator
 from pydantic_core import PydanticCustomError
 from typing_extensions import TypeAliasType
 
-from .spec_base import SEED_MAX, Integer, Number, Seed, SpecModel, distinct
+from .base import SEED_MAX, Integer, Number, Seed, SpecModel, distinct
 
 __all__ = [
     "OBJECTIVES",
@@ -72,7 +72,7 @@ class ObjectiveSpec(SpecModel):
     """kind: one of OBJECTIVES; torque_weight: w of J + w·E (weighted only, and required there);
     torque_ref [N·m]: τ_ref of the effort E (null: the plant's τ_max; required where τ_max is
     infinite and E is optimised); reference_point: [J, E] of the hypervolume (pareto only; null:
-    fixed at submission from the path and τ_max, see `workers.validation`)."""
+    fixed at submission from the path and τ_max, see `workers.tuning.validation`)."""
 
     kind: ObjectiveKind = "eq12"
     torque_weight: Number | None = Field(None, ge=0.0, le=1e12, allow_inf_nan=False)

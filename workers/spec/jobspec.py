@@ -6,7 +6,7 @@ one shared value per gain, the default bounds of docs/model.md, population 100 f
 of the paper's GA minimising the paper's J (Eq. 12).
 
 Versions. `{}` is a version-2 spec: besides the version-1 fields it has `objective`,
-`constraints`, `robust`, `validation` (`workers.goals`) and `algorithm` (`workers.algorithms`),
+`constraints`, `robust`, `validation` (`workers.spec.goals`) and `algorithm` (`workers.algorithms`),
 and its validation seeds default to four held-out seeds, drawn at submission like `ga.seed` (its
 tuning runs exactly as a version-1 spec's; the validation re-simulates each generation's best). A
 version-1 spec (`"spec_version": 1`, and every spec stored before version 2) keeps its meaning:
@@ -34,9 +34,9 @@ from typing_extensions import TypeAliasType
 from sim.names import GAINS
 
 from .algorithms import AlgorithmSpec, GAAlgorithm, default_algorithm
+from .base import SEED_MAX, Integer, Number, SpecModel
 from .goals import ConstraintsSpec, ObjectiveSpec, RobustSpec, ValidationSpec
-from .spec_base import SEED_MAX, Integer, Number, SpecModel
-from .spec_types import Controller, Engine, Feedforward, FicForm, RobotOverrides, Trajectory, TrajectoryParams
+from .types import Controller, Engine, Feedforward, FicForm, RobotOverrides, Trajectory, TrajectoryParams
 
 __all__ = [
     "SPEC_VERSION",
@@ -75,7 +75,7 @@ JOINT_SLOTS = {
     "paper": (0, 1, 2, 2, 1, 0),  # [a, b, c, c, b, a], Table 4's pattern
     "per_joint": (0, 1, 2, 3, 4, 5),  # six values
 }
-"""Per gain layout, the slot of each of the six joints (`workers.problem.GainLayout` maps them)."""
+"""Per gain layout, the slot of each of the six joints (`workers.tuning.problem.GainLayout` maps them)."""
 
 LAYOUTS = tuple(JOINT_SLOTS)
 """The gain layouts a job may ask for: shared, paper, per_joint."""
@@ -200,7 +200,7 @@ _VERSION_1_VALUES = {
 class JobSpec(SpecModel):
     """A tuning job. bounds: gain name -> [lo, hi], log10 of the SI gain, lo < hi, within LOG10_RANGE.
 
-    objective, constraints, robust, validation: `workers.goals`; algorithm: `workers.algorithms`
+    objective, constraints, robust, validation: `workers.spec.goals`; algorithm: `workers.algorithms`
     (default: ga, or nsga2 for a pareto objective). Version 1 has none of these five.
     """
 

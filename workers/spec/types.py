@@ -22,8 +22,8 @@ from typing_extensions import TypeAliasType
 
 from sim.names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, TRAJECTORIES
 
+from .base import SEED_MAX, Number
 from .jsonable import excerpt
-from .spec_base import SEED_MAX, Number
 
 __all__ = [
     "Controller",
@@ -49,7 +49,7 @@ Feedforward = TypeAliasType("Feedforward", Literal[FEEDFORWARD])
 FicForm = TypeAliasType("FicForm", Literal[FIC_FORMS])
 
 GAIN_MAX = 1e12
-"""Largest gain [SI]: 10 ** the top of a bound's log10 range (`workers.spec.LOG10_RANGE`)."""
+"""Largest gain [SI]: 10 ** the top of a bound's log10 range (`workers.spec.jobspec.LOG10_RANGE`)."""
 
 Gain = Annotated[Number, Field(ge=0.0, le=GAIN_MAX, allow_inf_nan=False)]
 Gains = TypeAliasType(

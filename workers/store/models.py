@@ -37,7 +37,7 @@ from sqlalchemy import (
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
-from .states import JobStatus
+from ..spec.states import JobStatus
 
 __all__ = [
     "Base",
@@ -99,7 +99,7 @@ class JobRow(Base):
     priority: Mapped[int] = mapped_column(Integer, nullable=False)
     attempts: Mapped[int] = mapped_column(Integer, nullable=False)  # claims so far; also the write fence
     releases: Mapped[int] = mapped_column(Integer, nullable=False)  # claims handed back at a clean shutdown
-    # claims a store fault interrupted: the job resumed from its checkpoint (no bound: `workers.faults`)
+    # claims a store fault interrupted: the job resumed from its checkpoint (no bound: `workers.store.faults`)
     store_faults: Mapped[int] = mapped_column(Integer, nullable=False, server_default="0")
     # claims whose lease expired before they ended (their worker died): bounded by max_attempts
     lost_leases: Mapped[int] = mapped_column(Integer, nullable=False, server_default="0")
@@ -181,7 +181,7 @@ class IdempotencyKeyRow(Base):
 class WorkerRow(Base):
     __tablename__ = "workers"
 
-    name: Mapped[str] = mapped_column(String(255), primary_key=True)  # `workers.worker.worker_name()`
+    name: Mapped[str] = mapped_column(String(255), primary_key=True)  # `workers.runtime.worker.worker_name()`
     started_at: Mapped[datetime] = mapped_column(UTCDateTime(), nullable=False)
     last_heartbeat_at: Mapped[datetime] = mapped_column(UTCDateTime(), nullable=False)
     # the job it holds; a job is deleted only when finished, and then no worker should point at it
@@ -194,5 +194,5 @@ class FrontRow(Base):
     job_id: Mapped[int] = mapped_column(ForeignKey("jobs.id", ondelete="CASCADE"), primary_key=True)
     generation: Mapped[int] = mapped_column(Integer, nullable=False)
     attempt: Mapped[int] = mapped_column(Integer, nullable=False)
-    points: Mapped[list] = mapped_column(JSON, nullable=False)  # `workers.records.FrontPoint`s, sorted by cost
+    points: Mapped[list] = mapped_column(JSON, nullable=False)  # `workers.spec.records.FrontPoint`s, sorted by cost
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), nullable=False)

@@ -2,7 +2,7 @@
 
 `validate_spec` is what `workers.submit` calls before anything is stored; the inside (the
 optimiser, the worker) trusts a spec that passed it. Besides the pydantic checks of
-`workers.spec`, it builds the `sim.Scenario`s the job will run and touches their reference path,
+`workers.spec.jobspec`, it builds the `sim.Scenario`s the job will run and touches their reference path,
 so an unknown trajectory parameter, a bad robot override or a path out of reach is rejected with
 the field that caused it, and it checks what needs the plant: τ_ref defined where the effort is
 optimised, validation seeds disjoint from the tuning seeds, the job's size. It completes the spec
@@ -22,11 +22,11 @@ import pydantic
 import sim
 from sim.trajectories import check_duration
 
-from .errors import InvalidSpec
-from .goals import default_validation_seeds
+from ..errors import InvalidSpec
+from ..spec.base import SEED_MAX
+from ..spec.goals import default_validation_seeds
+from ..spec.jobspec import MAX_DURATION, JobSpec
 from .scenarios import build_scenario, build_scenarios, build_validation_scenarios, hold_cost, tuning_seeds
-from .spec import MAX_DURATION, JobSpec
-from .spec_base import SEED_MAX
 
 __all__ = ["MAX_SAMPLES", "validate_spec", "parse_spec", "build_scenario", "check_scenario"]
 

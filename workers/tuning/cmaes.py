@@ -25,6 +25,7 @@ import cma
 import numpy as np
 from pymoo.operators.sampling.lhs import LHS
 
+from . import unpickle
 from .problem import TuningProblem
 
 __all__ = ["CMAESOptimiser"]
@@ -129,7 +130,7 @@ class CMAESOptimiser:
         }
 
     def restore(self, state: dict) -> None:
-        self.es = pickle.loads(state["es"])
+        self.es = unpickle.loads(state["es"])
         self._sampling.bit_generator.state = state["sampling"]
         self._global_state = state["global"]
         self.n_eval = state["n_eval"]

@@ -5,7 +5,7 @@ one transaction), list_jobs, delete, list_workers, and a pareto job's front (`fr
 Each function takes the store by keyword (default: `get_store()`, from `HEXAROT_DATABASE_URL`),
 or a `session` the caller opened and will commit (writes need `Store.write()`'s kind on SQLite).
 A store a function opens a session of its own on is first checked to be at this code's schema
-(`workers.migrate.check_schema`: `SchemaOutdated` names the upgrade command).
+(`workers.store.migrate.check_schema`: `SchemaOutdated` names the upgrade command).
 """
 
 from __future__ import annotations
@@ -19,12 +19,10 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from .errors import IdempotencyConflict
-from .migrate import check_schema
-from .records import FrontPoint, HistoryRow, Job, WorkerSeen
-from .registry import load_workers
-from .spec import JobSpec, canonical_json
-from .states import JobStatus
-from .store import (
+from .spec.jobspec import JobSpec, canonical_json
+from .spec.records import FrontPoint, HistoryRow, Job, WorkerSeen
+from .spec.states import JobStatus
+from .store.database import (
     Store,
     delete_job,
     find_idempotency_key,
@@ -38,7 +36,9 @@ from .store import (
     load_jobs,
     request_cancel,
 )
-from .validation import parse_spec, validate_spec
+from .store.migrate import check_schema
+from .store.registry import load_workers
+from .tuning.validation import parse_spec, validate_spec
 
 __all__ = ["submit", "submit_once", "submit_and_get", "get", "list_jobs", "history", "front", "cancel", "delete"]
 __all__ += ["list_workers"]
@@ -181,6 +181,6 @@ def delete(job_id: int, *, store: Store | None = None, session: Session | None =
 
 
 def list_workers(*, store: Store | None = None, session: Session | None = None) -> list[WorkerSeen]:
-    """The worker processes seen (see `workers.registry`), the most recently started first."""
+    """The worker processes seen (see `workers.store.registry`), the most recently started first."""
     with _session(store, session, write=False) as s:
         return load_workers(s)

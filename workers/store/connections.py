@@ -25,7 +25,7 @@ from pathlib import Path
 from sqlalchemy import Engine, create_engine, event
 from sqlalchemy.engine import make_url
 
-from .errors import StoreError
+from ..errors import StoreError
 
 __all__ = ["IMMEDIATE", "POOL_SIZE", "make_engine", "is_full_disk", "give_back_wal_space"]
 

@@ -1,13 +1,13 @@
 """The worker: claim a job, run its GA generation by generation, write each one back, repeat.
 
 While a job runs, a heartbeat thread renews its lease every `HEXAROT_HEARTBEAT_SECONDS` and a
-writer thread (`workers.writer`) writes each generation's row and checkpoint while the next
-generation simulates; every write is fenced by the claim's attempt (`workers.queue`), so a worker
+writer thread (`workers.runtime.writer`) writes each generation's row and checkpoint while the next
+generation simulates; every write is fenced by the claim's attempt (`workers.runtime.queue`), so a worker
 that lost its lease stops without writing. At each generation boundary the worker checks, in
 this order: a lost lease, a cancel request, a stop request (SIGTERM: write the generation, release
 the job to the queue and return).
 
-What ends a job, and what does not (`workers.faults` says which store errors pass with time):
+What ends a job, and what does not (`workers.store.faults` says which store errors pass with time):
 - an error of the job itself (a spec that no longer builds, a checkpoint that cannot be read, the
   engine raising, data the store refuses) fails it, with the message;
 - a store fault (`StoreUnavailable`: the connection refused or dropped, a server restart, locked
@@ -21,8 +21,8 @@ answers again (`faults.StoreHealth`). Just after an outage it leaves expired lea
 lease and a back-off: their workers may be alive, on their way back from the same outage.
 
 An idle worker claims every `HEXAROT_POLL_SECONDS` and in between waits for a sign of a new job
-(`workers.wakeup`: notified on PostgreSQL, a cheap read every `HEXAROT_IDLE_CHECK_SECONDS`).
-The worker's row in the registry (`workers.registry`) is touched in the claim's and the lease
+(`workers.runtime.wakeup`: notified on PostgreSQL, a cheap read every `HEXAROT_IDLE_CHECK_SECONDS`).
+The worker's row in the registry (`workers.store.registry`) is touched in the claim's and the lease
 renewals' transactions, and removed when `run` returns.
 """
 
@@ -39,8 +39,13 @@ from typing import TypeVar
 
 from sqlalchemy.orm import Session
 
-from .errors import LeaseLost, StoreError, StoreUnavailable
-from .faults import StoreHealth, fault_text
+from ..errors import LeaseLost, StoreError, StoreUnavailable
+from ..settings import Settings, get_settings
+from ..spec.states import JobStatus
+from ..store.database import Store
+from ..store.faults import StoreHealth, fault_text
+from ..store.registry import remove_worker, touch_worker
+from ..tuning.tuner import Tuner, provenance
 from .queue import (
     Claim,
     claim_next,
@@ -53,11 +58,6 @@ from .queue import (
     release_orphans,
     renew,
 )
-from .registry import remove_worker, touch_worker
-from .settings import Settings, get_settings
-from .states import JobStatus
-from .store import Store
-from .tuning import Tuner, provenance
 from .wakeup import Wakeup
 from .writer import GenerationWriter
 

@@ -3,7 +3,7 @@ and one gain set simulated on a spec's nominal scenario (`simulate`, for `plot` 
 
 `reevaluate(spec, gains)` builds the job's tuning and validation scenarios from its stored spec,
 simulates each set of gains on them and computes the figures with the job's own aggregation,
-objective and constraints (`workers.figures`), so that a stored result, history row or front
+objective and constraints (`workers.tuning.metrics`), so that a stored result, history row or front
 point can be compared with a fresh simulation of its gains: the engines are batch invariant, so
 on the same machine and software the numbers agree bit for bit.
 """
@@ -19,10 +19,10 @@ import numpy as np
 
 import sim
 
-from .figures import Figures
-from .records import SimulatedFigures
+from ..spec.jobspec import JobSpec
+from ..spec.records import SimulatedFigures
+from .metrics import Figures
 from .scenarios import build_scenario, build_scenarios, build_validation_scenarios
-from .spec import JobSpec
 
 __all__ = ["Reevaluation", "reevaluate", "simulate"]
 

@@ -1,9 +1,9 @@
 """The pymoo problem of a tuning job: decision variables are log10 gains; objectives and constraints
-are those of the spec (`workers.figures`): J (Eq. 12), J + w·E, or (J, E), over its scenarios.
+are those of the spec (`workers.tuning.metrics`): J (Eq. 12), J + w·E, or (J, E), over its scenarios.
 
 A `GainLayout` maps the decision vector x (n_var,) to per-joint SI gains (G, 6), G the number of
 gains of the controller. Variables are gain-major: all slots of the first gain, then the next.
-The layouts (`workers.spec.JOINT_SLOTS`):
+The layouts (`workers.spec.jobspec.JOINT_SLOTS`):
 - shared: 1 slot per gain, the same value on all six joints;
 - paper: 3 slots a, b, c on joints [a, b, c, c, b, a] (Table 4's pattern);
 - per_joint: 6 slots, one per joint.
@@ -21,8 +21,8 @@ from pymoo.core.problem import Problem
 
 import sim
 
-from .figures import Computed, Figures
-from .spec import JOINT_SLOTS, JobSpec
+from ..spec.jobspec import JOINT_SLOTS, JobSpec
+from .metrics import Computed, Figures
 
 __all__ = ["JOINT_SLOTS", "GainLayout", "TuningProblem"]
 
@@ -93,7 +93,7 @@ class TuningProblem(Problem):
     population is evaluated on every scenario in one batched call.
 
     Besides F (N, n_obj) and G (N, C) when there are constraints, `_evaluate` returns `figures`
-    (N, width), the per-individual figures of `workers.figures.Figures`, which pymoo stores on the
+    (N, width), the per-individual figures of `workers.tuning.metrics.Figures`, which pymoo stores on the
     individuals: they are checkpointed with the population and never recomputed, so a reported
     cost is the simulated one, bit for bit.
     """

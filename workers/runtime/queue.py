@@ -14,7 +14,7 @@ conditioned on `attempts = attempt AND status = 'running'`; a worker whose lease
 whose job another worker claimed (attempts went up) matches no row and gets `LeaseLost`, in the
 same transaction that would have written, so nothing of it is written.
 
-States. Every change of a job's state made here is a `Transition` (`workers.models`) built from
+States. Every change of a job's state made here is a `Transition` (`workers.store.models`) built from
 `JobStatus`'s table of allowed moves: claim (queued → running, or running → running when a lease
 expired), reap (an expired running job → cancelled or failed), finish (running → a final state)
 and release (running → queued, or → cancelled when a cancel was requested).
@@ -38,12 +38,12 @@ from datetime import datetime, timedelta
 from sqlalchemy import and_, case, delete, func, insert, literal, null, or_, select, update
 from sqlalchemy.orm import Session, aliased
 
-from .errors import LeaseLost
-from .models import CheckpointRow, FrontRow, GenerationRow, JobRow, Transition, UTCDateTime
-from .records import FrontPoint, HistoryRow, TuningResult
-from .spec import JobSpec
-from .states import JobStatus
-from .store import utcnow
+from ..errors import LeaseLost
+from ..spec.jobspec import JobSpec
+from ..spec.records import FrontPoint, HistoryRow, TuningResult
+from ..spec.states import JobStatus
+from ..store.database import utcnow
+from ..store.models import CheckpointRow, FrontRow, GenerationRow, JobRow, Transition, UTCDateTime
 
 __all__ = [
     "Claim",

@@ -3,7 +3,7 @@
 Each optimiser is a spec model named by `name`, whose fields are its main options with pymoo's
 defaults (pymoo's defaults too for everything not listed); `ga.population`, `ga.generations` and
 `ga.seed` keep their meaning for all of them. `algorithms()` lists them from these models, so the
-listing and the spec cannot disagree. Building the pymoo objects is `workers.optimisers`' business.
+listing and the spec cannot disagree. Building the pymoo objects is `workers.tuning.optimisers`' business.
 
 Pure pydantic: the CLI's `hexarot-tune algorithms` can list them without numpy or pymoo.
 """
@@ -15,7 +15,7 @@ from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import Field
 
-from .spec_base import Number, SpecModel
+from .base import Number, SpecModel
 
 __all__ = [
     "ALGORITHMS",

@@ -1,14 +1,14 @@
 """The job store: one SQLAlchemy engine per URL, its sessions, and the persistence of jobs.
 
-The store's engine connects as `workers.connections.make_engine` says: SQLite with WAL mode,
+The store's engine connects as `workers.store.connections.make_engine` says: SQLite with WAL mode,
 `BEGIN IMMEDIATE` write transactions and a bounded write-ahead log; PostgreSQL with a connect
-timeout and TCP keepalives. The queue's claim uses `FOR UPDATE SKIP LOCKED` there (`workers.queue`).
+timeout and TCP keepalives. The queue's claim uses `FOR UPDATE SKIP LOCKED` there (`workers.runtime.queue`).
 
 Thread safety: a `Store` may be shared by threads (the engine pools connections); a `Session`
 from `read()` or `write()` belongs to the thread that opened it. Persistence functions take the
 session as their first argument and everything else by keyword, so the HTTP service can run them
 in its own sessions. Driver errors are re-raised as `StoreError`, as `StoreUnavailable` when they
-may pass with time (`workers.faults.is_transient`: the one place that decides).
+may pass with time (`workers.store.faults.is_transient`: the one place that decides).
 """
 
 from __future__ import annotations
@@ -24,14 +24,14 @@ from sqlalchemy import exc as sa_exc
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session, aliased, sessionmaker
 
+from ..errors import JobFinished, JobNotFinished, JobNotFound, JobNotPareto, StoreUnavailable
+from ..settings import Settings, get_settings
+from ..spec.jobspec import JobSpec, spec_hash, stored_json
+from ..spec.records import FrontPoint, HistoryRow, Job, TuningResult
+from ..spec.states import JobStatus
 from .connections import IMMEDIATE, give_back_wal_space, is_full_disk, make_engine
-from .errors import JobFinished, JobNotFinished, JobNotFound, JobNotPareto, StoreUnavailable
 from .faults import store_error
 from .models import FrontRow, GenerationRow, IdempotencyKeyRow, JobRow, Transition
-from .records import FrontPoint, HistoryRow, Job, TuningResult
-from .settings import Settings, get_settings
-from .spec import JobSpec, spec_hash, stored_json
-from .states import JobStatus
 
 __all__ = [
     "Store",
@@ -66,7 +66,7 @@ def utcnow() -> datetime:
 class Store:
     """The job store behind one SQLAlchemy URL: sessions for reading and for writing.
 
-    Its schema is `workers.migrate`'s business (`upgrade(store)`, `check_schema(store)`): the
+    Its schema is `workers.store.migrate`'s business (`upgrade(store)`, `check_schema(store)`): the
     migrations build on the store, not the store on them.
     """
 
@@ -104,7 +104,7 @@ class Store:
     def read(self) -> Iterator[Session]:
         """A session for reads; its transaction is rolled back at the end.
 
-        Raises `StoreUnavailable` for a fault that may pass (see `workers.faults`), else `StoreError`."""
+        Raises `StoreUnavailable` for a fault that may pass (see `workers.store.faults`), else `StoreError`."""
         try:
             with self._read_sessions() as session:
                 yield session
@@ -115,7 +115,7 @@ class Store:
     def write(self) -> Iterator[Session]:
         """A session in one write transaction (BEGIN IMMEDIATE on SQLite), committed at the end.
 
-        Raises `StoreUnavailable` for a fault that may pass (see `workers.faults`), else `StoreError`;
+        Raises `StoreUnavailable` for a fault that may pass (see `workers.store.faults`), else `StoreError`;
         either way nothing of the transaction is written."""
         with self._local_writer():
             try:

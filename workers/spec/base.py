@@ -1,6 +1,6 @@
 """What the parts of the job spec share: the strict frozen model and the types of seeds and numbers.
 
-Pure pydantic (no numpy, no sim), so `import workers.spec` stays light for the CLI.
+Pure pydantic (no numpy, no sim), so `import workers.spec.jobspec` stays light for the CLI.
 """
 
 from __future__ import annotations

@@ -7,12 +7,12 @@ on, and `restore(state)` on an optimiser built afresh from the same spec continu
 
 - ga, de, pso, nsga2: pymoo's algorithms driven by ask/tell (`PymooOptimiser`). `minimize()` is
   never used: it would call `setup()` again, which re-seeds the generator from `ga.seed` (the trap
-  of a naive resume). The GA's state is its population packed as arrays (`workers._checkpoint`),
+  of a naive resume). The GA's state is its population packed as arrays (`workers.tuning.packed`),
   its counters and its generator's bit state, as before spec version 2; the others' is the whole
   algorithm object but what is rebuilt from the spec (problem, evaluator, termination, display),
   pickled: DE's and NSGA-II's populations with their ranks, PSO's particles, velocities, personal
   and swarm bests and adapted weights, each algorithm's generator.
-- cmaes: `workers.cmaes`, which drives `cma.CMAEvolutionStrategy` itself.
+- cmaes: `workers.tuning.cmaes`, which drives `cma.CMAEvolutionStrategy` itself.
 """
 
 from __future__ import annotations
@@ -34,11 +34,12 @@ from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.operators.selection.tournament import TournamentSelection
 from pymoo.util.optimum import filter_optimum
 
-from ._checkpoint import pack_population, unpack_population
-from .algorithms import CMAESAlgorithm, DEAlgorithm, GAAlgorithm, NSGA2Algorithm, PSOAlgorithm
+from ..spec.algorithms import CMAESAlgorithm, DEAlgorithm, GAAlgorithm, NSGA2Algorithm, PSOAlgorithm
+from ..spec.jobspec import JobSpec
+from . import unpickle
 from .cmaes import CMAESOptimiser
+from .packed import pack_population, unpack_population
 from .problem import TuningProblem
-from .spec import JobSpec
 
 __all__ = ["make_algorithm", "make_optimiser", "PymooOptimiser", "lexicographic_best"]
 
@@ -202,7 +203,7 @@ class PymooOptimiser:
         algorithm = self.algorithm
         algorithm.evaluator.n_eval = state["n_eval"]
         if not self.packed:
-            vars(algorithm).update(pickle.loads(state["algorithm"]))
+            vars(algorithm).update(unpickle.loads(state["algorithm"]))
             return
         algorithm.pop = unpack_population(state["pop"])
         algorithm.opt = filter_optimum(algorithm.pop, least_infeasible=True)  # what tell() had set

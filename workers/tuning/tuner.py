@@ -1,14 +1,14 @@
 """The optimiser of one job, one generation at a time, with a checkpoint after each.
 
-A `Tuner` builds the job's scenarios (`workers.scenarios`), its problem (`workers.problem`) and its
-optimiser (`workers.optimisers`). `step()` runs one generation, re-simulates the best so far on the
+A `Tuner` builds the job's scenarios (`workers.tuning.scenarios`), its problem (`workers.tuning.problem`) and its
+optimiser (`workers.tuning.optimisers`). `step()` runs one generation, re-simulates the best so far on the
 validation seeds when it changed, and returns the generation's history row; `result()` is the
 best as a finished job reports it and `front()` a pareto job's non-dominated front.
 
 Determinism. A run is fixed by its spec: the optimiser's generator is seeded from `ga.seed`, the
 sensor noise from each scenario's seed, and the engines are batch invariant (an individual's
 figures do not depend on the others in its batch). To resume bit for bit, the checkpoint holds
-the optimiser's state between generations (`state()` of `workers.optimisers`), the generation
+the optimiser's state between generations (`state()` of `workers.tuning.optimisers`), the generation
 counter, the validation of the best so far, and the compute time so far.
 
 Checkpoints are pickles of pymoo, cma and numpy objects. They are read only from the job store,
@@ -30,14 +30,15 @@ from pymoo.indicators.hv import HV
 
 import sim
 
-from .errors import IncompatibleCheckpoint, InvalidSpec
-from .figures import Figures
+from ..errors import IncompatibleCheckpoint, InvalidSpec
+from ..spec.jobspec import JobSpec, spec_hash
+from ..spec.records import FrontPoint, HistoryRow, TuningResult, ValidationResult
+from ..versions import PACKAGE, distribution_version
+from . import unpickle
+from .metrics import Figures
 from .optimisers import make_algorithm, make_optimiser
 from .problem import GainLayout, TuningProblem
-from .records import FrontPoint, HistoryRow, TuningResult, ValidationResult
 from .scenarios import build_scenario, build_scenarios, build_validation_scenarios
-from .spec import JobSpec, spec_hash
-from .versions import PACKAGE, distribution_version
 
 __all__ = ["Tuner", "run", "make_algorithm", "software_versions", "provenance"]
 
@@ -246,7 +247,7 @@ class Tuner:
 
     def _restore(self, blob: bytes) -> None:
         try:
-            state = pickle.loads(blob)
+            state = unpickle.loads(blob)
         except Exception as exc:  # a truncated or foreign blob: say so rather than a pickle traceback
             raise IncompatibleCheckpoint(f"the checkpoint cannot be read: {exc}") from exc
         if not isinstance(state, dict) or state.get("format") != _CHECKPOINT_FORMAT:

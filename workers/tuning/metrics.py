@@ -28,7 +28,7 @@ import numpy as np
 
 import sim
 
-from .spec import JobSpec
+from ..spec.jobspec import JobSpec
 
 __all__ = ["aggregate", "Figures", "Computed"]
 

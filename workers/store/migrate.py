@@ -2,17 +2,17 @@
 
 `upgrade(store)` is `hexarot-tune db upgrade`; the worker calls it when it starts and the
 service when it starts. `check_schema(store)` tells a user of an outdated store the command; the
-library API (`workers.api`) calls it before it opens a session of its own.
+library API (`workers.library`) calls it before it opens a session of its own.
 
-The dependency runs one way: this module builds on `workers.store`, which knows nothing of
-migrations. `migrations/env.py` in turn imports the store and the models; Alembic loads it when a
-command runs, never at import time, and `import migrations` itself loads only its docstring.
+The dependency runs one way: `migrations/env.py` and the revisions import the store and the models;
+this module does not import `migrations`, it hands Alembic the scripts' folder, which it finds
+without running the package (Alembic then loads `env.py` when a command runs).
 """
 
 from __future__ import annotations
 
+import importlib.util
 import weakref
-from pathlib import Path
 
 from alembic import command
 from alembic.config import Config
@@ -21,17 +21,25 @@ from alembic.script import ScriptDirectory
 from alembic.util import CommandError
 from sqlalchemy.exc import DBAPIError, SQLAlchemyError
 
-import migrations
-
-from .errors import SchemaOutdated, StoreError
+from ..errors import SchemaOutdated, StoreError
+from .database import Store
 from .faults import store_error
-from .store import Store
 
 __all__ = ["alembic_config", "upgrade", "downgrade", "current_revision", "head_revision", "check_schema"]
 
 UPGRADE_COMMAND = "hexarot-tune db upgrade"
 
-_SCRIPT_LOCATION = str(Path(migrations.__file__).parent)
+
+def _script_location() -> str:
+    """The folder of the `migrations` scripts: found, not imported, so that the store's modules and the
+    revisions that import them do not import each other."""
+    found = importlib.util.find_spec("migrations")
+    if found is None or not found.submodule_search_locations:
+        raise StoreError("the job store's migrations are not installed beside workers (the `migrations` package)")
+    return found.submodule_search_locations[0]
+
+
+_SCRIPT_LOCATION = _script_location()
 
 # The stores found at head in this process: a running store's schema does not go back, so the
 # library API checks each store once, not at every call. `upgrade` forgets the store it migrates.

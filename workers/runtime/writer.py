@@ -17,10 +17,10 @@ from __future__ import annotations
 import logging
 import threading
 
-from .faults import StoreHealth
+from ..spec.records import FrontPoint, HistoryRow
+from ..store.database import Store
+from ..store.faults import StoreHealth
 from .queue import Claim, record_generation
-from .records import FrontPoint, HistoryRow
-from .store import Store
 
 __all__ = ["GenerationWriter"]
 

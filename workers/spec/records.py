@@ -1,7 +1,7 @@
-"""What the store hands out: history rows, results and job records (their states: `workers.states`).
+"""What the store hands out: history rows, results and job records (their states: `workers.spec.states`).
 
 These are the public shapes the HTTP service turns into responses; the SQLAlchemy tables of
-`workers.models` never leave the store. Gains are per joint, in SI units: each gain name maps to
+`workers.store.models` never leave the store. Gains are per joint, in SI units: each gain name maps to
 its six values, joints 1…6 in order. Floats are exact: JSON's shortest float repr round-trips
 float64, so a stored cost equals the simulated one bit for bit.
 """
@@ -14,9 +14,9 @@ from datetime import datetime
 from pydantic import BaseModel, ConfigDict
 from typing_extensions import TypeAliasType
 
-from .spec import JobSpec
-from .spec_types import Engine, Gains
+from .jobspec import JobSpec
 from .states import JobStatus
+from .types import Engine, Gains
 
 __all__ = [
     "ConstraintViolation",

@@ -15,9 +15,9 @@ from datetime import datetime, timedelta
 from sqlalchemy import delete, insert, select, update
 from sqlalchemy.orm import Session
 
+from ..spec.records import WorkerSeen
+from .database import utcnow
 from .models import WorkerRow
-from .records import WorkerSeen
-from .store import utcnow
 
 __all__ = ["STALE_AFTER", "touch_worker", "remove_worker", "load_workers"]
 
