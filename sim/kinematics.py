@@ -12,6 +12,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .errors import NotConverged, OutOfReach
+from .parameters import HOME_POSE
 from .robot import Robot
 
 __all__ = [
@@ -27,7 +28,7 @@ __all__ = [
     "forward_kinematics",
 ]
 
-HOME = np.array([0.0, 0.0, 0.85, 0.0, 0.0, 0.0])
+HOME = np.array(HOME_POSE)
 """Home pose X0 (6,) [m, m, m, rad, rad, rad]: every leg reaches it, the Jacobian is well conditioned."""
 HOME.flags.writeable = False
 

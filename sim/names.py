@@ -1,13 +1,15 @@
 """The names of the plant's choices: controllers and their gains, FIC forms, trajectories, engines.
 
 Each list is defined here once and imported wherever it is needed (the plant itself, the job
-spec's JSON schema, the command line's help). This module is pure Python (it imports only `sim.errors`), so
-a client that only needs the names (the `hexarot-tune` CLI) does not pay for numpy or numba.
+spec's JSON schema, the command line's help). This module is pure Python (it imports only
+`sim.errors` and `sim.parameters`), so a client that only needs the names (the `hexarot-tune`
+CLI) does not pay for numpy or numba.
 """
 
 from __future__ import annotations
 
 from .errors import InvalidParameter
+from .parameters import PATH_KINDS
 
 __all__ = [
     "CONTROLLERS",
@@ -34,8 +36,8 @@ GAINS = {
 }
 """Per controller, its gains in their canonical order (the order of a tuning job's variables)."""
 
-TRAJECTORIES = ("sine", "spiral", "square", "random")
-"""The reference path kinds of `sim.trajectories`."""
+TRAJECTORIES = tuple(PATH_KINDS)
+"""The reference path kinds of `sim.trajectories`: sine, spiral, square, random (their parameters: `sim.parameters`)."""
 
 ENGINES = ("numpy", "compiled")
 """numpy: the readable reference closed loop; compiled: the numba kernel (the default)."""

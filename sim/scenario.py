@@ -21,6 +21,7 @@ from .actuator import check_coulomb_velocity
 from .controllers import feedforward_torque
 from .errors import InvalidParameter
 from .names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, INTEGRATORS, TRAJECTORIES, gain_names
+from .parameters import MAX_DELAY_SAMPLES, MAX_ENCODER_RESOLUTION, MAX_NOISE_STD
 from .robot import Robot
 from .trajectories import Trajectory, make_trajectory
 
@@ -34,15 +35,6 @@ __all__ = [
     "MAX_ENCODER_RESOLUTION",
     "MAX_DELAY_SAMPLES",
 ]
-
-MAX_NOISE_STD = 0.5
-"""[rad] largest sensor noise std: beyond it the measured angle is not a measurement."""
-
-MAX_ENCODER_RESOLUTION = 0.1
-"""[rad] coarsest encoder accepted (about 6°, 63 levels a turn): beyond it the value is a typo."""
-
-MAX_DELAY_SAMPLES = 1000
-"""Longest measurement delay accepted, in samples (1 s at the default T_s)."""
 
 
 def _choice(field, value, allowed):

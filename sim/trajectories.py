@@ -18,13 +18,12 @@ from collections.abc import Callable, Mapping
 from typing import Any, NamedTuple
 
 import numpy as np
-import scipy.linalg
-import scipy.signal
 
 from ._checks import WHOLE_SAMPLES_RTOL, checked_sample_time, number, positive, whole_samples
 from .errors import InvalidParameter, OutOfReach
-from .kinematics import HOME, inverse_kinematics, leg_geometry
+from .kinematics import inverse_kinematics, leg_geometry
 from .names import TRAJECTORIES
+from .parameters import PATH_KINDS, PATH_LENGTH
 from .robot import Robot
 
 __all__ = ["Trajectory", "TRAJECTORIES", "make_trajectory", "check_duration"]
@@ -159,9 +158,6 @@ def _seed(value, field: str) -> int:
     return _integer(value, field, 0)
 
 
-_CENTER = tuple(float(v) for v in HOME)
-
-
 # --------------------------------------------------------------------------------- the paths
 # Each takes the sample times t: (K,) [s], T_s [s] and the resolved parameters and returns
 # X, Xd, Xdd: (K, 6).
@@ -214,6 +210,11 @@ def _random(t, sample_time, p):
     so the path starts at `center` at rest with zero acceleration. The noise is
     `default_rng(seed).standard_normal((K, 6))`: a longer path begins with the same input.
     """
+    # deferred for start-up speed: scipy's signal and linalg take about half of the service's import
+    # time, and only this kind needs them
+    import scipy.linalg
+    import scipy.signal
+
     z, poles, gain = scipy.signal.butter(p["order"], 1.0, analog=True, output="zpk")
     A1, B1, C, _ = scipy.signal.zpk2ss(z, poles, gain)
     wc = 2.0 * np.pi * p["cutoff"]
@@ -256,44 +257,39 @@ class _Kind(NamedTuple):
     check: Callable | None = None  # (resolved parameters, T_s) -> None, raises `InvalidParameter`
 
 
-# One entry per name of `sim.names.TRAJECTORIES`, in its order (a test checks they agree).
+# Each parameter's check, whichever kind takes it (its default and the kinds that take it: `sim.parameters`).
+_CHECKS: dict[str, Callable] = {
+    "amplitude": _amplitude,
+    "frequency": positive,
+    "duration": positive,
+    "center": _vector,
+    "radius": _non_negative,
+    "length": _non_negative,
+    "turns": _non_negative,
+    "edge": _non_negative,
+    "segment_time": positive,
+    "cutoff": positive,
+    "order": _order,
+    "seed": _seed,
+}
+
+# Each kind's builder and its own check, beside its parameters in `sim.parameters.PATH_KINDS` (a test checks
+# that both name the kinds of `sim.names.TRAJECTORIES`, in its order).
+_BUILDERS: dict[str, tuple[Callable, Callable | None]] = {
+    "sine": (_sine, None),
+    "spiral": (_spiral, None),
+    "square": (_square, None),
+    "random": (_random, _below_nyquist),
+}
+
 _KINDS: dict[str, _Kind] = {
-    "sine": _Kind(
-        _sine,
-        {
-            "amplitude": ((0.04, 0.06, 0.04, math.radians(5), math.radians(2), math.radians(2)), _amplitude),
-            "frequency": (3.0, positive),
-            "duration": (2.0, positive),
-            "center": (_CENTER, _vector),
-        },
-    ),
-    "spiral": _Kind(
-        _spiral,
-        {
-            "radius": (0.10, _non_negative),
-            "length": (0.30, _non_negative),
-            "turns": (3.0, _non_negative),
-            "duration": (2.0, positive),
-            "center": (_CENTER, _vector),
-        },
-    ),
-    "square": _Kind(
-        _square,
-        {"edge": (0.20, _non_negative), "segment_time": (0.5, positive), "center": (_CENTER, _vector)},
-        length=("segment_time", 4.0),
-    ),
-    "random": _Kind(
-        _random,
-        {
-            "amplitude": ((0.05, 0.05, 0.04, math.radians(5), math.radians(4), math.radians(5)), _amplitude),
-            "cutoff": (3.0, positive),
-            "order": (8, _order),
-            "duration": (10.0, positive),
-            "seed": (1, _seed),
-            "center": (_CENTER, _vector),
-        },
-        check=_below_nyquist,
-    ),
+    kind: _Kind(
+        build,
+        {name: (default, _CHECKS[name]) for name, default in PATH_KINDS[kind].items()},
+        length=PATH_LENGTH[kind],
+        check=check,
+    )
+    for kind, (build, check) in _BUILDERS.items()
 }
 
 

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from sim.names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, TRAJECTORIES
+from workers.spec.names import ALGORITHMS, LAYOUTS, OBJECTIVES
 from workers.spec.states import JobStatus
 
 from . import options
@@ -38,17 +39,6 @@ __all__ = [
     "OBJECTIVES",
     "ALGORITHMS",
 ]
-
-OBJECTIVES = ("eq12", "weighted", "pareto")
-"""The spec's `objective.kind`s, for the help of `submit --objective` (the client commands load no
-pydantic: a test checks this against `workers.spec.goals.OBJECTIVES`)."""
-
-ALGORITHMS = ("ga", "de", "cmaes", "pso", "nsga2")
-"""The spec's `algorithm.name`s, for the help of `submit --algorithm` (checked against
-`workers.spec.algorithms.ALGORITHMS` by a test; `hexarot-tune algorithms` lists them from the service)."""
-
-LAYOUTS = ("shared", "paper", "per_joint")
-"""The spec's gain layouts (checked against `workers.spec.jobspec.LAYOUTS` by a test)."""
 
 
 def _answer(value: Any, *, as_json: bool, show: Callable[[], None]) -> None:

@@ -255,11 +255,12 @@ def test_submit_maps_the_goal_flags_into_the_spec(fake, run_cli):
 
 
 def test_the_help_names_the_workers_objectives_and_optimisers(run_cli):
-    from app.cli.jobs import ALGORITHMS, OBJECTIVES
-    from workers.spec.algorithms import ALGORITHMS as WORKERS_ALGORITHMS
-    from workers.spec.goals import OBJECTIVES as WORKERS_OBJECTIVES
+    # the optimisers of the spec's models (which check their names against workers.spec.names on import)
+    from workers.spec.algorithms import ALGORITHMS
+    from workers.spec.goals import OBJECTIVES
 
-    assert (OBJECTIVES, ALGORITHMS) == (WORKERS_OBJECTIVES, WORKERS_ALGORITHMS)
+    shown = run_cli("submit", "--help").stdout
+    assert [name for name in (*OBJECTIVES, *ALGORITHMS) if name not in shown] == []
     assert "algorithms" in run_cli("--help").stdout
 
 

@@ -16,6 +16,7 @@ from typing import Annotated, Any, ClassVar, Literal
 from pydantic import Field
 
 from .base import Number, SpecModel
+from .names import ALGORITHMS
 
 __all__ = [
     "ALGORITHMS",
@@ -138,8 +139,9 @@ class NSGA2Algorithm(_Algorithm):
 
 _MODELS: tuple[type[_Algorithm], ...] = (GAAlgorithm, DEAlgorithm, CMAESAlgorithm, PSOAlgorithm, NSGA2Algorithm)
 
-ALGORITHMS = tuple(typing.get_args(model.model_fields["name"].annotation)[0] for model in _MODELS)
-"""The optimisers' names: ga (the default), de, cmaes, pso, and nsga2 (for the pareto objective)."""
+_NAMES = tuple(typing.get_args(model.model_fields["name"].annotation)[0] for model in _MODELS)
+if _NAMES != ALGORITHMS:  # a model added here and not there, or the other way round
+    raise ImportError(f"the optimisers' models are named {_NAMES}, workers.spec.names.ALGORITHMS {ALGORITHMS}")
 
 AlgorithmSpec = Annotated[
     GAAlgorithm | DEAlgorithm | CMAESAlgorithm | PSOAlgorithm | NSGA2Algorithm, Field(discriminator="name")

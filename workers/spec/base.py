@@ -10,10 +10,9 @@ from typing import Annotated
 from pydantic import BaseModel, ConfigDict, Field, Strict
 from pydantic_core import PydanticCustomError
 
-__all__ = ["SpecModel", "SEED_MAX", "Seed", "Number", "Integer", "distinct"]
+from sim.parameters import SEED_MAX
 
-SEED_MAX = 2**32 - 1
-"""Largest seed of a generator a spec may name (numpy's seeds are unsigned 32-bit here)."""
+__all__ = ["SpecModel", "SEED_MAX", "Seed", "Number", "Integer", "distinct"]
 
 # Numbers are strict: pydantic would otherwise read `true` as 1 and `"0.5"` as 0.5, and a typo must
 # not run a job (an integer is still a valid float).

@@ -24,6 +24,7 @@ from pydantic_core import PydanticCustomError
 from typing_extensions import TypeAliasType
 
 from .base import SEED_MAX, Integer, Number, Seed, SpecModel, distinct
+from .names import AGGREGATES, CONSTRAINTS, OBJECTIVES
 
 __all__ = [
     "OBJECTIVES",
@@ -37,16 +38,6 @@ __all__ = [
     "ValidationSpec",
     "default_validation_seeds",
 ]
-
-OBJECTIVES = ("eq12", "weighted", "pareto")
-"""eq12: J (Eq. 12); weighted: J + torque_weight·E; pareto: J and E as two objectives."""
-
-AGGREGATES = ("mean", "max", "cvar")
-"""How a robust job's per-scenario figures become one: their mean, their maximum, or the mean of
-the worst `cvar_alpha` share (CVaR)."""
-
-CONSTRAINTS = ("torque_peak_max", "torque_rms_max", "saturation_max")
-"""The figures a job may bound: peak and RMS torque [N·m] of the worst joint, saturated share."""
 
 MAX_SCENARIOS = 100
 """Most scenarios a robust job may simulate each individual on."""

@@ -32,10 +32,12 @@ from pydantic_core import PydanticCustomError
 from typing_extensions import TypeAliasType
 
 from sim.names import GAINS
+from sim.parameters import MAX_DELAY_SAMPLES, MAX_ENCODER_RESOLUTION, MAX_NOISE_STD
 
 from .algorithms import AlgorithmSpec, GAAlgorithm, default_algorithm
 from .base import SEED_MAX, Integer, Number, SpecModel
 from .goals import ConstraintsSpec, ObjectiveSpec, RobustSpec, ValidationSpec
+from .names import JOINT_SLOTS, LAYOUTS, SPEC_VERSION, SPEC_VERSIONS
 from .types import Controller, Engine, Feedforward, FicForm, RobotOverrides, Trajectory, TrajectoryParams
 
 __all__ = [
@@ -61,40 +63,14 @@ __all__ = [
     "spec_hash",
 ]
 
-SPEC_VERSION = 2
-"""The version of the spec's JSON shape this code writes by default."""
-
-SPEC_VERSIONS = (1, 2)
-"""The versions this code reads: 1 (before objectives, robustness, validation and optimisers) and 2."""
-
 VERSION_2_FIELDS = ("objective", "constraints", "robust", "validation", "algorithm")
 """The fields a version-1 spec does not have (they stay out of its canonical JSON)."""
-
-JOINT_SLOTS = {
-    "shared": (0, 0, 0, 0, 0, 0),  # one value per gain for all six joints
-    "paper": (0, 1, 2, 2, 1, 0),  # [a, b, c, c, b, a], Table 4's pattern
-    "per_joint": (0, 1, 2, 3, 4, 5),  # six values
-}
-"""Per gain layout, the slot of each of the six joints (`workers.tuning.problem.GainLayout` maps them)."""
-
-LAYOUTS = tuple(JOINT_SLOTS)
-"""The gain layouts a job may ask for: shared, paper, per_joint."""
 
 LOG10_RANGE = (-6.0, 12.0)
 """Sane range of a bound, log10 of the SI gain: outside it a gain is a typo, not a search box."""
 
 MAX_DURATION = 60.0
 """[s] longest simulated path a job may ask for (so a typo cannot ask for a day of compute)."""
-
-MAX_NOISE_STD = 0.5
-"""[rad] largest sensor noise a job may ask for (`sim.scenario.MAX_NOISE_STD`): the study of
-docs/results.md needs σ up to about 0.2 rad to reach the paper's error magnitudes."""
-
-MAX_ENCODER_RESOLUTION = 0.1
-"""[rad] coarsest encoder a job may ask for (`sim.scenario.MAX_ENCODER_RESOLUTION`, not imported: no numpy here)."""
-
-MAX_DELAY_SAMPLES = 1000
-"""Longest measurement delay a job may ask for, in samples (`sim.scenario.MAX_DELAY_SAMPLES`)."""
 
 ADDED_SCENARIO_FIELDS = {"encoder_resolution": None, "delay_samples": 0}
 """Fields of `scenario` added after specs were first stored, with their defaults: at those values they
@@ -200,7 +176,7 @@ _VERSION_1_VALUES = {
 class JobSpec(SpecModel):
     """A tuning job. bounds: gain name -> [lo, hi], log10 of the SI gain, lo < hi, within LOG10_RANGE.
 
-    objective, constraints, robust, validation: `workers.spec.goals`; algorithm: `workers.algorithms`
+    objective, constraints, robust, validation: `workers.spec.goals`; algorithm: `workers.spec.algorithms`
     (default: ga, or nsga2 for a pareto objective). Version 1 has none of these five.
     """
 

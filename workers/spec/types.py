@@ -21,8 +21,9 @@ from pydantic_core import PydanticCustomError
 from typing_extensions import TypeAliasType
 
 from sim.names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, TRAJECTORIES
+from sim.parameters import PATH_KINDS, PATH_PARAMETERS, PathParameter, path_kinds_taking
 
-from .base import SEED_MAX, Number
+from .base import Number
 from .jsonable import excerpt
 
 __all__ = [
@@ -130,25 +131,28 @@ ROBOT_FIELDS: dict[str, Ranged] = {
 }
 """The fields of `sim.Robot` a spec may override (a test checks that they are the robot's fields)."""
 
-_POSE = "(x, y, z, roll, pitch, yaw) [m, m, m, rad, rad, rad]"
+
+def _path_parameter(name: str, parameter: PathParameter) -> Ranged:
+    """A path parameter as the spec checks and describes it: the kinds that take it, and its default
+    where it is a number (the same in every kind, or per kind)."""
+    kinds = path_kinds_taking(name)
+    taken_by = "every kind" if kinds == tuple(PATH_KINDS) else ", ".join(kinds)
+    defaults = {kind: PATH_KINDS[kind][name] for kind in kinds}
+    described = f"{taken_by}: {parameter.meaning}"
+    if parameter.shape == ():
+        # the first kind's default plainly, the other kinds' where theirs differs: "(default 2; random 10)"
+        first = defaults[kinds[0]]
+        others = [f"{kind} {value:g}" for kind, value in defaults.items() if value != first]
+        described += f" (default {'; '.join([f'{first:g}', *others])})"
+    return Ranged(*parameter._replace(meaning=described))
+
 
 TRAJECTORY_PARAMETERS: dict[str, Ranged] = {
-    "amplitude": Ranged((6,), 0.0, _LENGTH, f"sine, random: peak displacement per axis {_POSE}"),
-    "frequency": Ranged((), 0.0, 1e3, "sine: frequency [Hz] (default 3)", open_low=True),
-    "duration": Ranged((), 0.0, 1e9, "sine, spiral, random: the path's length [s] (default 2; random 10)", True),
-    "center": Ranged(
-        (6,), -_LENGTH, _LENGTH, f"every kind: the pose the path is centred on (random: starts at) {_POSE}"
-    ),
-    "radius": Ranged((), 0.0, _LENGTH, "spiral: radius [m] (default 0.1)"),
-    "length": Ranged((), 0.0, _LENGTH, "spiral: length along x [m] (default 0.3)"),
-    "turns": Ranged((), 0.0, 1e3, "spiral: number of turns (default 3)"),
-    "edge": Ranged((), 0.0, _LENGTH, "square: edge [m] (default 0.2)"),
-    "segment_time": Ranged((), 0.0, 1e9, "square: time per edge [s]; the path lasts 4× this (default 0.5)", True),
-    "cutoff": Ranged((), 0.0, 1e4, "random: low-pass cut-off [Hz], at most the Nyquist frequency (default 3)", True),
-    "order": Ranged((), 3, 12, "random: the Butterworth filter's order (default 8)", integer=True),
-    "seed": Ranged((), 0, SEED_MAX, "random: the path's own seed (default 1)", integer=True),
+    name: _path_parameter(name, parameter) for name, parameter in PATH_PARAMETERS.items()
 }
-"""Every trajectory's parameters (`sim.trajectories`; a test checks them against sim's)."""
+"""Every trajectory's parameters, as `sim.parameters` defines them."""
+
+_KINDS_TAKE = "; ".join(f"{kind}: {', '.join(parameters)}" for kind, parameters in PATH_KINDS.items())
 
 
 def _object(title: str, fields: dict[str, Ranged], description: str) -> dict[str, Any]:
@@ -225,9 +229,8 @@ TrajectoryParams = TypeAliasType(
                 "TrajectoryParams",
                 TRAJECTORY_PARAMETERS,
                 "The path's parameters, SI units with angles in rad, each optional (`{}`: the kind's defaults). "
-                "A kind takes only its own: sine: amplitude, frequency, duration, center; spiral: radius, length, "
-                "turns, duration, center; square: edge, segment_time, center; random: amplitude, cutoff, order, "
-                'duration, seed, center. Examples: spiral `{"radius": 0.04, "turns": 2}`; sine '
+                f"A kind takes only its own: {_KINDS_TAKE}. "
+                'Examples: spiral `{"radius": 0.04, "turns": 2}`; sine '
                 '`{"frequency": 1.5, "amplitude": [0.02, 0.02, 0.02, 0, 0, 0]}`; square `{"edge": 0.1}`; '
                 'random `{"seed": 7, "cutoff": 2.0}`.',
             )
