@@ -11,7 +11,6 @@ A store a function opens a session of its own on is first checked to be at this 
 from __future__ import annotations
 
 import contextlib
-import hashlib
 from collections.abc import Iterator, Mapping
 from typing import Any
 
@@ -19,7 +18,7 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from .errors import IdempotencyConflict
-from .spec.jobspec import JobSpec, canonical_json
+from .spec.jobspec import JobSpec, spec_hash
 from .spec.records import FrontPoint, HistoryRow, Job, WorkerSeen
 from .spec.states import JobStatus
 from .store.database import (
@@ -83,7 +82,7 @@ def submit_once(
     repeat of a spec without `ga.seed` finds the job (and the seed) of the first submission.
     """
     parsed = parse_spec(spec)
-    digest = _request_hash(parsed)
+    digest = spec_hash(parsed)
     checked = validate_spec(parsed)
     with _session(store, session, write=True) as s:
         return _insert_once(s, checked, key=key, digest=digest)
@@ -99,7 +98,7 @@ def submit_and_get(
     write transaction: (the job, whether this call created it). What the service answers a
     submission with, in one transaction rather than two."""
     parsed = parse_spec(spec)
-    digest = None if key is None else _request_hash(parsed)
+    digest = None if key is None else spec_hash(parsed)
     checked = validate_spec(parsed)  # before the transaction: the write lock is not held while it checks
     with _session(store, None, write=True) as s:
         if key is None:
@@ -107,10 +106,6 @@ def submit_and_get(
         else:
             job_id, created = _insert_once(s, checked, key=key, digest=digest)
         return (load_inserted_job(s, job_id) if created else load_job(s, job_id)), created
-
-
-def _request_hash(parsed: JobSpec) -> str:
-    return hashlib.sha256(canonical_json(parsed).encode()).hexdigest()
 
 
 def _insert_once(s: Session, checked: JobSpec, *, key: str, digest: str) -> tuple[int, bool]:

@@ -2,8 +2,9 @@
 
 The HTTP service subclasses `Settings` and adds its own; the workers never import it. Nothing is
 read at import time: `get_settings()` builds the settings on first use and caches them, one
-instance per settings class (`get_settings(ApiSettings)` is the service's), and tests clear the
-cache (`get_settings.cache_clear()`) after changing the environment.
+instance per settings class (a subclass gets its own), and tests clear the cache
+(`get_settings.cache_clear()`) after changing the environment. The service's settings are built on
+these (`app.api.settings.get_settings`), so the service and the workers of one process agree.
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ from typing import Annotated
 from fastapi import Depends, HTTPException, Path, Request, status
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
-from workers.store.database import Store
+from workers import Store
 
 from .settings import ApiSettings
 

@@ -29,7 +29,8 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 import sim
-from workers.errors import (
+from workers import (
+    EXCERPT_CHARS,
     IdempotencyConflict,
     InvalidSpec,
     JobFinished,
@@ -39,9 +40,10 @@ from workers.errors import (
     SchemaOutdated,
     StoreError,
     StoreUnavailable,
+    excerpt,
+    finite_json,
     spec_field_path,
 )
-from workers.spec.jsonable import EXCERPT_CHARS, excerpt, finite_json
 
 from .schemas import ErrorPublic
 

@@ -63,9 +63,7 @@ import logging
 from fastapi import FastAPI
 from starlette.concurrency import run_in_threadpool
 
-from workers.store.database import get_store
-from workers.store.migrate import upgrade
-from workers.versions import distribution_version
+from workers import distribution_version, get_store, upgrade
 
 from .dashboard import router as dashboard
 from .docs import install_docs

@@ -26,13 +26,23 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 import sim
-from workers.spec.algorithms import AlgorithmInfo
-from workers.spec.jobspec import JobSpec, Number, ScenarioSpec
-from workers.spec.jsonable import finite_json
-from workers.spec.records import FrontPoint, HistoryRow, Job, TuningResult, WorkerSeen
-from workers.spec.states import JobStatus
-from workers.spec.types import Controller, Engine, Gains
-from workers.tuning.reevaluate import Reevaluation
+from workers import (
+    AlgorithmInfo,
+    Controller,
+    Engine,
+    FrontPoint,
+    Gains,
+    HistoryRow,
+    Job,
+    JobSpec,
+    JobStatus,
+    Number,
+    Reevaluation,
+    ScenarioSpec,
+    TuningResult,
+    WorkerSeen,
+    finite_json,
+)
 
 __all__ = [
     "JobLinks",

@@ -13,8 +13,8 @@ from functools import lru_cache
 
 from pydantic import Field, SecretStr, field_validator
 
-from workers.settings import Settings
-from workers.settings import get_settings as get_worker_settings
+from workers import Settings
+from workers import get_settings as get_worker_settings
 
 __all__ = ["ApiSettings", "get_settings"]
 

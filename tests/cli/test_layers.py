@@ -41,6 +41,15 @@ def test_the_service_imports_nothing_of_the_cli():
         assert not {name for name in _imports(path) if name.startswith("app.cli")}, path
 
 
+def test_the_service_uses_the_public_names_of_workers():
+    # `import workers` and `from workers import …`: the service depends on what workers publishes, not on
+    # where it keeps it
+    for path in (APP / "api").rglob("*.py"):
+        inside = {name for name in _imports(path) if name.startswith("workers.")}
+        inside = {name for name in inside if name.rpartition(".")[0] != "workers"}  # `from workers import X`
+        assert not inside, (path, inside)
+
+
 def test_only_the_commands_that_start_the_service_import_it():
     importers = {
         path.name for path in (APP / "cli").rglob("*.py") if any(n.startswith("app.api") for n in _imports(path))

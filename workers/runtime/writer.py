@@ -40,7 +40,8 @@ class GenerationWriter:
         self.written = 0
         self.cancel_requested = False
         self._error: BaseException | None = None
-        self._pending: tuple[HistoryRow, bytes] | None = None
+        # the generation handed over and not yet taken: its row, the checkpoint after it, a pareto job's front
+        self._pending: tuple[HistoryRow, bytes, list[FrontPoint] | None] | None = None
         self._busy = False  # a write is running
         self._closing = False
         self._ready = threading.Condition()

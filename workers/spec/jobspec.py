@@ -278,5 +278,12 @@ def canonical_json(spec: JobSpec) -> str:
 
 
 def spec_hash(spec: JobSpec) -> str:
-    """SHA-256 (hex) of `canonical_json(spec)`; take it after `ga.seed` and the validation seeds are set."""
+    """SHA-256 (hex, 64 characters) of `canonical_json(spec)`: equal specs, equal hashes.
+
+    A stored job's `spec_hash` is taken of the spec `validate_spec` returns (with `ga.seed`, the
+    validation seeds and a pareto job's reference point set), so it names the run; an idempotency
+    key's request hash is taken of the spec as parsed, before anything is drawn, so a retried
+    request matches. Version-1 specs and the `ADDED_SCENARIO_FIELDS` at their defaults leave their
+    fields out, so a spec's hash never changes with this code's versions (tests/workers/spec/
+    test_spec_hashes.py holds stored examples)."""
     return hashlib.sha256(canonical_json(spec).encode()).hexdigest()

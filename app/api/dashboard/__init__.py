@@ -26,10 +26,7 @@ from fastapi.responses import HTMLResponse
 
 from sim.names import CONTROLLERS, ENGINES, FIC_FORMS, GAINS, TRAJECTORIES
 from sim.robot import Robot
-from workers.spec.algorithms import ALGORITHMS
-from workers.spec.goals import OBJECTIVES
-from workers.spec.jobspec import LAYOUTS, MAX_DURATION
-from workers.versions import distribution_version
+from workers import ALGORITHMS, LAYOUTS, MAX_DURATION, OBJECTIVES, distribution_version
 
 __all__ = ["router", "ASSET_VERSION", "ASSET_PREFIX", "CONTENT_SECURITY_POLICY", "VENDORED", "asset_url"]
 

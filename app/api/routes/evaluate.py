@@ -14,10 +14,7 @@ from typing import Annotated
 from fastapi import APIRouter, Depends, Query
 
 import sim
-from workers.errors import InvalidSpec
-from workers.spec.goals import ObjectiveSpec
-from workers.spec.jobspec import JobSpec
-from workers.tuning.validation import check_scenario
+from workers import InvalidSpec, JobSpec, ObjectiveSpec, check_scenario
 
 from ..deps import SettingsDep, require_token
 from ..errors import error_responses

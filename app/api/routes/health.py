@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Response, status
 
-from workers.errors import StoreError
-from workers.store import migrate
+from workers import UPGRADE_COMMAND, StoreError, current_revision, head_revision
 
 from ..deps import StoreDep
 from ..schemas import HealthPublic
@@ -23,9 +22,9 @@ router = APIRouter(tags=["health"])
 )
 def healthz(store: StoreDep, response: Response) -> HealthPublic:
     """200 when the store answers and is at this code's schema revision, else 503 saying why."""
-    head = migrate.head_revision()
+    head = head_revision()
     try:
-        revision = migrate.current_revision(store)
+        revision = current_revision(store)
     except StoreError as exc:
         response.status_code = status.HTTP_503_SERVICE_UNAVAILABLE
         # the driver's error class, not its message: that names the store's address, and this route needs no token
@@ -33,6 +32,6 @@ def healthz(store: StoreDep, response: Response) -> HealthPublic:
         return HealthPublic(status="unavailable", backend=store.backend, revision=None, head=head, detail=detail)
     if revision != head:
         response.status_code = status.HTTP_503_SERVICE_UNAVAILABLE
-        detail = f"the store is at schema revision {revision}, this code needs {head}: run `{migrate.UPGRADE_COMMAND}`"
+        detail = f"the store is at schema revision {revision}, this code needs {head}: run `{UPGRADE_COMMAND}`"
         return HealthPublic(status="unavailable", backend=store.backend, revision=revision, head=head, detail=detail)
     return HealthPublic(status="ok", backend=store.backend, revision=revision, head=head, detail=None)

@@ -22,13 +22,19 @@ from fastapi.sse import EventSourceResponse, ServerSentEvent
 from starlette.concurrency import run_in_threadpool
 
 import workers
-from workers.errors import InvalidSpec, JobNotFound, StoreError
-from workers.spec.jobspec import JobSpec
-from workers.spec.records import HistoryRow, Job
-from workers.spec.states import JobStatus
-from workers.store.database import Store
-from workers.tuning.scenarios import build_scenarios, build_validation_scenarios
-from workers.tuning.validation import check_scenario
+from workers import (
+    HistoryRow,
+    InvalidSpec,
+    Job,
+    JobNotFound,
+    JobSpec,
+    JobStatus,
+    Store,
+    StoreError,
+    build_scenarios,
+    build_validation_scenarios,
+    check_scenario,
+)
 
 from ..deps import MAX_ID, JobId, SettingsDep, StoreDep, require_token
 from ..errors import error_responses

@@ -7,7 +7,7 @@ from datetime import timedelta
 from fastapi import APIRouter, Depends
 
 import workers
-from workers.store.database import utcnow
+from workers import utcnow
 
 from ..deps import SettingsDep, StoreDep, require_token
 from ..errors import error_responses
