@@ -12,6 +12,16 @@ PostgreSQL (`postgresql+psycopg://…`) gets a connect timeout and TCP keepalive
 sets them (`?connect_timeout=…`), so that an unreachable server or a silently dropped connection
 is an error within seconds, not a hang, and pre-pings pooled connections (a server restart
 leaves the pool's connections dead).
+
+A worker's PostgreSQL sessions are bounded on both ends by its lease (`make_engine(…,
+worker_lease_seconds=L)`, the rule in `worker_session_options`): the server ends a worker's
+transaction that waits on its client for a third of the lease, and both ends give a silent peer
+up within the lease. A worker cut off from the server (a network partition) or frozen inside a
+transaction then cannot hold its job's row lock past its lease: the claims' `FOR UPDATE SKIP
+LOCKED` would skip the job until the server's own keepalives gave up, hours later. The settings
+travel as session options (libpq `options`), so a pooler that drops them (PgBouncer in transaction
+mode) must not stand between the workers and the server. The service's and the migrations'
+sessions keep the server's defaults: they take no lease.
 """
 
 from __future__ import annotations
@@ -23,11 +33,18 @@ import sqlite3
 from pathlib import Path
 
 from sqlalchemy import Engine, create_engine, event
-from sqlalchemy.engine import make_url
+from sqlalchemy.engine import URL, make_url
 
 from .errors import StoreError
 
-__all__ = ["IMMEDIATE", "POOL_SIZE", "make_engine", "is_full_disk", "give_back_wal_space"]
+__all__ = [
+    "IMMEDIATE",
+    "POOL_SIZE",
+    "make_engine",
+    "worker_session_options",
+    "is_full_disk",
+    "give_back_wal_space",
+]
 
 IMMEDIATE = "hexarot_begin_immediate"
 """Execution option: on SQLite, begin the transaction with `BEGIN IMMEDIATE`."""
@@ -49,6 +66,62 @@ _PG_CONNECT = {
     "keepalives_interval": 5,
     "keepalives_count": 3,
 }
+
+# [s] the shortest bound `worker_session_options` gives: PostgreSQL's keepalive settings are whole
+# seconds, and a second is far above a worker's gaps between the statements of one transaction
+_SESSION_FLOOR_SECONDS = 1
+_KEEPALIVE_PROBES = 3
+
+
+def worker_session_options(lease_seconds: float) -> dict[str, int]:
+    """The server settings of a worker's PostgreSQL session, from its lease L = `lease_seconds` [s].
+
+    - `idle_in_transaction_session_timeout` [ms] = max(1 s, L/3). A worker's transaction sends its
+      statements one after the other, milliseconds apart; one silent for L/3 is a worker cut off or
+      frozen, and the server ends its session (SQLSTATE 25P03, a store fault to the worker), which
+      rolls it back and frees the job's row lock well before the lease expires and another worker
+      may take the job over.
+    - `tcp_keepalives_idle` [s] = max(1, ⌊L/2⌋); `tcp_keepalives_count` = 3, fewer (down to 1) when
+      L < 5 s; `tcp_keepalives_interval` [s] = max(1, ⌊(L − idle)/count⌋): idle + interval·count ≤ L,
+      so the server's kernel declares a silent peer dead within the lease.
+    - `tcp_user_timeout` [ms] = max(1 s, L): data the server sent that stays unacknowledged that
+      long ends the connection (a peer gone while the server was talking).
+    Floor: 1 s each, so a lease shorter than 2 s gets a dead peer noticed after 2 s.
+    """
+    floor = _SESSION_FLOOR_SECONDS
+    idle = max(floor, int(lease_seconds // 2))
+    count = min(_KEEPALIVE_PROBES, max(1, int(lease_seconds) - idle))
+    interval = max(floor, int((lease_seconds - idle) // count))
+    return {
+        "idle_in_transaction_session_timeout": max(floor * 1000, round(lease_seconds * 1000 / 3)),
+        "tcp_keepalives_idle": idle,
+        "tcp_keepalives_interval": interval,
+        "tcp_keepalives_count": count,
+        "tcp_user_timeout": max(floor * 1000, round(lease_seconds * 1000)),
+    }
+
+
+def _postgres_connect_args(parsed: URL, worker_lease_seconds: float | None) -> dict:
+    """libpq parameters for `parsed` (see the module docstring); the URL's own win."""
+    defaults = dict(_PG_CONNECT)
+    if worker_lease_seconds is None:
+        return {name: value for name, value in defaults.items() if name not in parsed.query}
+    session = worker_session_options(worker_lease_seconds)
+    # the client's end by the same rule: a worker blocked on a dead server gives up within its lease
+    # too. (A proxy on loopback acknowledges every byte and answers every probe itself, so the
+    # partition tests cannot exercise these; only packets dropped between hosts or namespaces can.)
+    defaults.update(
+        keepalives_idle=session["tcp_keepalives_idle"],
+        keepalives_interval=session["tcp_keepalives_interval"],
+        keepalives_count=session["tcp_keepalives_count"],
+        tcp_user_timeout=session["tcp_user_timeout"],
+    )
+    connect = {name: value for name, value in defaults.items() if name not in parsed.query}
+    server = " ".join(f"-c {name}={value}" for name, value in session.items())
+    # after ours, the URL's own options: the server takes the last -c of a name, so an explicit one wins
+    own = parsed.query.get("options")
+    connect["options"] = server if not own else f"{server} {own if isinstance(own, str) else ' '.join(own)}"
+    return connect
 
 
 def is_full_disk(exc: BaseException) -> bool:
@@ -90,8 +163,13 @@ than opening and closing one per request past the pool (SQLAlchemy's default kee
 opens only the few it uses. Up to `POOL_SIZE` more are opened for a moment under a larger burst."""
 
 
-def make_engine(url: str, *, busy_timeout_seconds: float = 30.0) -> Engine:
-    """An engine for `url` with the store's connection settings (see the module docstring)."""
+def make_engine(url: str, *, busy_timeout_seconds: float = 30.0, worker_lease_seconds: float | None = None) -> Engine:
+    """An engine for `url` with the store's connection settings (see the module docstring).
+
+    `busy_timeout_seconds` [s]: SQLite's busy timeout. `worker_lease_seconds` [s]: a worker's lease,
+    which bounds its PostgreSQL sessions (`worker_session_options`); None (the service, the
+    migrations) leaves the server's defaults. SQLite ignores it.
+    """
     parsed = make_url(url)
     serializer = functools.partial(json.dumps, allow_nan=False)  # NaN is not JSON: fail loudly
     if parsed.get_backend_name() == "sqlite":
@@ -108,8 +186,8 @@ def make_engine(url: str, *, busy_timeout_seconds: float = 30.0) -> Engine:
         )
         _configure_sqlite(engine, busy_timeout_seconds)
         return engine
-    connect = {name: value for name, value in _PG_CONNECT.items() if name not in parsed.query}
-    connect_args = connect if parsed.get_backend_name() == "postgresql" else {}
+    postgres = parsed.get_backend_name() == "postgresql"
+    connect_args = _postgres_connect_args(parsed, worker_lease_seconds) if postgres else {}
     return create_engine(
         parsed,
         json_serializer=serializer,

@@ -5,7 +5,8 @@ releases its job back to the queue (another worker resumes it from that generati
 with status 0. With `concurrency` > 1 the parent starts that many worker processes (spawned, so
 none inherits the parent's database connections) and forwards the signal to them. The processes
 run at a lower scheduling priority (`HEXAROT_WORKER_NICE`, default 10), so that a service on the
-same host keeps answering while they simulate.
+same host keeps answering while they simulate. Each worker's store is `Store.for_worker`: on
+PostgreSQL its sessions are bounded by the lease; the migrations run in a plain session first.
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ def _stop_on_signals(stop: threading.Event) -> None:
 def _work(*, once: bool, settings: Settings) -> int:
     stop = threading.Event()
     _stop_on_signals(stop)
-    store = Store.from_settings(settings)
+    store = Store.for_worker(settings)
     try:
         held = Worker(store, settings=settings, stop=stop).run(once=once)
     finally:

@@ -2,7 +2,8 @@
 
 The store's engine connects as `workers.connections.make_engine` says: SQLite with WAL mode,
 `BEGIN IMMEDIATE` write transactions and a bounded write-ahead log; PostgreSQL with a connect
-timeout and TCP keepalives. The queue's claim uses `FOR UPDATE SKIP LOCKED` there (`workers.queue`).
+timeout and TCP keepalives, and a worker's sessions (`Store.for_worker`) bounded by its lease. The
+queue's claim uses `FOR UPDATE SKIP LOCKED` there (`workers.queue`).
 
 Thread safety: a `Store` may be shared by threads (the engine pools connections); a `Session`
 from `read()` or `write()` belongs to the thread that opened it. Persistence functions take the
@@ -70,9 +71,13 @@ class Store:
     migrations build on the store, not the store on them.
     """
 
-    def __init__(self, url: str, *, busy_timeout_seconds: float = 30.0):
+    def __init__(self, url: str, *, busy_timeout_seconds: float = 30.0, worker_lease_seconds: float | None = None):
+        """`busy_timeout_seconds` [s]: SQLite's busy timeout; `worker_lease_seconds` [s]: the lease of
+        the worker this store serves, which bounds its PostgreSQL sessions (None: not a worker's)."""
         self.url = url
-        self.engine = make_engine(url, busy_timeout_seconds=busy_timeout_seconds)
+        self.engine = make_engine(
+            url, busy_timeout_seconds=busy_timeout_seconds, worker_lease_seconds=worker_lease_seconds
+        )
         self.backend = self.engine.dialect.name
         write_engine = self.engine.execution_options(**{IMMEDIATE: True}) if self.backend == "sqlite" else self.engine
         self._read_sessions = sessionmaker(bind=self.engine, expire_on_commit=False)
@@ -91,6 +96,18 @@ class Store:
         """A new store for the settings' URL (default: `get_settings()`), owned by the caller."""
         settings = settings or get_settings()
         return cls(settings.database_url, busy_timeout_seconds=settings.sqlite_busy_timeout_seconds)
+
+    @classmethod
+    def for_worker(cls, settings: Settings | None = None) -> Store:
+        """A new store for a worker of the settings (default: `get_settings()`), owned by the caller:
+        on PostgreSQL its sessions are bounded by the lease (`connections.worker_session_options`),
+        so that a worker cut off or frozen inside a transaction never holds its job past the lease."""
+        settings = settings or get_settings()
+        return cls(
+            settings.database_url,
+            busy_timeout_seconds=settings.sqlite_busy_timeout_seconds,
+            worker_lease_seconds=settings.lease_seconds,
+        )
 
     @property
     def display_url(self) -> str:
