@@ -131,11 +131,16 @@ class Client:
             reason = _one_line(str(exc)) or "connection failed"
             return Unreachable(
                 f"cannot reach the hexarot-tune service at {self.url} ({reason}); "
-                "start it with `hexarot-tune serve`, or point --url / HEXAROT_URL at it"
+                "start it with `hexarot-tune serve`, or point --url / HEXAROT_URL at it",
+                reason=reason,
             )
         if isinstance(exc, httpx.TimeoutException):
-            return Unreachable(f"the hexarot-tune service at {self.url} did not answer in time ({type(exc).__name__})")
-        return Unreachable(f"talking to the hexarot-tune service at {self.url} failed: {_one_line(str(exc)) or exc!r}")
+            return Unreachable(
+                f"the hexarot-tune service at {self.url} did not answer in time ({type(exc).__name__})",
+                reason=f"no answer in time, {type(exc).__name__}",
+            )
+        reason = _one_line(str(exc)) or repr(exc)
+        return Unreachable(f"talking to the hexarot-tune service at {self.url} failed: {reason}", reason=reason)
 
     def request(self, method: str, path: str, **kwargs) -> Any:
         """Send a request; the decoded JSON of a 2xx answer (None for an empty body), else `ClientError`."""

@@ -20,7 +20,15 @@ class ClientError(RuntimeError):
 
 
 class Unreachable(ClientError, ConnectionError):
-    """The service did not answer at its URL (refused, timed out, or the connection broke)."""
+    """The service did not answer at its URL (refused, timed out, or the connection broke).
+
+    `reason`: the failure in a few words ("connection refused", "no answer in time"), for a line
+    that names it beside other words (a follower's notice that it is retrying); the message by default.
+    """
+
+    def __init__(self, message: str, *, reason: str | None = None):
+        super().__init__(message)
+        self.reason = reason or message
 
 
 class ServiceError(ClientError):

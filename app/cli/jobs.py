@@ -19,7 +19,18 @@ from workers.states import JobStatus
 
 from . import options
 from .errors import ClientError, Unreachable
-from .options import DEFAULT_URL, AsJson, JobId, Token, Url, fail, print_json, reports_errors
+from .options import (
+    DEFAULT_RETRY_SECONDS,
+    DEFAULT_URL,
+    AsJson,
+    JobId,
+    RetrySeconds,
+    Token,
+    Url,
+    fail,
+    print_json,
+    reports_errors,
+)
 from .plain import choice, choices_metavar
 
 if TYPE_CHECKING:
@@ -135,6 +146,7 @@ def submit(
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print only the job's id.")] = False,
     as_json: AsJson = False,
+    retry_seconds: RetrySeconds = DEFAULT_RETRY_SECONDS,
 ) -> None:
     """Submit a tuning job (no options: the default job).
 
@@ -189,10 +201,12 @@ def submit(
             else:
                 typer.echo(f"job {job['id']} {job['status']}: {spec_summary(job['spec'])}")
         if wait:
-            _finish_watch(client, job["id"], as_json=as_json, quiet=quiet)
+            _finish_watch(client, job["id"], as_json=as_json, quiet=quiet, retry_seconds=retry_seconds)
 
 
-def _finish_watch(client: Client, job_id: int, *, as_json: bool, quiet: bool = False) -> None:
+def _finish_watch(
+    client: Client, job_id: int, *, as_json: bool, quiet: bool = False, retry_seconds: float = DEFAULT_RETRY_SECONDS
+) -> None:
     import sys
 
     from .render import cost, saturation_text
@@ -200,7 +214,7 @@ def _finish_watch(client: Client, job_id: int, *, as_json: bool, quiet: bool = F
     from .robot_input import tau_max
     from .watch import watch as follow
 
-    job = follow(client, job_id, console=options.stderr())
+    job = follow(client, job_id, console=options.stderr(), retry_seconds=retry_seconds)
     sys.stderr.flush()  # the progress before the outcome, where both go to one pipe
     if as_json:
         print_json(job)
@@ -221,14 +235,22 @@ def _finish_watch(client: Client, job_id: int, *, as_json: bool, quiet: bool = F
 
 
 @reports_errors
-def watch(job_id: JobId, url: Url = DEFAULT_URL, token: Token = None, as_json: AsJson = False) -> None:
+def watch(
+    job_id: JobId,
+    url: Url = DEFAULT_URL,
+    token: Token = None,
+    as_json: AsJson = False,
+    retry_seconds: RetrySeconds = DEFAULT_RETRY_SECONDS,
+) -> None:
     """Follow a job to its end, with its progress, best J and ETA.
 
     A progress bar on a terminal, else a line per generation (on stderr); the outcome on stdout,
-    with the torque flagged where it saturates. Exit 1 unless the job succeeds.
+    with the torque flagged where it saturates. A service that stops answering meanwhile (a
+    restart) is waited for up to --retry-seconds, then followed from where it was. Exit 1 unless
+    the job succeeds.
     """
     with options.connect(url, token) as client:
-        _finish_watch(client, job_id, as_json=as_json)
+        _finish_watch(client, job_id, as_json=as_json, retry_seconds=retry_seconds)
 
 
 @reports_errors

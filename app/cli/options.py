@@ -26,6 +26,8 @@ __all__ = [
     "Token",
     "JobId",
     "AsJson",
+    "DEFAULT_RETRY_SECONDS",
+    "RetrySeconds",
     "fail",
     "reports_errors",
     "connect",
@@ -55,6 +57,30 @@ Token = Annotated[
     ),
 ]
 JobId = Annotated[int, typer.Argument(min=1, help="The job's id.", show_default=False)]
+
+DEFAULT_RETRY_SECONDS = 60.0
+"""[s] how long a follower of a job waits for a service that stopped answering (HEXAROT_CLIENT_RETRY_SECONDS)."""
+
+
+def _finite_seconds(value: float) -> float:
+    if value != value or value == float("inf"):  # click's range check lets nan and inf through
+        raise typer.BadParameter(f"{value} is not a finite number of seconds")
+    return value
+
+
+RetrySeconds = Annotated[
+    float,
+    typer.Option(
+        "--retry-seconds",
+        envvar="HEXAROT_CLIENT_RETRY_SECONDS",
+        metavar="SECONDS",
+        min=0.0,
+        callback=_finite_seconds,
+        help="[s] While following a job, wait this long for a service that stops answering (a restart: the job "
+        "goes on in the workers), then give up; 0: give up at once.",
+        show_envvar=True,
+    ),
+]
 AsJson = Annotated[bool, typer.Option("--json", help="Print the service's JSON instead of a table.")]
 
 

@@ -1,11 +1,22 @@
 """Follow a job to its end: a live progress bar of generations with the best cost and an ETA.
 
 The job's server-sent events (`GET /jobs/{id}/events`: one per finished generation, then the
-final state) drive the display; if the stream is not offered or breaks, the job is polled
-instead (`GET /jobs/{id}`), so a restarted service or a proxy that buffers streams only makes
-the display coarser. A stream that ends before the job does is opened again with `Last-Event-ID`,
-the last generation shown, so the service sends only what is new. On a terminal the display is
-a rich progress bar; elsewhere (a CI log, a pipe) it is one plain line per generation.
+final state) drive the display; if the service does not offer the stream, or the stream breaks
+while the service still answers (a proxy that cuts or buffers it), the job is polled instead
+(`GET /jobs/{id}`), which only makes the display coarser. A stream that ends before the job does
+is opened again with `Last-Event-ID`, the last generation shown, so the service sends only what
+is new.
+
+A service that stops answering (a restart: the workers, and so the job, go on without it) is
+waited for (`outage.Outage`): one line says it is unreachable, attempts follow with a bounded
+back-off for up to `retry_seconds` (HEXAROT_CLIENT_RETRY_SECONDS), and when it answers again the
+job and its history are read again, each generation not shown yet is shown, and the stream
+resumes after the last one shown: none is shown twice, none is left out. Past the limit the
+follower ends with one line. The first request is not retried: a wrong --url or a service that
+was never started fails at once.
+
+On a terminal the display is a rich progress bar; elsewhere (a CI log, a pipe) it is one plain
+line per generation.
 """
 
 from __future__ import annotations
@@ -21,12 +32,17 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn
 from workers.states import JobStatus
 
 from .client import Client
-from .errors import ServiceError, Unreachable
+from .errors import ClientError, ServiceError, Unreachable
+from .options import DEFAULT_RETRY_SECONDS
+from .outage import Outage, retryable
 
 __all__ = ["watch", "eta_text", "finished", "RowEta"]
 
 
 _FINISHED = frozenset(state for state in JobStatus if state.finished)
+
+# what a service without the event stream (or a proxy in front of it) answers GET /jobs/{id}/events with
+_NO_STREAM = frozenset({404, 405, 406, 501})
 
 
 def finished(status: str) -> bool:
@@ -57,6 +73,7 @@ class _Display:
         self.generations = generations
         self.generation = 0
         self.status = "queued"
+        self.unreachable = False  # the service does not answer; the bar's description says so
         self._progress: Progress | None = None
         self._task = None
 
@@ -85,7 +102,19 @@ class _Display:
 
     def _description(self) -> str:
         waiting = " (waiting for a worker)" if self.status == "queued" else ""
-        return f"job {self.job_id} {self.status}{waiting}"
+        away = " (service unreachable, retrying)" if self.unreachable else ""
+        return f"job {self.job_id} {self.status}{waiting}{away}"
+
+    def note(self, text: str) -> None:
+        """A line for the person watching (above the bar on a terminal)."""
+        self._line(text)
+
+    def away(self, unreachable: bool) -> None:
+        """Whether the service is unreachable now (shown in the bar's description)."""
+        if unreachable != self.unreachable:
+            self.unreachable = unreachable
+            if self._progress is not None:
+                self._progress.update(self._task, description=self._description())
 
     def state(self, status: str) -> None:
         if status == self.status:
@@ -181,6 +210,18 @@ def _show_job(display: _Display, job: Mapping[str, Any], eta: _PollEta) -> None:
         )
 
 
+def _show_rows(display: _Display, rows: list[Mapping[str, Any]], eta: RowEta) -> None:
+    """Show each history row (or generation event) after the last generation shown, in order."""
+    for row in rows:
+        if int(row["generation"]) > display.generation:
+            display.generation_done(
+                generation=int(row["generation"]),
+                best_cost=row.get("best_cost"),
+                eta=eta(row),
+                mean=row.get("mean_cost"),
+            )
+
+
 def _follow_events(client: Client, job_id: int, display: _Display, eta: RowEta) -> bool:
     """Show the job's events until its final state (True) or the end of the stream (False)."""
     for event in client.events(job_id, last_event_id=display.generation):
@@ -194,37 +235,69 @@ def _follow_events(client: Client, job_id: int, display: _Display, eta: RowEta) 
             continue
         if event.event == "generation" or ("generation" in data and "best_cost" in data):
             display.state("running")
-            display.generation_done(
-                generation=int(data["generation"]),
-                best_cost=data.get("best_cost"),
-                eta=eta(data),
-                mean=data.get("mean_cost"),
-            )
+            _show_rows(display, [data], eta)
     return False
 
 
-def watch(client: Client, job_id: int, *, console: Console, poll_seconds: float = 1.0) -> dict:
+def _catch_up(client: Client, job_id: int, display: _Display, eta: RowEta, outage: Outage) -> dict:
+    """After an outage: the job and its history read again and each generation not shown yet
+    shown; returns the job resource. The job is read first: its rows are written before its final
+    state, so a finished job read here has all of them in the history read after it."""
+    job = client.job(job_id)
+    rows = client.history(job_id)
+    progress = job.get("progress") or {}
+    outage.answered(f"{job['status']}, at generation {progress.get('generation') or 0} of {display.generations}")
+    display.away(False)
+    display.state(job["status"])
+    _show_rows(display, rows, eta)
+    return job
+
+
+def watch(
+    client: Client,
+    job_id: int,
+    *,
+    console: Console,
+    poll_seconds: float = 1.0,
+    retry_seconds: float = DEFAULT_RETRY_SECONDS,
+) -> dict:
     """Follow job `job_id` until it is finished and return its final resource.
 
-    Raises `ClientError` for an unknown job or a service that cannot be reached while polling.
+    poll_seconds: [s] the wait between two reads of the job when it is polled, and before a
+    stream is opened again. retry_seconds: [s] how long a service that stops answering is waited
+    for (0: not at all). Raises `ClientError` for an unknown or deleted job, a service that
+    cannot be reached at the first request, or one that stays unreachable past `retry_seconds`.
     """
     job = client.job(job_id)
     generations = int(job["spec"]["ga"]["generations"])
     poll_eta, row_eta = _PollEta(), RowEta(generations)
     with _Display(console, job_id=job_id, generations=generations) as display:
+        outage = Outage(url=client.url, job_id=job_id, retry_seconds=retry_seconds, say=display.note)
         _show_job(display, job, poll_eta)
+        offers_events = True
         use_events = not finished(job["status"])
         while not finished(job["status"]):
-            if use_events:
-                try:
-                    _follow_events(client, job_id, display, row_eta)
-                except ServiceError as exc:
-                    if exc.status_code not in (404, 405, 406, 501):
-                        raise
-                    use_events = False  # no event stream here: poll
-                except Unreachable:
-                    use_events = False  # the stream broke; polling says whether the service is gone
-            job = client.job(job_id)
+            try:
+                if outage.ongoing:
+                    job = _catch_up(client, job_id, display, row_eta, outage)
+                    use_events = offers_events  # the service is back: its stream resumes after what was shown
+                else:
+                    if use_events:
+                        try:
+                            _follow_events(client, job_id, display, row_eta)
+                        except ServiceError as exc:
+                            if exc.status_code not in _NO_STREAM:
+                                raise
+                            offers_events = use_events = False  # no event stream here: poll
+                        except Unreachable:
+                            use_events = False  # the stream broke; reading the job says whether the service is gone
+                    job = client.job(job_id)
+            except ClientError as exc:
+                if not retryable(exc):
+                    raise
+                outage.failed(exc)  # says so, waits; raises past the limit
+                display.away(True)
+                continue
             _show_job(display, job, poll_eta)
             if not finished(job["status"]):
                 time.sleep(poll_seconds)  # also between reconnects, so a stream that ends at once cannot spin
