@@ -1,5 +1,6 @@
 """The `hexarot-tune` processes the end-to-end and browser tests run (service, workers): started
-with their output in a log file of the working folder, stopped with SIGTERM as an operator would."""
+with their output in a log file of the working folder, stopped with SIGTERM as an operator would,
+or killed with SIGKILL as a crash would."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import sys
 from pathlib import Path
 from typing import IO
 
-__all__ = ["start_cli", "stop_all"]
+__all__ = ["start_cli", "stop_all", "kill"]
 
 
 def start_cli(workdir: Path, env: dict, name: str, args: list[str]) -> tuple[subprocess.Popen, IO[bytes]]:
@@ -38,3 +39,10 @@ def stop_all(processes: list[tuple[subprocess.Popen, IO[bytes]]]) -> None:
             process.kill()
             process.wait()
         log.close()
+
+
+def kill(process: subprocess.Popen) -> None:
+    """SIGKILL `process` (no clean-up, no goodbye to its clients, as a crash) and wait for it to be
+    gone; its log is closed by stop_all with the others."""
+    process.kill()
+    process.wait(timeout=30)

@@ -2,7 +2,8 @@
 port, driven by the CLI as a user runs it (each command a subprocess of its own).
 
 The processes share this process's numba cache (`NUMBA_CACHE_DIR`, which CI warms; warmed here
-too), so none of them compiles the kernel. Their logs are printed when a test fails.
+too), so none of them compiles the kernel. Their logs are printed when a test fails. `service` is
+one such pair for the whole session; a test that kills its service starts its own (`start_stack`).
 """
 
 from __future__ import annotations
@@ -58,13 +59,11 @@ class Service:
         return sorted(self.workdir.glob("*.log"))
 
 
-@pytest.fixture(scope="session")
-def service(tmp_path_factory):
-    """The service and one worker on a fresh SQLite file, for the whole session."""
+def start_stack(workdir: Path) -> Service:
+    """The service and one worker on a fresh SQLite file in `workdir`, up (`health` answers)."""
     import sim.engines.compiled
 
     sim.engines.compiled.warm_up()  # fill the shared cache before the processes load it
-    workdir = tmp_path_factory.mktemp("e2e")
     port = free_port()
     env = {key: value for key, value in os.environ.items() if not key.startswith("HEXAROT_")}
     env.update(FAST_QUEUE)
@@ -80,13 +79,22 @@ def service(tmp_path_factory):
     if up.returncode != 0:
         stop_all(processes)
         pytest.fail(f"the service did not come up: {up.stderr}\n{running.logs()}")
+    return running
+
+
+@pytest.fixture(scope="session")
+def service(tmp_path_factory):
+    """The service and one worker on a fresh SQLite file, for the whole session."""
+    running = start_stack(tmp_path_factory.mktemp("e2e"))
     yield running
-    stop_all(processes)
+    stop_all(running.processes)
 
 
 @pytest.hookimpl(tryfirst=True, hookwrapper=True)
 def pytest_runtest_makereport(item, call):
     outcome = yield
     report = outcome.get_result()
-    if report.when == "call" and report.failed and "service" in getattr(item, "funcargs", {}):
-        report.sections.append(("service and worker logs", item.funcargs["service"].logs()))
+    if report.when == "call" and report.failed:
+        for value in getattr(item, "funcargs", {}).values():
+            if isinstance(value, Service):
+                report.sections.append(("service and worker logs", value.logs()))
