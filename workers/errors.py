@@ -119,7 +119,10 @@ class SchemaOutdated(StoreError):
 
 
 class LeaseLost(WorkersError, RuntimeError):
-    """This worker no longer holds the job's lease (it expired and another worker may run the job)."""
+    """This worker no longer holds the job's lease (it expired and another worker may run the job).
+
+    Its message begins with the job and the claim, "job N: attempt A …", so a log line quotes it whole.
+    """
 
 
 class IncompatibleCheckpoint(WorkersError, RuntimeError):

@@ -225,7 +225,8 @@ class Worker:
             with heartbeat, writer:
                 outcome = self._run(claim, heartbeat, writer)
         except LeaseLost as exc:
-            log.warning("job %d: %s; stopping without writing", claim.job_id, exc)
+            # the message names the job already (`LeaseLost`): prefixing it again said "job N: job N:"
+            log.warning("%s; stopping without writing", exc)
             return Outcome.LOST
         except StoreUnavailable as exc:
             return self._interrupted(claim, exc)
@@ -333,7 +334,9 @@ class Worker:
     def _boundary(self, claim: Claim, heartbeat: Heartbeat, writer: GenerationWriter) -> Outcome | None:
         """What ends the job at a generation boundary (None: go on). See the module docstring."""
         if heartbeat.lost.is_set():
-            raise LeaseLost(f"job {claim.job_id}: the heartbeat lost the lease")
+            raise LeaseLost(
+                f"job {claim.job_id}: attempt {claim.attempt} no longer holds the lease (seen by the heartbeat)"
+            )
         if heartbeat.cancel_requested.is_set() or writer.cancel_requested:
             writer.drain()
             self._end(claim, JobStatus.CANCELLED)

@@ -1,10 +1,13 @@
 """How a job's claims end, counted apart (revision 0004): store faults are never bounded, lost
-leases are; a worker back from an outage leaves expired leases alone; a claim whose answer was
-lost is handed back. On SQLite and PostgreSQL, with an explicit clock (nothing here sleeps)."""
+leases are; every claim but the one that finishes the job is counted by how it ended; a worker back
+from an outage leaves expired leases alone; a claim whose answer was lost is handed back; a worker
+that finds its lease lost says so naming the job once. On SQLite and PostgreSQL, with an explicit
+clock (nothing here sleeps)."""
 
 from __future__ import annotations
 
 import json
+import logging
 import threading
 from datetime import UTC, datetime, timedelta
 
@@ -13,15 +16,19 @@ import pytest
 from sqlalchemy import text
 from sqlalchemy.engine import make_url
 
+import sim
 import workers
 from workers import migrate, queue
+from workers import worker as worker_module
 from workers.errors import LeaseLost
 from workers.settings import Settings
 from workers.states import JobStatus
-from workers.store import Store
+from workers.store import Store, utcnow
 from workers.wakeup import CHANNEL, Wakeup
+from workers.worker import Outcome, Worker
 
-from .conftest import TINY
+from .conftest import FAST_QUEUE, TINY, spec_dict
+from .exactly_once import LEASE_LOST, claim_counts, claims_not_ended
 
 T0 = datetime(2026, 12, 13, 12, 0, 0, tzinfo=UTC)
 LEASE = 30.0
@@ -67,6 +74,43 @@ def test_a_lost_lease_is_counted_when_the_job_is_claimed_again_and_bounds_it(sto
     assert _claim(store, owner="w3", now=T0 + 2 * EXPIRED, max_attempts=2) is None
     job = workers.get(job_id, store=store)
     assert job.status is JobStatus.FAILED and "gave up after 2 attempts" in job.error and job.lost_leases == 2
+    assert claims_not_ended(claim_counts(store, job_id)) == 0  # reaped: its last claim ended with its lease
+
+
+def test_every_claim_but_the_one_that_finishes_the_job_is_counted_by_how_it_ended(store):
+    """attempts = releases + store_faults + lost_leases + the claims no counter ended (1 while a
+    claim runs and after the claim that finished the job, 0 while the job is queued): the invariant
+    the exactly-once tests assert of jobs whose leases expired under load."""
+    job_id = workers.submit(TINY, store=store)
+
+    def counted(not_ended: int) -> dict[str, int]:
+        counts = claim_counts(store, job_id)
+        assert claims_not_ended(counts) == not_ended, counts
+        return counts
+
+    def claim(owner: str, now: datetime):
+        claimed = _claim(store, owner, now=now, max_attempts=10)
+        assert claimed is not None and claimed.job_id == job_id
+        counted(1)
+        return claimed
+
+    with store.write() as session:  # a clean shutdown hands it back
+        queue.release(session, claim("w1", T0))
+    counted(0)
+    with store.write() as session:  # a store fault interrupts it
+        queue.release(session, claim("w2", T0), store_fault=True)
+    counted(0)
+    claim("w3", T0)
+    cut_off = claim("w4", T0 + EXPIRED)  # w3's lease expired: w3 lost it
+    claim("w5", T0 + 2 * EXPIRED)  # w4's too, but w4 was cut off from the store: a store fault
+    with store.write() as session:
+        assert queue.count_store_fault(session, cut_off)
+        assert queue.release_orphans(session, owner="w5") == [job_id]  # w5 never heard of its claim
+    counted(0)
+    last = claim("w6", T0 + 2 * EXPIRED)
+    with store.write() as session:
+        queue.finish(session, last, status=JobStatus.SUCCEEDED)
+    assert counted(1) == {"attempts": 6, "releases": 1, "store_faults": 3, "lost_leases": 1}
 
 
 def test_a_store_fault_noted_after_a_takeover_turns_the_lost_lease_into_a_store_fault(store):
@@ -206,3 +250,71 @@ def test_notifications_that_came_while_the_worker_was_busy_wake_it_once(pg_url):
     finally:
         wakeup.close()
         store.dispose()
+
+
+# ----------------------------------------------------------------------------- the lost lease's log line
+def _lease_lost_lines(caplog) -> list[str]:
+    """What the worker logged of the lease it lost."""
+    return [record.getMessage() for record in caplog.records if LEASE_LOST in record.getMessage()]
+
+
+def _take_over(store, job_id: int) -> None:
+    """Claim the job as another worker does once its lease expired."""
+    taken = _claim(store, owner="the other worker", now=utcnow() + EXPIRED, max_attempts=10)
+    assert taken is not None and taken.job_id == job_id and taken.attempt == 2
+
+
+def _worker(store, **changes) -> Worker:
+    return Worker(store, settings=Settings(database_url=store.url, **{**FAST_QUEUE, **changes}), name="late")
+
+
+def test_a_worker_whose_write_finds_its_lease_lost_logs_the_job_once(sqlite_store, caplog):
+    caplog.set_level(logging.WARNING, logger=worker_module.__name__)
+    job_id = workers.submit(TINY, store=sqlite_store)
+    late = _worker(sqlite_store)
+    claim = late.claim()
+    _take_over(sqlite_store, job_id)  # before the late worker's first write
+    assert late.run_claim(claim) is Outcome.LOST
+    assert _lease_lost_lines(caplog) == [f"job {job_id}: attempt 1 no longer holds the lease; stopping without writing"]
+
+
+class _Told(threading.Event):
+    """An event that also sets `also` once set itself."""
+
+    def __init__(self, also: threading.Event):
+        super().__init__()
+        self.also = also
+
+    def set(self) -> None:
+        super().set()
+        self.also.set()
+
+
+def test_a_worker_whose_heartbeat_finds_its_lease_lost_logs_the_job_once(sqlite_store, caplog, monkeypatch):
+    """The job is taken over while its first generation simulates; the generation waits until the
+    heartbeat has found the lease lost, so the worker learns it from the heartbeat."""
+    caplog.set_level(logging.WARNING, logger=worker_module.__name__)
+    job_id = workers.submit(spec_dict(population=4, generations=3, duration=0.1), store=sqlite_store)
+    noticed = threading.Event()
+
+    class TellingHeartbeat(worker_module.Heartbeat):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.lost = _Told(noticed)
+
+    real = sim.evaluate_scenarios
+
+    def taken_over_meanwhile(scenarios, gains, **kwargs):
+        if not noticed.is_set():
+            _take_over(sqlite_store, job_id)
+            assert noticed.wait(timeout=60), "the heartbeat never found the lease lost"
+        return real(scenarios, gains, **kwargs)
+
+    monkeypatch.setattr(worker_module, "Heartbeat", TellingHeartbeat)
+    monkeypatch.setattr(sim, "evaluate_scenarios", taken_over_meanwhile)
+    late = _worker(sqlite_store, heartbeat_seconds=0.05)
+    assert late.run_claim(late.claim()) is Outcome.LOST
+    assert _lease_lost_lines(caplog) == [
+        f"job {job_id}: attempt 1 no longer holds the lease (seen by the heartbeat); stopping without writing"
+    ]
+    assert workers.history(job_id, store=sqlite_store) == []  # its first generation was fenced out
