@@ -35,12 +35,14 @@ def test_submit_and_get_with_a_key_is_submit_once(store):
     assert workers.list_jobs(store=store)[1] == 1
 
 
+@pytest.mark.exactly_once
 def test_a_burst_of_threads_all_write(sqlite_store):
-    errors, ids = [], []
+    """Twenty-four threads submit at once, each its own spec under its own key: each is stored once."""
+    errors, ids = [], {}
 
     def submit(n):
         try:
-            ids.append(workers.submit_and_get(spec_dict(seed=n + 1), key=f"k{n}", store=sqlite_store)[0].id)
+            ids[n] = workers.submit_and_get(spec_dict(seed=n + 1), key=f"k{n}", store=sqlite_store)[0].id
         except Exception as exc:  # noqa: BLE001 - the test reports any
             errors.append(exc)
 
@@ -49,7 +51,14 @@ def test_a_burst_of_threads_all_write(sqlite_store):
         thread.start()
     for thread in threads:
         thread.join()
-    assert errors == [] and sorted(ids) == list(range(1, 25))
+    assert errors == [] and sorted(ids.values()) == list(range(1, 25))
+    # each submission its own job, none mixed up with another's, and its key bound to it
+    assert all(workers.get(job_id, store=sqlite_store).spec.ga.seed == n + 1 for n, job_id in ids.items())
+    assert all(
+        workers.submit_once(spec_dict(seed=n + 1), key=f"k{n}", store=sqlite_store) == (job_id, False)
+        for n, job_id in ids.items()
+    )
+    assert workers.list_jobs(store=sqlite_store)[1] == 24
 
 
 def test_a_writer_waits_for_this_process_writers_no_longer_than_the_busy_timeout(sqlite_url):

@@ -1,24 +1,28 @@
-"""Real worker processes: killed with SIGKILL, stopped with SIGTERM, four at once on one queue.
+"""Real worker processes: killed with SIGKILL, stopped with SIGTERM, frozen past their lease, four at
+once on one queue. Each job must run exactly once (`exactly_once.assert_exactly_once`); a lease that
+expires because a worker was starved of CPU is allowed, and counted.
 
-Timeouts here guard against a hang; they assert nothing about speed.
+Timeouts here guard against a hang; they assert nothing about speed. The tests marked `exactly_once`
+run a second time in CI beside two busy loops, to hold on a loaded machine too.
 """
 
 from __future__ import annotations
 
-import re
+import os
 import signal
+import sqlite3
 
 import pytest
-from sqlalchemy import select
+from sqlalchemy.engine import make_url
 
 import workers
 from workers import migrate
-from workers.models import GenerationRow
 from workers.states import JobStatus
 from workers.store import Store
 from workers.tuning import Tuner
 
-from .conftest import ENGINE, SMALL, TINY, log_text, spec_dict, wait_until, without_elapsed
+from .conftest import ENGINE, SMALL, TINY, log_text, spec_dict, wait_until
+from .exactly_once import CLAIMED, assert_exactly_once, claim_counts, generations_written, lost_lease_lines
 
 pytestmark = pytest.mark.processes
 
@@ -28,7 +32,9 @@ CRASH = SMALL if ENGINE == "numpy" else spec_dict(population=20, generations=40,
 # SIGTERM lets the running generation finish and be written first: a job of many short
 # generations (200, the most a spec allows), so that it is still running however late the signal arrives
 LONG = SMALL if ENGINE == "numpy" else spec_dict(population=20, generations=200, duration=0.5)
-CLAIMED = re.compile(r"job (\d+): claimed \(attempt (\d+)\) by (\S+)")
+# The four-worker tests' bound on lost leases: a job whose lease expired under CPU starvation, even
+# several times, still runs to its end (the bound itself is tested in test_queue_counters)
+STARVED_ATTEMPTS = 20
 # each optimiser, and a pareto job whose front is stored with each generation
 OPTIMISERS = {
     "ga": {},
@@ -42,6 +48,11 @@ OPTIMISERS = {
 @pytest.fixture(scope="module")
 def reference_long():
     return workers.run(workers.validate_spec(LONG))
+
+
+@pytest.fixture(scope="module")
+def reference_crash():
+    return workers.run(workers.validate_spec(CRASH))
 
 
 @pytest.fixture(scope="module", params=list(OPTIMISERS))
@@ -58,23 +69,13 @@ def _job(store, job_id):
     return workers.get(job_id, store=store)
 
 
-def _attempts_by_generation(store, job_id):
-    with store.read() as session:
-        rows = session.execute(
-            select(GenerationRow.generation, GenerationRow.attempt)
-            .where(GenerationRow.job_id == job_id)
-            .order_by(GenerationRow.generation)
-        ).all()
-    return [tuple(row) for row in rows]
-
-
 def _stop(process, *, timeout=60.0) -> int:
     process.send_signal(signal.SIGTERM)
     return process.wait(timeout=timeout)
 
 
 def test_a_killed_worker_job_is_resumed_by_another_bit_for_bit(sqlite_store, spawn_worker, crash_job):
-    spec, reference_crash = crash_job
+    spec, reference = crash_job
     job_id = workers.submit(spec, store=sqlite_store)
     total = workers.validate_spec(spec).ga.generations
     first = spawn_worker(sqlite_store.url)
@@ -89,17 +90,12 @@ def test_a_killed_worker_job_is_resumed_by_another_bit_for_bit(sqlite_store, spa
     wait_until(lambda: _job(sqlite_store, job_id).status.finished, timeout=180, what="the resumed job to finish")
     assert _stop(second) == 0
 
-    job = _job(sqlite_store, job_id)
-    assert job.status is JobStatus.SUCCEEDED and job.attempts == 2, job.error
-    assert (job.lost_leases, job.store_faults) == (1, 0)  # a dead worker: a lost lease, not a store fault
-    history = workers.history(job_id, store=sqlite_store)
-    assert without_elapsed(history) == without_elapsed(reference_crash[0])
-    assert job.result == reference_crash[1]
-    if job.spec.objective.kind == "pareto":
-        assert workers.front(job_id, store=sqlite_store) == reference_crash[2]
-    # no generation lost or written twice; the first attempt's rows were kept, the second wrote the rest
+    assert_exactly_once(sqlite_store, job_id, reference)  # the killed worker's log tells nothing of its end
+    # a dead worker: a lost lease, not a store fault
+    assert claim_counts(sqlite_store, job_id) == {"attempts": 2, "releases": 0, "store_faults": 0, "lost_leases": 1}
+    # the first attempt's rows were kept, the second wrote the rest
     k = at_kill.generations
-    assert _attempts_by_generation(sqlite_store, job_id) == [(g, 1 if g <= k else 2) for g in range(1, total + 1)]
+    assert generations_written(sqlite_store, job_id) == [(g, 1 if g <= k else 2) for g in range(1, total + 1)]
     assert f"resuming after generation {k}" in log_text(second)
 
 
@@ -115,48 +111,108 @@ def test_sigterm_finishes_the_generation_releases_the_job_and_exits_cleanly(sqli
 
     second = spawn_worker(sqlite_store.url, "--once")  # no lease to wait for: the job is queued
     assert second.wait(timeout=180) == 0
-    job = _job(sqlite_store, job_id)
-    assert job.status is JobStatus.SUCCEEDED and job.attempts == 2
-    assert without_elapsed(workers.history(job_id, store=sqlite_store)) == without_elapsed(reference_long[0])
+    assert_exactly_once(sqlite_store, job_id, reference_long, logs=log_text(first) + log_text(second))
+    assert claim_counts(sqlite_store, job_id) == {"attempts": 2, "releases": 1, "store_faults": 0, "lost_leases": 0}
     k, total = released.generations, workers.validate_spec(LONG).ga.generations
-    assert _attempts_by_generation(sqlite_store, job_id) == [(g, 1 if g <= k else 2) for g in range(1, total + 1)]
+    assert generations_written(sqlite_store, job_id) == [(g, 1 if g <= k else 2) for g in range(1, total + 1)]
 
 
-def _exactly_once(store: Store, processes, reference, *, workers_expected: int):
-    logs = lambda: "".join(log_text(p) for p in processes)  # noqa: E731
-    wait_until(lambda: logs().count(" ready: claiming jobs") >= workers_expected, timeout=120, what="the workers")
+def _stopped(process) -> None:
+    """Wait until `process`, a child sent SIGSTOP, has stopped (the signal takes effect asynchronously)."""
+    _, status = os.waitpid(process.pid, os.WUNTRACED)  # reports the stop; the child is not reaped
+    assert os.WIFSTOPPED(status), status
+
+
+def _freeze_outside_a_write(process, database: str) -> bool:
+    """SIGSTOP `process`; True if it holds no write lock of the SQLite file `database`, else SIGCONT
+    it and False. Frozen inside a write it would hold the lock and so stop every worker, not just
+    lose its lease."""
+    process.send_signal(signal.SIGSTOP)
+    _stopped(process)
+    probe = sqlite3.connect(database, timeout=0, isolation_level=None)
+    try:
+        probe.execute("BEGIN IMMEDIATE")
+        probe.execute("ROLLBACK")
+        return True
+    except sqlite3.OperationalError:  # frozen during its write: let it finish, try again
+        process.send_signal(signal.SIGCONT)
+        return False
+    finally:
+        probe.close()
+
+
+def test_a_worker_frozen_past_its_lease_loses_the_job_says_so_once_and_writes_nothing(
+    sqlite_store, spawn_worker, reference_crash
+):
+    """CPU starvation made certain: the worker is stopped (SIGSTOP) for longer than its lease while
+    another worker takes its job over, then continued."""
+    job_id = workers.submit(CRASH, store=sqlite_store)
+    total = workers.validate_spec(CRASH).ga.generations
+    first = spawn_worker(sqlite_store.url)
+    wait_until(lambda: _job(sqlite_store, job_id).generations >= 2, timeout=120, what="two generations")
+    database = make_url(sqlite_store.url).database
+    wait_until(lambda: _freeze_outside_a_write(first, database), timeout=60, what="a freeze outside a write")
+    try:
+        at_freeze = _job(sqlite_store, job_id)
+        assert at_freeze.status is JobStatus.RUNNING, "the job ended before the freeze: make CRASH longer"
+        second = spawn_worker(sqlite_store.url)  # claims the job once the frozen worker's lease expired
+        wait_until(lambda: f"job {job_id}: claimed (attempt 2)" in log_text(second), timeout=120, what="the takeover")
+    finally:
+        first.send_signal(signal.SIGCONT)
+    wait_until(lambda: lost_lease_lines(log_text(first), job_id), timeout=120, what="the frozen worker to notice")
+    wait_until(lambda: _job(sqlite_store, job_id).status.finished, timeout=180, what="the job to finish")
+    assert _stop(first) == 0 and _stop(second) == 0
+
+    assert_exactly_once(sqlite_store, job_id, reference_crash, logs=log_text(first) + log_text(second))
+    assert claim_counts(sqlite_store, job_id) == {"attempts": 2, "releases": 0, "store_faults": 0, "lost_leases": 1}
+    k = at_freeze.generations
+    assert generations_written(sqlite_store, job_id) == [(g, 1 if g <= k else 2) for g in range(1, total + 1)]
+    [line] = lost_lease_lines(log_text(first), job_id)
+    assert f"job {job_id}: attempt 1 no longer holds the lease" in line and line.count(f"job {job_id}") == 1
+    assert f"resuming after generation {k}" in log_text(second)
+
+
+def _exactly_once(store: Store, processes, reference, *, workers_expected: int, store_faults_expected: bool):
+    """Twenty jobs submitted at once to the workers of `processes`: each runs exactly once (a lease lost
+    to CPU starvation allowed and counted); returns the owners of the claims."""
+    logs = lambda: "\n".join(log_text(p) for p in processes)  # noqa: E731
+    wait_until(lambda: logs().count(" ready: claiming jobs") >= workers_expected, timeout=300, what="the workers")
     with store.write() as session:  # all at once, so that the workers race for them
         ids = [workers.submit(TINY, session=session) for _ in range(20)]
-    wait_until(lambda: all(_job(store, i).status.finished for i in ids), timeout=240, what="all twenty jobs to finish")
+    wait_until(lambda: all(_job(store, i).status.finished for i in ids), timeout=600, what="all twenty jobs to finish")
     assert all(_stop(p) == 0 for p in processes)
 
     text = logs()
-    assert "database is locked" not in text and "Traceback" not in text, text[-3000:]
-    claims = [(int(job), int(attempt)) for job, attempt, _ in CLAIMED.findall(text)]
-    assert sorted(claims) == [(i, 1) for i in sorted(ids)]  # each job claimed once, by one worker
-    owners = {owner for _, _, owner in CLAIMED.findall(text)}
-    for job_id in ids:
-        job = _job(store, job_id)
-        assert job.status is JobStatus.SUCCEEDED and job.attempts == 1, job.error
-        assert _attempts_by_generation(store, job_id) == [(1, 1), (2, 1)]
-        # whichever worker ran it, the same spec gave the same history
-        assert without_elapsed(workers.history(job_id, store=store)) == without_elapsed(reference[0])
-        assert job.result == reference[1]
-    return owners
+    assert "Traceback" not in text, text[-3000:]
+    for job_id in ids:  # whichever workers ran it, and however often, the same spec gave the same history
+        assert_exactly_once(store, job_id, reference, logs=text)
+    counts = [claim_counts(store, job_id) for job_id in ids]
+    assert all(count["releases"] == 0 for count in counts)  # no worker stopped while a job ran
+    if not store_faults_expected:
+        assert "database is locked" not in text and all(count["store_faults"] == 0 for count in counts), counts
+    claims = CLAIMED.findall(text)
+    assert {int(job) for job, _, _ in claims} == set(ids)  # and no other job
+    return {owner for _, _, owner in claims}
 
 
+@pytest.mark.exactly_once
 def test_four_worker_processes_on_one_sqlite_file_run_each_job_exactly_once(sqlite_store, spawn_worker, reference_tiny):
-    processes = [spawn_worker(sqlite_store.url) for _ in range(4)]
-    owners = _exactly_once(sqlite_store, processes, reference_tiny, workers_expected=4)
+    processes = [spawn_worker(sqlite_store.url, max_attempts=STARVED_ATTEMPTS) for _ in range(4)]
+    # a worker starved inside its write holds the lock; the others wait for it within the busy
+    # timeout (30 s): no store fault
+    owners = _exactly_once(sqlite_store, processes, reference_tiny, workers_expected=4, store_faults_expected=False)
     assert len(owners) >= 2  # the work was shared
 
 
 @pytest.mark.postgres
+@pytest.mark.exactly_once
 def test_four_worker_processes_on_postgresql_run_each_job_exactly_once(pg_url, spawn_worker, reference_tiny):
     store = Store(pg_url)
     migrate.upgrade(store)
-    parent = spawn_worker(pg_url, "--concurrency", "4")  # one parent, four worker processes
-    owners = _exactly_once(store, [parent], reference_tiny, workers_expected=4)
+    parent = spawn_worker(pg_url, "--concurrency", "4", max_attempts=STARVED_ATTEMPTS)  # one parent, four workers
+    # a worker starved inside a transaction for a third of its lease has its session ended by the
+    # server (`connections.worker_session_options`): a store fault, by design, and counted
+    owners = _exactly_once(store, [parent], reference_tiny, workers_expected=4, store_faults_expected=True)
     assert len(owners) >= 2
     store.dispose()
 
