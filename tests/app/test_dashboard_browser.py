@@ -26,7 +26,7 @@ from app.cli.export import gains_document
 from tests.cli_processes import start_cli, stop_all
 from tests.e2e.conftest import FAST_QUEUE, REPO, free_port
 
-from .chromium import CHROMIUM, CHROMIUM_ARGS
+from .chromium import CHROMIUM, CHROMIUM_ARGS, page_problems
 
 playwright_api = pytest.importorskip("playwright.sync_api", reason="Playwright for Python is not installed")
 
@@ -98,15 +98,7 @@ def page(browser):
     """A fresh browser context (its own sessionStorage); fails the test on a policy violation or a script error."""
     context = browser.new_context(viewport={"width": 1280, "height": 900}, accept_downloads=True)
     tab = context.new_page()
-    problems = []
-    # an answer of 4xx is logged as a failed load: expected here (a 422, a 401 before the token)
-    tab.on(
-        "console",
-        lambda m: (
-            problems.append(m.text) if m.type == "error" and not m.text.startswith("Failed to load resource") else None
-        ),
-    )
-    tab.on("pageerror", lambda e: problems.append(f"script error: {e}"))
+    problems = page_problems(tab)
     tab.set_default_timeout(20_000)
     yield tab
     context.close()

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.cli_processes import start_cli, stop_all
+from tests.cli_processes import kill, start_cli, stop_all
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -50,6 +50,15 @@ class Service:
             text=True,
             timeout=timeout,
         )
+
+    def kill_service(self) -> None:
+        """SIGKILL the service, the stack's first process, as a crash would (the workers go on)."""
+        kill(self.processes[0][0])
+
+    def restart_service(self) -> None:
+        """Start the service again on its port, as a supervisor would; its log is `serve-again.log`."""
+        port = self.url.rsplit(":", 1)[1]
+        self.processes.append(start_cli(self.workdir, self.env, "serve-again", ["serve", "--port", port]))
 
     def logs(self) -> str:
         return "\n".join(f"--- {path.name}\n{path.read_text(errors='replace')[-4000:]}" for path in self.log_paths)

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.cli_processes import kill, start_cli
+from tests.cli_processes import start_cli
 
 from .conftest import Service, start_stack, stop_all
 
@@ -78,16 +78,11 @@ def _kill_service_at(stack: Service, job_id: int, followers: dict, generation: i
         return all(max(_generations(_text(log), job_id), default=0) >= generation for _, log in followers.values())
 
     _wait_for(f"both followers at generation {generation}", both_there)
-    kill(stack.processes[0][0])  # the first process of the stack is `serve`
+    stack.kill_service()
     _wait_for(
         "both followers to notice",
         lambda: all("is unreachable" in _text(log) for _, log in followers.values()),
     )
-
-
-def _restart_service(stack: Service) -> None:
-    port = stack.url.rsplit(":", 1)[1]
-    stack.processes.append(start_cli(stack.workdir, stack.env, "serve-again", ["serve", "--port", port]))
 
 
 def _exit_status(process: subprocess.Popen) -> int:
@@ -101,7 +96,7 @@ def test_watch_and_submit_wait_ride_out_a_killed_and_restarted_service(stack):
     job_id, followers = _follow(stack)
     _kill_service_at(stack, job_id, followers, generation=5)
     time.sleep(RESTART_AFTER)
-    _restart_service(stack)
+    stack.restart_service()
     for name, (process, log) in followers.items():
         assert _exit_status(process) == 0, f"{name}:\n{_text(log)}"
     job = json.loads(stack.cli("status", str(job_id), "--json").stdout)
@@ -136,7 +131,7 @@ def test_a_service_kept_down_past_the_limit_ends_both_followers_with_one_line(st
         assert text.count("retrying for up to 5 s") == 1
         shown[name] = max(_generations(text, job_id))
     # and the job did go on in the workers: a service started again finds it further on
-    _restart_service(stack)
+    stack.restart_service()
     assert stack.cli("health", "--wait", "60", timeout=90).returncode == 0
     job = json.loads(stack.cli("status", str(job_id), "--json").stdout)
     assert job["progress"]["generation"] > max(shown.values())

@@ -81,20 +81,39 @@ export function sseParser(onEvent) {
   };
 }
 
+/** The answers of a service that is not there yet (a proxy without it, a store not ready): it is retried. */
+const UNREACHABLE_STATUS = new Set([502, 503, 504]);
+
 /**
  * Follow GET `path` (server-sent events) over fetch, so that the token can go in a header (an
  * EventSource cannot send one). Calls `onEvent({event, id, data})`; reconnects after a dropped
  * connection with Last-Event-ID, until the stream ends by itself (the job's `final`) or `signal` aborts.
+ * Calls `onConnection(false)` when a reconnection finds the service unreachable (no answer, or a
+ * 502–504), and `onConnection(true)` when it answers again; a stream that breaks and reconnects at
+ * once is not reported.
  */
-export async function streamEvents(path, onEvent, { signal, lastEventId = 0 } = {}) {
+export async function streamEvents(path, onEvent, { signal, lastEventId = 0, onConnection = () => {} } = {}) {
   let last = lastEventId;
+  let reachable = true;
+  const reach = (answers) => {
+    if (answers === reachable || signal?.aborted) return;
+    reachable = answers;
+    onConnection(answers);
+  };
   for (let attempt = 0; !signal?.aborted; attempt++) {
     let ended = false;
     try {
       const extra = { Accept: "text/event-stream" };
       if (last) extra["Last-Event-ID"] = String(last);
-      const response = await fetch(path, { headers: headers(extra), signal });
-      if (!response.ok) throw await failure(response);
+      const response = await fetch(path, { headers: headers(extra), signal }).catch((error) => {
+        reach(false); // refused, reset or timed out: fetch gives a TypeError without the reason
+        throw error;
+      });
+      if (!response.ok) {
+        if (UNREACHABLE_STATUS.has(response.status)) reach(false);
+        throw await failure(response);
+      }
+      reach(true);
       const reader = response.body.pipeThrough(new TextDecoderStream()).getReader();
       const feed = sseParser((ev) => {
         if (ev.id) last = Number(ev.id);

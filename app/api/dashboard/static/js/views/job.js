@@ -87,6 +87,12 @@ function header(job) {
 export function jobView(el, id) {
   const abort = new AbortController();
   const head = h("div", { id: "job-head" });
+  // the workers do not need the service: while it is away the job goes on, and the stream catches up after
+  const offline = h(
+    "p",
+    { id: "job-offline", class: "notice", role: "status", hidden: true },
+    "Service unreachable, retrying… The job goes on in the workers; this page catches up when the service answers.",
+  );
   const actionsEl = h("div");
   const chartEl = h("div", { class: "chart", id: "convergence", "data-points": "0" });
   const resultEl = h("section", { id: "job-result" });
@@ -96,6 +102,7 @@ export function jobView(el, id) {
   fill(
     el,
     h("h1", {}, `Job #${id}`),
+    offline,
     head,
     actionsEl,
     h("section", {}, h("h2", {}, "Convergence"), chartEl),
@@ -164,7 +171,8 @@ export function jobView(el, id) {
       else if (ev.event === "error") say(`The event stream ended: ${ev.data.detail}`);
     };
     try {
-      await streamEvents(`/jobs/${id}/events`, onEvent, { signal: abort.signal, lastEventId: last });
+      const onConnection = (answers) => (offline.hidden = answers);
+      await streamEvents(`/jobs/${id}/events`, onEvent, { signal: abort.signal, lastEventId: last, onConnection });
     } catch (error) {
       if (!abort.signal.aborted) say(`The job's events: ${explain(error)}`);
     }
