@@ -232,7 +232,7 @@ def worker_thread(caplog, warm_engine):
 
     def start(url: str, **settings) -> Worker:
         worker_settings = Settings(database_url=url, **settings)
-        worker = Worker(Store.from_settings(worker_settings), settings=worker_settings)
+        worker = Worker(Store.for_worker(worker_settings), settings=worker_settings)
         thread = threading.Thread(target=worker.run, name=f"worker-{len(started) + 1}", daemon=True)
         thread.start()
         started.append((worker, thread))
