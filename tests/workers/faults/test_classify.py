@@ -12,9 +12,11 @@ import workers
 from workers import migrate
 from workers.errors import StoreError, StoreUnavailable
 from workers.faults import fault_text, is_transient
+from workers.models import JobRow
+from workers.settings import Settings
 from workers.store import Store
 
-from ..conftest import TINY
+from ..conftest import TINY, wait_until
 from .conftest import fill
 
 
@@ -109,5 +111,37 @@ def test_postgres_faults_of_the_server_are_transient_and_errors_of_the_request_a
         pg_server.start()
     assert isinstance(gone, StoreUnavailable), gone
     assert workers.list_jobs(store=store)[1] == 2  # back, and nothing of the refused submissions stored
+    admin.dispose()
+    store.dispose()
+
+
+def test_a_worker_transaction_the_server_ends_for_its_silence_is_transient(pg_server, own_pg_url):
+    """A worker's transaction left waiting on its client past its bound (as a worker cut off or
+    frozen leaves it) is ended by the server: the worker's next statement meets a store fault, and
+    nothing of the transaction is written."""
+    store = Store.for_worker(Settings(database_url=own_pg_url, lease_seconds=3.0, heartbeat_seconds=1.0))
+    job_id = workers.submit(TINY, store=store)
+    admin = pg_server.admin(own_pg_url.rsplit("/", 1)[1])
+
+    def backend_alive(pid: int) -> bool:
+        with admin.connect() as connection:
+            return connection.execute(
+                text("SELECT count(*) FROM pg_stat_activity WHERE pid = :pid"), {"pid": pid}
+            ).scalar()
+
+    def silent_write() -> None:
+        with store.write() as session:
+            session.execute(text("UPDATE jobs SET priority = 5"))
+            pid = session.execute(text("SELECT pg_backend_pid()")).scalar_one()
+            wait_until(lambda: not backend_alive(pid), timeout=30, what="the server to end the silent transaction")
+            session.execute(text("SELECT 1"))
+
+    fault = _fault(silent_write)
+    assert isinstance(fault, StoreUnavailable), fault
+    # SQLSTATE 25P03, which the server sent before it closed the connection
+    assert fault_text(fault).startswith("IdleInTransactionSessionTimeout: "), fault_text(fault)
+    with store.read() as session:  # the UPDATE was rolled back
+        assert session.get(JobRow, job_id).priority == 0
+    workers.submit(TINY, store=store)  # and the store's next session works
     admin.dispose()
     store.dispose()
