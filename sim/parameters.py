@@ -17,7 +17,7 @@ __all__ = [
     "MAX_DELAY_SAMPLES",
     "SEED_MAX",
     "HOME_POSE",
-    "PathParameter",
+    "ParameterRange",
     "PATH_PARAMETERS",
     "PATH_KINDS",
     "PATH_LENGTH",
@@ -44,12 +44,12 @@ _POSE = "(x, y, z, roll, pitch, yaw) [m, m, m, rad, rad, rad]"
 _LENGTH = 100.0  # [m] no hexarot, nor any of its paths, is larger
 
 
-class PathParameter(NamedTuple):
-    """A path parameter: its shape (() a number, (6,) a pose-like 6-vector), the sane range a job
-    spec accepts (`low` < or ≤ value ≤ `high`; beyond it a value is a typo, and the plant's
-    arithmetic would overflow), what it is with its unit, and whether it is a whole number.
-    What a path also needs (a positive duration, a cut-off below Nyquist, a path in reach) is
-    `sim.trajectories`' check."""
+class ParameterRange(NamedTuple):
+    """A parameter: its shape (() a number, (6,) a pose-like 6-vector, (3, 3) a matrix), the sane
+    range a job spec accepts (`low` < or ≤ value ≤ `high`; beyond it a value is a typo, and the
+    plant's arithmetic would overflow), what it is with its unit, and whether it is a whole
+    number. What a path also needs (a positive duration, a cut-off below Nyquist, a path in reach)
+    is `sim.trajectories`' check."""
 
     shape: tuple[int, ...]
     low: float
@@ -59,19 +59,19 @@ class PathParameter(NamedTuple):
     integer: bool = False
 
 
-PATH_PARAMETERS: dict[str, PathParameter] = {
-    "amplitude": PathParameter((6,), 0.0, _LENGTH, f"peak displacement per axis {_POSE}"),
-    "frequency": PathParameter((), 0.0, 1e3, "frequency [Hz]", open_low=True),
-    "duration": PathParameter((), 0.0, 1e9, "the path's length [s]", open_low=True),
-    "center": PathParameter((6,), -_LENGTH, _LENGTH, f"the pose the path is centred on (random: starts at) {_POSE}"),
-    "radius": PathParameter((), 0.0, _LENGTH, "radius [m]"),
-    "length": PathParameter((), 0.0, _LENGTH, "length along x [m]"),
-    "turns": PathParameter((), 0.0, 1e3, "number of turns"),
-    "edge": PathParameter((), 0.0, _LENGTH, "edge [m]"),
-    "segment_time": PathParameter((), 0.0, 1e9, "time per edge [s]; the path lasts 4× this", open_low=True),
-    "cutoff": PathParameter((), 0.0, 1e4, "low-pass cut-off [Hz], at most the Nyquist frequency", open_low=True),
-    "order": PathParameter((), 3, 12, "the Butterworth filter's order", integer=True),
-    "seed": PathParameter((), 0, SEED_MAX, "the path's own seed", integer=True),
+PATH_PARAMETERS: dict[str, ParameterRange] = {
+    "amplitude": ParameterRange((6,), 0.0, _LENGTH, f"peak displacement per axis {_POSE}"),
+    "frequency": ParameterRange((), 0.0, 1e3, "frequency [Hz]", open_low=True),
+    "duration": ParameterRange((), 0.0, 1e9, "the path's length [s]", open_low=True),
+    "center": ParameterRange((6,), -_LENGTH, _LENGTH, f"the pose the path is centred on (random: starts at) {_POSE}"),
+    "radius": ParameterRange((), 0.0, _LENGTH, "radius [m]"),
+    "length": ParameterRange((), 0.0, _LENGTH, "length along x [m]"),
+    "turns": ParameterRange((), 0.0, 1e3, "number of turns"),
+    "edge": ParameterRange((), 0.0, _LENGTH, "edge [m]"),
+    "segment_time": ParameterRange((), 0.0, 1e9, "time per edge [s]; the path lasts 4× this", open_low=True),
+    "cutoff": ParameterRange((), 0.0, 1e4, "low-pass cut-off [Hz], at most the Nyquist frequency", open_low=True),
+    "order": ParameterRange((), 3, 12, "the Butterworth filter's order", integer=True),
+    "seed": ParameterRange((), 0, SEED_MAX, "the path's own seed", integer=True),
 }
 """Every path parameter of any kind, by name: one meaning and range wherever a kind takes it."""
 

@@ -188,3 +188,30 @@ def test_a_room_of_workers_is_its_docstring_only():
             continue
         body = ast.parse(path.read_text()).body
         assert len(body) == 1 and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant), room
+
+
+TESTS = ROOT / "tests"
+
+
+def _test_modules() -> list[Path]:
+    return sorted(TESTS.rglob("*.py"))
+
+
+def test_no_test_imports_a_conftest():
+    importers = []
+    for path in _test_modules():
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").rpartition(".")[2] == "conftest":
+                importers.append(str(path.relative_to(ROOT)))
+    assert importers == []
+
+
+def test_no_fixture_is_written_twice():
+    # the same fixture in two folders' conftests belongs once in a conftest above both
+    written: dict[str, list[str]] = {}
+    for path in TESTS.rglob("conftest.py"):
+        for node in ast.parse(path.read_text()).body:
+            if isinstance(node, ast.FunctionDef) and any("fixture" in ast.unparse(d) for d in node.decorator_list):
+                body = ast.dump(ast.Module(body=node.body, type_ignores=[]))
+                written.setdefault(f"{node.name}: {body}", []).append(str(path.relative_to(ROOT)))
+    assert [paths for paths in written.values() if len(paths) > 1] == []

@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from .conftest import make_client
+from tests.helpers.service import make_client
 
 DEPTHS = [500, 800, 999, 2000, 5000]
 

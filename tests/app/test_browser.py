@@ -20,13 +20,17 @@ import uvicorn
 
 from app.api.main import create_app
 from app.api.settings import ApiSettings
+from tests.helpers.service import TEST_SETTINGS
 
 from .chromium import CHROMIUM, CHROMIUM_ARGS
-from .conftest import TEST_SETTINGS
 
-pytestmark = pytest.mark.skipif(
-    CHROMIUM is None, reason="no Chromium on PATH (Debian: apt-get install chromium); the browser tests need one"
-)
+# slow: headless Chromium
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.skipif(
+        CHROMIUM is None, reason="no Chromium on PATH (Debian: apt-get install chromium); the browser tests need one"
+    ),
+]
 
 SUMMARY = "Submit a tuning job"
 """An operation's summary: in the document, not in the pages' HTML; rendered by their scripts."""

@@ -15,9 +15,8 @@ from openapi_spec_validator.validation import OpenAPIV31SpecValidator
 
 import sim
 from app.api.openapi import REGENERATE, SECURITY
+from tests.helpers.service import make_client
 from workers.spec.types import ROBOT_FIELDS, TRAJECTORY_PARAMETERS
-
-from .conftest import make_client
 
 COMMITTED = Path(__file__).resolve().parents[2] / "docs" / "openapi.json"
 

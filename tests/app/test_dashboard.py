@@ -11,9 +11,8 @@ import pytest
 
 from app.api import dashboard
 from sim.names import CONTROLLERS, TRAJECTORIES
+from tests.helpers.service import make_client
 from workers.spec.jobspec import LAYOUTS
-
-from .conftest import make_client
 
 TOKEN = "dash-token"
 

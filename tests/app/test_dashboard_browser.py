@@ -23,14 +23,17 @@ import httpx
 import pytest
 
 from app.cli.export import gains_document
-from tests.cli_processes import start_cli, stop_all
-from tests.e2e.conftest import FAST_QUEUE, REPO, free_port
+from tests.helpers.processes import free_port, start_cli, stop_all
+from tests.helpers.stack import FAST_QUEUE_ENV as FAST_QUEUE
+from tests.helpers.stack import REPO
 
 from .chromium import CHROMIUM, CHROMIUM_ARGS, page_problems
 
 playwright_api = pytest.importorskip("playwright.sync_api", reason="Playwright for Python is not installed")
 
+# slow: headless Chromium against a real service and worker
 pytestmark = [
+    pytest.mark.slow,
     pytest.mark.processes,
     pytest.mark.skipif(
         CHROMIUM is None, reason="no Chromium (Debian: apt-get install chromium); the browser tests need one"

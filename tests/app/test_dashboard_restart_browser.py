@@ -14,13 +14,16 @@ import time
 import httpx
 import pytest
 
-from tests.e2e.conftest import start_stack, stop_all
+from tests.helpers.processes import stop_all
+from tests.helpers.stack import start_stack
 
 from .chromium import CHROMIUM, CHROMIUM_ARGS, page_problems
 
 playwright_api = pytest.importorskip("playwright.sync_api", reason="Playwright for Python is not installed")
 
+# slow: headless Chromium against a service killed and restarted
 pytestmark = [
+    pytest.mark.slow,
     pytest.mark.processes,
     pytest.mark.skipif(
         CHROMIUM is None, reason="no Chromium (Debian: apt-get install chromium); the browser tests need one"

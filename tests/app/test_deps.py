@@ -8,8 +8,7 @@ from fastapi.testclient import TestClient
 
 import app.api.deps as deps
 from app.api.main import create_app
-
-from .conftest import SPEC, make_client
+from tests.helpers.service import SPEC, make_client
 
 TOKEN = "s3cret-token"
 

@@ -14,8 +14,7 @@ from pathlib import Path
 import pytest
 
 from app.api.docs import PUBLIC_PATHS, REDOC, SWAGGER_UI, VENDORED
-
-from .conftest import make_client
+from tests.helpers.service import make_client
 
 TOKEN = "docs-token"
 ROOT = Path(__file__).resolve().parents[2]

@@ -20,10 +20,13 @@ from mypy import api as mypy_api
 
 from app.api.main import create_app
 from app.api.settings import ApiSettings
+from tests.helpers.jobs import ENGINE, FAST_QUEUE
+from tests.helpers.service import TEST_SETTINGS
 from workers.runtime.worker import Worker
 from workers.settings import Settings
 
-from .conftest import ENGINE, FAST_QUEUE, TEST_SETTINGS
+# slow: a client generated and type-checked with mypy
+pytestmark = pytest.mark.slow
 
 HERE = Path(__file__).resolve().parent
 CONFIG = HERE / "openapi-client-config.yaml"

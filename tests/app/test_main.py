@@ -11,10 +11,9 @@ import uvicorn
 import app.api.main as main
 from app.api.main import RefusedToListen, check_listen, create_app, run_server
 from app.api.settings import ApiSettings, get_settings
+from tests.helpers.service import UNREACHABLE_URL
 from workers.store import migrate
 from workers.store.database import Store
-
-from .conftest import UNREACHABLE_URL
 
 
 @pytest.mark.parametrize("host", ["127.0.0.1", "127.0.0.2", "::1", "[::1]", "localhost", "LOCALHOST"])

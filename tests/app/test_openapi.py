@@ -26,10 +26,12 @@ from hypothesis import HealthCheck, settings
 
 from app.api.main import create_app
 from app.api.settings import ApiSettings
+from tests.helpers.service import SPEC, TEST_SETTINGS, make_client, run_jobs
 from workers.store.database import Store
 from workers.store.migrate import upgrade
 
-from .conftest import SPEC, TEST_SETTINGS, make_client, run_jobs
+# slow: schemathesis generates hundreds of requests
+pytestmark = pytest.mark.slow
 
 MAX_EXAMPLES = int(os.environ.get("HEXAROT_TEST_MAX_EXAMPLES", "30"))  # more for a deeper search by hand
 TOKEN = "schemathesis-token"

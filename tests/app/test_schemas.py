@@ -9,8 +9,7 @@ import pytest
 from app.api.main import create_app
 from app.api.settings import ApiSettings
 from sim.names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, TRAJECTORIES
-
-from .conftest import UNREACHABLE_URL
+from tests.helpers.service import UNREACHABLE_URL
 
 
 @pytest.fixture(scope="module")

@@ -9,8 +9,7 @@ import httpx
 
 import app.api.routes.jobs as jobs_routes
 import workers
-
-from .conftest import SPEC, make_client
+from tests.helpers.service import SPEC, make_client
 
 
 def test_a_burst_is_served_a_few_at_a_time(sqlite_url, monkeypatch):

@@ -9,9 +9,8 @@ import tomllib
 import numpy as np
 
 import sim
+from tests.helpers.fake_service import job_resource
 from workers.tuning.validation import build_scenario, parse_spec
-
-from .conftest import job_resource
 
 
 def _one_error_line(result) -> str:

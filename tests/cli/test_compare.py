@@ -17,10 +17,9 @@ from app.cli.compare import ServiceTuning
 from app.cli.resimulate import Resimulator
 from report import FinishedJob
 from report.study.jobs import spec_key
+from tests.helpers.fake_service import TINY_SPEC, job_resource
 from workers.spec.jobspec import JobSpec
 from workers.spec.records import HistoryRow, TuningResult
-
-from .conftest import TINY_SPEC, job_resource
 
 
 def test_service_tuning_returns_the_workers_records(fake, tiny_run):

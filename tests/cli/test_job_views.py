@@ -10,8 +10,7 @@ import tomllib
 import pytest
 
 from app.cli.watch import RowEta, eta_text
-
-from .conftest import job_resource
+from tests.helpers.fake_service import job_resource
 
 HEIGHTS = [1.39, 1.287, 1.335, 0.848, 0.742, 0.303]
 

@@ -19,7 +19,7 @@ import json, sys
 import httpx
 from app.cli import options
 from app.cli.client import Client
-from tests.cli.conftest import FakeService, job_resource
+from tests.helpers.fake_service import FakeService, job_resource
 
 spec, rows, result = json.load(open(sys.argv[1]))
 fake = FakeService()

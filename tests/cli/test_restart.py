@@ -16,8 +16,7 @@ from rich.console import Console
 from app.cli.client import Client, ClientError, Unreachable
 from app.cli.outage import FIRST_DELAY, MAX_DELAY, Outage, retryable
 from app.cli.watch import watch
-
-from .conftest import job_resource
+from tests.helpers.fake_service import job_resource
 
 GENERATIONS = 10
 

@@ -11,9 +11,10 @@ import tomllib
 
 import pytest
 
-from .conftest import free_port
+from tests.helpers.stack import free_port
 
-pytestmark = pytest.mark.processes
+# slow: the service and a worker as real processes
+pytestmark = [pytest.mark.processes, pytest.mark.slow]
 
 SMALL = ["--population", "20", "--generations", "4", "--duration", "0.5", "--seed", "11"]
 

@@ -6,7 +6,8 @@ import json
 
 import pytest
 
-pytestmark = pytest.mark.processes
+# slow: the service and a worker as real processes
+pytestmark = [pytest.mark.processes, pytest.mark.slow]
 
 REDUCED = ["--population", "16", "--generations", "3", "--duration", "0.5", "--noise-seeds", "1"]
 

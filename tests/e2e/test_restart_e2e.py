@@ -16,11 +16,11 @@ from pathlib import Path
 
 import pytest
 
-from tests.cli_processes import start_cli
+from tests.helpers.processes import start_cli, stop_all
+from tests.helpers.stack import Service, start_stack
 
-from .conftest import Service, start_stack, stop_all
-
-pytestmark = pytest.mark.processes
+# slow: the service killed and restarted under real processes
+pytestmark = [pytest.mark.processes, pytest.mark.slow]
 
 GENERATIONS = 150
 # 20 individuals on 1 s of the spiral: about 0.1 s a generation here, so the job outlasts the gap

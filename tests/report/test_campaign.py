@@ -50,6 +50,7 @@ def _job(jobs, key, noise_std=REDUCED.noise_std, friction=0.0):
     )
 
 
+@pytest.mark.slow
 def test_the_report_and_its_tables_are_written(produced):
     directory, path, result = produced
     text = path.read_text()

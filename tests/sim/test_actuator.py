@@ -10,7 +10,7 @@ import sim
 from sim.actuator import coulomb_velocity_min, friction_torque, joint_inertia_bound, lag_factor
 from sim.engines.numpy import rk4_step
 from sim.trajectories import Trajectory
-from tests.conftest import random_poses
+from tests.helpers.plant import random_poses
 
 WEIGHTLESS = sim.Robot.default().replace(g=0.0)
 
@@ -31,6 +31,7 @@ def _free_motion(robot, X, Xd, dt, steps):
     return np.concatenate(Xs), np.concatenate(Xds)
 
 
+@pytest.mark.slow
 def test_coulomb_friction_dissipates_energy_at_its_rate():
     """g = 0, τ = 0: E(t) - E(0) = -∫ Σ (τ_c tanh(ψ'/v) ψ' + b ψ'²) dt, the integral by Simpson's rule."""
     robot = WEIGHTLESS.replace(coulomb=20.0, coulomb_velocity=0.05, b=5.0)

@@ -6,7 +6,7 @@ import pytest
 import sim
 from sim import controllers
 from sim.scenario import check_gains
-from tests.sim.conftest import STABLE, per_joint
+from tests.helpers.plant import STABLE, per_joint
 
 
 def test_unknown_controller_raises_instead_of_defaulting():

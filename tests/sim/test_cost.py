@@ -8,7 +8,7 @@ import pytest
 
 import sim
 from sim import cost
-from tests.sim.conftest import STABLE, numpy_scenario, per_joint
+from tests.helpers.plant import STABLE, numpy_scenario, per_joint
 
 NO_FEEDBACK = {"K_P": 0.0, "K_D": 0.0, "L_P": 0.0, "L_D": 0.0}
 
@@ -74,6 +74,7 @@ def test_a_run_clipped_on_every_sample(engine, torque_ref):
     np.testing.assert_array_equal(result.torque_peak[0], np.full(6, 50.0))
 
 
+@pytest.mark.slow
 def test_effort_and_saturation_are_those_of_the_time_series():
     """E is the mean of (τ/τ_ref)² over the samples and joints of the applied torque; the saturation the
     share of samples in which some joint sits at ±τ_max. The pid on the sine clips on part of its samples."""

@@ -6,7 +6,7 @@ import pytest
 import sim
 from sim.engines.numpy import rk4_step
 from sim.kinematics import leg_geometry, wrap_angle
-from tests.conftest import random_poses
+from tests.helpers.plant import random_poses
 
 GRAVITY_AT_HOME = np.array([209.2, 266.3, 110.3, -219.5, -247.0, -119.3])
 
@@ -55,6 +55,7 @@ def _integrate(robot, X, Xd, tau, steps, dt=1e-3):
         yield X, Xd
 
 
+@pytest.mark.slow
 def test_kinetic_energy_is_conserved_without_gravity_or_torque(robot):
     plant = robot.replace(g=0.0)
     X = sim.HOME[None].copy()
@@ -68,6 +69,7 @@ def test_kinetic_energy_is_conserved_without_gravity_or_torque(robot):
     assert drift < 1e-9
 
 
+@pytest.mark.slow
 def test_work_energy_balance_under_gravity_and_constant_torque(robot):
     X = sim.HOME[None].copy()
     Xd = np.zeros((1, 6))
@@ -85,6 +87,7 @@ def test_work_energy_balance_under_gravity_and_constant_torque(robot):
     assert np.abs(np.array(H) - H0).max() < 1e-5 * max(kinetic)
 
 
+@pytest.mark.slow
 def test_gravity_torque_holds_the_platform(robot, rng):
     for X0 in (sim.HOME, random_poses(rng, 1)[0]):
         start = X0[None].copy()

@@ -3,7 +3,7 @@ import pytest
 
 import sim
 from sim.kinematics import euler_rate_dot_times_rates, euler_rate_matrix, euler_rates_from_omega
-from tests.conftest import random_poses
+from tests.helpers.plant import random_poses
 
 
 def test_home_is_reachable_and_well_conditioned(robot):

@@ -9,7 +9,7 @@ import sim
 from sim import controllers, engines, names, trajectories
 from sim.engines import compiled
 from sim.scenario import check_gains
-from tests.sim.conftest import STABLE, per_joint
+from tests.helpers.plant import STABLE, per_joint
 
 
 def test_the_public_lists_are_the_names_module_s():

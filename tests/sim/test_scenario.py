@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import sim
-from tests.sim.conftest import STABLE, numpy_scenario, per_joint
+from tests.helpers.plant import STABLE, numpy_scenario, per_joint
 
 
 @pytest.mark.parametrize("duration", [0.1005, -1.0, 0.0, math.nan])

@@ -66,6 +66,7 @@ def _open_loop(delay, engine):
     return sim.evaluate(scenario, OBSERVER_ZERO, series=True).series
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("delay", [1, 7])
 def test_a_delay_of_d_samples_shifts_the_measured_series_by_d(engine, delay):

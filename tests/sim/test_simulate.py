@@ -8,7 +8,7 @@ import pytest
 
 import sim
 from sim import engines
-from tests.sim.conftest import STABLE, numpy_scenario, per_joint
+from tests.helpers.plant import STABLE, numpy_scenario, per_joint
 
 
 @pytest.mark.parametrize("engine", sim.ENGINES)
@@ -99,6 +99,7 @@ def test_blocks_that_mix_individuals_and_scenarios():
         _assert_same_bits(sim.evaluate(scenario, gains), result)
 
 
+@pytest.mark.slow
 def test_the_numpy_engine_runs_several_scenarios_too():
     scenarios = _variations(numpy_scenario(duration=0.05))[:4]
     gains = per_joint(STABLE["model_based"], n=2)

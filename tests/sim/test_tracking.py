@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import sim
-from tests.sim.conftest import STABLE, per_joint
+from tests.helpers.plant import STABLE, per_joint
 
 INCREMENTAL_FIC = {"S_e": 0.34, "S_d": 0.14, "S_u": 430.0}  # a fuzzy PI: needs friction to settle
 

@@ -1,85 +1,24 @@
-"""Fixtures of the workers tests: specs, stores on both backends, worker processes.
+"""Fixtures of the workers tests: reference runs, migrated stores on both backends, worker processes.
 
-Engine: the compiled one (the default of a job spec); HEXAROT_TEST_ENGINE=numpy runs the workers
-tests on the numpy reference instead (the physics is the same, only slower). PostgreSQL: the server of
-HEXAROT_TEST_POSTGRES_URL (default postgresql+psycopg://postgres@127.0.0.1:5432/test); each test
-gets a database of its own, created from that one and dropped afterwards; the tests skip when no
-server answers.
+The empty stores (`sqlite_url`, `pg_url`, `store_url`) and fresh settings are tests/conftest.py's;
+the specs and the queue settings are `tests.helpers.jobs`'.
 """
 
 from __future__ import annotations
 
-import json
 import os
-import secrets
 import signal
 import subprocess
 import sys
-import time
-from pathlib import Path
 
 import numpy as np
 import pytest
-from sqlalchemy import create_engine, text
-from sqlalchemy.engine import make_url
 
 import sim
 import workers
-from workers.settings import get_settings
+from tests.helpers.jobs import ENGINE, FAST_QUEUE, REPO, SMALL, TINY
 from workers.store import migrate
 from workers.store.database import Store
-
-ENGINE = os.environ.get("HEXAROT_TEST_ENGINE", "compiled")
-
-REPO = Path(__file__).resolve().parents[2]
-PG_URL = os.environ.get("HEXAROT_TEST_POSTGRES_URL", "postgresql+psycopg://postgres@127.0.0.1:5432/test")
-
-# Fast crash detection in tests: a killed worker's job is claimable again after 2 s.
-FAST_QUEUE = {"lease_seconds": 2.0, "heartbeat_seconds": 0.4, "poll_seconds": 0.1, "max_attempts": 3}
-
-
-def spec_dict(*, population=20, generations=4, duration=0.5, seed=11, **top) -> dict:
-    """A small job: the default controller and spiral, `duration` s of it, on the test engine."""
-    spec = {
-        "scenario": {"engine": ENGINE, "duration": duration},
-        "ga": {"population": population, "generations": generations, "seed": seed},
-    }
-    spec.update(top)
-    return spec
-
-
-SMALL = spec_dict()  # population 20, 4 generations, 0.5 s: a job small enough for every test
-TINY = spec_dict(population=4, generations=2, duration=0.1)  # for many jobs at once
-
-
-def without_elapsed(rows) -> list[dict]:
-    """History rows as dicts without `elapsed_s`, the one field that may differ between runs."""
-    return [row.model_dump(exclude={"elapsed_s"}) for row in rows]
-
-
-def loaded_by(statement: str, *, of: tuple[str, ...] = ("pydantic", "pymoo", "sim", "sqlalchemy", "numpy")) -> list:
-    """Which modules `of` a fresh interpreter has loaded after running `statement` (imports)."""
-    code = f"import json, sys; {statement}; print(json.dumps(sorted(m for m in {list(of)!r} if m in sys.modules)))"
-    done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, check=True)
-    return json.loads(done.stdout)
-
-
-def log_text(process) -> str:
-    """What a worker process has logged so far."""
-    process.log_file.flush()
-    return process.log_path.read_text(errors="replace")
-
-
-def wait_until(predicate, *, timeout: float, what: str, interval: float = 0.05):
-    """Poll `predicate` until it returns a true value; a deadlock guard, not a timing assertion."""
-    deadline = time.monotonic() + timeout
-    while True:
-        value = predicate()
-        if value:
-            return value
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out after {timeout:g} s waiting for {what}")
-        time.sleep(interval)
 
 
 # ----------------------------------------------------------------------------- reference runs
@@ -95,55 +34,6 @@ def reference_tiny():
 
 
 # ----------------------------------------------------------------------------- stores
-@pytest.fixture(autouse=True)
-def _fresh_settings(monkeypatch, tmp_path):
-    """No test reads the developer's store or settings: a temporary default, the cache cleared."""
-    monkeypatch.setenv("HEXAROT_DATABASE_URL", f"sqlite:///{tmp_path / 'default.db'}")
-    get_settings.cache_clear()
-    yield
-    get_settings.cache_clear()
-
-
-@pytest.fixture
-def sqlite_url(tmp_path) -> str:
-    return f"sqlite:///{tmp_path / 'jobs.db'}"
-
-
-def _pg_admin():
-    engine = create_engine(PG_URL, isolation_level="AUTOCOMMIT", connect_args={"connect_timeout": 3})
-    try:
-        with engine.connect() as connection:
-            connection.execute(text("SELECT 1"))
-    except Exception as exc:  # noqa: BLE001 - any failure to connect means "no server here"
-        engine.dispose()
-        pytest.skip(f"no PostgreSQL server answers at {make_url(PG_URL).render_as_string(hide_password=True)}: {exc}")
-    return engine
-
-
-@pytest.fixture(scope="session")
-def pg_admin():
-    engine = _pg_admin()
-    yield engine
-    engine.dispose()
-
-
-@pytest.fixture
-def pg_url(pg_admin) -> str:
-    """The URL of a new, empty PostgreSQL database, dropped after the test."""
-    name = f"hexarot_test_{os.getpid()}_{secrets.token_hex(4)}"
-    with pg_admin.connect() as connection:
-        connection.execute(text(f'CREATE DATABASE "{name}"'))
-    yield make_url(PG_URL).set(database=name).render_as_string(hide_password=False)
-    with pg_admin.connect() as connection:
-        connection.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
-
-
-@pytest.fixture(params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)])
-def store_url(request) -> str:
-    """An empty database on each backend."""
-    return request.getfixturevalue("sqlite_url" if request.param == "sqlite" else "pg_url")
-
-
 def _migrated(url: str):
     store = Store(url)
     migrate.upgrade(store)

@@ -14,12 +14,11 @@ import re
 from sqlalchemy import select
 
 import workers
+from tests.helpers.jobs import without_elapsed
 from workers.spec.records import Job
 from workers.spec.states import JobStatus
 from workers.store.database import Store
 from workers.store.models import CheckpointRow, FrontRow, GenerationRow, JobRow
-
-from .conftest import without_elapsed
 
 # the worker's log lines (workers.runtime.worker, workers.runtime.writer) this module reads
 CLAIMED = re.compile(r"job (\d+): claimed \(attempt (\d+)\) by (\S+)")

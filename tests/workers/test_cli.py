@@ -11,11 +11,10 @@ import pytest
 from typer.testing import CliRunner
 
 from app.cli import app
+from tests.helpers.jobs import REPO
 from workers.settings import get_settings
 from workers.store import migrate
 from workers.store.database import Store
-
-from .conftest import REPO
 
 runner = CliRunner()
 
@@ -51,6 +50,7 @@ def test_the_worker_refuses_a_bad_concurrency():
     assert result.exit_code != 0
 
 
+@pytest.mark.slow
 def test_the_console_script_is_installed(sqlite_url):
     script = Path(sys.executable).with_name("hexarot-tune")
     if not script.exists():

@@ -9,6 +9,7 @@ import threading
 import pytest
 
 import workers
+from tests.helpers.jobs import TINY, spec_dict
 from workers.errors import IdempotencyConflict, StoreUnavailable
 from workers.runtime import process
 from workers.settings import Settings
@@ -16,8 +17,6 @@ from workers.spec.jobspec import JobSpec
 from workers.store.connections import POOL_SIZE
 from workers.store.database import Store
 from workers.tuning import scenarios
-
-from .conftest import TINY, spec_dict
 
 
 def test_submit_and_get_is_submit_then_get(store):

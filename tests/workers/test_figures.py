@@ -8,11 +8,10 @@ import numpy as np
 import pytest
 
 import workers
+from tests.helpers.jobs import spec_dict
 from workers.spec.goals import CONSTRAINTS
 from workers.tuning.metrics import Figures, aggregate
 from workers.tuning.scenarios import build_scenarios
-
-from .conftest import spec_dict
 
 TWO = np.array([[1.0, 3.0], [4.0, 2.0]])  # two individuals on two scenarios
 

@@ -8,14 +8,13 @@ import pytest
 from pymoo.indicators.hv import HV
 
 import workers
+from tests.helpers.jobs import spec_dict
 from workers.errors import JobNotFound, JobNotPareto
 from workers.runtime import queue
 from workers.runtime.worker import Worker
 from workers.settings import Settings
 from workers.store.models import JobRow
 from workers.tuning.tuner import Tuner
-
-from .conftest import spec_dict
 
 PARETO = {**spec_dict(population=16, generations=5, duration=0.1, seed=8), "objective": {"kind": "pareto"}}
 
@@ -71,6 +70,7 @@ def test_other_jobs_have_no_front_fields():
     assert all((row.front_size, row.hypervolume, row.best_effort) == (None, None, None) for row in history)
 
 
+@pytest.mark.slow
 def test_the_front_is_stored_each_generation_and_read_while_running(store, pareto_run):
     spec, _, final, _ = pareto_run
     job_id = workers.submit(spec, store=store)

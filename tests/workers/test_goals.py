@@ -8,12 +8,11 @@ import pytest
 
 import sim
 import workers
+from tests.helpers.jobs import spec_dict
 from workers.errors import InvalidSpec
 from workers.spec.goals import default_validation_seeds
 from workers.tuning import validation
 from workers.tuning.scenarios import build_scenario, build_scenarios, build_validation_scenarios, hold_cost
-
-from .conftest import spec_dict
 
 SMALL = spec_dict(duration=0.1)
 
@@ -55,6 +54,7 @@ SMALL = spec_dict(duration=0.1)
         ),
     ],
 )
+@pytest.mark.slow
 def test_bad_combinations_are_named_by_field_and_nothing_is_stored(sqlite_store, extra, field, words):
     with pytest.raises(InvalidSpec) as caught:
         workers.submit({**SMALL, **extra}, store=sqlite_store)

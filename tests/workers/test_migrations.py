@@ -13,12 +13,11 @@ from alembic.runtime.migration import MigrationContext
 from sqlalchemy import inspect, text
 
 import workers
+from tests.helpers.jobs import REPO, TINY
 from workers.errors import SchemaOutdated, StoreError
 from workers.store import migrate
 from workers.store.database import Store
 from workers.store.models import Base
-
-from .conftest import REPO, TINY
 
 TABLES = {"jobs", "generations", "checkpoints", "idempotency_keys", "workers", "fronts", "alembic_version"}
 
@@ -62,6 +61,7 @@ def test_upgrading_twice_changes_nothing(store_url):
     store.dispose()
 
 
+@pytest.mark.slow
 def test_workers_starting_together_apply_the_migrations_once(store_url, tmp_path):
     """Several `hexarot-tune db upgrade` at once on an empty database (as workers starting together)."""
     env = {**os.environ, "HEXAROT_DATABASE_URL": store_url, "PYTHONPATH": str(REPO)}

@@ -12,9 +12,8 @@ from pymoo.algorithms.soo.nonconvex.de import Variant
 from pymoo.algorithms.soo.nonconvex.pso import PSO
 
 import workers
+from tests.helpers.jobs import loaded_by, spec_dict, without_elapsed
 from workers.tuning.tuner import Tuner
-
-from .conftest import loaded_by, spec_dict, without_elapsed
 
 BASE = spec_dict(population=10, generations=4, duration=0.1, seed=5)
 CASES = {
@@ -57,6 +56,7 @@ def _reference(references, name):
     return references[name]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(CASES))
 def test_resuming_at_every_generation_boundary_is_bit_for_bit(references, name):
     spec = _spec(name)
@@ -74,6 +74,7 @@ def test_resuming_at_every_generation_boundary_is_bit_for_bit(references, name):
     assert without_elapsed(again) == without_elapsed(history)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(CASES))
 def test_the_reported_figures_are_the_re_simulated_ones(references, name):
     spec = _spec(name)

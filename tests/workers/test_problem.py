@@ -7,10 +7,9 @@ import pytest
 
 import sim
 import workers
+from tests.helpers.jobs import spec_dict
 from workers.spec.jobspec import JobSpec
 from workers.tuning.problem import JOINT_SLOTS, GainLayout
-
-from .conftest import spec_dict
 
 
 def _layout(layout, controller="model_based"):

@@ -16,15 +16,16 @@ import pytest
 from sqlalchemy.engine import make_url
 
 import workers
+from tests.helpers.jobs import ENGINE, SMALL, TINY, log_text, spec_dict, wait_until
 from workers.spec.states import JobStatus
 from workers.store import migrate
 from workers.store.database import Store
 from workers.tuning.tuner import Tuner
 
-from .conftest import ENGINE, SMALL, TINY, log_text, spec_dict, wait_until
 from .exactly_once import CLAIMED, assert_exactly_once, claim_counts, generations_written, lost_lease_lines
 
-pytestmark = pytest.mark.processes
+# slow: real worker processes, killed and resumed
+pytestmark = [pytest.mark.processes, pytest.mark.slow]
 
 # A job long enough to be killed in its middle: SMALL on the numpy engine; on the
 # much faster compiled engine, more generations of the whole 2 s spiral.

@@ -18,6 +18,7 @@ from sqlalchemy.engine import make_url
 
 import sim
 import workers
+from tests.helpers.jobs import FAST_QUEUE, TINY, spec_dict
 from workers.errors import LeaseLost
 from workers.runtime import queue
 from workers.runtime import worker as worker_module
@@ -28,7 +29,6 @@ from workers.spec.states import JobStatus
 from workers.store import migrate
 from workers.store.database import Store, utcnow
 
-from .conftest import FAST_QUEUE, TINY, spec_dict
 from .exactly_once import LEASE_LOST, claim_counts, claims_not_ended
 
 T0 = datetime(2026, 12, 13, 12, 0, 0, tzinfo=UTC)

@@ -12,12 +12,11 @@ import pytest
 
 import sim
 import workers
+from tests.helpers.jobs import ENGINE
 from workers.runtime.worker import Worker
 from workers.settings import Settings
 from workers.tuning.scenarios import build_scenarios, build_validation_scenarios
 from workers.tuning.tuner import Tuner
-
-from .conftest import ENGINE
 
 ROBUST = {"robust": {"noise_seed_count": 10}, "scenario": {"engine": ENGINE}}
 CONSTRAINED = {
@@ -41,6 +40,7 @@ def constrained(tmp_path_factory):
     return job, history
 
 
+@pytest.mark.slow
 def test_the_job_ends_feasible_under_400_n_m_on_its_ten_seeds_and_on_the_validation_seeds(constrained):
     job, history = constrained
     result = job.result

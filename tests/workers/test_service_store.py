@@ -10,6 +10,7 @@ import pytest
 from sqlalchemy import func, select
 
 import workers
+from tests.helpers.jobs import FAST_QUEUE, TINY, spec_dict
 from workers.errors import IdempotencyConflict, InvalidSpec, JobNotFinished, JobNotFound
 from workers.runtime import queue
 from workers.runtime.worker import Worker
@@ -18,8 +19,6 @@ from workers.spec.records import HistoryRow
 from workers.spec.states import JobStatus
 from workers.store import registry
 from workers.store.models import GenerationRow, IdempotencyKeyRow
-
-from .conftest import FAST_QUEUE, TINY, spec_dict
 
 T0 = datetime(2026, 12, 13, 12, 0, 0, tzinfo=UTC)
 

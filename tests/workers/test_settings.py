@@ -5,10 +5,9 @@ from __future__ import annotations
 import pytest
 from pydantic import ValidationError
 
+from tests.helpers.jobs import loaded_by
 from workers.settings import Settings, default_database_path, get_settings
 from workers.store.database import get_store
-
-from .conftest import loaded_by
 
 
 def test_defaults(monkeypatch, tmp_path):

@@ -8,6 +8,7 @@ import pytest
 
 import sim
 from sim import names as sim_names
+from tests.helpers.jobs import loaded_by
 from workers.errors import InvalidSpec
 from workers.spec import jobspec as spec_module
 from workers.spec.jobspec import (
@@ -21,8 +22,6 @@ from workers.spec.jobspec import (
     stored_json,
 )
 from workers.tuning.validation import parse_spec
-
-from .conftest import loaded_by
 
 # a spec with every field spelled out (docs/api.md, "The job spec"): the REST API takes this shape as is
 VERSION_1_SPEC = """

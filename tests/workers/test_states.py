@@ -11,12 +11,11 @@ import pytest
 from sqlalchemy import select
 
 import workers
+from tests.helpers.jobs import TINY
 from workers.runtime import queue
 from workers.spec.states import JobStatus
 from workers.store.database import request_cancel
 from workers.store.models import JobRow, Transition
-
-from .conftest import TINY
 
 QUEUED, RUNNING, SUCCEEDED, FAILED, CANCELLED = (
     JobStatus.QUEUED,

@@ -12,6 +12,7 @@ from sqlalchemy import func, select
 from sqlalchemy.exc import IntegrityError
 
 import workers
+from tests.helpers.jobs import TINY, spec_dict
 from workers.errors import JobNotFound, LeaseLost, SchemaOutdated, StoreError
 from workers.runtime import queue
 from workers.spec.records import HistoryRow, TuningResult
@@ -19,8 +20,6 @@ from workers.spec.states import JobStatus
 from workers.store import migrate
 from workers.store.database import Store
 from workers.store.models import GenerationRow, JobRow
-
-from .conftest import TINY, spec_dict
 
 T0 = datetime(2026, 12, 13, 12, 0, 0, tzinfo=UTC)
 LEASE = 30.0

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.recorded import approx_recorded
+from tests.helpers.recorded import approx_recorded
 from workers import JobSpec, Tuner
 
 STORED = json.loads((Path(__file__).parent / "data" / "checkpoints.json").read_text())

@@ -11,12 +11,11 @@ import pytest
 
 import sim
 import workers
-from tests.recorded import approx_recorded
+from tests.helpers.jobs import ENGINE, SMALL, spec_dict, without_elapsed
+from tests.helpers.recorded import approx_recorded
 from workers.errors import IncompatibleCheckpoint, InvalidSpec
 from workers.spec.records import HistoryRow
 from workers.tuning.tuner import Tuner
-
-from .conftest import ENGINE, SMALL, spec_dict, without_elapsed
 
 HISTORY_FIELDS = [
     "generation",
@@ -191,6 +190,7 @@ def _old_fields(row: HistoryRow) -> dict:
     return row.model_dump(include=set(HISTORY_FIELDS[:7]))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(HISTORIES_V1))
 @pytest.mark.parametrize("version", [1, 2])
 def test_the_paper_s_job_runs_as_before_spec_version_2(name, version):

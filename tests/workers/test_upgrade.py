@@ -17,7 +17,7 @@ import pytest
 from sqlalchemy import insert, select
 
 import workers
-from tests.recorded import approx_recorded
+from tests.helpers.recorded import approx_recorded
 from workers.runtime.worker import Worker
 from workers.settings import Settings
 from workers.spec.jobspec import spec_hash

@@ -6,9 +6,11 @@ import sqlite3
 import threading
 
 import numpy as np
+import pytest
 
 import sim
 import workers
+from tests.helpers.jobs import FAST_QUEUE, SMALL, TINY, spec_dict, wait_until, without_elapsed
 from workers.runtime import queue
 from workers.runtime.worker import Outcome, Worker
 from workers.settings import Settings
@@ -18,13 +20,12 @@ from workers.store.database import Store
 from workers.store.models import JobRow
 from workers.tuning.tuner import Tuner
 
-from .conftest import FAST_QUEUE, SMALL, TINY, spec_dict, wait_until, without_elapsed
-
 
 def _worker(store, **changes) -> Worker:
     return Worker(store, settings=Settings(database_url=store.url, **{**FAST_QUEUE, **changes}), name="test-worker")
 
 
+@pytest.mark.slow
 def test_a_job_runs_to_success_and_its_stored_figures_are_exact(sqlite_store, reference_small):
     job_id = workers.submit(SMALL, store=sqlite_store)
     assert _worker(sqlite_store).run(once=True) == 1
@@ -128,6 +129,7 @@ def test_a_worker_that_lost_its_lease_writes_nothing_more(sqlite_store):
     assert workers.get(job_id, store=sqlite_store).status is JobStatus.RUNNING
 
 
+@pytest.mark.slow
 def test_the_heartbeat_keeps_a_long_generation_leased(sqlite_store, monkeypatch):
     real = sim.evaluate_scenarios
     stall = threading.Event()
@@ -144,6 +146,7 @@ def test_the_heartbeat_keeps_a_long_generation_leased(sqlite_store, monkeypatch)
     assert job.status is JobStatus.SUCCEEDED and job.attempts == 1
 
 
+@pytest.mark.slow
 def test_the_ga_runs_at_most_one_generation_ahead_of_its_writes(sqlite_url, monkeypatch):
     """While the store holds the writer up (another program has the write lock; the busy timeout
     is long, so the write waits rather than fails), the GA finishes the generation it is running
@@ -182,6 +185,7 @@ def test_the_ga_runs_at_most_one_generation_ahead_of_its_writes(sqlite_url, monk
     store.dispose()
 
 
+@pytest.mark.slow
 def test_a_job_interrupted_between_its_last_generation_and_its_result_ends_the_same(sqlite_store, reference_small):
     """Every generation and the checkpoint after the last are stored, the result is not (the store
     failed at that write, and the worker handed the job back): the next claim only records the result."""

@@ -14,14 +14,14 @@ their types and units, so that a client can type them; `{}` stays valid for both
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal, NamedTuple
+from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, Field, WithJsonSchema
 from pydantic_core import PydanticCustomError
 from typing_extensions import TypeAliasType
 
 from sim.names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, TRAJECTORIES
-from sim.parameters import PATH_KINDS, PATH_PARAMETERS, PathParameter, path_kinds_taking
+from sim.parameters import PATH_KINDS, PATH_PARAMETERS, ParameterRange, path_kinds_taking
 
 from .base import Number
 from .jsonable import excerpt
@@ -64,18 +64,13 @@ Gains = TypeAliasType(
 front hold and what /evaluate and /jobs/{id}/reevaluate take."""
 
 
-class Ranged(NamedTuple):
-    """A robot field or a path parameter: its shape (() a number, (6,) a 6-vector, (3, 3) a
-    matrix or its three diagonal values), its range, and what it is. The range is the sane one of
-    the spec (beyond it a value is a typo, and the plant's arithmetic would overflow); what a
-    field must also be (a positive definite inertia, a path in reach) is sim's check."""
+class Ranged(ParameterRange):
+    """A robot field or a path parameter (`sim.parameters.ParameterRange`: its shape, () a number,
+    (6,) a 6-vector, (3, 3) a matrix or its three diagonal values; its sane range; what it is), as
+    the spec describes it in its JSON schema and checks it. What a field must also be (a positive
+    definite inertia, a path in reach) is sim's check."""
 
-    shape: tuple[int, ...]
-    low: float
-    high: float
-    meaning: str
-    open_low: bool = False
-    integer: bool = False
+    __slots__ = ()
 
     def schema(self) -> dict[str, Any]:
         number: dict[str, Any] = {"type": "integer" if self.integer else "number", "maximum": self.high}
@@ -132,7 +127,7 @@ ROBOT_FIELDS: dict[str, Ranged] = {
 """The fields of `sim.Robot` a spec may override (a test checks that they are the robot's fields)."""
 
 
-def _path_parameter(name: str, parameter: PathParameter) -> Ranged:
+def _path_parameter(name: str, parameter: ParameterRange) -> Ranged:
     """A path parameter as the spec checks and describes it: the kinds that take it, and its default
     where it is a number (the same in every kind, or per kind)."""
     kinds = path_kinds_taking(name)

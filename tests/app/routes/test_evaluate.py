@@ -8,9 +8,9 @@ import pytest
 
 import sim
 import workers
+from tests.helpers.jobs import ENGINE
+from tests.helpers.service import SPEC, make_client, run_jobs
 from workers.tuning.tuner import Tuner
-
-from ..conftest import ENGINE, SPEC, make_client, run_jobs
 
 GAINS = {"K_P": [1e5] * 6, "K_D": [1e3] * 6, "L_P": [3e5] * 6, "L_D": [1e3] * 6}
 SCENARIO = {"duration": 0.3, "engine": ENGINE}

@@ -10,8 +10,8 @@ import time
 import pytest
 
 import workers
-
-from ..conftest import ENGINE, make_client, run_jobs, worker_for
+from tests.helpers.jobs import ENGINE
+from tests.helpers.service import make_client, run_jobs, worker_for
 
 SMALL = {"scenario": {"engine": ENGINE, "duration": 0.3}, "ga": {"population": 10, "generations": 3, "seed": 4}}
 

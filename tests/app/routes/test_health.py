@@ -8,9 +8,8 @@ from sqlalchemy import text
 
 from app.api.main import create_app
 from app.api.settings import ApiSettings
+from tests.helpers.service import UNREACHABLE_URL, make_client
 from workers.store import migrate
-
-from ..conftest import UNREACHABLE_URL, make_client
 
 
 def test_a_current_store_is_healthy(client):

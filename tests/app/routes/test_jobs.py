@@ -8,9 +8,9 @@ import pytest
 
 import sim
 import workers
+from tests.helpers.jobs import spec_dict
+from tests.helpers.service import SPEC, make_client, run_jobs
 from workers.tuning.tuner import Tuner
-
-from ..conftest import SPEC, make_client, run_jobs, spec_dict
 
 JOB_KEYS = {
     "id",
@@ -133,7 +133,7 @@ def test_cancel_and_delete(client):
 
 
 def test_a_running_job_is_cancelled_at_its_next_generation_and_not_deleted(client):
-    from ..conftest import worker_for
+    from tests.helpers.service import worker_for
 
     job = _submit(client, spec_dict(population=4, generations=50, duration=0.1))
     worker = worker_for(client)
@@ -193,6 +193,7 @@ def test_ids_out_of_range_are_422(client, bad_id):
         ),
     ],
 )
+@pytest.mark.slow
 def test_invalid_specs_are_422_naming_the_field_and_limit(client, spec, loc, words):
     response = client.post("/jobs", json=spec)
     assert response.status_code == 422, response.text

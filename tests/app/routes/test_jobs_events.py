@@ -8,8 +8,7 @@ import threading
 
 import app.api.routes.jobs as jobs_module
 import workers
-
-from ..conftest import SPEC, run_jobs
+from tests.helpers.service import SPEC, run_jobs
 
 
 def parse_events(text: str) -> list[dict]:

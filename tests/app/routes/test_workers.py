@@ -4,10 +4,9 @@ from __future__ import annotations
 
 from datetime import timedelta
 
+from tests.helpers.service import SPEC, worker_for
 from workers.store import registry
 from workers.store.database import utcnow
-
-from ..conftest import SPEC, worker_for
 
 
 def test_a_worker_is_listed_with_its_job_while_it_runs(client):

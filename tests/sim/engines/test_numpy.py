@@ -7,9 +7,10 @@ import pytest
 
 import sim
 import sim.engines.numpy
-from tests.sim.conftest import STABLE, numpy_scenario, per_joint
+from tests.helpers.plant import STABLE, numpy_scenario, per_joint
 
 
+@pytest.mark.slow
 def test_full_feedforward_and_noise_free_tracking():
     gains = per_joint(STABLE["model_based"])
     gravity = sim.evaluate(numpy_scenario(noise_std=0.0, duration=0.5), gains)
@@ -24,6 +25,7 @@ def _mixed_population(n, rng):
     return {name: np.repeat(10.0 ** x[:, i : i + 1], 6, axis=1) for i, name in enumerate(("K_P", "K_D", "L_P", "L_D"))}
 
 
+@pytest.mark.slow
 def test_batch_invariance_bit_for_bit(rng):
     scenario = numpy_scenario(duration=0.3)
     gains = _mixed_population(100, rng)
@@ -68,6 +70,7 @@ def test_duration_and_series():
     assert np.allclose(series.X_ref[:, 0], path.X[:100])
 
 
+@pytest.mark.slow
 def test_one_rk4_step_per_sample_is_converged(monkeypatch):
     """RK4 at 1 ms against four sub-steps per sample (docs/model.md, "Limits": about 1e-10 relative in J)."""
     scenario = numpy_scenario(duration=0.5)

@@ -9,15 +9,14 @@ import pytest
 from sqlalchemy import text
 
 import workers
+from tests.helpers.faults import fill
+from tests.helpers.jobs import TINY, wait_until
 from workers.errors import StoreError, StoreUnavailable
 from workers.settings import Settings
 from workers.store import migrate
 from workers.store.database import Store
 from workers.store.faults import fault_text, is_transient
 from workers.store.models import JobRow
-
-from ..conftest import TINY, wait_until
-from .conftest import fill
 
 
 def _write(store: Store, statement: str) -> None:

@@ -28,17 +28,18 @@ from sqlalchemy import select, text
 from sqlalchemy.engine import make_url
 
 import workers
+from tests.helpers.faults import assert_as_uninterrupted, assert_no_failure_logged, generations_of, wait_finished
+from tests.helpers.jobs import SMALL, log_text, spec_dict, wait_until
 from workers.spec.states import JobStatus
 from workers.store import migrate
 from workers.store.connections import worker_session_options
 from workers.store.database import Store
 from workers.store.models import CheckpointRow, GenerationRow, JobRow
 
-from ..conftest import SMALL, log_text, spec_dict, wait_until
-from .conftest import assert_as_uninterrupted, assert_no_failure_logged, generations_of, wait_finished
 from .proxy import PgProxy
 
-pytestmark = pytest.mark.processes
+# slow: network partitions and frozen workers, waited out past leases
+pytestmark = [pytest.mark.processes, pytest.mark.slow]
 
 LEASE = 3.0  # [s]
 QUEUE = {

@@ -16,11 +16,7 @@ import pytest
 from sqlalchemy import text
 
 import workers
-from workers.spec.states import JobStatus
-from workers.store.database import Store
-
-from ..conftest import log_text, wait_until
-from .conftest import (
+from tests.helpers.faults import (
     DEFAULT_QUEUE,
     FAULT_QUEUE,
     LONG,
@@ -31,6 +27,12 @@ from .conftest import (
     outage_lines,
     wait_finished,
 )
+from tests.helpers.jobs import log_text, wait_until
+from workers.spec.states import JobStatus
+from workers.store.database import Store
+
+# slow: a PostgreSQL server of its own, killed and restarted under jobs
+pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")

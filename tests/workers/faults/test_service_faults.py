@@ -8,10 +8,9 @@ from fastapi.testclient import TestClient
 import workers
 from app.api.main import create_app
 from app.api.settings import ApiSettings
+from tests.helpers.faults import fill
+from tests.helpers.jobs import TINY
 from workers.store.database import Store
-
-from ..conftest import TINY
-from .conftest import fill
 
 UNAVAILABLE = "the job store is unavailable; retry later (the service's log says why)"
 

@@ -13,11 +13,7 @@ import time
 import pytest
 
 import workers
-from workers.store import migrate
-from workers.store.database import Store
-
-from ..conftest import spec_dict, wait_until
-from .conftest import (
+from tests.helpers.faults import (
     FAULT_QUEUE,
     assert_as_uninterrupted,
     assert_consistent,
@@ -27,6 +23,12 @@ from .conftest import (
     outage_lines,
     wait_finished,
 )
+from tests.helpers.jobs import spec_dict, wait_until
+from workers.store import migrate
+from workers.store.database import Store
+
+# slow: jobs riding out locked and full stores
+pytestmark = pytest.mark.slow
 
 JOB = spec_dict(population=20, generations=30, duration=0.5)
 SEEDS = (11, 12)

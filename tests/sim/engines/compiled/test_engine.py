@@ -15,7 +15,7 @@ import sim.engines.numpy
 from sim.engines import compiled
 from sim.engines.compiled import _kernel
 from sim.scenario import check_gains
-from tests.recorded import ACROSS_MACHINES
+from tests.helpers.recorded import ACROSS_MACHINES
 
 DAMPED = sim.Robot.default().replace(b=100.0)
 
@@ -79,6 +79,7 @@ def test_compiled_is_the_default_engine():
 
 
 # ----------------------------------------------------------------------------- costs vs numpy
+@pytest.mark.slow
 @pytest.mark.parametrize("trajectory", TRAJECTORIES)
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_costs_agree_with_numpy(case, trajectory):
@@ -98,6 +99,7 @@ def test_saturating_loops_agree_on_effort_and_saturation():
     assert_results_agree(reference, compiled)
 
 
+@pytest.mark.slow
 def test_costs_agree_for_other_robots():
     """No torque limit, friction, a payload the feedforward does not know, an off-diagonal inertia."""
     plant = sim.Robot.default().replace(
@@ -135,6 +137,7 @@ def test_divergence_agrees_with_numpy():
     assert np.all(np.isinf(compiled.e_ms[len(stable) :])) and np.all(np.isinf(compiled.effort[len(stable) :]))
 
 
+@pytest.mark.slow
 def test_divergence_steps_agree_on_a_first_generation():
     """Draws from the default box diverge at many different samples; every verdict and step agrees."""
     reference, compiled = both(sim.Scenario(duration=0.5), default_box_draws(24, seed=7))
@@ -246,6 +249,7 @@ REALISM = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["pid", "model_based_full"])
 @pytest.mark.parametrize("feature", sorted(REALISM))
 def test_costs_agree_with_numpy_with_each_actuator_and_sensor_effect(feature, case):

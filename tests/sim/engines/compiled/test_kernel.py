@@ -11,7 +11,7 @@ import sim
 from sim import cost
 from sim.engines import compiled
 from sim.engines.compiled import _kernel
-from tests.conftest import random_poses
+from tests.helpers.plant import random_poses
 
 
 def _set_parameters(block, robots):

@@ -5,12 +5,20 @@ or killed with SIGKILL as a crash would."""
 from __future__ import annotations
 
 import signal
+import socket
 import subprocess
 import sys
 from pathlib import Path
 from typing import IO
 
-__all__ = ["start_cli", "stop_all", "kill"]
+__all__ = ["free_port", "start_cli", "stop_all", "kill"]
+
+
+def free_port() -> int:
+    """A TCP port of 127.0.0.1 that nothing listens on now, for a server a test starts."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
 
 
 def start_cli(workdir: Path, env: dict, name: str, args: list[str]) -> tuple[subprocess.Popen, IO[bytes]]:

@@ -1,8 +1,17 @@
-"""Gains and scenarios the sim tests share."""
+"""The sim tests' shared values: gains that track the default spiral, per-joint arrays, poses near home."""
+
+from __future__ import annotations
 
 import numpy as np
 
 import sim
+
+
+def random_poses(rng, n):
+    """(n, 6) poses within a few cm and degrees of home: reachable, away from singularities."""
+    scale = np.array([0.05, 0.05, 0.04, 0.08, 0.08, 0.1])
+    return sim.HOME + rng.uniform(-1.0, 1.0, (n, 6)) * scale
+
 
 # Gains that track the default spiral stably on the default plant (found by hand, then checked
 # in tests/sim/engines/test_numpy.py).

@@ -1,0 +1,84 @@
+"""Real processes: `hexarot-tune serve` and `hexarot-tune worker` on a fresh SQLite file and a free
+port, driven by the CLI as a user runs it (each command a subprocess of its own).
+
+The processes share this process's numba cache (`NUMBA_CACHE_DIR`, which CI warms; warmed here
+too), so none of them compiles the kernel.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from tests.helpers.processes import free_port, kill, start_cli, stop_all
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+# quick queue timings: an idle worker polls every 0.1 s, so a submitted job starts at once
+FAST_QUEUE_ENV = {"HEXAROT_POLL_SECONDS": "0.1", "HEXAROT_LEASE_SECONDS": "5", "HEXAROT_HEARTBEAT_SECONDS": "0.5"}
+
+
+@dataclass
+class Service:
+    """The running service: its URL, environment and processes; `cli(*args)` runs one command."""
+
+    url: str
+    env: dict
+    workdir: Path
+    processes: list
+
+    def cli(self, *args: str, timeout: float = 180.0, url: str | None = None) -> subprocess.CompletedProcess:
+        env = dict(self.env, HEXAROT_URL=url or self.url)
+        return subprocess.run(
+            [sys.executable, "-m", "app.cli", *args],
+            cwd=self.workdir,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+        )
+
+    def kill_service(self) -> None:
+        """SIGKILL the service, the stack's first process, as a crash would (the workers go on)."""
+        kill(self.processes[0][0])
+
+    def restart_service(self) -> None:
+        """Start the service again on its port, as a supervisor would; its log is `serve-again.log`."""
+        port = self.url.rsplit(":", 1)[1]
+        self.processes.append(start_cli(self.workdir, self.env, "serve-again", ["serve", "--port", port]))
+
+    def logs(self) -> str:
+        return "\n".join(f"--- {path.name}\n{path.read_text(errors='replace')[-4000:]}" for path in self.log_paths)
+
+    @property
+    def log_paths(self) -> list[Path]:
+        return sorted(self.workdir.glob("*.log"))
+
+
+def start_stack(workdir: Path) -> Service:
+    """The service and one worker on a fresh SQLite file in `workdir`, up (`health` answers)."""
+    import sim.engines.compiled
+
+    sim.engines.compiled.warm_up()  # fill the shared cache before the processes load it
+    port = free_port()
+    env = {key: value for key, value in os.environ.items() if not key.startswith("HEXAROT_")}
+    env.update(FAST_QUEUE_ENV)
+    env["HEXAROT_DATABASE_URL"] = f"sqlite:///{workdir / 'jobs.db'}"
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    subprocess.run([sys.executable, "-m", "app.cli", "db", "upgrade"], cwd=workdir, env=env, check=True, timeout=120)
+    processes = [
+        start_cli(workdir, env, name, args)
+        for name, args in [("serve", ["serve", "--port", str(port)]), ("worker", ["worker"])]
+    ]
+    running = Service(url=f"http://127.0.0.1:{port}", env=env, workdir=workdir, processes=processes)
+    up = running.cli("health", "--wait", "60", timeout=90)
+    if up.returncode != 0:
+        stop_all(processes)
+        pytest.fail(f"the service did not come up: {up.stderr}\n{running.logs()}")
+    return running
