@@ -12,7 +12,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .errors import NotConverged, OutOfReach
-from .parameters import HOME_POSE
+from .names import HOME_POSE
 from .robot import Robot
 
 __all__ = [

@@ -1,15 +1,18 @@
-"""The names of the plant's choices: controllers and their gains, FIC forms, trajectories, engines.
+"""The names of the plant's choices and what a job may set them to, without numpy: controllers and
+their gains, FIC forms, trajectories (each kind's parameters, defaults and sane ranges), engines, and
+the measurement's limits.
 
 Each list is defined here once and imported wherever it is needed (the plant itself, the job
 spec's JSON schema, the command line's help). This module is pure Python (it imports only
-`sim.errors` and `sim.parameters`), so a client that only needs the names (the `hexarot-tune`
+`sim.errors` and `math`), so a client that only needs the names (the `hexarot-tune`
 CLI) does not pay for numpy or numba.
 """
 
 from __future__ import annotations
 
+import math
+
 from .errors import InvalidParameter
-from .parameters import PATH_KINDS
 
 __all__ = [
     "CONTROLLERS",
@@ -20,6 +23,16 @@ __all__ = [
     "FEEDFORWARD",
     "INTEGRATORS",
     "gain_names",
+    "MAX_NOISE_STD",
+    "MAX_ENCODER_RESOLUTION",
+    "MAX_DELAY_SAMPLES",
+    "SEED_MAX",
+    "HOME_POSE",
+    "ParameterRange",
+    "PATH_PARAMETERS",
+    "PATH_KINDS",
+    "PATH_LENGTH",
+    "path_kinds_taking",
 ]
 
 CONTROLLERS = ("pid", "fic", "observer_pd", "model_based")
@@ -36,8 +49,6 @@ GAINS = {
 }
 """Per controller, its gains in their canonical order (the order of a tuning job's variables)."""
 
-TRAJECTORIES = tuple(PATH_KINDS)
-"""The reference path kinds of `sim.trajectories`: sine, spiral, square, random (their parameters: `sim.parameters`)."""
 
 ENGINES = ("numpy", "compiled")
 """numpy: the readable reference closed loop; compiled: the numba kernel (the default)."""
@@ -57,3 +68,103 @@ def gain_names(controller: str) -> tuple[str, ...]:
         raise InvalidParameter(
             "controller", f"must be one of {', '.join(map(repr, CONTROLLERS))}, got {controller!r}"
         ) from None
+
+
+# ------------------------------------------------------------------ what a job may set them to
+MAX_NOISE_STD = 0.5
+"""[rad] largest sensor noise std: beyond it the measured angle is not a measurement (the study of
+docs/results.md needs σ up to about 0.2 rad to reach the paper's error magnitudes)."""
+
+MAX_ENCODER_RESOLUTION = 0.1
+"""[rad] coarsest encoder accepted (about 6°, 63 levels a turn): beyond it the value is a typo."""
+
+MAX_DELAY_SAMPLES = 1000
+"""Longest measurement delay accepted, in samples (1 s at the default T_s)."""
+
+SEED_MAX = 2**32 - 1
+"""Largest seed of a generator a scenario, a path or a job may name (numpy's seeds are unsigned 32-bit here)."""
+
+HOME_POSE = (0.0, 0.0, 0.85, 0.0, 0.0, 0.0)
+"""Home pose X0 [m, m, m, rad, rad, rad]: every leg reaches it (`sim.kinematics.HOME` is this as an array)."""
+
+_POSE = "(x, y, z, roll, pitch, yaw) [m, m, m, rad, rad, rad]"
+_LENGTH = 100.0  # [m] no hexarot, nor any of its paths, is larger
+
+
+class ParameterRange:
+    """A parameter: its shape (() a number, (6,) a pose-like 6-vector, (3, 3) a matrix), the sane
+    range a job spec accepts (`low` < or ≤ value ≤ `high`; beyond it a value is a typo, and the
+    plant's arithmetic would overflow), what it is with its unit, and whether it is a whole
+    number. What a path also needs (a positive duration, a cut-off below Nyquist, a path in reach)
+    is `sim.trajectories`' check."""
+
+    # a plain class, not a NamedTuple: `typing` and a generated tuple class would cost the command
+    # line's start-up (its help reads this module) more than the rest of the module
+    __slots__ = ("shape", "low", "high", "meaning", "open_low", "integer")
+
+    def __init__(
+        self,
+        shape: tuple[int, ...],
+        low: float,
+        high: float,
+        meaning: str,
+        open_low: bool = False,
+        integer: bool = False,
+    ):
+        self.shape, self.low, self.high, self.meaning = shape, low, high, meaning
+        self.open_low, self.integer = open_low, integer
+
+    def __repr__(self) -> str:
+        fields = ", ".join(f"{name}={getattr(self, name)!r}" for name in self.__slots__)
+        return f"{type(self).__name__}({fields})"
+
+
+PATH_PARAMETERS: dict[str, ParameterRange] = {
+    "amplitude": ParameterRange((6,), 0.0, _LENGTH, f"peak displacement per axis {_POSE}"),
+    "frequency": ParameterRange((), 0.0, 1e3, "frequency [Hz]", open_low=True),
+    "duration": ParameterRange((), 0.0, 1e9, "the path's length [s]", open_low=True),
+    "center": ParameterRange((6,), -_LENGTH, _LENGTH, f"the pose the path is centred on (random: starts at) {_POSE}"),
+    "radius": ParameterRange((), 0.0, _LENGTH, "radius [m]"),
+    "length": ParameterRange((), 0.0, _LENGTH, "length along x [m]"),
+    "turns": ParameterRange((), 0.0, 1e3, "number of turns"),
+    "edge": ParameterRange((), 0.0, _LENGTH, "edge [m]"),
+    "segment_time": ParameterRange((), 0.0, 1e9, "time per edge [s]; the path lasts 4× this", open_low=True),
+    "cutoff": ParameterRange((), 0.0, 1e4, "low-pass cut-off [Hz], at most the Nyquist frequency", open_low=True),
+    "order": ParameterRange((), 3, 12, "the Butterworth filter's order", integer=True),
+    "seed": ParameterRange((), 0, SEED_MAX, "the path's own seed", integer=True),
+}
+"""Every path parameter of any kind, by name: one meaning and range wherever a kind takes it."""
+
+PATH_KINDS: dict[str, dict[str, float | int | tuple[float, ...]]] = {
+    "sine": {
+        "amplitude": (0.04, 0.06, 0.04, math.radians(5), math.radians(2), math.radians(2)),
+        "frequency": 3.0,
+        "duration": 2.0,
+        "center": HOME_POSE,
+    },
+    "spiral": {"radius": 0.10, "length": 0.30, "turns": 3.0, "duration": 2.0, "center": HOME_POSE},
+    "square": {"edge": 0.20, "segment_time": 0.5, "center": HOME_POSE},
+    "random": {
+        "amplitude": (0.05, 0.05, 0.04, math.radians(5), math.radians(4), math.radians(5)),
+        "cutoff": 3.0,
+        "order": 8,
+        "duration": 10.0,
+        "seed": 1,
+        "center": HOME_POSE,
+    },
+}
+"""Each path kind of `sim.trajectories`: its parameters, each a name of `PATH_PARAMETERS`, with their
+defaults (SI, angles in rad)."""
+
+TRAJECTORIES = tuple(PATH_KINDS)
+"""The reference path kinds of `sim.trajectories`: sine, spiral, square, random."""
+
+PATH_LENGTH: dict[str, tuple[str, float]] = {kind: ("duration", 1.0) for kind in PATH_KINDS} | {
+    "square": ("segment_time", 4.0)
+}
+"""Per kind, the parameter that sets its length and the factor: the path lasts factor × parameter [s]."""
+
+
+def path_kinds_taking(name: str) -> tuple[str, ...]:
+    """The kinds that take the path parameter `name`, in `PATH_KINDS`' order."""
+    return tuple(kind for kind, parameters in PATH_KINDS.items() if name in parameters)

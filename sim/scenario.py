@@ -20,8 +20,18 @@ from ._paths import checked_path, path_key
 from .actuator import check_coulomb_velocity
 from .controllers import feedforward_torque
 from .errors import InvalidParameter
-from .names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, INTEGRATORS, TRAJECTORIES, gain_names
-from .parameters import MAX_DELAY_SAMPLES, MAX_ENCODER_RESOLUTION, MAX_NOISE_STD
+from .names import (
+    CONTROLLERS,
+    ENGINES,
+    FEEDFORWARD,
+    FIC_FORMS,
+    INTEGRATORS,
+    MAX_DELAY_SAMPLES,
+    MAX_ENCODER_RESOLUTION,
+    MAX_NOISE_STD,
+    TRAJECTORIES,
+    gain_names,
+)
 from .robot import Robot
 from .trajectories import Trajectory, make_trajectory
 

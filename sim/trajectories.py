@@ -22,8 +22,7 @@ import numpy as np
 from ._checks import WHOLE_SAMPLES_RTOL, checked_sample_time, number, positive, whole_samples
 from .errors import InvalidParameter, OutOfReach
 from .kinematics import inverse_kinematics, leg_geometry
-from .names import TRAJECTORIES
-from .parameters import PATH_KINDS, PATH_LENGTH
+from .names import PATH_KINDS, PATH_LENGTH, TRAJECTORIES
 from .robot import Robot
 
 __all__ = ["Trajectory", "TRAJECTORIES", "make_trajectory", "check_duration"]
@@ -257,7 +256,7 @@ class _Kind(NamedTuple):
     check: Callable | None = None  # (resolved parameters, T_s) -> None, raises `InvalidParameter`
 
 
-# Each parameter's check, whichever kind takes it (its default and the kinds that take it: `sim.parameters`).
+# Each parameter's check, whichever kind takes it (its default and the kinds that take it: `sim.names`).
 _CHECKS: dict[str, Callable] = {
     "amplitude": _amplitude,
     "frequency": positive,
@@ -273,7 +272,7 @@ _CHECKS: dict[str, Callable] = {
     "seed": _seed,
 }
 
-# Each kind's builder and its own check, beside its parameters in `sim.parameters.PATH_KINDS` (a test checks
+# Each kind's builder and its own check, beside its parameters in `sim.names.PATH_KINDS` (a test checks
 # that both name the kinds of `sim.names.TRAJECTORIES`, in its order).
 _BUILDERS: dict[str, tuple[Callable, Callable | None]] = {
     "sine": (_sine, None),

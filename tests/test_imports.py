@@ -117,7 +117,7 @@ WORKERS_LEVELS = {
     "workers": 5,  # the package's table of public names
 }
 # what of sim the spec may import: the numpy-free modules, so that the CLI and the schema stay light
-SPEC_MAY_IMPORT_OF_SIM = {"sim", "sim.names", "sim.parameters", "sim.errors"}
+SPEC_MAY_IMPORT_OF_SIM = {"sim", "sim.names", "sim.errors"}
 
 
 def _room(module: str) -> str:

@@ -11,12 +11,11 @@ use them.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import sys
 from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any, NamedTuple
 
 import typer
 
@@ -48,8 +47,9 @@ Local = Annotated[
 ]
 
 
-@dataclasses.dataclass(frozen=True)
-class Best:
+# NamedTuples, not frozen dataclasses: every command's start-up defines these (the CLI registers
+# this module's commands), and a dataclass costs it about 2 % of `hexarot-tune --help` each
+class Best(NamedTuple):
     """A job's best gains (name -> six per-joint SI values) and the figures stored for them: the
     result's fields, or, for a job without one (cancelled, running), its latest generation's
     (`best_cost` as cost, `objective_value`, `validation_cost`)."""
@@ -70,8 +70,7 @@ def best_of(job: Mapping[str, Any], client: Client) -> Best:
     return Best(gains=row["best_gains"], figures={**row, "cost": row["best_cost"]}, from_result=False)
 
 
-@dataclasses.dataclass(frozen=True)
-class Figure:
+class Figure(NamedTuple):
     """One figure `verify` checks: its label, the stored value and the re-simulated one (None:
     the figure is null, e.g. the effort of a diverged run)."""
 

@@ -16,7 +16,7 @@ APP = Path(__file__).resolve().parents[2] / "app"
 HEAVY = ("numpy", "numba", "sqlalchemy", "fastapi", "uvicorn", "matplotlib", "app.api", "report", "sim.", "workers.")
 # modules of the standard library only, which the CLI may load for the names and errors it shares
 # (and the rooms of workers they are in, which are their docstrings only: tests/test_imports.py)
-LIGHT = {"sim.names", "sim.parameters", "sim.errors", "workers.spec", "workers.spec.names", "workers.spec.states"} | {
+LIGHT = {"sim.names", "sim.errors", "workers.spec", "workers.spec.names", "workers.spec.states"} | {
     "workers.errors",
     "workers.versions",
 }

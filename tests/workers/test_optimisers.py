@@ -161,5 +161,7 @@ def test_the_algorithms_are_listed_with_pymoo_s_defaults():
 
 
 def test_the_listing_loads_no_numpy_pymoo_or_sim():
-    """`hexarot-tune algorithms` can list the optimisers without the numerical stack."""
-    assert loaded_by("import workers; workers.algorithms()", of=("numpy", "pymoo", "sim", "cma", "sqlalchemy")) == []
+    """`hexarot-tune algorithms` can list the optimisers without the numerical stack (of sim, the spec
+    reads only the pure-Python `sim.names`)."""
+    plant = ("sim.scenario", "sim.trajectories", "sim.simulate", "sim.engines")
+    assert loaded_by("import workers; workers.algorithms()", of=("numpy", "pymoo", "cma", "sqlalchemy", *plant)) == []

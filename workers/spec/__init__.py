@@ -6,7 +6,7 @@ needs without pydantic (`names`), the records a job writes back (`records`: `Job
 `TuningResult`, …), the job states and their allowed moves (`states`) and the JSON of non-finite
 numbers (`jsonable`).
 
-May import: `workers.errors` and the numpy-free modules of `sim` (`sim.names`, `sim.parameters`);
+May import: `workers.errors` and the numpy-free `sim.names`;
 pydantic. Nothing else of `workers`, and no numpy: the command line's client commands and the
 schema of the HTTP service read these modules, and neither pays for the plant.
 """

@@ -10,7 +10,7 @@ from typing import Annotated
 from pydantic import BaseModel, ConfigDict, Field, Strict
 from pydantic_core import PydanticCustomError
 
-from sim.parameters import SEED_MAX
+from sim.names import SEED_MAX
 
 __all__ = ["SpecModel", "SEED_MAX", "Seed", "Number", "Integer", "distinct"]
 

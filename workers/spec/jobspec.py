@@ -31,8 +31,7 @@ from pydantic import AfterValidator, Field, ValidationInfo, field_validator, mod
 from pydantic_core import PydanticCustomError
 from typing_extensions import TypeAliasType
 
-from sim.names import GAINS
-from sim.parameters import MAX_DELAY_SAMPLES, MAX_ENCODER_RESOLUTION, MAX_NOISE_STD
+from sim.names import GAINS, MAX_DELAY_SAMPLES, MAX_ENCODER_RESOLUTION, MAX_NOISE_STD
 
 from .algorithms import AlgorithmSpec, GAAlgorithm, default_algorithm
 from .base import SEED_MAX, Integer, Number, SpecModel

@@ -20,8 +20,17 @@ from pydantic import AfterValidator, Field, WithJsonSchema
 from pydantic_core import PydanticCustomError
 from typing_extensions import TypeAliasType
 
-from sim.names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, TRAJECTORIES
-from sim.parameters import PATH_KINDS, PATH_PARAMETERS, ParameterRange, path_kinds_taking
+from sim.names import (
+    CONTROLLERS,
+    ENGINES,
+    FEEDFORWARD,
+    FIC_FORMS,
+    PATH_KINDS,
+    PATH_PARAMETERS,
+    TRAJECTORIES,
+    ParameterRange,
+    path_kinds_taking,
+)
 
 from .base import Number
 from .jsonable import excerpt
@@ -65,7 +74,7 @@ front hold and what /evaluate and /jobs/{id}/reevaluate take."""
 
 
 class Ranged(ParameterRange):
-    """A robot field or a path parameter (`sim.parameters.ParameterRange`: its shape, () a number,
+    """A robot field or a path parameter (`sim.names.ParameterRange`: its shape, () a number,
     (6,) a 6-vector, (3, 3) a matrix or its three diagonal values; its sane range; what it is), as
     the spec describes it in its JSON schema and checks it. What a field must also be (a positive
     definite inertia, a path in reach) is sim's check."""
@@ -139,13 +148,13 @@ def _path_parameter(name: str, parameter: ParameterRange) -> Ranged:
         first = defaults[kinds[0]]
         others = [f"{kind} {value:g}" for kind, value in defaults.items() if value != first]
         described += f" (default {'; '.join([f'{first:g}', *others])})"
-    return Ranged(*parameter._replace(meaning=described))
+    return Ranged(parameter.shape, parameter.low, parameter.high, described, parameter.open_low, parameter.integer)
 
 
 TRAJECTORY_PARAMETERS: dict[str, Ranged] = {
     name: _path_parameter(name, parameter) for name, parameter in PATH_PARAMETERS.items()
 }
-"""Every trajectory's parameters, as `sim.parameters` defines them."""
+"""Every trajectory's parameters, as `sim.names` defines them."""
 
 _KINDS_TAKE = "; ".join(f"{kind}: {', '.join(parameters)}" for kind, parameters in PATH_KINDS.items())
 
