@@ -64,6 +64,7 @@ def test_the_report_and_its_tables_are_written(produced):
     assert len(sweep_rows) == len(SWEEP_NOISE) * len(SWEEP_FRICTION) * 2
 
 
+@pytest.mark.slow
 def test_the_figures_are_written_and_non_empty(produced):
     directory, path, _ = produced
     text = path.read_text()
@@ -73,6 +74,7 @@ def test_the_figures_are_written_and_non_empty(produced):
         assert f"({name})" in text
 
 
+@pytest.mark.slow
 def test_every_evaluation_is_recomputed_from_the_stored_gains(produced):
     directory, _, _ = produced
     record, jobs = _jobs(directory)
@@ -96,6 +98,7 @@ def test_every_evaluation_is_recomputed_from_the_stored_gains(produced):
         assert max(fresh.torque_rms) == evaluation["torque_rms"]
 
 
+@pytest.mark.slow
 def test_the_tuned_cost_reproduces_and_the_table_shows_it(produced):
     directory, _, _ = produced
     _, jobs = _jobs(directory)
@@ -109,6 +112,7 @@ def test_the_tuned_cost_reproduces_and_the_table_shows_it(produced):
             assert float(tuning[job.variant.label]["best J"]) == job.result["cost"]
 
 
+@pytest.mark.slow
 def test_e_ms_table_is_the_mean_of_the_stored_evaluations(produced):
     directory, _, _ = produced
     record, _ = _jobs(directory)
@@ -125,6 +129,7 @@ def test_e_ms_table_is_the_mean_of_the_stored_evaluations(produced):
         assert float(row["e_MS no noise"]) == next(e["e_ms"] for e in runs if e["seed"] is None)
 
 
+@pytest.mark.slow
 def test_sine_peak_errors_match_a_fresh_simulation(produced):
     directory, _, _ = produced
     _, jobs = _jobs(directory)
@@ -136,6 +141,7 @@ def test_sine_peak_errors_match_a_fresh_simulation(produced):
     assert float(rows["model-based"]["yaw [deg]"]) == pytest.approx(np.degrees(peak[5]), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_robustness_scales_the_plant_not_the_model(produced):
     directory, _, _ = produced
     _, jobs = _jobs(directory)
@@ -164,6 +170,7 @@ def test_ranking_reads_the_papers_claim():
     assert ranking({"pid": 2.0, "fic": 3.0, "observer_pd": 1.5, "model_based": 1.0})[1:] == (True, False)
 
 
+@pytest.mark.slow
 def test_the_record_is_plain_json(produced):
     directory, _, _ = produced
     text = (directory / "campaign.json").read_text()

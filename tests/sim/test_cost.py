@@ -92,6 +92,7 @@ def test_effort_and_saturation_are_those_of_the_time_series():
     np.testing.assert_array_equal(halved.saturation, result.saturation)  # τ_ref does not move the limit
 
 
+@pytest.mark.slow
 def test_a_diverged_run_has_infinite_effort_and_its_saturation_over_the_samples_simulated():
     unstable = {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 3e3}  # L_D > (2 + T_s² L_P/2)/T_s
     result = sim.evaluate(numpy_scenario(duration=0.5), per_joint(unstable), series=True)

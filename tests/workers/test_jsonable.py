@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 import math
 
+import pytest
+
 from workers.spec.jsonable import excerpt, finite_json
 
 
@@ -20,6 +22,7 @@ def test_numpy_floats_and_other_values_pass_through():
     assert finite_json([np.float64(1.5), np.float64(np.inf), True, None, "nan"]) == [1.5, None, True, None, "nan"]
 
 
+@pytest.mark.slow
 def test_finite_json_goes_to_any_depth():
     deep = [math.nan, {"a": math.inf}]
     for _ in range(100_000):  # far past Python's recursion limit

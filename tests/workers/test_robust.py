@@ -58,6 +58,7 @@ def test_the_job_ends_feasible_under_400_n_m_on_its_ten_seeds_and_on_the_validat
     assert history[-1].validation_cost == result.validation.mean
 
 
+@pytest.mark.slow
 def test_the_aggregate_is_the_mean_over_the_ten_seeds(constrained):
     result = constrained[0].result
     assert result.cost == pytest.approx(np.mean(result.scenario_costs), rel=1e-15)

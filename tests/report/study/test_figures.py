@@ -7,6 +7,7 @@ import pytest
 from report.study.figures import FIGURES, _log_ticks, _tick_label, write_study_figures
 
 
+@pytest.mark.slow
 def test_every_figure_is_written_in_order(tiny_study, tmp_path):
     written = write_study_figures(tiny_study, tmp_path / "figures")
     assert [p.name for p in written] == list(FIGURES)

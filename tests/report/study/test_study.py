@@ -22,6 +22,7 @@ from report.tables import to_markdown
 from report.tuning import LocalTuning
 
 
+@pytest.mark.slow
 def test_every_evaluation_is_recomputed_from_the_stored_gains(tiny_run):
     _, directory = tiny_run
     _, record = load_study(directory / RECORD)
@@ -52,6 +53,7 @@ def test_every_evaluation_is_recomputed_from_the_stored_gains(tiny_run):
     assert kinds == {"tuned", "paper", "ablation", "sensitivity", "end_effector"}
 
 
+@pytest.mark.slow
 def test_the_tables_are_computed_again_from_the_record_alone(tiny_run):
     result, directory = tiny_run
     loaded, record = load_study(directory / RECORD)
@@ -61,6 +63,7 @@ def test_the_tables_are_computed_again_from_the_record_alone(tiny_run):
     assert [to_markdown(t) for t in study_tables(result)] == [to_markdown(t) for t in study_tables(loaded)]
 
 
+@pytest.mark.slow
 def test_evaluation_seeds_are_neither_tuning_nor_validation_seeds(tiny_run):
     result, _ = tiny_run
     evaluation = set(result.study.evaluation_seeds)
@@ -73,6 +76,7 @@ def test_evaluation_seeds_are_neither_tuning_nor_validation_seeds(tiny_run):
         Study(tuning_seeds=(0, 1), evaluation_seeds=(1, 2))
 
 
+@pytest.mark.slow
 def test_each_condition_has_its_ga_seeds_and_the_operating_point_more(tiny_run):
     result, _ = tiny_run
     for condition, tuned in result.tuned.items():
@@ -84,6 +88,7 @@ def test_each_condition_has_its_ga_seeds_and_the_operating_point_more(tiny_run):
     assert all(c.torque_rms_max == result.effort_limit for c in effort)
 
 
+@pytest.mark.slow
 def test_the_operating_point_is_the_searched_noise_nearest_the_papers(tiny_run):
     result, _ = tiny_run
     best = min(result.search, key=lambda row: row["distance"])
@@ -91,6 +96,7 @@ def test_the_operating_point_is_the_searched_noise_nearest_the_papers(tiny_run):
     assert len(result.search) > len(result.study.search_noise)  # the refinement added points
 
 
+@pytest.mark.slow
 def test_run_again_it_tunes_nothing_and_gives_the_same_numbers(tiny_run, tiny_plan, tiny_cache):
     result, _ = tiny_run
 
@@ -103,6 +109,7 @@ def test_run_again_it_tunes_nothing_and_gives_the_same_numbers(tiny_run, tiny_pl
     assert again.operating_noise == result.operating_noise
 
 
+@pytest.mark.slow
 def test_worker_processes_tune_exactly_as_this_process(tmp_path):
     plan = Study(population=6, generations=2, duration=0.05)
     specs = [

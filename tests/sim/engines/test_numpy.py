@@ -38,6 +38,7 @@ def test_batch_invariance_bit_for_bit(rng):
         assert np.array_equal(alone.torque_rms[0], batch.torque_rms[k])
 
 
+@pytest.mark.slow
 def test_same_scenario_same_bits_and_the_noise_is_common(rng):
     scenario = numpy_scenario(duration=0.2)
     gains = per_joint(STABLE["model_based"], n=3)
@@ -48,6 +49,7 @@ def test_same_scenario_same_bits_and_the_noise_is_common(rng):
     assert other_seed.cost[0] != first.cost[0]
 
 
+@pytest.mark.slow
 def test_divergence_is_charged_the_penalty_and_never_nan():
     unstable = {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 3e3}  # L_D > (2 + T_s² L_P/2)/T_s
     result = sim.evaluate(numpy_scenario(duration=0.5), per_joint(unstable))

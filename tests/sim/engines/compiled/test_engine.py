@@ -125,6 +125,7 @@ def test_costs_agree_with_numpy_on_the_whole_spiral(case):
     assert_results_agree(reference, compiled)
 
 
+@pytest.mark.slow
 def test_divergence_agrees_with_numpy():
     """Stable and diverging individuals in one batch: the same verdicts, steps and costs."""
     stable = [(1e5, 1e3, 3e5, 1e3), (3e5, 1e3, 3e5, 1.5e3), (6e4, 3e2, 2e5, 8e2)]
@@ -269,6 +270,7 @@ def test_series_agree_with_numpy_with_every_effect_on():
         np.testing.assert_allclose(compiled.series[name], reference.series[name], rtol=0.0, atol=1e-9 * scale)
 
 
+@pytest.mark.slow
 def test_scenarios_with_different_effects_share_one_call():
     """Lanes of one block on scenarios with and without each effect: every scenario's figures are the
     bits it gets alone, and they agree with the numpy engine."""
