@@ -7,5 +7,6 @@ worker's wake-up (`wakeup`: PostgreSQL's LISTEN, SQLite's cheap look) and the po
 processes (`process`).
 
 May import: everything of `workers` below it (`spec`, `tuning`, `store`, `errors`, `settings`).
-Nothing imports it but `workers.library`'s callers and the command line's `worker`.
+Above it only the package's table of names (`workers.Worker`); the command line's `worker` starts
+it (`process.run_pool`).
 """

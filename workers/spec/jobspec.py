@@ -283,6 +283,6 @@ def spec_hash(spec: JobSpec) -> str:
     validation seeds and a pareto job's reference point set), so it names the run; an idempotency
     key's request hash is taken of the spec as parsed, before anything is drawn, so a retried
     request matches. Version-1 specs and the `ADDED_SCENARIO_FIELDS` at their defaults leave their
-    fields out, so a spec's hash never changes with this code's versions (tests/workers/spec/
-    test_spec_hashes.py holds stored examples)."""
+    fields out, so a spec's hash never changes with this code's versions
+    (tests/workers/test_spec_hashes.py holds stored examples)."""
     return hashlib.sha256(canonical_json(spec).encode()).hexdigest()
