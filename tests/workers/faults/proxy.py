@@ -326,13 +326,20 @@ class PgProxy:
 
     async def _heal(self) -> None:
         self._holding = False
-        for connection in list(self._connections):
-            if connection.server_writer is None and not connection.closed:
-                await self._connect_upstream(connection)
-            held, connection.held = connection.held, []
-            for direction, message in held:
-                self._deliver(connection, direction, message)
+        # the connected first, with no await in between: a connection's new bytes must not pass its held ones
+        opened_meanwhile = [c for c in self._connections if c.server_writer is None and not c.closed]
+        for connection in self._connections:
+            if connection.server_writer is not None:
+                self._flush(connection)
+        for connection in opened_meanwhile:
+            await self._connect_upstream(connection)  # its bytes are held until it is connected
+            self._flush(connection)
         self.partitioned.clear()
+
+    def _flush(self, connection: _Connection) -> None:
+        held, connection.held = connection.held, []
+        for direction, message in held:
+            self._deliver(connection, direction, message)
 
     def _close_connection(self, connection: _Connection) -> None:
         connection.closed = True
