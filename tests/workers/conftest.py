@@ -180,10 +180,11 @@ def warm_engine():
 @pytest.fixture
 def spawn_worker(tmp_path, warm_engine):
     """start(url, *args) -> Popen of `python -m app.cli worker *args` on `url`, with FAST_QUEUE
-    settings; its stderr goes to a log file (`.log_path`). Processes still alive at the end are killed."""
+    settings; its stderr goes to a log file (`.log_path`). Processes still alive at the end are killed.
+    `prefix`: a command that runs it (as `ip netns exec NAME` does, which then execs it: the same pid)."""
     started = []
 
-    def start(url: str, *args: str, **settings) -> subprocess.Popen:
+    def start(url: str, *args: str, prefix: tuple[str, ...] = (), **settings) -> subprocess.Popen:
         env = dict(os.environ)
         env.update({f"HEXAROT_{name.upper()}": str(value) for name, value in {**FAST_QUEUE, **settings}.items()})
         env["HEXAROT_DATABASE_URL"] = url
@@ -191,7 +192,7 @@ def spawn_worker(tmp_path, warm_engine):
         log_path = tmp_path / f"worker-{len(started) + 1}.log"
         log = open(log_path, "wb")  # noqa: SIM115 - closed with the process below
         process = subprocess.Popen(
-            [sys.executable, "-m", "app.cli", "worker", *args],
+            [*prefix, sys.executable, "-m", "app.cli", "worker", *args],
             cwd=REPO,
             env=env,
             stdin=subprocess.DEVNULL,

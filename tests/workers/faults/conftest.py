@@ -3,7 +3,9 @@
 The PostgreSQL server is the tests' own (`ThrowawayPostgres`): `initdb` in a temporary folder,
 `postgres` on a free port of 127.0.0.1 (as the `postgres` user when the tests run as root, which
 initdb needs), SIGKILLed and restarted by the tests at will. The machine's own server is never
-touched. The tests skip where no PostgreSQL binaries are installed.
+touched. The tests skip where no PostgreSQL binaries are installed. A server may also run in a
+network namespace of a test's (`namespace=`), on an address of it, reached by the tests through
+its Unix socket.
 """
 
 from __future__ import annotations
@@ -77,10 +79,13 @@ def _gone(pid: int) -> bool:
 
 
 class ThrowawayPostgres:
-    """A PostgreSQL server of the tests' own; `kill()` SIGKILLs it, `start()` starts it again."""
+    """A PostgreSQL server of the tests' own; `kill()` SIGKILLs it, `start()` starts it again.
 
-    def __init__(self, bindir: Path):
-        self.bindir = bindir
+    `namespace`: a network namespace to run it in (as root), listening on `listen_address` there;
+    `url()` is then its Unix socket's, which the namespace does not fence."""
+
+    def __init__(self, bindir: Path, *, namespace: str | None = None, listen_address: str = "127.0.0.1"):
+        self.bindir, self.namespace, self.listen_address = bindir, namespace, listen_address
         self.root = Path(tempfile.mkdtemp(prefix="hexarot-pg-"))
         self.data, self.log_path = self.root / "data", self.root / "server.log"
         self.user = None
@@ -105,12 +110,18 @@ class ThrowawayPostgres:
         )
 
     def url(self, database: str = "postgres") -> str:
-        return f"postgresql+psycopg://postgres@127.0.0.1:{self.port}/{database}"
+        if self.namespace is not None:
+            return f"postgresql+psycopg://postgres@/{database}?host={self.root}&port={self.port}"
+        return self.address_url(database)
+
+    def address_url(self, database: str = "postgres") -> str:
+        """The URL of `database` at the server's TCP address."""
+        return f"postgresql+psycopg://postgres@{self.listen_address}:{self.port}/{database}"
 
     def start(self, *, timeout: float = 60.0) -> None:
         """Start the server (after a kill: its crash recovery) and wait until it answers."""
         options = {
-            "listen_addresses": "127.0.0.1",
+            "listen_addresses": self.listen_address,
             "unix_socket_directories": str(self.root),
             "fsync": "off",  # a throwaway cluster: a killed server loses nothing the OS has
             "full_page_writes": "off",
@@ -120,13 +131,17 @@ class ThrowawayPostgres:
         command = [str(self.bindir / "postgres"), "-D", str(self.data), "-p", str(self.port)]
         for name, value in options.items():
             command += ["-c", f"{name}={value}"]
+        user = self.user
+        if self.namespace is not None:  # entering it needs root: the server's user is taken after
+            ids = [f"--reuid={user.pw_uid}", f"--regid={user.pw_gid}", "--init-groups"]
+            command, user = ["ip", "netns", "exec", self.namespace, "setpriv", *ids, *command], None
         deadline = time.monotonic() + timeout
         while True:
             with open(self.log_path, "ab") as log:
                 self.process = subprocess.Popen(
                     command,
-                    user=None if self.user is None else self.user.pw_uid,
-                    group=None if self.user is None else self.user.pw_gid,
+                    user=None if user is None else user.pw_uid,
+                    group=None if user is None else user.pw_gid,
                     stdin=subprocess.DEVNULL,
                     stdout=log,
                     stderr=subprocess.STDOUT,
@@ -144,8 +159,9 @@ class ThrowawayPostgres:
         while time.monotonic() < deadline:
             if self.process.poll() is not None:
                 return False
+            host = "127.0.0.1" if self.namespace is None else str(self.root)
             try:
-                with psycopg.connect(host="127.0.0.1", port=self.port, user="postgres", dbname="postgres"):
+                with psycopg.connect(host=host, port=self.port, user="postgres", dbname="postgres"):
                     return True
             except psycopg.OperationalError:
                 time.sleep(0.05)
@@ -178,7 +194,8 @@ class ThrowawayPostgres:
         )
 
 
-def _bindir() -> Path | None:
+def postgres_bindir() -> Path | None:
+    """The folder of the newest installed PostgreSQL server's binaries, or None."""
     found = sorted(glob.glob("/usr/lib/postgresql/*/bin"), key=lambda p: int(Path(p).parent.name))
     if found:
         return Path(found[-1])
@@ -189,7 +206,7 @@ def _bindir() -> Path | None:
 @pytest.fixture(scope="session")
 def pg_server():
     """The tests' own PostgreSQL server, running (a test that kills it starts it again)."""
-    bindir = _bindir()
+    bindir = postgres_bindir()
     if bindir is None or not (bindir / "initdb").exists():
         pytest.skip("no PostgreSQL server binaries (initdb, postgres) are installed")
     server = ThrowawayPostgres(bindir)
