@@ -69,11 +69,6 @@ def references():
     return {seed: workers.run(workers.validate_spec(_job_spec(seed))) for seed in SEEDS}
 
 
-@pytest.fixture(scope="module")
-def reference_small():
-    return workers.run(workers.validate_spec(SMALL))
-
-
 def _job_spec(seed: int) -> dict:
     return {**JOB, "ga": {**JOB["ga"], "seed": seed}}
 
@@ -130,7 +125,8 @@ def _sessions(admin, ports: set[int]) -> list:
         ).all()
 
 
-def _in_transaction(admin, ports: set[int]) -> list:
+def _busy(admin, ports: set[int]) -> list:
+    """The sessions of `_sessions` inside a transaction or running a statement."""
     return [s for s in _sessions(admin, ports) if s.state in ("idle in transaction", "active")]
 
 
@@ -217,14 +213,15 @@ def test_a_partitioned_worker_loses_its_job_to_another_and_writes_nothing_to_it(
         cut.proxy.partition_after(FENCED_UPDATE, followed_by=GENERATION_INSERT)
     wait_until(cut.proxy.partitioned.is_set, timeout=30, what="the partition")
     since, ports = cut.proxy.partitioned_at, cut.proxy.server_ports()
+    # all the cut-off worker wrote: nothing of its writer was in flight, or it is held, rolled back after
+    written_before = generations_of(store, job_id)
     assert workers.get(job_id, store=store).status is JobStatus.RUNNING, "the job ended first: make JOB longer"
     if where == "between transactions":
-        assert not _in_transaction(admin, ports)  # nothing of the cut-off worker open on the server
+        assert not _busy(admin, ports)  # nothing of the cut-off worker open on the server
     else:
         _assert_server_ended_the_silent_transaction(pg_server, admin, ports, log_before)
 
     assert _wait_takeover(store, job_id, since) <= TAKEOVER_BOUND
-    written_before = generations_of(store, job_id)  # all the cut-off worker wrote: its claim is over
     if where != "inside, never healed":
         cut.proxy.heal()  # its held writes reach the server while the other worker runs the job
     wait_finished(store, [job_id])
@@ -272,6 +269,7 @@ def test_a_worker_frozen_inside_a_write_on_postgres_loses_its_job_and_writes_not
     frozen, other = _holder(store, job_id, pool)
     frozen.proxy.partition_after(FENCED_UPDATE, followed_by=GENERATION_INSERT)
     wait_until(frozen.proxy.partitioned.is_set, timeout=30, what="the worker's next write")
+    written_before = generations_of(store, job_id)  # the write it is frozen in is rolled back
     frozen.process.send_signal(signal.SIGSTOP)
     try:
         _stopped(frozen.process)
@@ -281,7 +279,6 @@ def test_a_worker_frozen_inside_a_write_on_postgres_loses_its_job_and_writes_not
             pg_server, admin, ports, log_before, last_statement=f"{FENCED_UPDATE}|{GENERATION_INSERT}"
         )
         assert _wait_takeover(store, job_id, since) <= TAKEOVER_BOUND
-        written_before = generations_of(store, job_id)
     finally:
         frozen.process.send_signal(signal.SIGCONT)
     wait_until(lambda: f"job {job_id}: {TAKEN_OVER}" in frozen.log(), timeout=60, what="the frozen worker to notice")
