@@ -69,9 +69,12 @@ def _job(store, job_id):
     return workers.get(job_id, store=store)
 
 
-def _stop(process, *, timeout=60.0) -> int:
-    process.send_signal(signal.SIGTERM)
-    return process.wait(timeout=timeout)
+def _stop(*processes, timeout=120.0) -> list[int]:
+    """SIGTERM all of `processes` at once (an idle worker starved of CPU takes seconds to exit), then
+    their exit statuses."""
+    for process in processes:
+        process.send_signal(signal.SIGTERM)
+    return [process.wait(timeout=timeout) for process in processes]
 
 
 def test_a_killed_worker_job_is_resumed_by_another_bit_for_bit(sqlite_store, spawn_worker, crash_job):
@@ -88,7 +91,7 @@ def test_a_killed_worker_job_is_resumed_by_another_bit_for_bit(sqlite_store, spa
 
     second = spawn_worker(sqlite_store.url)  # claims the job once its lease has expired
     wait_until(lambda: _job(sqlite_store, job_id).status.finished, timeout=180, what="the resumed job to finish")
-    assert _stop(second) == 0
+    assert _stop(second) == [0]
 
     assert_exactly_once(sqlite_store, job_id, reference)  # the killed worker's log tells nothing of its end
     # a dead worker: a lost lease, not a store fault
@@ -103,7 +106,7 @@ def test_sigterm_finishes_the_generation_releases_the_job_and_exits_cleanly(sqli
     job_id = workers.submit(LONG, store=sqlite_store)
     first = spawn_worker(sqlite_store.url)
     wait_until(lambda: _job(sqlite_store, job_id).generations >= 2, timeout=120, what="two generations")
-    assert _stop(first) == 0
+    assert _stop(first) == [0]
     released = _job(sqlite_store, job_id)
     assert released.status is JobStatus.QUEUED, "the job ended before SIGTERM: make LONG longer"
     assert released.lease_owner is None and released.attempts == 1
@@ -161,7 +164,7 @@ def test_a_worker_frozen_past_its_lease_loses_the_job_says_so_once_and_writes_no
         first.send_signal(signal.SIGCONT)
     wait_until(lambda: lost_lease_lines(log_text(first), job_id), timeout=120, what="the frozen worker to notice")
     wait_until(lambda: _job(sqlite_store, job_id).status.finished, timeout=180, what="the job to finish")
-    assert _stop(first) == 0 and _stop(second) == 0
+    assert _stop(first, second) == [0, 0]
 
     assert_exactly_once(sqlite_store, job_id, reference_crash, logs=log_text(first) + log_text(second))
     assert claim_counts(sqlite_store, job_id) == {"attempts": 2, "releases": 0, "store_faults": 0, "lost_leases": 1}
@@ -180,7 +183,7 @@ def _exactly_once(store: Store, processes, reference, *, workers_expected: int, 
     with store.write() as session:  # all at once, so that the workers race for them
         ids = [workers.submit(TINY, session=session) for _ in range(20)]
     wait_until(lambda: all(_job(store, i).status.finished for i in ids), timeout=600, what="all twenty jobs to finish")
-    assert all(_stop(p) == 0 for p in processes)
+    assert _stop(*processes) == [0] * len(processes)
 
     text = logs()
     assert "Traceback" not in text, text[-3000:]
