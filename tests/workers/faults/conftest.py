@@ -3,12 +3,15 @@
 The PostgreSQL server is the tests' own (`ThrowawayPostgres`): `initdb` in a temporary folder,
 `postgres` on a free port of 127.0.0.1 (as the `postgres` user when the tests run as root, which
 initdb needs), SIGKILLed and restarted by the tests at will. The machine's own server is never
-touched. The tests skip where no PostgreSQL binaries are installed.
+touched. The tests skip where no PostgreSQL binaries are installed. A server may also run in a
+network namespace of a test's (`namespace=`), on an address of it, reached by the tests through
+its Unix socket. A server may also run in a
+network namespace of a test's (`namespace=`), on an address of it, reached by the tests through
+its Unix socket.
 """
 
 from __future__ import annotations
 
-import glob
 import logging
 import os
 import secrets
@@ -21,25 +24,17 @@ from pathlib import Path
 import pytest
 from sqlalchemy import text
 
-from tests.helpers.faults import ThrowawayPostgres
+from tests.helpers.faults import ThrowawayPostgres, postgres_bindir
 from workers.runtime.worker import Worker
 from workers.settings import Settings
 from workers.store import migrate
 from workers.store.database import Store
 
 
-def _bindir() -> Path | None:
-    found = sorted(glob.glob("/usr/lib/postgresql/*/bin"), key=lambda p: int(Path(p).parent.name))
-    if found:
-        return Path(found[-1])
-    initdb = shutil.which("initdb")
-    return None if initdb is None else Path(initdb).parent
-
-
 @pytest.fixture(scope="session")
 def pg_server():
     """The tests' own PostgreSQL server, running (a test that kills it starts it again)."""
-    bindir = _bindir()
+    bindir = postgres_bindir()
     if bindir is None or not (bindir / "initdb").exists():
         pytest.skip("no PostgreSQL server binaries (initdb, postgres) are installed")
     server = ThrowawayPostgres(bindir)
