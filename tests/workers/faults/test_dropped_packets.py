@@ -72,12 +72,13 @@ def server_across(link):
         server.stop()
 
 
-def _worker_sessions(admin) -> int:
+def _worker_sessions(admin, *, listening: bool = False) -> int:
+    """The worker's sessions on the server (`listening`: only the idle one it LISTENs on)."""
+    query = "SELECT count(*) FROM pg_stat_activity WHERE client_addr = :address"
+    if listening:
+        query += " AND query LIKE 'LISTEN%'"
     with admin.connect() as connection:
-        return connection.execute(
-            text("SELECT count(*) FROM pg_stat_activity WHERE client_addr = :address"),
-            {"address": netns.WORKER_ADDRESS},
-        ).scalar_one()
+        return connection.execute(text(query), {"address": netns.WORKER_ADDRESS}).scalar_one()
 
 
 def test_dropped_packets_are_noticed_by_both_ends_within_the_lease(link, server_across, spawn_worker, reference):
@@ -88,9 +89,12 @@ def test_dropped_packets_are_noticed_by_both_ends_within_the_lease(link, server_
     store = Store(server_across.url(database))
     migrate.upgrade(store)
     cut = spawn_worker(server_across.address_url(database), prefix=tuple(link.run_in(link.worker)), **QUEUE)
+    on_server = server_across.admin(database)
+    # an idle worker listens on a connection of its own, opened at its first wait: submitted only
+    # then, the job runs beside an idle session, which the server must end too
+    wait_until(lambda: _worker_sessions(on_server, listening=True) == 1, timeout=120, what="the worker to listen")
     job_id = workers.submit(JOB, store=store)
     wait_until(lambda: generations_of(store, job_id) >= 2, timeout=120, what="two generations")
-    on_server = server_across.admin(database)
     assert _worker_sessions(on_server) >= 2  # a pooled connection or two, and the one that listens
 
     link.drop()
@@ -109,8 +113,10 @@ def test_dropped_packets_are_noticed_by_both_ends_within_the_lease(link, server_
     wait_finished(store, [job_id])
     assert_as_uninterrupted(store, job_id, reference)
     counts = claim_counts(store, job_id)
-    # an interruption by a store fault, resumed by the same worker once it answered: not a lost lease
-    assert counts["store_faults"] >= 1 and counts["lost_leases"] == 0
+    # no lease lost: the only worker resumed the job itself, once the server answered; whether the
+    # job's own writes met the fault (a store fault counted) or only its idle and heartbeat sessions
+    # did depends on where in a generation the partition fell
+    assert counts["lost_leases"] == 0
     assert counts["attempts"] == 1 + counts["store_faults"], counts
     assert "the job store answers again" in log_text(cut)
     for engine in (on_server, admin):
