@@ -19,7 +19,7 @@ from sqlalchemy.orm import Session
 
 from .errors import IdempotencyConflict
 from .spec.jobspec import JobSpec, spec_hash
-from .spec.records import FrontPoint, HistoryRow, Job, WorkerSeen
+from .spec.records import FrontPoint, HistoryRow, Job, JobWarning, WorkerSeen
 from .spec.states import JobStatus
 from .store.database import (
     Store,
@@ -37,7 +37,7 @@ from .store.database import (
 )
 from .store.migrate import check_schema
 from .store.registry import load_workers
-from .tuning.validation import parse_spec, validate_spec
+from .tuning.validation import parse_spec, validate_submission
 
 __all__ = ["submit", "submit_once", "submit_and_get", "get", "list_jobs", "history", "front", "cancel", "delete"]
 __all__ += ["list_workers"]
@@ -62,9 +62,9 @@ def submit(
 ) -> int:
     """Validate a spec (a `JobSpec`, its JSON fields, JSON text; None: the default job) and queue
     it; returns the job id. Raises `InvalidSpec` naming the field, and then stores nothing."""
-    checked = validate_spec(spec)  # before any session: a rejected spec never reaches the store
+    checked, warnings = validate_submission(spec)  # before any session: a rejected spec never reaches the store
     with _session(store, session, write=True) as s:
-        return insert_job(s, spec=checked)
+        return insert_job(s, spec=checked, warnings=warnings)
 
 
 def submit_once(
@@ -83,7 +83,7 @@ def submit_once(
     """
     parsed = parse_spec(spec)
     digest = spec_hash(parsed)
-    checked = validate_spec(parsed)
+    checked = validate_submission(parsed)
     with _session(store, session, write=True) as s:
         return _insert_once(s, checked, key=key, digest=digest)
 
@@ -99,21 +99,23 @@ def submit_and_get(
     submission with, in one transaction rather than two."""
     parsed = parse_spec(spec)
     digest = None if key is None else spec_hash(parsed)
-    checked = validate_spec(parsed)  # before the transaction: the write lock is not held while it checks
+    checked = validate_submission(parsed)  # before the transaction: the write lock is not held while it checks
     with _session(store, None, write=True) as s:
         if key is None:
-            job_id, created = insert_job(s, spec=checked), True
+            job_id, created = insert_job(s, spec=checked[0], warnings=checked[1]), True
         else:
             job_id, created = _insert_once(s, checked, key=key, digest=digest)
         return (load_inserted_job(s, job_id) if created else load_job(s, job_id)), created
 
 
-def _insert_once(s: Session, checked: JobSpec, *, key: str, digest: str) -> tuple[int, bool]:
+def _insert_once(s: Session, checked: tuple[JobSpec, list[JobWarning]], *, key: str, digest: str) -> tuple[int, bool]:
+    """`checked`: what `validate_submission` returned."""
     found = find_idempotency_key(s, key)
     if found is None:
+        spec, warnings = checked
         try:
             with s.begin_nested():  # a savepoint: a lost race undoes the job with the key
-                job_id = insert_job(s, spec=checked)
+                job_id = insert_job(s, spec=spec, warnings=warnings)
                 insert_idempotency_key(s, key=key, request_hash=digest, job_id=job_id)
             return job_id, True
         except IntegrityError:

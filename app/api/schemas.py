@@ -36,6 +36,7 @@ from workers import (
     Job,
     JobSpec,
     JobStatus,
+    JobWarning,
     Number,
     Reevaluation,
     ScenarioSpec,
@@ -93,7 +94,10 @@ class JobPublic(_Public):
 
     attempts: the claims of the job by workers so far; of them, store_faults were interrupted by a
     fault of the job store (the job resumed from its last checkpoint; not bounded) and lost_leases
-    ended with their worker dead, its lease expired (bounded by HEXAROT_MAX_ATTEMPTS)."""
+    ended with their worker dead, its lease expired (bounded by HEXAROT_MAX_ATTEMPTS).
+    warnings: what its owner should know that does not stop the job, `{"code", "message"}` each
+    (set at submission, such as a path needing more than τ_max, and appended when it finishes;
+    empty when none)."""
 
     id: int
     status: JobStatus
@@ -107,6 +111,7 @@ class JobPublic(_Public):
     attempts: int
     store_faults: int
     lost_leases: int
+    warnings: list[JobWarning]
     links: JobLinks
 
     @classmethod
@@ -131,6 +136,7 @@ class JobPublic(_Public):
             attempts=job.attempts,
             store_faults=job.store_faults,
             lost_leases=job.lost_leases,
+            warnings=list(job.warnings),
             links=JobLinks(self=base, history=f"{base}/history", events=f"{base}/events", cancel=f"{base}/cancel"),
         )
 

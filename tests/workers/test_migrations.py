@@ -89,7 +89,7 @@ def test_the_migrations_ship_with_the_package():
     folder = migrations.__path__[0]
     assert os.path.isfile(os.path.join(folder, "env.py"))
     assert os.path.isfile(os.path.join(folder, "script.py.mako"))
-    assert migrate.head_revision() == "0004"
+    assert migrate.head_revision() == "0005"
 
 
 def test_upgrading_a_0001_store_keeps_its_jobs(store_url):

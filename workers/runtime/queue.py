@@ -33,6 +33,7 @@ aware UTC (tests pass their own clock).
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from datetime import datetime, timedelta
 
 from sqlalchemy import and_, case, delete, func, insert, literal, null, or_, select, update
@@ -40,7 +41,7 @@ from sqlalchemy.orm import Session, aliased
 
 from ..errors import LeaseLost
 from ..spec.jobspec import JobSpec
-from ..spec.records import FrontPoint, HistoryRow, TuningResult
+from ..spec.records import FrontPoint, HistoryRow, JobWarning, TuningResult
 from ..spec.states import JobStatus
 from ..store.database import utcnow
 from ..store.models import CheckpointRow, FrontRow, GenerationRow, JobRow, Transition, UTCDateTime
@@ -54,6 +55,7 @@ __all__ = [
     "load_checkpoint",
     "discard_progress",
     "finish",
+    "append_warnings",
     "release",
     "release_orphans",
     "count_store_fault",
@@ -279,9 +281,11 @@ def finish(
     status: JobStatus,
     result: TuningResult | None = None,
     error: str | None = None,
+    warnings: Sequence[JobWarning] = (),
     now: datetime | None = None,
 ) -> None:
-    """End the job as succeeded (with its result), failed (with the error) or cancelled. Raises `LeaseLost`."""
+    """End the job as succeeded (with its result), failed (with the error) or cancelled, appending
+    `warnings` (what the run found, such as saturation) to those of its submission. Raises `LeaseLost`."""
     if not status.finished:
         raise ValueError(f"finish needs a final state, got {status}")
     move = Transition(JobStatus.RUNNING, status)
@@ -297,6 +301,29 @@ def finish(
             "result": None if result is None else result.model_dump(mode="json"),
             "error": error,
         },
+    )
+    _append_warnings(session, claim.job_id, warnings)
+
+
+def append_warnings(session: Session, claim: Claim, *, warnings: Sequence[JobWarning]) -> None:
+    """Append `warnings` to the running job's own, keeping those already there. Raises `LeaseLost`
+    (nothing is written)."""
+    _fence(session, claim, values={"lease_owner": claim.owner})
+    _append_warnings(session, claim.job_id, warnings)
+
+
+def _append_warnings(session: Session, job_id: int, warnings: Sequence[JobWarning]) -> None:
+    """Read-modify-write of the job's warnings, safe after a fenced write in the same transaction:
+    that write holds the row's lock (PostgreSQL) or the database's write lock (SQLite)."""
+    if not warnings:
+        return
+    stored = session.execute(select(JobRow.warnings).where(JobRow.id == job_id)).scalar_one()
+    added = [warning.model_dump(mode="json") for warning in warnings]
+    session.execute(
+        update(JobRow)
+        .where(JobRow.id == job_id)
+        .values(warnings=[*stored, *added])
+        .execution_options(synchronize_session=False)
     )
 
 

@@ -25,6 +25,7 @@ __all__ = [
     "TuningResult",
     "ValidationResult",
     "FrontPoint",
+    "JobWarning",
     "Job",
     "WorkerSeen",
 ]
@@ -154,6 +155,15 @@ class FrontPoint(_Record):
     saturation: float | None
 
 
+class JobWarning(_Record):
+    """Something a job's owner should know that does not stop the job: `code`, a stable name to
+    match on (such as "torque_above_max"); `message`, one sentence for people. Set at submission
+    (the checks of `workers.tuning.validation`) and appended by the worker when the job finishes."""
+
+    code: str
+    message: str
+
+
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Job:
     """A job as stored. Times are UTC. `attempts` counts claims (a resumed job has more than one);
@@ -164,7 +174,8 @@ class Job:
     `generations` is the number of generations recorded so far and `latest` the last of their
     history rows (None before the first: its best cost and gains are the job's progress);
     `provenance` (package, numpy, pymoo and Python versions, robot digests) is set when a worker
-    first starts the job."""
+    first starts the job. `warnings`: the `JobWarning`s of its submission, then those its worker
+    appended when it finished (empty when none)."""
 
     id: int
     status: JobStatus
@@ -185,6 +196,7 @@ class Job:
     latest: HistoryRow | None = None
     store_faults: int = 0
     lost_leases: int = 0
+    warnings: tuple[JobWarning, ...] = ()
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)

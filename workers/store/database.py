@@ -17,7 +17,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import threading
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from datetime import UTC, datetime
 
 from sqlalchemy import bindparam, delete, func, insert, select, update
@@ -28,7 +28,7 @@ from sqlalchemy.orm import Session, aliased, sessionmaker
 from ..errors import JobFinished, JobNotFinished, JobNotFound, JobNotPareto, StoreUnavailable
 from ..settings import Settings, get_settings
 from ..spec.jobspec import JobSpec, spec_hash, stored_json
-from ..spec.records import FrontPoint, HistoryRow, Job, TuningResult
+from ..spec.records import FrontPoint, HistoryRow, Job, JobWarning, TuningResult
 from ..spec.states import JobStatus
 from .connections import IMMEDIATE, give_back_wal_space, is_full_disk, make_engine
 from .faults import store_error
@@ -177,8 +177,11 @@ def get_store(settings: Settings | None = None) -> Store:
 
 
 # ----------------------------------------------------------------------------- persistence
-def insert_job(session: Session, *, spec: JobSpec, now: datetime | None = None) -> int:
-    """Store a validated spec (ga.seed set) as a queued job; returns its id."""
+def insert_job(
+    session: Session, *, spec: JobSpec, warnings: Sequence[JobWarning] = (), now: datetime | None = None
+) -> int:
+    """Store a validated spec (ga.seed set) as a queued job with the warnings of its submission
+    (`workers.tuning.validation.validate_submission`); returns its id."""
     if spec.ga.seed is None:
         raise ValueError("insert_job needs a validated spec with ga.seed set (workers.validate_spec)")
     row = JobRow(
@@ -193,6 +196,7 @@ def insert_job(session: Session, *, spec: JobSpec, now: datetime | None = None) 
         # the columns' server defaults, set here too: the row is then whole without a read back
         store_faults=0,
         lost_leases=0,
+        warnings=[warning.model_dump(mode="json") for warning in warnings],
     )
     session.add(row)
     session.flush()
@@ -243,6 +247,7 @@ def _job(row: JobRow, latest: HistoryRow | None) -> Job:
         latest=latest,
         store_faults=row.store_faults,
         lost_leases=row.lost_leases,
+        warnings=tuple(JobWarning.model_validate(warning) for warning in row.warnings),
     )
 
 

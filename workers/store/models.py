@@ -12,6 +12,8 @@
 - fronts: a pareto job's non-dominated front after its last finished generation, written in the
   same transaction as that generation's row (revision 0003, with the generations' objective value,
   validation cost, front size, hypervolume and lowest effort).
+- jobs.warnings (revision 0005): a job's `workers.spec.records.JobWarning`s as a JSON list, set at
+  submission and appended to when it finishes; `[]` when none.
 Times are stored as naive UTC (the same on SQLite and PostgreSQL) and read back as aware UTC.
 """
 
@@ -35,6 +37,7 @@ from sqlalchemy import (
     Text,
     TypeDecorator,
 )
+from sqlalchemy.dialects.postgresql import JSONB
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 from ..spec.states import JobStatus
@@ -48,6 +51,7 @@ __all__ = [
     "WorkerRow",
     "FrontRow",
     "UTCDateTime",
+    "WARNINGS_JSON",
     "Transition",
 ]
 
@@ -82,6 +86,10 @@ class Base(DeclarativeBase):
     metadata = MetaData(naming_convention=NAMING)
 
 
+# jsonb on PostgreSQL, whose json type has no equality: a column default (and Alembic's comparison
+# of it with the models') needs one
+WARNINGS_JSON = JSON().with_variant(JSONB(), "postgresql")
+
 _STATUSES = ", ".join(f"'{status.value}'" for status in JobStatus)
 
 
@@ -112,6 +120,8 @@ class JobRow(Base):
     error: Mapped[str | None] = mapped_column(Text)
     result: Mapped[dict | None] = mapped_column(JSON)
     provenance: Mapped[dict | None] = mapped_column(JSON)
+    # revision 0005: [{"code", "message"}, ...]; the default fills the jobs stored before it
+    warnings: Mapped[list] = mapped_column(WARNINGS_JSON, nullable=False, server_default="[]")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -7,7 +7,9 @@ so an unknown trajectory parameter, a bad robot override or a path out of reach 
 the field that caused it, and it checks what needs the plant: τ_ref defined where the effort is
 optimised, validation seeds disjoint from the tuning seeds, the job's size. It completes the spec
 with what makes its run reproducible: `ga.seed`, the validation seeds of a version-2 spec that
-names none, and a pareto job's hypervolume reference point.
+names none, and a pareto job's hypervolume reference point. `validate_submission` also returns
+the submission's warnings (`workers.tuning.path_warnings`: a path needing more than τ_max), which
+the store keeps with the job.
 """
 
 from __future__ import annotations
@@ -26,9 +28,11 @@ from ..errors import InvalidSpec
 from ..spec.base import SEED_MAX
 from ..spec.goals import default_validation_seeds
 from ..spec.jobspec import MAX_DURATION, JobSpec
+from ..spec.records import JobWarning
+from .path_warnings import torque_warnings
 from .scenarios import build_scenario, build_scenarios, build_validation_scenarios, hold_cost, tuning_seeds
 
-__all__ = ["MAX_SAMPLES", "validate_spec", "parse_spec", "build_scenario", "check_scenario"]
+__all__ = ["MAX_SAMPLES", "validate_spec", "validate_submission", "parse_spec", "build_scenario", "check_scenario"]
 
 MAX_SAMPLES = 100_000_000
 """Most simulated samples a job may ask for, population × generations × samples per run × tuning
@@ -130,6 +134,23 @@ def _completed_objective(spec: JobSpec, nominal: sim.Scenario):
 
 def validate_spec(spec: JobSpec | Mapping[str, Any] | str | bytes | None = None) -> JobSpec:
     """Check a spec for submission and return the spec to store: complete, with its seeds set.
+    Raises `InvalidSpec` as `validate_submission` does."""
+    return validate_submission(spec)[0]
+
+
+def _path_labels(spec: JobSpec, scenarios) -> list[tuple[str, sim.Scenario]]:
+    """Each tuning scenario with what a warning calls its path."""
+    path = f"the {spec.scenario.trajectory} path"
+    if len(scenarios) == 1:
+        return [(path, scenarios[0])]
+    return [(f"{path} (robust scenario {i + 1} of {len(scenarios)})", s) for i, s in enumerate(scenarios)]
+
+
+def validate_submission(
+    spec: JobSpec | Mapping[str, Any] | str | bytes | None = None,
+) -> tuple[JobSpec, list[JobWarning]]:
+    """Check a spec for submission: the spec to store (complete, with its seeds set) and the
+    warnings to store with it (a path whose inverse dynamics exceed τ_max; empty when none).
 
     Raises `InvalidSpec` naming the field for: pydantic errors (types, ranges, unknown keys, bounds
     with lo >= hi, non-finite or outside LOG10_RANGE, a gain the controller does not take, GA sizes
@@ -163,4 +184,4 @@ def validate_spec(spec: JobSpec | Mapping[str, Any] | str | bytes | None = None)
     updates = {"objective": _completed_objective(spec, nominal)}
     if spec.ga.seed is None:
         updates["ga"] = spec.ga.model_copy(update={"seed": secrets.randbelow(2**32)})
-    return spec.model_copy(update=updates)
+    return spec.model_copy(update=updates), torque_warnings(_path_labels(spec, scenarios))

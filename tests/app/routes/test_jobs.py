@@ -25,6 +25,7 @@ JOB_KEYS = {
     "attempts",
     "store_faults",
     "lost_leases",
+    "warnings",
     "links",
 }
 RESULT_KEYS = {"cost", "e_ms", "diverged", "gains", "torque_peak", "torque_rms", "at_bound", "engine", "spec_hash"} | {
