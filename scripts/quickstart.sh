@@ -30,9 +30,9 @@ fi
 .venv/bin/python -m pip install -qq -e '.[test]'   # -qq: no setuptools chatter; errors still show
 cli=.venv/bin/hexarot-tune
 
-# one numba cache for the worker and the service (a cold compile takes tens of seconds per process)
-export NUMBA_CACHE_DIR="${NUMBA_CACHE_DIR:-$root/.numba_cache}"
-mkdir -p "$NUMBA_CACHE_DIR" "$out"
+# the simulation kernel's numba cache is one default place (NUMBA_CACHE_DIR if set, else
+# $XDG_CACHE_HOME/hexarot-tune/numba) that the service, every worker and the tests share
+mkdir -p "$out"
 rm -f "$out"/jobs.db "$out"/jobs.db-wal "$out"/jobs.db-shm
 export HEXAROT_DATABASE_URL="sqlite:///$out/jobs.db"
 port=$(.venv/bin/python -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
@@ -57,10 +57,8 @@ stop_all() {
 trap stop_all EXIT
 trap 'exit 130' INT TERM
 
-step "compiling the simulation kernel (once; loaded from the numba cache afterwards)"
-start=$(date +%s)
-.venv/bin/python -c "import sim.engines.compiled as c; c.warm_up()"
-echo "ready in $(( $(date +%s) - start )) s"
+step "the simulation kernel (compiled once, then loaded from its cache by every process)"
+.venv/bin/python -m sim.engines.warm
 
 step "job store $out/jobs.db"
 "$cli" db upgrade

@@ -2,10 +2,12 @@
 
 SIGTERM or SIGINT asks every worker to stop: each finishes its current generation, writes it,
 releases its job back to the queue (another worker resumes it from that generation) and exits
-with status 0. With `concurrency` > 1 the parent starts that many worker processes (spawned, so
-none inherits the parent's database connections) and forwards the signal to them. The processes
-run at a lower scheduling priority (`HEXAROT_WORKER_NICE`, default 10), so that a service on the
-same host keeps answering while they simulate. Each worker's store is `Store.for_worker`: on
+with status 0. Each worker process compiles the simulation kernel, or loads it from its cache
+(`sim.engines.warm`), before it claims a job, and logs which. With `concurrency` > 1 the parent
+starts that many worker processes (spawned, so none inherits the parent's database connections)
+and forwards the signal to them. The processes run at a lower scheduling priority
+(`HEXAROT_WORKER_NICE`, default 10), so that a service on the same host keeps answering while they
+simulate. Each worker's store is `Store.for_worker`: on
 PostgreSQL its sessions are bounded by the lease; the migrations run in a plain session first.
 """
 
@@ -47,9 +49,21 @@ def _stop_on_signals(stop: threading.Event) -> None:
     signal.signal(signal.SIGINT, handler)
 
 
+def _load_kernel() -> None:
+    """Compile the simulation kernel, or load it from its cache, before the first claim: a job
+    claimed by a worker that then compiles would show "running" for a minute with nothing done."""
+    from sim.engines import warm  # numba: loaded by a worker process, not by whoever imports this module
+
+    cached, path = warm.cached_build_exists()
+    if not cached:
+        log.info("compiling the simulation kernel (once: about a minute) into %s", path)
+    log.info("%s", warm.describe(warm.load_kernel()))
+
+
 def _work(*, once: bool, settings: Settings) -> int:
     stop = threading.Event()
     _stop_on_signals(stop)
+    _load_kernel()
     store = Store.for_worker(settings)
     try:
         held = Worker(store, settings=settings, stop=stop).run(once=once)

@@ -13,8 +13,8 @@ batch it is in, the other scenarios of the call, the number of threads (`numba.s
 or the block it falls in.
 
 Compilation: the kernel is compiled on first use and cached on disk (numba `cache=True`): in
-`NUMBA_CACHE_DIR` if set, else in `__pycache__` beside the kernel, or, where that is not
-writable, in numba's per-user cache directory.
+`NUMBA_CACHE_DIR` if set, else in the one default place `sim.engines.cache` sets before the
+kernel is imported (`$XDG_CACHE_HOME/hexarot-tune/numba`), shared by every process.
 """
 
 from __future__ import annotations
@@ -29,7 +29,11 @@ from ...cost import LoopSums
 from ...names import gain_names
 from ...robot import Robot
 from ...scenario import Prepared, Scenario, check_gains
-from . import _kernel
+from ..cache import use_shared_cache
+
+use_shared_cache()  # before the kernel's functions are defined: numba picks their cache then
+
+from . import _kernel  # noqa: E402 - after the cache's place is set
 
 __all__ = ["run", "warm_up", "robot_parameters", "scenario_parameters", "LANES"]
 

@@ -1,0 +1,63 @@
+"""The compiled kernel made ready before it is needed: compiled, or loaded from its cache, and which.
+
+A worker calls `load_kernel` before it claims its first job, so that no job waits for the compiler
+and the worker's log says when it compiled (`workers.runtime.process`); `python -m sim.engines.warm`
+does the same and prints the line (the quickstart, CI and the Docker image run it). Importing this
+module loads numba and the kernel's module (not the compiled kernel itself).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import NamedTuple
+
+from . import compiled
+from .compiled import _kernel
+
+__all__ = ["KernelLoad", "cached_build_exists", "load_kernel", "describe"]
+
+
+class KernelLoad(NamedTuple):
+    """How the kernel became ready: `compiled` (True: numba compiled it, the cache held no build for
+    this source and these versions; False: loaded from the cache), in `seconds` [s], cached in
+    `cache_path` (a folder of the cache directory, for the kernel's source file)."""
+
+    compiled: bool
+    seconds: float
+    cache_path: Path
+
+
+def cached_build_exists() -> tuple[bool, Path]:
+    """(whether the cache holds an index of the kernel's entry point, the kernel's cache folder),
+    before the kernel is loaded. An index may still be stale (another numba version, an edited
+    kernel): only `load_kernel` knows for sure."""
+    path = Path(_kernel.run_blocks.stats.cache_path)
+    module = _kernel.__name__.rpartition(".")[2]
+    return any(path.glob(f"{module}.run_blocks-*.nbi")), path
+
+
+def load_kernel() -> KernelLoad:
+    """Compile the kernel or load it from the cache (`sim.engines.compiled.warm_up`), and say which."""
+    start = time.perf_counter()
+    compiled.warm_up()
+    stats = _kernel.run_blocks.stats
+    return KernelLoad(
+        compiled=sum(stats.cache_misses.values()) > 0,
+        seconds=time.perf_counter() - start,
+        cache_path=Path(stats.cache_path),
+    )
+
+
+def describe(load: KernelLoad) -> str:
+    """`compiled the simulation kernel in 61.8 s; cached in DIR` or `loaded the simulation kernel from DIR in 0.4 s`."""
+    if load.compiled:
+        return f"compiled the simulation kernel in {load.seconds:.1f} s; cached in {load.cache_path}"
+    return f"loaded the simulation kernel from {load.cache_path} in {load.seconds:.1f} s"
+
+
+if __name__ == "__main__":
+    cached, path = cached_build_exists()
+    if not cached:
+        print(f"compiling the simulation kernel (once: about a minute) into {path}", flush=True)
+    print(describe(load_kernel()))
