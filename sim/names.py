@@ -32,6 +32,8 @@ __all__ = [
     "PATH_PARAMETERS",
     "PATH_KINDS",
     "PATH_LENGTH",
+    "WAYPOINT_COLUMNS",
+    "MAX_WAYPOINTS",
     "path_kinds_taking",
 ]
 
@@ -92,7 +94,8 @@ _LENGTH = 100.0  # [m] no hexarot, nor any of its paths, is larger
 
 
 class ParameterRange:
-    """A parameter: its shape (() a number, (6,) a pose-like 6-vector, (3, 3) a matrix), the sane
+    """A parameter: its shape (() a number, (6,) a pose-like 6-vector, (3, 3) a matrix, (-1, 7) rows
+    of seven numbers, as many as the parameter allows), the sane
     range a job spec accepts (`low` < or ≤ value ≤ `high`; beyond it a value is a typo, and the
     plant's arithmetic would overflow), what it is with its unit, and whether it is a whole
     number. What a path also needs (a positive duration, a cut-off below Nyquist, a path in reach)
@@ -119,6 +122,12 @@ class ParameterRange:
         return f"{type(self).__name__}({fields})"
 
 
+WAYPOINT_COLUMNS = ("t", "x", "y", "z", "roll", "pitch", "yaw")
+"""The columns of a waypoint, [s, m, m, m, rad, rad, rad]: its time and the pose there (docs/model.md)."""
+
+MAX_WAYPOINTS = 5000
+"""Most waypoints a path may have (its spec stays under a megabyte of JSON); the fewest is 2."""
+
 PATH_PARAMETERS: dict[str, ParameterRange] = {
     "amplitude": ParameterRange((6,), 0.0, _LENGTH, f"peak displacement per axis {_POSE}"),
     "frequency": ParameterRange((), 0.0, 1e3, "frequency [Hz]", open_low=True),
@@ -132,6 +141,13 @@ PATH_PARAMETERS: dict[str, ParameterRange] = {
     "cutoff": ParameterRange((), 0.0, 1e4, "low-pass cut-off [Hz], at most the Nyquist frequency", open_low=True),
     "order": ParameterRange((), 3, 12, "the Butterworth filter's order", integer=True),
     "seed": ParameterRange((), 0, SEED_MAX, "the path's own seed", integer=True),
+    "waypoints": ParameterRange(
+        (-1, 7),
+        -1e9,
+        1e9,
+        f"rows [{', '.join(WAYPOINT_COLUMNS)}] [s, m, m, m, rad, rad, rad], 2 to {MAX_WAYPOINTS:,}, times "
+        "strictly increasing from 0, the last a whole number of samples",
+    ),
 }
 """Every path parameter of any kind, by name: one meaning and range wherever a kind takes it."""
 
@@ -152,12 +168,14 @@ PATH_KINDS: dict[str, dict[str, float | int | tuple[float, ...]]] = {
         "seed": 1,
         "center": HOME_POSE,
     },
+    # no default path: the waypoints are the user's; the duration defaults to the last waypoint's time
+    "waypoints": {"waypoints": None, "duration": None},
 }
 """Each path kind of `sim.trajectories`: its parameters, each a name of `PATH_PARAMETERS`, with their
-defaults (SI, angles in rad)."""
+defaults (SI, angles in rad; None: none, see the kind)."""
 
 TRAJECTORIES = tuple(PATH_KINDS)
-"""The reference path kinds of `sim.trajectories`: sine, spiral, square, random."""
+"""The reference path kinds of `sim.trajectories`: sine, spiral, square, random, waypoints."""
 
 PATH_LENGTH: dict[str, tuple[str, float]] = {kind: ("duration", 1.0) for kind in PATH_KINDS} | {
     "square": ("segment_time", 4.0)

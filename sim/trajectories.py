@@ -4,7 +4,8 @@ The kinds of `sim.names.TRAJECTORIES` (docs/model.md, "Trajectories"). Every
 parameter has a default, in SI units (angles in rad); `make_trajectory` resolves and validates
 them and samples the path at t_k = k T_s, k = 0 … K-1, K = duration / T_s (the end time itself is
 not a sample). Position, velocity and acceleration are exact at every sample: analytic for the
-first three kinds, from the filter state for `random`.
+first three kinds, from the filter state for `random`, the spline's own derivatives for
+`waypoints` (a clamped quintic spline through the user's rows; `Trajectory.from_waypoints`).
 
 Shapes: t (K,) [s]; X (K, 6) pose [m, m, m, rad, rad, rad]; Xd (K, 6) rates [m/s, rad/s];
 Xdd (K, 6) accelerations [m/s², rad/s²].
@@ -22,10 +23,10 @@ import numpy as np
 from ._checks import WHOLE_SAMPLES_RTOL, checked_sample_time, number, positive, whole_samples
 from .errors import InvalidParameter, OutOfReach
 from .kinematics import inverse_kinematics, leg_geometry
-from .names import PATH_KINDS, PATH_LENGTH, TRAJECTORIES
+from .names import MAX_WAYPOINTS, PATH_KINDS, PATH_LENGTH, TRAJECTORIES, WAYPOINT_COLUMNS
 from .robot import Robot
 
-__all__ = ["Trajectory", "TRAJECTORIES", "make_trajectory", "check_duration"]
+__all__ = ["Trajectory", "TRAJECTORIES", "make_trajectory", "check_duration", "waypoint_spline"]
 
 
 def _readonly(array, shape, name) -> np.ndarray:
@@ -66,24 +67,36 @@ class Trajectory:
         for name in ("X", "Xd", "Xdd"):
             object.__setattr__(self, name, _readonly(getattr(self, name), (K, 6), name))
 
+    @classmethod
+    def from_waypoints(cls, waypoints, *, sample_time: float = 1e-3, duration: float | None = None) -> Trajectory:
+        """The `waypoints` path: `make_trajectory("waypoints", waypoints=…, duration=…, sample_time=…)`.
+
+        `waypoints`: (n, 7) rows [t, x, y, z, roll, pitch, yaw] [s, m, m, m, rad, rad, rad], 2 ≤ n ≤
+        `sim.names.MAX_WAYPOINTS`, times strictly increasing from 0, the last a whole number of
+        samples (the path's duration); `duration` [s]: a shorter head of it (None: the last time).
+        """
+        return make_trajectory("waypoints", sample_time=sample_time, waypoints=waypoints, duration=duration)
+
     @property
     def duration(self) -> float:
         """K T_s [s]: the span the samples cover (the end time is not a sample)."""
         return self.t.shape[0] * self.sample_time
 
     def check_reach(self, robot: Robot) -> None:
-        """Raise `OutOfReach` naming the legs and the time of the first sample out of reach.
+        """Raise `OutOfReach` naming the legs and the time of the first sample out of reach; for a
+        `waypoints` path, first naming the first of its waypoints (up to its duration) out of reach.
 
         A non-finite pose counts as out of reach, so a path never yields NaN joint angles.
         """
-        with np.errstate(invalid="ignore", divide="ignore"):
-            geometry = leg_geometry(robot, self.X, check=False)
-            bad = ~(geometry.margin >= 0.0) | ~np.isfinite(geometry.cos_psi) | ~np.isfinite(geometry.sin_psi)
-        bad |= ~np.all(np.isfinite(self.X), axis=-1, keepdims=True)
-        rows = np.flatnonzero(bad.any(axis=-1))
-        if rows.size:
-            k = int(rows[0])
-            raise OutOfReach(np.flatnonzero(bad[k]) + 1, index=k, time=float(self.t[k]))
+        if self.name == "waypoints":
+            rows = np.array(self.params["waypoints"], dtype=float)
+            rows = rows[rows[:, 0] <= self.duration * (1.0 + WHOLE_SAMPLES_RTOL)]
+            k, legs = _first_out_of_reach(robot, rows[:, 1:])
+            if k is not None:
+                raise OutOfReach(legs, index=k, time=float(rows[k, 0]), waypoint=k + 1)
+        k, legs = _first_out_of_reach(robot, self.X)
+        if k is not None:
+            raise OutOfReach(legs, index=k, time=float(self.t[k]))
 
     def psi(self, robot: Robot) -> np.ndarray:
         """Joint angles along the path by Eq. 2, (K, 6) [rad], continuous in time (unwrapped from ψ(0) in (-π, π]).
@@ -106,6 +119,19 @@ class Trajectory:
             raise InvalidParameter(field, f"{duration!r} s exceeds the path's duration {self.duration!r} s")
         K = whole_samples(duration, self.sample_time, field)
         return Trajectory(self.name, self.params, self.sample_time, self.t[:K], self.X[:K], self.Xd[:K], self.Xdd[:K])
+
+
+def _first_out_of_reach(robot: Robot, X: np.ndarray) -> tuple[int | None, np.ndarray]:
+    """(index of the first pose of X (K, 6) that a leg cannot reach, or None; those legs 1…6)."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        geometry = leg_geometry(robot, X, check=False)
+        bad = ~(geometry.margin >= 0.0) | ~np.isfinite(geometry.cos_psi) | ~np.isfinite(geometry.sin_psi)
+    bad |= ~np.all(np.isfinite(X), axis=-1, keepdims=True)
+    rows = np.flatnonzero(bad.any(axis=-1))
+    if not rows.size:
+        return None, np.array([], dtype=int)
+    k = int(rows[0])
+    return k, np.flatnonzero(bad[k]) + 1
 
 
 # --------------------------------------------------------------------------------- parameters
@@ -155,6 +181,43 @@ def _order(value, field: str) -> int:
 
 def _seed(value, field: str) -> int:
     return _integer(value, field, 0)
+
+
+_ROW = f"[{', '.join(WAYPOINT_COLUMNS)}]"
+
+
+def _waypoint_rows(value, field: str) -> list:
+    """The rows as plain floats; each fault names its waypoint, numbered from 1 (the row)."""
+    if value is None:
+        raise InvalidParameter(field, f"is required: rows {_ROW} [s, m, m, m, rad, rad, rad]")
+    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__"):
+        raise InvalidParameter(field, f"must be a list of rows {_ROW}, got {type(value).__name__}")
+    if not 2 <= len(value) <= MAX_WAYPOINTS:
+        raise InvalidParameter(field, f"must have 2 to {MAX_WAYPOINTS:,} rows, got {len(value):,}")
+    rows = []
+    for i, row in enumerate(value, start=1):
+        try:
+            values = np.array(row, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidParameter(field, f"waypoint {i}: must be 7 numbers {_ROW}, got {row!r:.80}") from None
+        if values.shape != (7,):
+            raise InvalidParameter(field, f"waypoint {i}: must be 7 numbers {_ROW}, got {values.size}")
+        if not np.all(np.isfinite(values)):
+            raise InvalidParameter(field, f"waypoint {i}: must be finite, got {values.tolist()}")
+        rows.append([float(v) for v in values])
+    if rows[0][0] != 0.0:
+        raise InvalidParameter(field, f"waypoint 1: the path starts at t = 0 s, got t = {rows[0][0]!r} s")
+    for i in range(1, len(rows)):
+        if not rows[i][0] > rows[i - 1][0]:
+            raise InvalidParameter(
+                field,
+                f"waypoint {i + 1}: times must increase strictly, got t = {rows[i][0]!r} s after {rows[i - 1][0]!r} s",
+            )
+    return rows
+
+
+def _optional_duration(value, field: str) -> float | None:
+    return None if value is None else positive(value, field)
 
 
 # --------------------------------------------------------------------------------- the paths
@@ -238,12 +301,52 @@ def _random(t, sample_time, p):
     return np.array(p["center"]) + scale * y, scale * yd, scale * ydd
 
 
+def _waypoints(t, sample_time, p):
+    """A clamped quintic spline through the waypoints (scipy's `make_interp_spline`, k = 5, knots at
+    the waypoints' times): it passes through every waypoint, its first and second derivatives are
+    zero at the first and the last, and it is C⁴ in between; X', X'' are its own derivatives.
+    Orientations are interpolated like positions, component by component (small angles: the pose
+    convention of docs/model.md)."""
+    spline = waypoint_spline(p["waypoints"])
+    return spline(t), spline.derivative(1)(t), spline.derivative(2)(t)
+
+
+def waypoint_spline(waypoints):
+    """The clamped quintic spline X(t) of a `waypoints` path, a `scipy.interpolate.BSpline` of (6,)
+    values [m, rad]: `waypoints` (n, 7) rows [t, x, y, z, roll, pitch, yaw], checked (see
+    `make_trajectory`); `.derivative(m)` gives the m-th derivative."""
+    from scipy.interpolate import make_interp_spline  # deferred: only this kind needs scipy's interpolation
+
+    rows = np.asarray(waypoints, dtype=float)
+    rest = [(1, np.zeros(6)), (2, np.zeros(6))]
+    return make_interp_spline(rows[:, 0], rows[:, 1:], k=5, bc_type=(rest, rest))
+
+
+def _waypoints_timing(p, sample_time):
+    """The last waypoint's time is the path's length, a whole number of samples; a `duration`
+    takes its head (resolved to the last time when none is given)."""
+    last = p["waypoints"][-1][0]
+    try:
+        whole_samples(last, sample_time, "trajectory_params.waypoints")
+    except InvalidParameter as exc:
+        raise InvalidParameter(exc.field, f"the last waypoint's time (the path's length): {exc.message}") from None
+    duration = p["duration"]
+    if duration is None:
+        return {**p, "duration": last}
+    if duration > last * (1.0 + WHOLE_SAMPLES_RTOL):
+        raise InvalidParameter(
+            "trajectory_params.duration", f"{duration!r} s exceeds the last waypoint's time {last!r} s"
+        )
+    return p
+
+
 def _below_nyquist(p, sample_time):
     if p["cutoff"] > 0.5 / sample_time:
         raise InvalidParameter(
             "trajectory_params.cutoff",
             f"must be <= the Nyquist frequency {0.5 / sample_time:g} Hz, got {p['cutoff']!r}",
         )
+    return p
 
 
 # --------------------------------------------------------------------------------- the kinds
@@ -253,7 +356,9 @@ class _Kind(NamedTuple):
     build: Callable  # (t (K,) [s], T_s [s], resolved parameters) -> X, Xd, Xdd (K, 6)
     parameters: dict[str, tuple[Any, Callable]]  # name -> (default, validator returning a plain value)
     length: tuple[str, float] = ("duration", 1.0)  # the path lasts factor × this parameter [s]
-    check: Callable | None = None  # (resolved parameters, T_s) -> None, raises `InvalidParameter`
+    # (resolved parameters, T_s) -> the parameters (completed where one depends on another), raises
+    # `InvalidParameter`
+    check: Callable | None = None
 
 
 # Each parameter's check, whichever kind takes it (its default and the kinds that take it: `sim.names`).
@@ -270,7 +375,11 @@ _CHECKS: dict[str, Callable] = {
     "cutoff": positive,
     "order": _order,
     "seed": _seed,
+    "waypoints": _waypoint_rows,
 }
+
+# A kind's own check of a parameter others check otherwise: the waypoints' duration may be left out.
+_KIND_CHECKS: dict[str, dict[str, Callable]] = {"waypoints": {"duration": _optional_duration}}
 
 # Each kind's builder and its own check, beside its parameters in `sim.names.PATH_KINDS` (a test checks
 # that both name the kinds of `sim.names.TRAJECTORIES`, in its order).
@@ -279,12 +388,16 @@ _BUILDERS: dict[str, tuple[Callable, Callable | None]] = {
     "spiral": (_spiral, None),
     "square": (_square, None),
     "random": (_random, _below_nyquist),
+    "waypoints": (_waypoints, _waypoints_timing),
 }
 
 _KINDS: dict[str, _Kind] = {
     kind: _Kind(
         build,
-        {name: (default, _CHECKS[name]) for name, default in PATH_KINDS[kind].items()},
+        {
+            name: (default, _KIND_CHECKS.get(kind, {}).get(name, _CHECKS[name]))
+            for name, default in PATH_KINDS[kind].items()
+        },
         length=PATH_LENGTH[kind],
         check=check,
     )
@@ -307,11 +420,20 @@ def check_duration(kind: str, params: Mapping[str, Any], *, at_most: float) -> N
     spec = _kind(kind)
     name, factor = spec.length
     value = params.get(name, spec.parameters[name][0])
+    if value is None and kind == "waypoints":
+        value, name = _last_time(params.get("waypoints")), "waypoints"
     if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
         if factor * value > at_most:
             raise InvalidParameter(
                 f"trajectory_params.{name}", f"makes a path of {factor * value:g} s; at most {at_most:g} s"
             )
+
+
+def _last_time(rows) -> Any:
+    """The last row's first value, if the rows are a list of lists (else None: the check is the builder's)."""
+    if isinstance(rows, (list, tuple)) and rows and isinstance(rows[-1], (list, tuple)) and rows[-1]:
+        return rows[-1][0]
+    return None
 
 
 def make_trajectory(kind: str, *, sample_time: float = 1e-3, **params) -> Trajectory:
@@ -329,6 +451,9 @@ def make_trajectory(kind: str, *, sample_time: float = 1e-3, **params) -> Trajec
     - random: filtered seeded noise (see `_random`); `amplitude` (6,) peak displacement per axis,
       `cutoff` [Hz] (at most the Nyquist frequency), `order` in [3, 12], `duration` [s],
       `seed` (int >= 0), `center` (6,), where the path starts at rest.
+    - waypoints: a clamped quintic spline through `waypoints` (see `_waypoints`), required: (n, 7)
+      rows [t, x, y, z, roll, pitch, yaw], 2 ≤ n ≤ `MAX_WAYPOINTS`, times strictly increasing from
+      0, the last a whole number of samples; `duration` [s] takes the head (default: the last time).
     `sample_time` T_s [s] is in (0, 0.1]; the duration must be a whole number of samples.
     Raises `InvalidParameter` for an unknown kind or parameter or an invalid value.
     """
@@ -343,11 +468,11 @@ def make_trajectory(kind: str, *, sample_time: float = 1e-3, **params) -> Trajec
     resolved = {}
     for name, (default, check) in spec.parameters.items():
         resolved[name] = check(params.get(name, default), f"trajectory_params.{name}")
+    if spec.check is not None:
+        resolved = spec.check(resolved, sample_time)
 
     name, factor = spec.length
     K = whole_samples(factor * resolved[name], sample_time, f"trajectory_params.{name}")
-    if spec.check is not None:
-        spec.check(resolved, sample_time)
     t = np.arange(K) * sample_time
     X, Xd, Xdd = spec.build(t, sample_time, resolved)
     return Trajectory(kind, resolved, sample_time, t, X, Xd, Xdd)

@@ -15,6 +15,7 @@ from openapi_spec_validator.validation import OpenAPIV31SpecValidator
 
 import sim
 from app.api.openapi import REGENERATE, SECURITY
+from tests.helpers.plant import PATH_PARAMS
 from tests.helpers.service import make_client
 from workers.spec.types import ROBOT_FIELDS, TRAJECTORY_PARAMETERS
 
@@ -250,7 +251,7 @@ def test_the_path_schema_lists_every_kinds_parameters(document):
     schema = document["components"]["schemas"]["TrajectoryParams"]
     names = set()
     for kind in sim.TRAJECTORIES:
-        params = sim.make_trajectory(kind, sample_time=0.01).params  # every parameter, resolved
+        params = sim.make_trajectory(kind, sample_time=0.01, **PATH_PARAMS.get(kind, {})).params  # all, resolved
         names |= set(params)
         for name, value in params.items():
             assert TRAJECTORY_PARAMETERS[name].admits(value), (kind, name)

@@ -31,3 +31,18 @@ def per_joint(gains, n=None):
 
 def numpy_scenario(**keywords):
     return sim.Scenario(engine="numpy", **keywords)
+
+
+# A 2 s path through six waypoints [t, x, y, z, roll, pitch, yaw] [s, m, m, m, rad, rad, rad], from
+# home at rest back to it: a loop of a few centimetres with some tilt, well inside the workspace.
+WAYPOINTS = [
+    [0.0, 0.0, 0.0, 0.85, 0.0, 0.0, 0.0],
+    [0.4, 0.06, 0.0, 0.82, 0.0, 0.0, 0.05],
+    [0.8, 0.06, 0.06, 0.80, 0.03, 0.0, 0.1],
+    [1.2, 0.0, 0.08, 0.82, 0.03, 0.02, 0.05],
+    [1.6, -0.05, 0.03, 0.84, 0.0, 0.02, 0.0],
+    [2.0, 0.0, 0.0, 0.85, 0.0, 0.0, 0.0],
+]
+
+# Parameters a kind needs besides its defaults: the waypoints have none of their own
+PATH_PARAMS = {"waypoints": {"waypoints": WAYPOINTS}}

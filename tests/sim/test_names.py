@@ -9,7 +9,7 @@ import sim
 from sim import controllers, engines, names, trajectories
 from sim.engines import compiled
 from sim.scenario import check_gains
-from tests.helpers.plant import STABLE, per_joint
+from tests.helpers.plant import PATH_PARAMS, STABLE, per_joint
 
 
 def test_the_public_lists_are_the_names_module_s():
@@ -22,7 +22,7 @@ def test_trajectory_builders_are_the_trajectories():
     assert tuple(trajectories._KINDS) == names.TRAJECTORIES
     assert trajectories.TRAJECTORIES is names.TRAJECTORIES
     for kind in names.TRAJECTORIES:
-        assert sim.make_trajectory(kind).name == kind
+        assert sim.make_trajectory(kind, **PATH_PARAMS.get(kind, {})).name == kind
         assert sim.Scenario(trajectory=kind).trajectory == kind
     with pytest.raises(sim.InvalidParameter, match="trajectory"):
         sim.make_trajectory("circle")
@@ -31,7 +31,7 @@ def test_trajectory_builders_are_the_trajectories():
 def test_docs_model_lists_every_trajectory_and_its_parameters():
     text = (Path(__file__).resolve().parents[2] / "docs" / "model.md").read_text()
     for kind in names.TRAJECTORIES:
-        parameters = ", ".join(f"`{name}`" for name in sim.make_trajectory(kind).params)
+        parameters = ", ".join(f"`{name}`" for name in sim.make_trajectory(kind, **PATH_PARAMS.get(kind, {})).params)
         assert f"| `{kind}` | {parameters} |" in text, kind
 
 

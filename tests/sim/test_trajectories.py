@@ -11,6 +11,7 @@ from sim.errors import InvalidParameter, OutOfReach
 from sim.kinematics import HOME, inverse_kinematics, jacobian
 from sim.robot import Robot
 from sim.trajectories import TRAJECTORIES, Trajectory, check_duration, make_trajectory
+from tests.helpers.plant import PATH_PARAMS
 
 
 @pytest.fixture(scope="module")
@@ -20,15 +21,17 @@ def robot():
 
 @pytest.fixture(scope="module")
 def paths():
-    return {kind: make_trajectory(kind) for kind in TRAJECTORIES}
+    return {kind: make_trajectory(kind, **PATH_PARAMS.get(kind, {})) for kind in TRAJECTORIES}
 
 
 def test_names():
-    assert TRAJECTORIES == ("sine", "spiral", "square", "random")
+    assert TRAJECTORIES == ("sine", "spiral", "square", "random", "waypoints")
 
 
 # ------------------------------------------------------------------------------ defaults
-@pytest.mark.parametrize("kind, samples", [("sine", 2000), ("spiral", 2000), ("square", 2000), ("random", 10000)])
+@pytest.mark.parametrize(
+    "kind, samples", [("sine", 2000), ("spiral", 2000), ("square", 2000), ("random", 10000), ("waypoints", 2000)]
+)
 def test_defaults_sampled_at_control_rate(paths, kind, samples):
     path = paths[kind]
     assert path.name == kind and path.sample_time == 1e-3

@@ -25,6 +25,7 @@ from sim.names import (
     ENGINES,
     FEEDFORWARD,
     FIC_FORMS,
+    MAX_WAYPOINTS,
     PATH_KINDS,
     PATH_PARAMETERS,
     TRAJECTORIES,
@@ -88,6 +89,9 @@ class Ranged(ParameterRange):
             return {**number, "description": self.meaning}
         if self.shape == (6,):
             return {**_vector(6, number), "description": self.meaning}
+        if self.shape == (-1, 7):  # rows of seven: the waypoints
+            rows = {"type": "array", "items": _vector(7, number), "minItems": 2, "maxItems": MAX_WAYPOINTS}
+            return {**rows, "description": self.meaning}
         return {"anyOf": [_vector(3, _vector(3, number)), _vector(3, number)], "description": self.meaning}
 
     def admits(self, value: Any) -> bool:
@@ -136,6 +140,11 @@ ROBOT_FIELDS: dict[str, Ranged] = {
 """The fields of `sim.Robot` a spec may override (a test checks that they are the robot's fields)."""
 
 
+def _default(kind: str, value) -> str:
+    # None: the kind derives it (the waypoints' duration is their last time)
+    return "its last waypoint's time" if value is None and kind == "waypoints" else f"{value:g}"
+
+
 def _path_parameter(name: str, parameter: ParameterRange) -> Ranged:
     """A path parameter as the spec checks and describes it: the kinds that take it, and its default
     where it is a number (the same in every kind, or per kind)."""
@@ -146,8 +155,8 @@ def _path_parameter(name: str, parameter: ParameterRange) -> Ranged:
     if parameter.shape == ():
         # the first kind's default plainly, the other kinds' where theirs differs: "(default 2; random 10)"
         first = defaults[kinds[0]]
-        others = [f"{kind} {value:g}" for kind, value in defaults.items() if value != first]
-        described += f" (default {'; '.join([f'{first:g}', *others])})"
+        others = [f"{kind} {_default(kind, value)}" for kind, value in defaults.items() if value != first]
+        described += f" (default {'; '.join([_default(kinds[0], first), *others])})"
     return Ranged(parameter.shape, parameter.low, parameter.high, described, parameter.open_low, parameter.integer)
 
 
@@ -232,11 +241,13 @@ TrajectoryParams = TypeAliasType(
             _object(
                 "TrajectoryParams",
                 TRAJECTORY_PARAMETERS,
-                "The path's parameters, SI units with angles in rad, each optional (`{}`: the kind's defaults). "
+                "The path's parameters, SI units with angles in rad, each optional (`{}`: the kind's defaults) "
+                "but the waypoints kind's rows. "
                 f"A kind takes only its own: {_KINDS_TAKE}. "
                 'Examples: spiral `{"radius": 0.04, "turns": 2}`; sine '
                 '`{"frequency": 1.5, "amplitude": [0.02, 0.02, 0.02, 0, 0, 0]}`; square `{"edge": 0.1}`; '
-                'random `{"seed": 7, "cutoff": 2.0}`.',
+                'random `{"seed": 7, "cutoff": 2.0}`; waypoints '
+                '`{"waypoints": [[0, 0, 0, 0.85, 0, 0, 0], [1.0, 0.05, 0, 0.85, 0, 0, 0]]}`.',
             )
         ),
     ],
