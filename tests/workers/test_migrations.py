@@ -89,7 +89,7 @@ def test_the_migrations_ship_with_the_package():
     folder = migrations.__path__[0]
     assert os.path.isfile(os.path.join(folder, "env.py"))
     assert os.path.isfile(os.path.join(folder, "script.py.mako"))
-    assert migrate.head_revision() == "0005"
+    assert migrate.head_revision() == "0006"
 
 
 def test_upgrading_a_0001_store_keeps_its_jobs(store_url):
@@ -112,6 +112,33 @@ def test_upgrading_a_0001_store_keeps_its_jobs(store_url):
     assert "workers" not in _tables(store)
     with store.read() as session:
         assert session.execute(text("SELECT count(*) FROM jobs")).scalar() == 1
+    store.dispose()
+
+
+def test_history_rows_written_before_0006_have_no_feasibility(store_url):
+    """Rows written before revision 0006 were never told whether their best was feasible: null, not a guess."""
+    store = Store(store_url)
+    migrate.upgrade(store, "0005")
+    with store.write() as session:  # a job and a generation as the 0005 schema held them
+        session.execute(
+            text(
+                "INSERT INTO jobs (id, spec, spec_hash, status, priority, attempts, releases, cancel_requested, "
+                "created_at) VALUES (1, :spec, :hash, 'running', 0, 1, 0, false, '2026-12-13 12:00:00')"
+            ),
+            {"spec": json.dumps(workers.validate_spec(TINY).model_dump(mode="json")), "hash": "x" * 64},
+        )
+        session.execute(
+            text(
+                "INSERT INTO generations (job_id, generation, attempt, evaluations, best_cost, mean_cost, "
+                "median_cost, n_diverged, best_gains, elapsed_s, created_at, objective_value, validation_cost) "
+                "VALUES (1, 1, 1, 4, 0.5, 0.7, 0.6, 0, :gains, 0.1, '2026-12-13 12:00:01', 0.5, NULL)"
+            ),
+            {"gains": json.dumps({"K_P": [1e5] * 6})},
+        )
+    migrate.upgrade(store)
+    assert _schema_diff(store) == []
+    (row,) = workers.history(1, store=store)
+    assert row.feasible is None and row.best_cost == 0.5
     store.dispose()
 
 

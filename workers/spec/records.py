@@ -46,17 +46,22 @@ class HistoryRow(_Record):
     The best so far is the individual the optimiser ranks first (feasible ones before infeasible
     ones, then by objective; for a pareto job the front's point of lowest J). evaluations:
     individuals simulated so far; best_cost: the best's J (Eq. 12, aggregated over a robust job's
-    scenarios; for the paper's objective it never rises); mean_cost, median_cost: J over this
-    generation's simulated individuals that did not diverge (null if all diverged); n_diverged:
-    how many of them diverged; best_gains: the best's gains, name -> six per-joint SI values;
-    elapsed_s [s]: compute time of the job so far, summed over its attempts (the only field that
-    differs between two runs of one spec).
+    scenarios; for the paper's objective it never rises once the best is feasible, see `feasible`);
+    mean_cost, median_cost: J over this generation's simulated individuals that did not diverge
+    (null if all diverged); n_diverged: how many of them diverged; best_gains: the best's gains,
+    name -> six per-joint SI values; elapsed_s [s]: compute time of the job so far, summed over its
+    attempts (the only field that differs between two runs of one spec).
 
     objective_value: what the optimiser minimised, of the best (J; J + w·E for a weighted
     objective; its J for a pareto job); validation_cost: the best's mean J over the validation
     seeds (null without validation); front_size, hypervolume, best_effort: for a pareto job, the
     non-dominated front's size, its hypervolume (pymoo's, against the spec's
     `objective.reference_point`) and its lowest E (null for other jobs).
+
+    feasible: whether the best meets every constraint (true for a job without constraints; null in
+    rows written before revision 0006). Until a first feasible individual appears, the best is the
+    least infeasible one (the smallest constraint violation), whatever its J: best_cost may rise
+    then, and when `feasible` turns true; from then on the best is the best feasible one.
     """
 
     generation: int
@@ -72,6 +77,7 @@ class HistoryRow(_Record):
     front_size: int | None
     hypervolume: float | None
     best_effort: float | None
+    feasible: bool | None = None
 
 
 class ValidationResult(_Record):

@@ -12,6 +12,8 @@
 - fronts: a pareto job's non-dominated front after its last finished generation, written in the
   same transaction as that generation's row (revision 0003, with the generations' objective value,
   validation cost, front size, hypervolume and lowest effort).
+- generations.feasible (revision 0006): whether the generation's best meets every constraint
+  (null for the rows written before it).
 - jobs.warnings (revision 0005): a job's `workers.spec.records.JobWarning`s as a JSON list, set at
   submission and appended to when it finishes; `[]` when none.
 Times are stored as naive UTC (the same on SQLite and PostgreSQL) and read back as aware UTC.
@@ -166,6 +168,8 @@ class GenerationRow(Base):
     front_size: Mapped[int | None] = mapped_column(Integer)
     hypervolume: Mapped[float | None] = mapped_column(Double)
     best_effort: Mapped[float | None] = mapped_column(Double)
+    # revision 0006: whether the generation's best meets every constraint; null in rows written before
+    feasible: Mapped[bool | None] = mapped_column(Boolean)
 
 
 class CheckpointRow(Base):
