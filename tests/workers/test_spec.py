@@ -44,8 +44,8 @@ FULL_SPEC = """
  "priority": 0,
  "objective": {"kind": "eq12", "torque_weight": null, "torque_ref": null, "reference_point": null},
  "constraints": {"torque_peak_max": null, "torque_rms_max": null, "saturation_max": null},
- "robust": {"noise_seeds": null, "noise_seed_count": null, "payload_scale": [1.0], "viscous_friction": null,
-            "aggregate": "mean", "cvar_alpha": null},
+ "robust": {"paths": null, "noise_seeds": null, "noise_seed_count": null, "payload_scale": [1.0],
+            "viscous_friction": null, "aggregate": "mean", "cvar_alpha": null},
  "validation": {"noise_seeds": null},
  "algorithm": {"name": "ga"}}
 """

@@ -5,8 +5,8 @@ set and the held-out validation (spec version 2; docs/model.md, "Tuning goals").
   (J and E together, NSGA-II; the result is the non-dominated front).
 - `constraints`: limits on the worst joint's peak and RMS torque and on the saturated share of
   samples, over every scenario; pymoo inequality constraints.
-- `robust`: the scenarios each individual is simulated on, as the product of noise seeds, payload
-  factors and viscous frictions, and how their costs are aggregated (mean, max, CVaR).
+- `robust`: the scenarios each individual is simulated on, as the product of paths, noise seeds,
+  payload factors and viscous frictions, and how their costs are aggregated (mean, max, CVaR).
 - `validation`: noise seeds on the nominal plant, disjoint from the tuning seeds, on which each
   generation's best is re-simulated.
 
@@ -25,6 +25,7 @@ from typing_extensions import TypeAliasType
 
 from .base import SEED_MAX, Integer, Number, Seed, SpecModel, distinct
 from .names import AGGREGATES, CONSTRAINTS, OBJECTIVES
+from .types import Trajectory, TrajectoryParams
 
 __all__ = [
     "OBJECTIVES",
@@ -34,6 +35,7 @@ __all__ = [
     "VALIDATION_SEED_COUNT",
     "ObjectiveSpec",
     "ConstraintsSpec",
+    "PathSpec",
     "RobustSpec",
     "ValidationSpec",
     "default_validation_seeds",
@@ -117,16 +119,36 @@ def _not_empty(values: list) -> list:
     return distinct(values)
 
 
-class RobustSpec(SpecModel):
-    """The scenario set: every combination of a noise seed, a payload factor and a viscous friction.
+def _not_empty_paths(paths: list) -> list:
+    if not paths:
+        raise PydanticCustomError(
+            "empty_scenarios", "must name at least one path: an empty list makes an empty scenario set"
+        )
+    return paths
 
-    noise_seeds: the sensor noise seeds, or noise_seed_count n meaning `scenario.seed` … seed+n−1
-    (neither: `scenario.seed` alone); payload_scale: factors on the plant's platform mass and
-    inertia (the feedforward's model stays nominal); viscous_friction: values of the plant's b
-    [N·m·s/rad] (null: the plant's own); aggregate: one of AGGREGATES; cvar_alpha: the worst share
-    averaged by `cvar` (0 < α ≤ 1; cvar only, and required there).
+
+class PathSpec(SpecModel):
+    """One path of a robust set: a path kind and its parameters, as the scenario's own two path
+    fields (`scenario.trajectory`, `scenario.trajectory_params`); the rest of the scenario applies."""
+
+    trajectory: Trajectory
+    trajectory_params: TrajectoryParams = Field(default_factory=dict)
+
+
+class RobustSpec(SpecModel):
+    """The scenario set: every combination of a path, a noise seed, a payload factor and a viscous friction.
+
+    paths: the paths tuned together, each with the rest of the scenario (null: the scenario's own
+    path alone; all must have the same number of samples, checked at submission, as the kernel
+    batches runs of one length and J sums over samples); noise_seeds: the sensor noise seeds, or
+    noise_seed_count n meaning `scenario.seed` … seed+n−1 (neither: `scenario.seed` alone);
+    payload_scale: factors on the plant's platform mass and inertia (the feedforward's model stays
+    nominal); viscous_friction: values of the plant's b [N·m·s/rad] (null: the plant's own);
+    aggregate: one of AGGREGATES; cvar_alpha: the worst share averaged by `cvar` (0 < α ≤ 1; cvar
+    only, and required there).
     """
 
+    paths: Annotated[list[PathSpec], AfterValidator(_not_empty_paths)] | None = Field(None, max_length=MAX_SCENARIOS)
     noise_seeds: Annotated[list[Seed], AfterValidator(_not_empty)] | None = Field(None, max_length=MAX_SCENARIOS)
     noise_seed_count: Integer | None = Field(None, ge=1, le=MAX_SCENARIOS)
     payload_scale: Annotated[list[Factor], AfterValidator(_not_empty)] = Field([1.0], max_length=MAX_SCENARIOS)
@@ -145,7 +167,8 @@ class RobustSpec(SpecModel):
         if self.aggregate != "cvar" and self.cvar_alpha is not None:
             raise _error("unused_alpha", "cvar_alpha", f"only the cvar aggregate has one, this one is {self.aggregate}")
         friction = 1 if self.viscous_friction is None else len(self.viscous_friction)
-        count = len(self.seeds(0)) * len(self.payload_scale) * friction
+        paths = 1 if self.paths is None else len(self.paths)
+        count = paths * len(self.seeds(0)) * len(self.payload_scale) * friction
         if count > MAX_SCENARIOS:
             raise PydanticCustomError(
                 "too_many_scenarios",
@@ -161,8 +184,9 @@ class RobustSpec(SpecModel):
         return tuple(range(base_seed, base_seed + (self.noise_seed_count or 1)))
 
     def combinations(self, base_seed: int, base_friction: float) -> list[tuple[int, float, float]]:
-        """(noise seed, payload factor, friction b) of every scenario, in the set's order: seeds
-        outermost, then payload factors, then frictions."""
+        """(noise seed, payload factor, friction b) of every scenario of one path, in the set's
+        order: seeds outermost, then payload factors, then frictions (the paths, when there are
+        several, are outermost of all: `workers.tuning.scenarios.build_scenarios`)."""
         frictions = [base_friction] if self.viscous_friction is None else self.viscous_friction
         return list(itertools.product(self.seeds(base_seed), self.payload_scale, frictions))
 

@@ -52,6 +52,7 @@ __all__ = [
     "MAX_ENCODER_RESOLUTION",
     "MAX_DELAY_SAMPLES",
     "ADDED_SCENARIO_FIELDS",
+    "ADDED_ROBUST_FIELDS",
     "DEFAULT_BOUNDS",
     "default_bounds",
     "JobSpec",
@@ -75,6 +76,10 @@ ADDED_SCENARIO_FIELDS = {"encoder_resolution": None, "delay_samples": 0}
 """Fields of `scenario` added after specs were first stored, with their defaults: at those values they
 stay out of the stored and hashed JSON, so a spec that does not use them keeps its spec hash. A
 version-1 spec may not set them."""
+
+ADDED_ROBUST_FIELDS = {"paths": None}
+"""Fields of `robust` added after version-2 specs were first stored, with their defaults: at those
+values they stay out of the stored and hashed JSON, so a spec that does not use them keeps its hash."""
 
 # The default boxes (log10 SI) of docs/model.md, found on the spiral with σ = 1e-3 rad. The FIC's
 # two forms differ: the incremental form is a fuzzy PI and needs other scale gains than the positional PD.
@@ -262,11 +267,15 @@ def _field_error(kind: str, field: str, message: str) -> PydanticCustomError:
 
 def stored_json(spec: JobSpec) -> dict:
     """The spec's JSON fields as stored and hashed: a version-1 spec without the version-2 fields, and
-    no spec with the `ADDED_SCENARIO_FIELDS` at their defaults (an encoder of resolution 0 is none)."""
+    no spec with the `ADDED_SCENARIO_FIELDS` (an encoder of resolution 0 is none) or the
+    `ADDED_ROBUST_FIELDS` at their defaults."""
     exclude: dict[str, Any] = {name: True for name in VERSION_2_FIELDS} if spec.spec_version == 1 else {}
     unused = {name for name, unset in ADDED_SCENARIO_FIELDS.items() if getattr(spec.scenario, name) in (unset, 0)}
     if unused:
         exclude["scenario"] = unused
+    unused_robust = {name for name, unset in ADDED_ROBUST_FIELDS.items() if getattr(spec.robust, name, unset) == unset}
+    if unused_robust and "robust" not in exclude:
+        exclude["robust"] = unused_robust
     return spec.model_dump(mode="json", exclude=exclude or None)
 
 

@@ -30,7 +30,14 @@ from ..spec.goals import default_validation_seeds
 from ..spec.jobspec import MAX_DURATION, JobSpec
 from ..spec.records import JobWarning
 from .path_warnings import torque_warnings
-from .scenarios import build_scenario, build_scenarios, build_validation_scenarios, hold_cost, tuning_seeds
+from .scenarios import (
+    build_scenario,
+    build_validation_scenarios,
+    hold_cost,
+    labelled_scenarios,
+    path_field,
+    tuning_seeds,
+)
 
 __all__ = ["MAX_SAMPLES", "validate_spec", "validate_submission", "parse_spec", "build_scenario", "check_scenario"]
 
@@ -61,10 +68,29 @@ def parse_spec(spec: JobSpec | Mapping[str, Any] | str | bytes | None) -> JobSpe
 
 def _check_path_length(spec: JobSpec) -> None:
     """Refuse a path longer than MAX_DURATION before sim samples it (which would take the memory)."""
-    try:
-        check_duration(spec.scenario.trajectory, spec.scenario.trajectory_params, at_most=MAX_DURATION)
-    except sim.InvalidParameter as exc:
-        raise InvalidSpec([(f"scenario.{exc.field}", exc.message)]) from exc
+    own = [("scenario", spec.scenario.trajectory, spec.scenario.trajectory_params)]
+    paths = [
+        (f"robust.paths.{i}", path.trajectory, path.trajectory_params) for i, path in enumerate(spec.robust.paths or ())
+    ]
+    for field, kind, params in own + paths:
+        try:
+            check_duration(kind, params, at_most=MAX_DURATION)
+        except sim.InvalidParameter as exc:
+            raise InvalidSpec([(f"{field}.{exc.field}", exc.message)]) from exc
+
+
+def _out_of_reach(field: str, kind: str, exc: sim.OutOfReach) -> InvalidSpec:
+    """A path out of reach, named by `field` (`scenario`, `robust.paths.<i>`): its waypoints when
+    a waypoint is out of reach, else its kind."""
+    if exc.waypoint is not None:
+        return InvalidSpec([(f"{field}.trajectory_params.waypoints", str(exc))])
+    return InvalidSpec([(f"{field}.trajectory", f"{kind} path: {exc}")])
+
+
+def _kind(spec: JobSpec, field: str) -> str:
+    if field == "scenario":
+        return spec.scenario.trajectory
+    return spec.robust.paths[int(field.rsplit(".", 1)[1])].trajectory
 
 
 def check_scenario(spec: JobSpec) -> sim.Scenario:
@@ -76,21 +102,40 @@ def check_scenario(spec: JobSpec) -> sim.Scenario:
     try:
         scenario.reference  # noqa: B018 - built here, so its errors are the spec's
     except sim.OutOfReach as exc:
-        raise InvalidSpec([("scenario.trajectory", f"{spec.scenario.trajectory} path: {exc}")]) from exc
+        raise _out_of_reach("scenario", spec.scenario.trajectory, exc) from exc
     except sim.InvalidParameter as exc:
-        raise InvalidSpec([(f"scenario.{exc.field}", exc.message)]) from exc
+        raise InvalidSpec([(path_field(exc.field, "scenario"), exc.message)]) from exc
     return scenario
 
 
-def _checked_paths(spec: JobSpec, scenarios) -> None:
-    """Build every scenario's reference path (a varied plant is checked for reach too)."""
-    for scenario in scenarios:
+def _checked_paths(spec: JobSpec, labelled) -> None:
+    """Build every tuning scenario's reference path (a varied plant is checked for reach too) and
+    check that the paths of the set have one number of samples. `labelled`: `labelled_scenarios`."""
+    for field, scenario in labelled:
         try:
             scenario.reference  # noqa: B018 - built here, so its errors are the spec's
         except sim.OutOfReach as exc:
+            if field == "scenario":
+                raise InvalidSpec(
+                    [("robust", f"a varied plant cannot follow the {spec.scenario.trajectory} path: {exc}")]
+                ) from exc
+            raise _out_of_reach(field, _kind(spec, field), exc) from exc
+        except sim.InvalidParameter as exc:
+            raise InvalidSpec([(path_field(exc.field, field), exc.message)]) from exc
+    first_field, first = labelled[0]
+    for field, scenario in labelled[1:]:
+        if scenario.reference.t.shape[0] != first.reference.t.shape[0]:
             raise InvalidSpec(
-                [("robust", f"a varied plant cannot follow the {spec.scenario.trajectory} path: {exc}")]
-            ) from exc
+                [
+                    (
+                        "robust.paths",
+                        "the paths of a set must have one number of samples (the kernel batches runs of one "
+                        f"length, and J sums over samples): {first_field} ({_kind(spec, first_field)}) has "
+                        f"{first.reference.t.shape[0]:,}, {field} ({_kind(spec, field)}) "
+                        f"{scenario.reference.t.shape[0]:,}; set scenario.duration, or each path's duration",
+                    )
+                ]
+            )
 
 
 def _check_seeds(spec: JobSpec) -> None:
@@ -138,12 +183,13 @@ def validate_spec(spec: JobSpec | Mapping[str, Any] | str | bytes | None = None)
     return validate_submission(spec)[0]
 
 
-def _path_labels(spec: JobSpec, scenarios) -> list[tuple[str, sim.Scenario]]:
-    """Each tuning scenario with what a warning calls its path."""
-    path = f"the {spec.scenario.trajectory} path"
-    if len(scenarios) == 1:
-        return [(path, scenarios[0])]
-    return [(f"{path} (robust scenario {i + 1} of {len(scenarios)})", s) for i, s in enumerate(scenarios)]
+def _path_labels(spec: JobSpec, labelled) -> list[tuple[str, sim.Scenario]]:
+    """Each tuning scenario with what a warning calls its path and plant."""
+    out = []
+    for i, (field, scenario) in enumerate(labelled):
+        path = f"the {_kind(spec, field)} path" + ("" if field == "scenario" else f" of {field}")
+        out.append((path if len(labelled) == 1 else f"{path} (robust scenario {i + 1} of {len(labelled)})", scenario))
+    return out
 
 
 def validate_submission(
@@ -165,18 +211,21 @@ def validate_submission(
         seeds = default_validation_seeds(tuning_seeds(spec))
         spec = spec.model_copy(update={"validation": spec.validation.model_copy(update={"noise_seeds": seeds})})
     _check_seeds(spec)
-    scenarios = build_scenarios(spec)
-    _checked_paths(spec, scenarios)
-    samples = nominal.reference.t.shape[0]
-    runs = spec.ga.population * len(scenarios) + len(build_validation_scenarios(spec))
-    work = runs * spec.ga.generations * samples
+    labelled = labelled_scenarios(spec)
+    _checked_paths(spec, labelled)
+    # the tuning paths share one length (checked above); the validation runs on the nominal path
+    samples, nominal_samples = labelled[0][1].reference.t.shape[0], nominal.reference.t.shape[0]
+    validation = len(build_validation_scenarios(spec))
+    runs = spec.ga.population * len(labelled) + validation
+    work = (spec.ga.population * len(labelled) * samples + validation * nominal_samples) * spec.ga.generations
     if work > MAX_SAMPLES:
+        per_run = f"{samples}" if samples == nominal_samples else f"{samples} (validation: {nominal_samples})"
         raise InvalidSpec(
             [
                 (
                     "ga",
                     f"(population × scenarios + validation seeds) × generations × samples = {runs} × "
-                    f"{spec.ga.generations} × {samples} = {work:.3g} simulated samples, more than the limit "
+                    f"{spec.ga.generations} × {per_run} = {work:.3g} simulated samples, more than the limit "
                     f"{MAX_SAMPLES:.3g}",
                 )
             ]
@@ -184,4 +233,4 @@ def validate_submission(
     updates = {"objective": _completed_objective(spec, nominal)}
     if spec.ga.seed is None:
         updates["ga"] = spec.ga.model_copy(update={"seed": secrets.randbelow(2**32)})
-    return spec.model_copy(update=updates), torque_warnings(_path_labels(spec, scenarios))
+    return spec.model_copy(update=updates), torque_warnings(_path_labels(spec, labelled))
