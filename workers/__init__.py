@@ -54,7 +54,7 @@ __getattr__, __dir__, __all__ = lazy_loader.attach(
         "spec.types": ["Controller", "Engine", "Gains"],
         "spec.base": ["Number"],
         "spec.jsonable": ["finite_json", "excerpt", "EXCERPT_CHARS"],
-        "spec.goals": ["ObjectiveSpec", "ConstraintsSpec", "RobustSpec", "ValidationSpec"],
+        "spec.goals": ["ObjectiveSpec", "ConstraintsSpec", "RobustSpec", "PathSpec", "ValidationSpec"],
         "spec.algorithms": ["algorithms", "AlgorithmInfo", "AlgorithmOption"],
         "spec.records": [
             "Job",
@@ -67,6 +67,8 @@ __getattr__, __dir__, __all__ = lazy_loader.attach(
         ],
         "spec.states": ["JobStatus"],
         "tuning.validation": ["validate_spec", "validate_submission", "check_scenario"],
+        "tuning.path_report": ["check_path", "PathReport", "PathProblem", "PathPreview"],
+        "spec.path_file": ["read_waypoints_csv", "PathFileError", "PATH_UNITS", "DEFAULT_UNITS"],
         "tuning.scenarios": ["build_scenarios", "build_validation_scenarios"],
         "tuning.reevaluate": ["reevaluate", "Reevaluation", "simulate"],
         "tuning.tuner": ["Tuner", "run"],

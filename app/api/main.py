@@ -70,7 +70,7 @@ from .docs import install_docs
 from .errors import RefusedToListen, install_handlers
 from .limits import BodyGuard, document_limits
 from .openapi import install_contract, operation_id
-from .routes import algorithms, evaluate, health, jobs, workers
+from .routes import algorithms, evaluate, health, jobs, paths, workers
 from .settings import ApiSettings, get_settings
 
 __all__ = ["create_app", "run_server", "check_listen", "RefusedToListen"]
@@ -114,7 +114,7 @@ def create_app(settings: ApiSettings | None = None, *, migrate: bool = True) -> 
     install_docs(app)
     app.add_middleware(BodyGuard, max_bytes=settings.max_body_bytes)
     document_limits(app)  # before the contract: it applies to the answers declared here too
-    for module in (jobs, algorithms, workers, evaluate, health):
+    for module in (jobs, algorithms, workers, evaluate, paths, health):
         app.include_router(module.router)
     app.include_router(dashboard)  # `/` and its assets: public, they hold no data (app.api.dashboard)
     install_contract(app)

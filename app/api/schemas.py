@@ -27,6 +27,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 import sim
 from workers import (
+    DEFAULT_UNITS,
     AlgorithmInfo,
     Controller,
     Engine,
@@ -60,6 +61,7 @@ __all__ = [
     "EvaluateRequest",
     "EvaluateSeries",
     "EvaluatePublic",
+    "PathCheckRequest",
     "HealthPublic",
     "ErrorPublic",
 ]
@@ -293,6 +295,19 @@ class EvaluatePublic(_Public):
             engine=result.engine,
             series=None if result.series is None else EvaluateSeries.from_series(result.series),
         )
+
+
+# ----------------------------------------------------------------------------- paths
+class PathCheckRequest(_Public):
+    """A path to check before a job is submitted on it. csv: a path file's text, a header
+    `t,x,y,z,roll,pitch,yaw` and one waypoint a line (times in s), its lengths and angles in `units`
+    ("m,rad", or "mm,deg"); it replaces the scenario's path by those waypoints (null: the scenario's
+    own path is checked). scenario: the rest of the job's scenario, as in a job spec (sample time,
+    duration, robot); its `trajectory_params.duration` takes the head of the file's path."""
+
+    csv: str | None = None
+    units: str = DEFAULT_UNITS
+    scenario: ScenarioSpec = Field(default_factory=ScenarioSpec)
 
 
 # ----------------------------------------------------------------------------- health and errors

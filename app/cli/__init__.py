@@ -3,7 +3,8 @@
 Server side (`server`): `serve` (the REST service), `worker` (tuning workers), `db upgrade` (the
 job store's migrations). Client side, over HTTP (`--url`/HEXAROT_URL, `--token`/HEXAROT_API_TOKEN):
 `submit`, `watch`, `status`, `list`, `history`, `cancel`, `delete`, `algorithms`, `health`
-(`jobs`), `result` (`results`); `verify`, `plot`, `compare` (`check`). `--version` prints the
+(`jobs`), `result` (`results`); `verify`, `plot`, `compare` (`check`); `path check` (`paths`: a
+path file checked in this process before a job is submitted on it). `--version` prints the
 package's version. The client commands speak the service's JSON through
 `client.Client` and import nothing of `app.api`; `serve`, `worker`, `db` and the `--local` modes
 import what they run.
@@ -23,7 +24,7 @@ from typing import Annotated
 
 import typer
 
-from . import check, jobs, results, server
+from . import check, jobs, paths, results, server
 from .plain import PlainCommand, PlainGroup
 
 __all__ = ["app", "main"]
@@ -59,6 +60,7 @@ for name, command in [
 ]:
     app.command(name, cls=PlainCommand)(command)
 app.add_typer(server.db_app, name="db")
+app.add_typer(paths.path_app, name="path")
 
 
 def _print_version(wanted: bool) -> None:

@@ -19,7 +19,7 @@ from workers.spec.names import ALGORITHMS, LAYOUTS, OBJECTIVES
 from workers.spec.states import JobStatus
 
 from . import options
-from .errors import ClientError, Unreachable
+from .errors import ClientError, ServiceError, SpecInputError, Unreachable
 from .options import (
     DEFAULT_RETRY_SECONDS,
     DEFAULT_URL,
@@ -32,6 +32,7 @@ from .options import (
     print_json,
     reports_errors,
 )
+from .path_input import DEFAULT_PATH_UNITS, PathUnits
 from .plain import choice, choices_metavar
 
 if TYPE_CHECKING:
@@ -128,6 +129,16 @@ def submit(
             metavar="NAME=VALUE", help="A trajectory parameter (repeatable), e.g. radius=0.05.", show_default=False
         ),
     ] = None,
+    path_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--path",
+            metavar="FILE.csv",
+            help="Tune on your own path: waypoints, a header t,x,y,z,roll,pitch,yaw and one a line "
+            "(hexarot-tune path check FILE checks it first).",
+        ),
+    ] = None,
+    path_units: PathUnits = DEFAULT_PATH_UNITS,
     idempotency_key: Annotated[
         str | None, typer.Option(metavar="KEY", help="Submitting again with the same key returns the same job.")
     ] = None,
@@ -180,9 +191,20 @@ def submit(
         bounds=bound or [],
         params=param or [],
     )
+    if path_file is not None:
+        from .path_input import with_path
+
+        spec = with_path(spec, path_file, units=path_units)
 
     with options.connect(url, token) as client:
-        job = client.submit(spec, idempotency_key=idempotency_key)
+        try:
+            job = client.submit(spec, idempotency_key=idempotency_key)
+        except ServiceError as exc:
+            if path_file is None or exc.status_code != 413:
+                raise
+            rows = len(spec["scenario"]["trajectory_params"]["waypoints"])
+            too_large = f"the path file {path_file} ({rows:,} waypoints) makes the spec too large"
+            raise SpecInputError(f"{too_large}: {exc}") from exc
         if quiet:
             typer.echo(job["id"])
         elif not (as_json and wait):

@@ -19,6 +19,7 @@ HEAVY = ("numpy", "numba", "sqlalchemy", "fastapi", "uvicorn", "matplotlib", "ap
 LIGHT = {"sim.names", "sim.errors", "workers.spec", "workers.spec.names", "workers.spec.states"} | {
     "workers.errors",
     "workers.versions",
+    "workers.spec.path_file",  # a path file's reader: `submit --path` reads the file before it sends it
 }
 
 
@@ -95,3 +96,12 @@ def test_a_robot_file_is_read_without_the_plant(tmp_path):
     loaded = _loaded_by("submit", "--robot", str(robot), "--url", "http://127.0.0.1:9")
     assert "app.cli.robot_input" in loaded  # the file was read before the connection failed
     assert not _heavy(loaded)
+
+
+def test_a_path_file_is_read_without_the_plant(tmp_path):
+    path = tmp_path / "path.csv"
+    path.write_text("t,x,y,z,roll,pitch,yaw\n0,0,0,0.85,0,0,0\n1,0.05,0,0.85,0,0,0\n")
+    loaded = _loaded_by("submit", "--path", str(path), "--url", "http://127.0.0.1:9")
+    assert "workers.spec.path_file" in loaded  # the file was read before the connection failed
+    assert not _heavy(loaded)
+    assert not _heavy(_loaded_by("path", "check", "--help"))

@@ -1,5 +1,5 @@
-"""The service's routers, one per resource: jobs, algorithms, evaluate, workers, health."""
+"""The service's routers, one per resource: jobs, algorithms, evaluate, paths, workers, health."""
 
 from __future__ import annotations
 
-__all__ = ["algorithms", "evaluate", "health", "jobs", "workers"]
+__all__ = ["algorithms", "evaluate", "health", "jobs", "paths", "workers"]
