@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from sim.controllers.registry import REGISTRY
+
 APP = Path(__file__).resolve().parents[2] / "app"
 
 # what a command that only talks to a service, or only prints its help, must not load; of `sim` and
@@ -17,9 +19,15 @@ HEAVY = ("numpy", "numba", "sqlalchemy", "fastapi", "uvicorn", "matplotlib", "ap
 # modules of the standard library only, which the CLI may load for the names and errors it shares
 # (and the rooms of workers they are in, which are their docstrings only: tests/test_imports.py)
 LIGHT = {"sim.names", "sim.errors", "workers.spec", "workers.spec.names", "workers.spec.states"} | {
+    "workers.spec.algorithm_names",
     "workers.errors",
     "workers.versions",
+    "workers.spec.verdicts",  # the words of a job's marks (infeasible, saturated) that list and result print
     "workers.spec.path_file",  # a path file's reader: `submit --path` reads the file before it sends it
+}
+# and the controllers' pure-Python declarations, which sim.names reads its lists from
+LIGHT |= {"sim.controllers", "sim.controllers.base", "sim.controllers.registry"} | {
+    definition.law.__module__ for definition in REGISTRY.values()
 }
 
 

@@ -1,25 +1,35 @@
-"""The optimisers a job may choose (`algorithm` of the spec) and their options, for `GET /algorithms`.
+"""The optimisers a job may choose (`algorithm` of the spec), their options, and the registry that
+lists them.
 
 Each optimiser is a spec model named by `name`, whose fields are its main options with pymoo's
 defaults (pymoo's defaults too for everything not listed); `ga.population`, `ga.generations` and
-`ga.seed` keep their meaning for all of them. `algorithms()` lists them from these models, so the
-listing and the spec cannot disagree. Building the pymoo objects is `workers.tuning.optimisers`' business.
+`ga.seed` keep their meaning for all of them. `REGISTRY` (name -> model) is the one list of
+optimisers: the spec's `algorithm` union (`AlgorithmSpec`), `algorithms()` (`GET /algorithms`, the
+dashboard's choices) and the generated `algorithm_names` (the names the command line's help shows
+without pydantic) are derived from it. An optimiser's construction and checkpoint are
+`workers.tuning.optimisers.<name>`, the module of its name (docs/architecture.md, "an optimiser").
 
-Pure pydantic: the CLI's `hexarot-tune algorithms` can list them without numpy or pymoo.
+Pure pydantic: the spec and the listing cost no numpy or pymoo. `python -m workers.spec.algorithms`
+writes `algorithm_names.py` anew from `REGISTRY` (`--check` compares).
 """
 
 from __future__ import annotations
 
+import argparse
+import sys
 import typing
-from typing import Annotated, Any, ClassVar, Literal
+from pathlib import Path
+from typing import Annotated, Any, ClassVar, Literal, Union
 
 from pydantic import Field
 
+from . import algorithm_names
 from .base import Number, SpecModel
-from .names import ALGORITHMS
 
 __all__ = [
     "ALGORITHMS",
+    "REGISTRY",
+    "OBJECTIVE_KINDS",
     "DE_VARIANTS",
     "GAAlgorithm",
     "DEAlgorithm",
@@ -30,6 +40,10 @@ __all__ = [
     "AlgorithmOption",
     "AlgorithmInfo",
     "algorithms",
+    "taking",
+    "wanted",
+    "default_algorithm",
+    "names_module",
 ]
 
 DE_VARIANTS = tuple(
@@ -41,9 +55,20 @@ DE_VARIANTS = tuple(
 """DE/<base vector>/<difference vectors>/<crossover>, pymoo's notation."""
 
 
+OBJECTIVE_KINDS = ("single", "pareto")
+"""What an optimiser takes: "single" (the eq12 and weighted objectives) or "pareto"."""
+
+
 class _Algorithm(SpecModel):
-    objectives: ClassVar[str] = "single"  # "single": eq12 and weighted; "pareto": the pareto objective
+    """The options of one optimiser: `name` (a one-value Literal, its registry key) and its option fields."""
+
+    objectives: ClassVar[str] = "single"  # one of OBJECTIVE_KINDS
     title: ClassVar[str] = ""
+
+    @classmethod
+    def registered_name(cls) -> str:
+        """The optimiser's name: the one value its `name` field takes."""
+        return typing.get_args(cls.model_fields["name"].annotation)[0]
 
 
 class GAAlgorithm(_Algorithm):
@@ -137,16 +162,28 @@ class NSGA2Algorithm(_Algorithm):
     )
 
 
-_MODELS: tuple[type[_Algorithm], ...] = (GAAlgorithm, DEAlgorithm, CMAESAlgorithm, PSOAlgorithm, NSGA2Algorithm)
+REGISTRY: dict[str, type[_Algorithm]] = {
+    model.registered_name(): model for model in (GAAlgorithm, DEAlgorithm, CMAESAlgorithm, PSOAlgorithm, NSGA2Algorithm)
+}
+"""Every optimiser a job may choose, by name, in the order the listing and the help show them."""
 
-_NAMES = tuple(typing.get_args(model.model_fields["name"].annotation)[0] for model in _MODELS)
-if _NAMES != ALGORITHMS:  # a model added here and not there, or the other way round
-    raise ImportError(f"the optimisers' models are named {_NAMES}, workers.spec.names.ALGORITHMS {ALGORITHMS}")
+ALGORITHMS = tuple(REGISTRY)
+"""The optimisers' names, in `REGISTRY`'s order."""
 
-AlgorithmSpec = Annotated[
-    GAAlgorithm | DEAlgorithm | CMAESAlgorithm | PSOAlgorithm | NSGA2Algorithm, Field(discriminator="name")
-]
-"""The spec's `algorithm`: one of the models above, chosen by its `name`."""
+# a stale names module would have the command line offer other optimisers than the spec takes; the
+# generator itself (this module run as __main__) must still run to write it anew
+if algorithm_names.ALGORITHMS != ALGORITHMS and __name__ != "__main__":
+    raise ImportError(
+        f"workers/spec/algorithm_names.py names {algorithm_names.ALGORITHMS}, the registry {ALGORITHMS}: "
+        "run python -m workers.spec.algorithms"
+    )
+
+for _name, _model in REGISTRY.items():  # a model that breaks the contract fails here, not in a job
+    if _model.objectives not in OBJECTIVE_KINDS or not _model.title or not _model.__doc__:
+        raise ImportError(f"the optimiser {_name} needs a title, a docstring and objectives in {OBJECTIVE_KINDS}")
+
+AlgorithmSpec = Annotated[Union[tuple(REGISTRY.values())], Field(discriminator="name")]  # noqa: UP007
+"""The spec's `algorithm`: one of `REGISTRY`'s models, chosen by its `name`."""
 
 
 class AlgorithmOption(SpecModel):
@@ -179,7 +216,7 @@ def _option(name: str, field) -> AlgorithmOption:
 
 
 def algorithms() -> list[AlgorithmInfo]:
-    """Every optimiser a job may choose, with its options, in the order of ALGORITHMS."""
+    """Every optimiser a job may choose, with its options, in the order of `REGISTRY`."""
     return [
         AlgorithmInfo(
             name=name,
@@ -188,10 +225,58 @@ def algorithms() -> list[AlgorithmInfo]:
             description=" ".join(model.__doc__.split()),
             options=[_option(key, field) for key, field in model.model_fields.items() if key != "name"],
         )
-        for name, model in zip(ALGORITHMS, _MODELS, strict=True)
+        for name, model in REGISTRY.items()
     ]
 
 
+def taking(objectives: str) -> tuple[str, ...]:
+    """The names of the optimisers that take `objectives` ("single" or "pareto"), in registry order."""
+    return tuple(name for name, model in REGISTRY.items() if model.objectives == objectives)
+
+
+def wanted(objective_kind: str) -> str:
+    """The optimisers a spec with this objective kind (eq12, weighted, pareto) may name, as its error says it."""
+    kind = "pareto" if objective_kind == "pareto" else "single"
+    names = taking(kind)
+    if len(names) == 1:
+        return names[0]
+    return f"one of the {'pareto' if kind == 'pareto' else 'single-objective'} optimisers ({', '.join(names)})"
+
+
 def default_algorithm(objective_kind: str) -> _Algorithm:
-    """The optimiser of a spec that names none: NSGA-II for the pareto objective, else the GA."""
+    """The optimiser of a spec that names none: NSGA-II for the pareto objective, else the paper's GA."""
     return NSGA2Algorithm(name="nsga2") if objective_kind == "pareto" else GAAlgorithm()
+
+
+# ---------------------------------------------------------------------------------------------- the names module
+NAMES_PATH = Path(__file__).with_name("algorithm_names.py")
+
+
+def names_module() -> str:
+    """The text of `algorithm_names.py`: `REGISTRY`'s names for code that must not load pydantic."""
+    names = ", ".join(f'"{name}"' for name in REGISTRY) + ("," if len(REGISTRY) == 1 else "")
+    return (
+        "# GENERATED FILE - do not edit. Written by `python -m workers.spec.algorithms` from\n"
+        "# workers.spec.algorithms.REGISTRY (a test checks they agree).\n"
+        '"""The optimisers\' names in the registry\'s order, without pydantic (the command line\'s help)."""\n'
+        "\n"
+        f"ALGORITHMS = ({names})\n"
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Write `algorithm_names.py` from `REGISTRY`; with --check, only say whether it is current."""
+    parser = argparse.ArgumentParser(prog="python -m workers.spec.algorithms", description=main.__doc__)
+    parser.add_argument("--check", action="store_true", help="compare; exit 1 if the file is stale")
+    args = parser.parse_args(argv)
+    text = names_module()
+    if args.check:
+        current = NAMES_PATH.read_text() == text
+        print(f"{NAMES_PATH.name} is {'current' if current else 'stale: run python -m workers.spec.algorithms'}")
+        return 0 if current else 1
+    NAMES_PATH.write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

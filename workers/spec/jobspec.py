@@ -33,7 +33,7 @@ from typing_extensions import TypeAliasType
 
 from sim.names import GAINS, MAX_DELAY_SAMPLES, MAX_ENCODER_RESOLUTION, MAX_NOISE_STD
 
-from .algorithms import AlgorithmSpec, GAAlgorithm, default_algorithm
+from .algorithms import AlgorithmSpec, GAAlgorithm, default_algorithm, wanted
 from .base import SEED_MAX, Integer, Number, SpecModel
 from .goals import ConstraintsSpec, ObjectiveSpec, RobustSpec, ValidationSpec
 from .names import JOINT_SLOTS, LAYOUTS, SPEC_VERSION, SPEC_VERSIONS
@@ -244,9 +244,10 @@ class JobSpec(SpecModel):
             object.__setattr__(self, "algorithm", default_algorithm(self.objective.kind))
         pareto, optimiser = self.objective.kind == "pareto", self.algorithm.objectives == "pareto"
         if pareto != optimiser:
-            wanted = "nsga2" if pareto else "one of the single-objective optimisers (ga, de, cmaes, pso)"
             raise _field_error(
-                "objective_algorithm", "algorithm.name", f"a {self.objective.kind} objective needs {wanted}"
+                "objective_algorithm",
+                "algorithm.name",
+                f"a {self.objective.kind} objective needs {wanted(self.objective.kind)}",
             )
         if self.algorithm.name != "ga" and self.ga.crossover_prob != GA_CROSSOVER_PROB:
             raise _field_error(

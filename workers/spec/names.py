@@ -1,12 +1,16 @@
 """The names a job spec chooses among, without pydantic: objectives, aggregates, constraints,
 optimisers, gain layouts and spec versions.
 
-Each list is defined here once. The spec's models are built on them (`goals`, `algorithms`,
-`jobspec`), and the command line's client commands name them in their help without loading
-pydantic (`app.cli.jobs`), as they take the plant's names from `sim.names`.
+Each list is defined here once; the optimisers' names are their registry's
+(`workers.spec.algorithms.REGISTRY`), written to `algorithm_names` beside this module. The spec's
+models are built on them (`goals`, `algorithms`, `jobspec`), and the command line's client
+commands name them in their help without loading pydantic (`app.cli.jobs`), as they take the
+plant's names from `sim.names`.
 """
 
 from __future__ import annotations
+
+from . import algorithm_names
 
 __all__ = [
     "OBJECTIVES",
@@ -29,9 +33,10 @@ the worst `cvar_alpha` share (CVaR)."""
 CONSTRAINTS = ("torque_peak_max", "torque_rms_max", "saturation_max")
 """The figures a job may bound: peak and RMS torque [N·m] of the worst joint, saturated share."""
 
-ALGORITHMS = ("ga", "de", "cmaes", "pso", "nsga2")
-"""The optimisers' names: ga (the default), de, cmaes, pso, and nsga2 (for the pareto objective);
-`workers.spec.algorithms` has one model each, in this order."""
+ALGORITHMS = algorithm_names.ALGORITHMS
+"""The optimisers' names: ga (the default), de, cmaes, pso, and nsga2 (for the pareto objective).
+Not kept here by hand: the registry `workers.spec.algorithms.REGISTRY` is their one list, and
+`python -m workers.spec.algorithms` writes them to the pure-Python `algorithm_names`."""
 
 JOINT_SLOTS = {
     "shared": (0, 0, 0, 0, 0, 0),  # one value per gain for all six joints

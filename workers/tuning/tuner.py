@@ -1,14 +1,15 @@
 """The optimiser of one job, one generation at a time, with a checkpoint after each.
 
 A `Tuner` builds the job's scenarios (`workers.tuning.scenarios`), its problem (`workers.tuning.problem`) and its
-optimiser (`workers.tuning.optimisers`). `step()` runs one generation, re-simulates the best so far on the
+optimiser (`workers.tuning.optimisers.registry.make_optimiser`, which keeps the contract of
+`workers.tuning.optimisers.base.Optimiser`). `step()` runs one generation, re-simulates the best so far on the
 validation seeds when it changed, and returns the generation's history row; `result()` is the
 best as a finished job reports it and `front()` a pareto job's non-dominated front.
 
 Determinism. A run is fixed by its spec: the optimiser's generator is seeded from `ga.seed`, the
 sensor noise from each scenario's seed, and the engines are batch invariant (an individual's
 figures do not depend on the others in its batch). To resume bit for bit, the checkpoint holds
-the optimiser's state between generations (`state()` of `workers.tuning.optimisers`), the generation
+the optimiser's state between generations (its `state()`), the generation
 counter, the validation of the best so far, and the compute time so far.
 
 Checkpoints are pickles of pymoo, cma and numpy objects. They are read only from the job store,
@@ -36,11 +37,11 @@ from ..spec.records import FrontPoint, HistoryRow, TuningResult, ValidationResul
 from ..versions import PACKAGE, distribution_version
 from . import unpickle
 from .metrics import Figures
-from .optimisers import make_algorithm, make_optimiser
+from .optimisers.registry import make_optimiser
 from .problem import GainLayout, TuningProblem
 from .scenarios import build_scenario, build_scenarios, build_validation_scenarios
 
-__all__ = ["Tuner", "run", "make_algorithm", "software_versions", "provenance"]
+__all__ = ["Tuner", "run", "software_versions", "provenance"]
 
 _CHECKPOINT_FORMAT = 2  # 1: before spec version 2 (a GA population without constraint values)
 
@@ -157,10 +158,10 @@ class Tuner:
         """(front size, hypervolume, lowest E) of a pareto job's front; Nones for other jobs."""
         if not self.pareto:
             return None, None, None
-        F, feasible = self.optimiser.front_objectives()
-        vectors = self.optimiser.front()
+        front = self.optimiser.front()
+        vectors = front.vectors
         stable = ~self.figures.diverged(vectors)
-        points = F[stable] if feasible else F[:0]
+        points = front.objectives[stable] if front.feasible else front.objectives[:0]
         volume = float(HV(ref_point=np.array(self.spec.objective.reference_point))(points)) if len(points) else 0.0
         effort = self.figures.effort(vectors[stable])
         return len(vectors), volume, float(effort.min()) if effort.size else None
@@ -178,7 +179,7 @@ class Tuner:
         front_size, hypervolume, best_effort = self._front_figures()
         return HistoryRow(
             generation=self.generation,
-            evaluations=int(self.optimiser.n_eval),
+            evaluations=self.optimiser.evaluations,
             best_cost=float(figures.cost(best)),
             mean_cost=float(np.mean(stable)) if stable.size else None,
             median_cost=float(np.median(stable)) if stable.size else None,
@@ -221,7 +222,7 @@ class Tuner:
         figures = self.figures
         if self.generation == 0:
             return []
-        vectors = self.optimiser.front()
+        vectors = self.optimiser.front().vectors
         vectors = vectors[~figures.diverged(vectors)]
         keys = ("cost", "effort", "e_ms", "torque_peak", "torque_rms", "saturation")
         points = []

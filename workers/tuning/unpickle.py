@@ -1,9 +1,11 @@
 """Read a checkpoint's pickle, written by this code or by an earlier layout of `workers`.
 
 A pickle names the module of each class and function it holds by its dotted path. Two of them
-are this package's own (the compact `Individual` of the optimisers' state, CMA-ES's generator),
-and stores hold checkpoints written when they lived at `workers.optimisers` and `workers.cmaes`:
-a job running then resumes now, bit for bit, instead of starting afresh.
+are this package's own (`_individual`, the compact `Individual` of a pymoo optimiser's state, and
+`_Randn`, CMA-ES's generator), and stores hold checkpoints written when they lived elsewhere: at
+`workers.optimisers` and `workers.cmaes` (before the rooms of `workers`), then at
+`workers.tuning.optimisers` (a module then, a package now) and `workers.tuning.cmaes`. A job running
+then resumes now, bit for bit, instead of starting afresh.
 """
 
 from __future__ import annotations
@@ -14,10 +16,12 @@ import pickle
 __all__ = ["MOVED_MODULES", "loads"]
 
 MOVED_MODULES = {
-    "workers.optimisers": "workers.tuning.optimisers",
-    "workers.cmaes": "workers.tuning.cmaes",
+    "workers.optimisers": "workers.tuning.optimisers.pymoo_driver",
+    "workers.cmaes": "workers.tuning.optimisers.cmaes",
+    "workers.tuning.optimisers": "workers.tuning.optimisers.pymoo_driver",
+    "workers.tuning.cmaes": "workers.tuning.optimisers.cmaes",
 }
-"""Module paths that checkpoints of earlier versions name -> where those modules are now."""
+"""Module paths that checkpoints of earlier versions name -> where those modules' pickled names are now."""
 
 
 class _Unpickler(pickle.Unpickler):

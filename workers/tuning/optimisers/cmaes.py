@@ -1,4 +1,4 @@
-"""CMA-ES with an exact checkpoint: `cma.CMAEvolutionStrategy` driven one generation at a time.
+"""CMA-ES (`cmaes`) with an exact checkpoint: `cma.CMAEvolutionStrategy` driven one generation at a time.
 
 pymoo's CMAES cannot be checkpointed: it drops its `cma` state when pickled, and `cma` draws its
 samples from numpy's global generator. Here the strategy draws from a generator of its own,
@@ -10,10 +10,11 @@ the process's other draws.
 The run follows pymoo's CMAES: generation 1 is λ Latin-hypercube samples of the box, and the
 strategy starts at their best with step size `sigma` in the box scaled to [0, 1]; each later
 generation is λ samples of the strategy. It runs all `ga.generations` generations: its own
-termination criteria are not consulted. Constraints rank as in pymoo's single-objective survival:
-feasible individuals by the objective, then infeasible ones by their violation; CMA-ES sees only
-that ranking (it is rank-based), as the f-values 0, 1, …, λ−1. The best so far is kept across
-generations (CMA-ES is not elitist).
+termination criteria are not consulted. Constraints rank as in pymoo's single-objective survival
+(`ranking`): feasible individuals by the objective, then infeasible ones by their violation; CMA-ES
+sees only that ranking (it is rank-based), as the f-values 0, 1, …, λ−1. The best so far is kept
+across generations by the same ranking (CMA-ES is not elitist). Its options are those of
+`workers.spec.algorithms.CMAESAlgorithm`.
 """
 
 from __future__ import annotations
@@ -25,14 +26,23 @@ import cma
 import numpy as np
 from pymoo.operators.sampling.lhs import LHS
 
-from . import unpickle
-from .problem import TuningProblem
+from ...spec.jobspec import JobSpec
+from .. import unpickle
+from ..problem import TuningProblem
+from . import ranking
+from .base import Optimiser, not_started, require
 
-__all__ = ["CMAESOptimiser"]
+__all__ = ["build", "CMAESOptimiser"]
+
+
+def build(spec: JobSpec, problem: TuningProblem) -> CMAESOptimiser:
+    """CMA-ES with λ = `ga.population`, the spec's initial step, seeded from `ga.seed`."""
+    return CMAESOptimiser(problem, population=spec.ga.population, sigma=spec.algorithm.sigma, seed=spec.ga.seed)
 
 
 class _Randn:
-    """cma's `randn(*shape)` drawn from a numpy Generator (picklable, with its state)."""
+    """cma's `randn(*shape)` drawn from a numpy Generator (picklable, with its state). A checkpoint
+    names this class by its module path: moving it needs a line in `unpickle.MOVED_MODULES`."""
 
     def __init__(self, generator: np.random.Generator):
         self.generator = generator
@@ -41,21 +51,7 @@ class _Randn:
         return self.generator.standard_normal(shape)
 
 
-def _violation(G: np.ndarray | None, n: int) -> np.ndarray:
-    """pymoo's constraint violation: Σ max(0, g) per individual (0 without constraints)."""
-    return np.zeros(n) if G is None else np.maximum(G, 0.0).sum(axis=1)
-
-
-def _ranking(F: np.ndarray, CV: np.ndarray) -> np.ndarray:
-    """Positions (N,) of the individuals, feasible first by F (N, 1), then by CV; ties keep order."""
-    infeasible = CV > 0.0
-    order = np.lexsort((np.arange(len(CV)), np.where(infeasible, CV, F[:, 0]), infeasible))
-    positions = np.empty(len(CV))
-    positions[order] = np.arange(len(CV))
-    return positions
-
-
-class CMAESOptimiser:
+class CMAESOptimiser(Optimiser):
     """CMA-ES on `problem` with λ = `population` and initial step `sigma` (share of the box)."""
 
     def __init__(self, problem: TuningProblem, *, population: int, sigma: float, seed: int):
@@ -66,7 +62,7 @@ class CMAESOptimiser:
         self._sampling = np.random.default_rng(sampling)
         self._global_state = np.random.RandomState(global_seed.generate_state(1)[0]).get_state()
         self.es: cma.CMAEvolutionStrategy | None = None
-        self.n_eval = 0
+        self._evaluations = 0
         self._best: tuple[np.ndarray, np.ndarray, float, float] | None = None  # vector, x, f, cv
 
     @contextlib.contextmanager
@@ -79,17 +75,21 @@ class CMAESOptimiser:
             self._global_state = np.random.get_state()
             np.random.set_state(outer)
 
+    @property
+    def evaluations(self) -> int:
+        return self._evaluations
+
     def _evaluate(self, X: np.ndarray):
         computed = self.problem.simulate(X)
-        self.n_eval += X.shape[0]
-        CV = _violation(computed.G, X.shape[0])
+        self._evaluations += X.shape[0]
+        CV = ranking.violation(computed.G, X.shape[0])
         self._keep_best(X, computed.F, CV, computed.vectors)
         return computed, CV
 
     def _keep_best(self, X, F, CV, vectors) -> None:
-        i = int(np.argmin(_ranking(F, CV)))
+        i = int(ranking.order(F[:, 0], CV)[0])
         candidate = (vectors[i].copy(), X[i].copy(), float(F[i, 0]), float(CV[i]))
-        if self._best is None or _better(candidate, self._best):
+        if self._best is None or ranking.precedes(candidate[2], candidate[3], self._best[2], self._best[3]):
             self._best = candidate
 
     def step(self) -> np.ndarray:
@@ -114,10 +114,12 @@ class CMAESOptimiser:
         X = self.lower + np.clip(unit, 0.0, 1.0) * self.width
         computed, CV = self._evaluate(X)
         with self._own_global_generator():
-            self.es.tell(list(unit), _ranking(computed.F, CV).tolist())
+            self.es.tell(list(unit), ranking.positions(computed.F[:, 0], CV).tolist())
         return computed.vectors
 
     def best(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._best is None:
+            raise not_started(self)
         return self._best[0], self._best[1]
 
     def state(self) -> dict:
@@ -125,21 +127,14 @@ class CMAESOptimiser:
             "es": pickle.dumps(self.es, protocol=5),
             "sampling": self._sampling.bit_generator.state,
             "global": self._global_state,
-            "n_eval": self.n_eval,
+            "n_eval": self._evaluations,
             "best": self._best,
         }
 
     def restore(self, state: dict) -> None:
+        require(state, ("es", "sampling", "global", "n_eval", "best"), optimiser="CMA-ES")
         self.es = unpickle.loads(state["es"])
         self._sampling.bit_generator.state = state["sampling"]
         self._global_state = state["global"]
-        self.n_eval = state["n_eval"]
+        self._evaluations = state["n_eval"]
         self._best = state["best"]
-
-
-def _better(a: tuple, b: tuple) -> bool:
-    """Whether candidate a (vector, x, f, cv) ranks before b: feasible first by f, then by cv."""
-    (_, _, fa, cva), (_, _, fb, cvb) = a, b
-    if (cva > 0.0) != (cvb > 0.0):
-        return cva <= 0.0
-    return cva < cvb if cva > 0.0 else fa < fb
