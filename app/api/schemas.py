@@ -74,12 +74,15 @@ class _Public(BaseModel):
 # ----------------------------------------------------------------------------- jobs
 class JobProgress(_Public):
     """generation: generations recorded so far (0 before the first); generations: of the spec;
-    best_cost, best_gains: the best so far (null before the first generation)."""
+    best_cost, best_gains: the best so far (null before the first generation); feasible: whether
+    that best meets every constraint (true without constraints; null before the first generation,
+    or for a generation written before the store recorded it)."""
 
     generation: int
     generations: int
     best_cost: float | None
     best_gains: Gains | None
+    feasible: bool | None
 
 
 class JobLinks(_Public):
@@ -129,6 +132,7 @@ class JobPublic(_Public):
                 generations=job.spec.ga.generations,
                 best_cost=None if latest is None else latest.best_cost,
                 best_gains=None if latest is None else latest.best_gains,
+                feasible=None if latest is None else latest.feasible,
             ),
             result=job.result,
             error=job.error,

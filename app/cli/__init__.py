@@ -3,11 +3,12 @@
 Server side (`server`): `serve` (the REST service), `worker` (tuning workers), `db upgrade` (the
 job store's migrations). Client side, over HTTP (`--url`/HEXAROT_URL, `--token`/HEXAROT_API_TOKEN):
 `submit`, `watch`, `status`, `list`, `history`, `cancel`, `delete`, `algorithms`, `health`
-(`jobs`), `result` (`results`); `verify`, `plot`, `compare` (`check`); `path check` (`paths`: a
-path file checked in this process before a job is submitted on it). `--version` prints the
-package's version. The client commands speak the service's JSON through
-`client.Client` and import nothing of `app.api`; `serve`, `worker`, `db` and the `--local` modes
-import what they run.
+(`jobs`), `result` (`results`, several jobs side by side: `side_by_side`); `verify`, `plot`,
+`compare` (`check`); `simulate` (`simulate`: a gains file run again in this process); `path
+check` (`paths`: a path file checked in this process before a job is submitted on it).
+`--version` prints the package's version. The client commands speak the service's JSON through
+`client.Client` and import nothing of `app.api`; `serve`, `worker`, `db`, `simulate` and the
+`--local` modes import what they run.
 
 Errors, whether the service's (a 4xx detail), the network's (connection refused) or the user's
 (an unreadable spec file), are one line on stderr and a non-zero exit status, never a traceback.
@@ -24,7 +25,7 @@ from typing import Annotated
 
 import typer
 
-from . import check, jobs, paths, results, server
+from . import check, jobs, paths, results, server, simulate
 from .plain import PlainCommand, PlainGroup
 
 __all__ = ["app", "main"]
@@ -56,6 +57,7 @@ for name, command in [
     ("health", jobs.health),
     ("verify", check.verify),
     ("plot", check.plot),
+    ("simulate", simulate.simulate),
     ("compare", check.compare),
 ]:
     app.command(name, cls=PlainCommand)(command)

@@ -221,7 +221,7 @@ def _finish_watch(
 ) -> None:
     import sys
 
-    from .render import cost, saturation_text
+    from .render import cost, feasibility_text, saturation_text, status_text, warning_lines
     from .results import stopped_at
     from .robot_input import tau_max
     from .watch import watch as follow
@@ -231,14 +231,18 @@ def _finish_watch(
     if as_json:
         print_json(job)
     elif not quiet and job["status"] == JobStatus.SUCCEEDED:
-        result = job["result"]
-        saturated = saturation_text(result, tau_max(job["spec"]))
+        result, spec = job["result"], job["spec"]
+        saturated = saturation_text(result, tau_max(spec))
+        feasibility = feasibility_text(result, spec)
         typer.echo(
-            f"job {job_id} succeeded: best J {cost(result['cost'], digits=10)}, "
+            f"job {job_id} {status_text(job)}: best J {cost(result['cost'], digits=10)}, "
             f"e_MS {cost(result.get('e_ms'))} deg²"
+            + (f"; {feasibility}" if feasibility else "")
             + (f"; torque SATURATED: {saturated}" if saturated else "")
             + f" (hexarot-tune result {job_id} shows the gains)"
         )
+        for line in warning_lines(job):
+            typer.echo(line)
     if job["status"] != JobStatus.SUCCEEDED:
         reason = f": {job['error']}" if job.get("error") else ""
         ran = (job.get("progress") or {}).get("generation")
@@ -304,16 +308,23 @@ def list_jobs(
 def history(job_id: JobId, url: Url = DEFAULT_URL, token: Token = None, as_json: AsJson = False) -> None:
     """Show every generation of a job and its costs.
 
-    Evaluations, best / mean / median cost, divergences and compute time per generation.
+    Evaluations, best / mean / median cost, divergences and compute time per generation; for a job
+    with constraints, whether each generation's best meets them (its best J may rise when the
+    best first becomes feasible).
     """
-    from .render import history_table
+    from .render import has_constraints, history_table
 
     with options.connect(url, token) as client:
         rows = client.history(job_id)
+        constrained = not as_json and has_constraints(client.job(job_id)["spec"])
 
     def show() -> None:
         if rows:
-            options.stdout().print(history_table(rows, title=f"job {job_id}: {len(rows)} generation(s)"))
+            title = f"job {job_id}: {len(rows)} generation(s)"
+            if constrained:
+                first = next((row["generation"] for row in rows if row.get("feasible")), None)
+                title += f", first feasible best at generation {first}" if first else ", no feasible best yet"
+            options.stdout().print(history_table(rows, title=title, constrained=constrained))
         else:
             typer.echo(f"job {job_id} has no generation yet")
 

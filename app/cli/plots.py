@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Tracking", "tracking_errors", "report_figure", "save_report"]
+__all__ = ["Tracking", "tracking_errors", "report_figure", "save_report", "save_simulation"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -151,3 +151,46 @@ def save_report(
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=150, format="png")
     return path
+
+
+def _torques(ax, t: np.ndarray, tau: np.ndarray, tau_max: float) -> None:
+    for joint in range(6):
+        ax.plot(t, tau[:, joint], linewidth=0.8, label=f"joint {joint + 1}")
+    if np.isfinite(tau_max):
+        for sign in (1.0, -1.0):
+            ax.axhline(sign * tau_max, color="tab:red", linestyle="--", linewidth=0.9)
+        ax.text(t[0], tau_max, " τ_max", color="tab:red", va="bottom", fontsize="small")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("applied torque τ [N·m]")
+    ax.set_title("Torque of the gains (clipped at ±τ_max, dashed)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", ncol=3, fontsize="small")
+
+
+def save_simulation(folder: Path | str, *, series: Mapping[str, Any], tau_max: float, title: str = "") -> list[Path]:
+    """`hexarot-tune simulate --plot DIR`: `tracking.png` (joint errors [deg] and the end effector's
+    position error [mm] against time) and `torque.png` (each joint's applied torque [N·m] against
+    time, ±τ_max marked) in `folder`, from one run's time series (`sim.Series` fields, (T, 1, 6));
+    `tau_max` [N·m] the plant's limit (inf: none). Returns the two paths."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    tracking = tracking_errors(series)
+    tau = _one_individual(series["tau"], "tau")
+    drawings = {
+        "tracking.png": [lambda ax: _joint_errors(ax, tracking), lambda ax: _position_error(ax, tracking)],
+        "torque.png": [lambda ax: _torques(ax, tracking.t, tau, tau_max)],
+    }
+    paths = []
+    for name, drawers in drawings.items():
+        figure = Figure(figsize=(9.0, 3.4 * len(drawers)), layout="constrained")
+        FigureCanvasAgg(figure)
+        for draw, ax in zip(drawers, figure.subplots(len(drawers), 1, squeeze=False)[:, 0], strict=True):
+            draw(ax)
+        if title:
+            figure.suptitle(title)
+        figure.savefig(folder / name, dpi=150, format="png")
+        paths.append(folder / name)
+    return paths

@@ -13,7 +13,16 @@ from typing import Any
 
 from rich.table import Table
 
+from workers.spec.verdicts import marks
+
 __all__ = [
+    "status_text",
+    "warning_lines",
+    "constraints_text",
+    "has_constraints",
+    "feasibility_text",
+    "scenario_set_text",
+    "scenario_labels",
     "cost",
     "spec_summary",
     "job_lines",
@@ -47,6 +56,74 @@ def when(stamp: str | None) -> str:
         return stamp
 
 
+def status_text(job: Mapping[str, Any]) -> str:
+    """`succeeded`, `succeeded · infeasible · saturated`: a job's state and its marks
+    (`workers.spec.verdicts.marks`), the words the dashboard uses too."""
+    return " · ".join([job["status"], *marks(job)])
+
+
+def warning_lines(job: Mapping[str, Any]) -> list[str]:
+    """`warning (saturated): the best gains' torque is clipped …`: one line per warning of the job."""
+    return [f"warning ({w.get('code')}): {w.get('message')}" for w in job.get("warnings") or ()]
+
+
+def constraints_text(spec: Mapping[str, Any]) -> str:
+    """`torque_rms_max ≤ 400 N·m, saturation_max ≤ 10 %`, or `no constraints`."""
+    parts = []
+    for name, limit in (spec.get("constraints") or {}).items():
+        if limit is None:
+            continue
+        parts.append(f"{name} ≤ {100 * limit:.3g} %" if name == "saturation_max" else f"{name} ≤ {limit:.4g} N·m")
+    return ", ".join(parts) or "no constraints"
+
+
+def _robust_axes(spec: Mapping[str, Any]) -> tuple[list[int], list[float], list[float] | None]:
+    """(noise seeds, payload factors, frictions or None for the plant's own) of a spec's scenario
+    set, as `workers.spec.goals.RobustSpec.combinations` takes them."""
+    robust = spec.get("robust") or {}
+    base = (spec.get("scenario") or {}).get("seed", 0)
+    seeds = robust.get("noise_seeds")
+    if seeds is None:
+        seeds = list(range(base, base + (robust.get("noise_seed_count") or 1)))
+    return list(seeds), list(robust.get("payload_scale") or [1.0]), robust.get("viscous_friction")
+
+
+def scenario_labels(spec: Mapping[str, Any]) -> list[str]:
+    """What tells each tuning scenario of a spec apart, in the order of its `scenario_costs`: `seed 3,
+    payload ×1.5, b 20` (only what varies across the set; `nominal` for a set of one)."""
+    seeds, payloads, frictions = _robust_axes(spec)
+    labels = []
+    for seed in seeds:  # the order of RobustSpec.combinations: seeds, then payloads, then frictions
+        for payload in payloads:
+            for friction in frictions or [None]:
+                parts = [f"seed {seed}"] * (len(seeds) > 1) + [f"payload ×{payload:g}"] * (len(payloads) > 1)
+                if frictions is not None and len(frictions) > 1:
+                    parts.append(f"b {friction:g}")
+                labels.append(", ".join(parts) or "nominal")
+    return labels
+
+
+def scenario_set_text(spec: Mapping[str, Any]) -> str:
+    """`12 scenarios: noise seeds 0–3 × payload ×1, ×1.5 × b 0, 20 N·m·s/rad (mean)`, or
+    `one scenario (noise seed 0)`."""
+    seeds, payloads, frictions = _robust_axes(spec)
+    count = len(seeds) * len(payloads) * (len(frictions) if frictions else 1)
+    if count == 1 and payloads == [1.0] and not frictions:
+        return f"one scenario (noise seed {seeds[0]})"
+    contiguous = len(seeds) > 2 and seeds == list(range(seeds[0], seeds[0] + len(seeds)))
+    axes = [
+        f"noise seeds {seeds[0]}–{seeds[-1]}"
+        if contiguous
+        else "noise seed" + "s" * (len(seeds) > 1) + " " + ", ".join(map(str, seeds))
+    ]
+    axes.append("payload " + ", ".join(f"×{p:g}" for p in payloads))
+    if frictions:
+        axes.append("b " + ", ".join(f"{b:g}" for b in frictions) + " N·m·s/rad")
+    robust = spec.get("robust") or {}
+    how = robust.get("aggregate", "mean") + (f" α {robust['cvar_alpha']:g}" if robust.get("cvar_alpha") else "")
+    return f"{count} scenario{'s' * (count > 1)}: {' × '.join(axes)} ({how})"
+
+
 def _seconds_between(start: str | None, end: str | None) -> float | None:
     try:
         return (datetime.fromisoformat(end) - datetime.fromisoformat(start)).total_seconds()
@@ -77,8 +154,9 @@ def job_lines(job: Mapping[str, Any]) -> list[str]:
     """The lines of `hexarot-tune status`: state, spec, progress, times, error."""
     progress = job.get("progress") or {}
     lines = [
-        f"job {job['id']}: {job['status']}",
+        f"job {job['id']}: {status_text(job)}",
         f"  spec      {spec_summary(job['spec'])}",
+        f"  goals     {objective_text(job['spec'])}; {constraints_text(job['spec'])}; {scenario_set_text(job['spec'])}",
         f"  progress  generation {progress.get('generation') or 0}/{progress.get('generations', '?')}, "
         f"best J {cost(progress.get('best_cost'))}",
     ]
@@ -93,6 +171,7 @@ def job_lines(job: Mapping[str, Any]) -> list[str]:
     lines.append(f"  attempts  {job.get('attempts', 0)}")
     if job.get("error"):
         lines.append(f"  error     {job['error']}")
+    lines += [f"  {line}" for line in warning_lines(job)]
     return lines
 
 
@@ -111,14 +190,15 @@ def objective_text(spec: Mapping[str, Any]) -> str:
     objective = spec.get("objective") or {}
     kind = objective.get("kind", "eq12")
     text = f"weighted {objective['torque_weight']:g}" if kind == "weighted" and objective.get("torque_weight") else kind
-    if any(value is not None for value in (spec.get("constraints") or {}).values()):
+    if has_constraints(spec):
         text += " + constraints"
     return text
 
 
 def jobs_table(jobs: Sequence[Mapping[str, Any]], *, title: str = "") -> Table:
     """`hexarot-tune list`: one row per job, newest first as the service lists them; what tells
-    jobs apart: the controller with its FIC form, the path, the objective and a custom robot."""
+    jobs apart: the controller with its FIC form, the path, the objective and a custom robot; the
+    status with its marks (`succeeded · infeasible`, see `status_text`)."""
     from .robot_input import custom_robot
 
     table = Table(title=title or None, title_justify="left")
@@ -141,7 +221,7 @@ def jobs_table(jobs: Sequence[Mapping[str, Any]], *, title: str = "") -> Table:
         ga = spec.get("ga", {})
         table.add_row(
             str(job["id"]),
-            job["status"],
+            status_text(job),
             controller_text(spec),
             spec.get("scenario", {}).get("trajectory", ""),
             spec.get("layout", ""),
@@ -155,21 +235,31 @@ def jobs_table(jobs: Sequence[Mapping[str, Any]], *, title: str = "") -> Table:
     return table
 
 
-def history_table(rows: Sequence[Mapping[str, Any]], *, title: str = "") -> Table:
-    """`hexarot-tune history`: one row per generation; the best's validation J where the job
-    validates, and a pareto job's front size, hypervolume and lowest E."""
+def _yes_no(value: bool | None) -> str:
+    return "–" if value is None else "yes" if value else "no"
+
+
+def has_constraints(spec: Mapping[str, Any]) -> bool:
+    """Whether a job's spec sets any constraint."""
+    return any(value is not None for value in (spec.get("constraints") or {}).values())
+
+
+def history_table(rows: Sequence[Mapping[str, Any]], *, title: str = "", constrained: bool = False) -> Table:
+    """`hexarot-tune history`: one row per generation; whether the best is feasible where the job
+    has constraints (`constrained`; `–` for rows stored before that was recorded), the best's
+    validation J where the job validates, and a pareto job's front size, hypervolume and lowest E."""
     validated = any(row.get("validation_cost") is not None for row in rows)
     pareto = any(row.get("front_size") is not None for row in rows)
     table = Table(title=title or None, title_justify="left")
-    names = ["generation", "evaluations", "best J", "mean J", "median J", "diverged"]
+    names = ["generation", "evaluations", "best J"] + ["feasible"] * constrained
+    names += ["mean J", "median J", "diverged"]
     names += ["validation J"] * validated + ["front", "hypervolume", "lowest E"] * pareto + ["elapsed [s]"]
     for name in names:
         table.add_column(name, justify="right")
     for row in rows:
-        cells = [
-            str(row["generation"]),
-            str(row["evaluations"]),
-            cost(row["best_cost"]),
+        cells = [str(row["generation"]), str(row["evaluations"]), cost(row["best_cost"])]
+        cells += [_yes_no(row.get("feasible"))] * constrained
+        cells += [
             cost(row.get("mean_cost")),
             cost(row.get("median_cost")),
             str(row["n_diverged"]),
@@ -243,6 +333,21 @@ def _share(value: float | None) -> str:
     return "–" if value is None else f"{100.0 * value:.3g} %"
 
 
+def feasibility_text(result: Mapping[str, Any], spec: Mapping[str, Any]) -> str | None:
+    """`feasible: torque_rms_max 400: met` or `NOT feasible: torque_rms_max 400: missed by 55.8`
+    for a result of a job with constraints; None for a job without."""
+    violation = result.get("constraint_violation") or {}
+    if not violation:
+        return None
+    limits = spec.get("constraints") or {}
+    parts = [
+        f"{name} {cost(limits.get(name), digits=4)}: "
+        + ("met" if amount == 0 else f"missed by {cost(amount, digits=4)}")
+        for name, amount in violation.items()
+    ]
+    return f"{'feasible' if result.get('feasible') else 'NOT feasible'}: " + "; ".join(parts)
+
+
 def goal_lines(result: Mapping[str, Any], spec: Mapping[str, Any]) -> list[str]:
     """`hexarot-tune result`'s lines on what the job optimised: the objective and its value, the
     effort and saturation, feasibility with each constraint's violation, the robust scenarios'
@@ -256,23 +361,16 @@ def goal_lines(result: Mapping[str, Any], spec: Mapping[str, Any]) -> list[str]:
         + f", optimiser {algorithm}: value {cost(result.get('objective_value'), digits=10)}",
         f"effort E {cost(result.get('effort'))}   saturated samples {_share(result.get('saturation'))}",
     ]
-    violation = result.get("constraint_violation") or {}
-    limits = spec.get("constraints") or {}
-    if violation:
-        parts = [
-            f"{name} {cost(limits.get(name), digits=4)}: "
-            + ("met" if amount == 0 else f"missed by {cost(amount, digits=4)}")
-            for name, amount in violation.items()
-        ]
-        lines.append(f"{'feasible' if result.get('feasible') else 'NOT feasible'}: " + "; ".join(parts))
-    else:
-        lines.append("feasible (no constraints)")
+    lines.append(feasibility_text(result, spec) or "feasible (no constraints)")
     scenario_costs = result.get("scenario_costs") or []
     if len(scenario_costs) > 1:
         aggregate = (spec.get("robust") or {}).get("aggregate", "mean")
+        labels = scenario_labels(spec)
+        if len(labels) != len(scenario_costs):  # a set this client cannot spell out: number them
+            labels = [f"scenario {k}" for k in range(1, len(scenario_costs) + 1)]
         lines.append(
             f"J over {len(scenario_costs)} scenarios ({aggregate}): "
-            + ", ".join(cost(c, digits=4) for c in scenario_costs)
+            + ", ".join(f"{label} {cost(c, digits=4)}" for label, c in zip(labels, scenario_costs, strict=True))
         )
     validation = result.get("validation")
     if validation:
@@ -286,13 +384,23 @@ def goal_lines(result: Mapping[str, Any], spec: Mapping[str, Any]) -> list[str]:
     return lines
 
 
-def front_table(points: Sequence[Mapping[str, Any]], *, knee: int | None = None, title: str = "") -> Table:
+def front_table(
+    points: Sequence[Mapping[str, Any]],
+    *,
+    knee: int | None = None,
+    title: str = "",
+    shown: Sequence[int] | None = None,
+) -> Table:
     """A pareto job's front, one row per point as `GET /jobs/{id}/front` sorts them (by J), numbered
-    from 1 (what `result --point K` exports); the knee marked."""
+    from 1 (what `result --point K` exports); `shown`: the indices of the points to list (None:
+    all). The knee and the two ends (lowest J, lowest E) are named in the last column."""
     table = Table(title=title or None, title_justify="left")
     for name in ["point", "J", "E", "e_MS [deg²]", "peak τ [N·m]", "rms τ [N·m]", "saturated", ""]:
         table.add_column(name, justify="left" if name == "" else "right")
-    for k, point in enumerate(points):
+    last = len(points) - 1
+    for k in range(len(points)) if shown is None else shown:
+        point = points[k]
+        names = ["lowest J"] * (k == 0) + ["knee"] * (k == knee) + ["lowest E"] * (k == last and last > 0)
         table.add_row(
             str(k + 1),
             cost(point["cost"]),
@@ -301,7 +409,7 @@ def front_table(points: Sequence[Mapping[str, Any]], *, knee: int | None = None,
             f"{max(point['torque_peak']):.4g}",
             f"{max(point['torque_rms']):.4g}",
             _share(point.get("saturation")),
-            "knee" if k == knee else "",
+            ", ".join(names),
         )
     return table
 

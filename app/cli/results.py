@@ -18,7 +18,7 @@ from workers.spec.states import JobStatus
 
 from . import options
 from .errors import CommandError
-from .options import DEFAULT_URL, AsJson, JobId, Token, Url, print_json, reports_errors
+from .options import DEFAULT_URL, AsJson, Token, Url, print_json, reports_errors
 
 if TYPE_CHECKING:
     from .client import Client
@@ -62,9 +62,15 @@ def _write_toml(path: Path, text: str) -> None:
         raise CommandError(f"cannot write {path}: {exc.strerror or exc}") from exc
 
 
+JobIds = Annotated[
+    list[int],
+    typer.Argument(min=1, metavar="JOB_ID...", help="The job's id; several: side by side.", show_default=False),
+]
+
+
 @reports_errors
 def result(
-    job_id: JobId,
+    job_ids: JobIds,
     url: Url = DEFAULT_URL,
     token: Token = None,
     as_json: AsJson = False,
@@ -82,15 +88,27 @@ def result(
             show_default=False,
         ),
     ] = None,
+    every_point: Annotated[
+        bool, typer.Option("--all", help="A pareto job's every front point (default: the knee and the two ends).")
+    ] = False,
 ) -> None:
-    """Show a job's best gains, cost, effort and front.
+    """Show jobs' best gains, cost, effort and front, side by side.
 
     The best gains per joint [SI], the cost J and e_MS, the torque (flagged where it saturates at
-    τ_max), the effort, what the job optimised (feasibility, constraint violations, validation gap)
-    and a pareto job's front. A cancelled or failed job shows the best gains of its last generation.
+    τ_max), the effort, what the job optimised (feasibility, constraint violations, the cost of
+    each robust scenario, validation gap), its warnings, and a pareto job's front: its knee and its
+    two ends (--all: every point). A cancelled or failed job shows the best gains of its last
+    generation. With several ids: one column per job (goals, gains, figures, feasibility,
+    validation), the rows that differ marked.
     """
     if point is not None and toml is None:
         raise CommandError("--point K exports front point K: give the file with --toml FILE")
+    if len(job_ids) > 1:
+        if toml is not None:
+            raise CommandError("--toml exports one job's gains: give one job id")
+        _side_by_side(job_ids, url=url, token=token, as_json=as_json)
+        return
+    (job_id,) = job_ids
     with options.connect(url, token) as client:
         job = finished_job(client, job_id)
         if not job.get("result"):
@@ -111,24 +129,50 @@ def result(
     if as_json:
         print_json(job["result"])
     else:
-        _show_result(job, front)
+        _show_result(job, front, every_point=every_point)
     if toml is not None:
         what = "the tuned gains" if point is None else f"front point {point}'s gains"
         typer.echo(f"wrote {what} to {toml}", err=True)
 
 
-def _show_result(job: Mapping[str, Any], front: list[dict]) -> None:
+def _side_by_side(job_ids: list[int], *, url: str, token: str | None, as_json: bool) -> None:
+    from .side_by_side import side_by_side_table
+
+    with options.connect(url, token) as client:
+        jobs = [client.job(job_id) for job_id in job_ids]
+    if as_json:
+        print_json([{"id": job["id"], "status": job["status"], "result": job.get("result")} for job in jobs])
+        return
+    options.stdout().print(side_by_side_table(jobs))
+
+
+def _show_result(job: Mapping[str, Any], front: list[dict], *, every_point: bool = False) -> None:
     from .front import knee_index
-    from .render import cost, front_table, gains_table, goal_lines, torque_line, torque_table
+    from .render import (
+        constraints_text,
+        cost,
+        front_table,
+        gains_table,
+        goal_lines,
+        scenario_set_text,
+        status_text,
+        torque_line,
+        torque_table,
+        warning_lines,
+    )
 
     best, spec = job["result"], job["spec"]
     console = options.stdout()
     console.print(
-        f"job {job['id']}: {spec['controller']} on the {spec['scenario']['trajectory']}, {spec['layout']} gains, "
-        f"{best['engine']} engine"
+        f"job {job['id']} {status_text(job)}: {spec['controller']} on the {spec['scenario']['trajectory']}, "
+        f"{spec['layout']} gains, {best['engine']} engine"
     )
+    console.print(f"tuned for: {constraints_text(spec)}; {scenario_set_text(spec)}")
+    for line in warning_lines(job):
+        console.print(line)
+    which = " (the front's lowest J)" if front else ""
     console.print(
-        f"best J {cost(best['cost'], digits=10)}   e_MS {cost(best.get('e_ms'))} deg²   "
+        f"best J{which} {cost(best['cost'], digits=10)}   e_MS {cost(best.get('e_ms'))} deg²   "
         f"diverged {'yes' if best['diverged'] else 'no'}"
     )
     for line in goal_lines(best, spec):
@@ -137,8 +181,14 @@ def _show_result(job: Mapping[str, Any], front: list[dict]) -> None:
     console.print(gains_table(best["gains"]))
     console.print(torque_table(best))
     if front:
-        title = f"Pareto front: {len(front)} point(s), by J (--toml FILE --point K exports point K)"
-        console.print(front_table(front, knee=knee_index(front), title=title))
+        knee = knee_index(front)
+        shown = None if every_point else sorted({0, knee, len(front) - 1})
+        which = (
+            "every point" if every_point or len(front) <= 3 else "the knee and the two ends; --all lists every point"
+        )
+        title = f"Pareto front: {len(front)} point(s), by J ({which}; --toml FILE --point K exports point K)"
+        console.print(front_table(front, knee=knee, title=title, shown=shown))
+        console.print(gains_table(front[knee]["gains"], title=f"the knee's gains [SI] per joint (point {knee + 1})"))
     if best.get("at_bound"):
         console.print(f"at a bound of its box (widen it?): {', '.join(best['at_bound'])}")
     console.print(f"spec hash {best['spec_hash']}")

@@ -16,7 +16,8 @@ follower ends with one line. The first request is not retried: a wrong --url or 
 was never started fails at once.
 
 On a terminal the display is a rich progress bar; elsewhere (a CI log, a pipe) it is one plain
-line per generation.
+line per generation. For a job with constraints, the best J says whether a point that meets them
+exists yet (`best_text`).
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from .errors import ClientError, ServiceError, Unreachable
 from .options import DEFAULT_RETRY_SECONDS
 from .outage import Outage, retryable
 
-__all__ = ["watch", "eta_text", "finished", "RowEta"]
+__all__ = ["watch", "eta_text", "best_text", "finished", "RowEta"]
 
 
 _FINISHED = frozenset(state for state in JobStatus if state.finished)
@@ -67,10 +68,11 @@ def eta_text(seconds: float | None) -> str:
 class _Display:
     """Progress of one job: a rich bar on a terminal, else a line per new generation."""
 
-    def __init__(self, console: Console, *, job_id: int, generations: int):
+    def __init__(self, console: Console, *, job_id: int, generations: int, constrained: bool = False):
         self.console = console
         self.job_id = job_id
         self.generations = generations
+        self.constrained = constrained  # the job has constraints: say whether its best meets them
         self.generation = 0
         self.status = "queued"
         self.unreachable = False  # the service does not answer; the bar's description says so
@@ -125,11 +127,19 @@ class _Display:
         elif not finished(status):  # the caller reports the end, with the result or the error
             self._line(f"job {self.job_id}: {status}")
 
-    def generation_done(self, *, generation: int, best_cost: float | None, eta: float | None, mean: float | None):
+    def generation_done(
+        self,
+        *,
+        generation: int,
+        best_cost: float | None,
+        eta: float | None,
+        mean: float | None,
+        feasible: bool | None = None,
+    ):
         if generation <= self.generation:
             return  # a replayed or repeated generation
         self.generation = generation
-        best = "–" if best_cost is None else f"{best_cost:.6g}"
+        best = best_text(best_cost, feasible if self.constrained else None)
         if self._progress is not None:
             self._progress.update(self._task, completed=generation, best=best, eta=eta_text(eta))
             return
@@ -145,6 +155,16 @@ class _Display:
         sys.stdout.flush()
         self.console.print(text, highlight=False)
         self.console.file.flush()
+
+
+def best_text(best_cost: float | None, feasible: bool | None) -> str:
+    """`0.00412`, `0.00412 (feasible)`, or `0.0037 (no feasible point yet)`: the best J so far and,
+    for a job with constraints (`feasible` not None), whether a point meeting them exists yet (the
+    best is the best feasible one once one does, else the least infeasible one)."""
+    best = "–" if best_cost is None else f"{best_cost:.6g}"
+    if feasible is None:
+        return best
+    return f"{best} ({'feasible' if feasible else 'no feasible point yet'})"
 
 
 class RowEta:
@@ -207,6 +227,7 @@ def _show_job(display: _Display, job: Mapping[str, Any], eta: _PollEta) -> None:
             best_cost=progress.get("best_cost"),
             eta=eta(generation, display.generations),
             mean=None,
+            feasible=progress.get("feasible"),
         )
 
 
@@ -219,6 +240,7 @@ def _show_rows(display: _Display, rows: list[Mapping[str, Any]], eta: RowEta) ->
                 best_cost=row.get("best_cost"),
                 eta=eta(row),
                 mean=row.get("mean_cost"),
+                feasible=row.get("feasible"),
             )
 
 
@@ -270,8 +292,9 @@ def watch(
     """
     job = client.job(job_id)
     generations = int(job["spec"]["ga"]["generations"])
+    constrained = any(value is not None for value in (job["spec"].get("constraints") or {}).values())
     poll_eta, row_eta = _PollEta(), RowEta(generations)
-    with _Display(console, job_id=job_id, generations=generations) as display:
+    with _Display(console, job_id=job_id, generations=generations, constrained=constrained) as display:
         outage = Outage(url=client.url, job_id=job_id, retry_seconds=retry_seconds, say=display.note)
         _show_job(display, job, poll_eta)
         offers_events = True

@@ -10,6 +10,8 @@ the job to the queue and return).
 What ends a job, and what does not (`workers.store.faults` says which store errors pass with time):
 - an error of the job itself (a spec that no longer builds, a checkpoint that cannot be read, the
   engine raising, data the store refuses) fails it, with the message;
+- a job that runs to its end succeeds, with the warnings its best gains call for
+  (`workers.runtime.outcome`: torque clipped on most samples, a path the robot does not follow);
 - a store fault (`StoreUnavailable`: the connection refused or dropped, a server restart, locked
   past the busy timeout, a full disk, a read-only file system) interrupts it: one warning names
   the fault, and once the store answers the worker hands the job back to the queue (counted as a
@@ -46,6 +48,7 @@ from ..store.database import Store
 from ..store.faults import StoreHealth, fault_text
 from ..store.registry import remove_worker, touch_worker
 from ..tuning.tuner import Tuner, provenance
+from .outcome import result_warnings
 from .queue import (
     Claim,
     claim_next,
@@ -328,7 +331,8 @@ class Worker:
         if writer.cancel_requested:
             self._end(claim, JobStatus.CANCELLED)
             return Outcome.CANCELLED
-        self._end(claim, JobStatus.SUCCEEDED, result=tuner.result())
+        result = tuner.result()
+        self._end(claim, JobStatus.SUCCEEDED, result=result, warnings=result_warnings(result, tuner.scenario))
         return Outcome.SUCCEEDED
 
     def _boundary(self, claim: Claim, heartbeat: Heartbeat, writer: GenerationWriter) -> Outcome | None:
