@@ -20,7 +20,6 @@ HEAVY = ("numpy", "numba", "sqlalchemy", "fastapi", "uvicorn", "matplotlib", "ap
 # (and the rooms of workers they are in, which are their docstrings only: tests/test_imports.py)
 LIGHT = {"sim.names", "sim.errors", "workers.spec", "workers.spec.names", "workers.spec.states"} | {
     "workers.spec.algorithm_names",
-    "workers.spec.algorithm_names",
     "workers.errors",
     "workers.versions",
     "workers.spec.verdicts",  # the words of a job's marks (infeasible, saturated) that list and result print
