@@ -191,6 +191,7 @@ class Tuner:
             front_size=front_size,
             hypervolume=hypervolume,
             best_effort=best_effort,
+            feasible=figures.feasible(best),
         )
 
     def result(self) -> TuningResult:
