@@ -77,45 +77,51 @@ def constraints_text(spec: Mapping[str, Any]) -> str:
     return ", ".join(parts) or "no constraints"
 
 
-def _robust_axes(spec: Mapping[str, Any]) -> tuple[list[int], list[float], list[float] | None]:
-    """(noise seeds, payload factors, frictions or None for the plant's own) of a spec's scenario
-    set, as `workers.spec.goals.RobustSpec.combinations` takes them."""
+def _robust_axes(spec: Mapping[str, Any]) -> tuple[list[str], list[int], list[float], list[float] | None]:
+    """(paths, noise seeds, payload factors, frictions or None for the plant's own) of a spec's
+    scenario set, as `workers.tuning.scenarios.build_scenarios` takes them: paths outermost (one, the
+    scenario's own, without `robust.paths`), then `RobustSpec.combinations`'s seeds, payloads, frictions."""
     robust = spec.get("robust") or {}
-    base = (spec.get("scenario") or {}).get("seed", 0)
+    scenario = spec.get("scenario") or {}
+    base = scenario.get("seed", 0)
     seeds = robust.get("noise_seeds")
     if seeds is None:
         seeds = list(range(base, base + (robust.get("noise_seed_count") or 1)))
-    return list(seeds), list(robust.get("payload_scale") or [1.0]), robust.get("viscous_friction")
+    kinds = [path.get("trajectory", "?") for path in robust.get("paths") or ()]
+    if len(set(kinds)) < len(kinds):  # two paths of one kind: say which is which
+        kinds = [f"path {k} ({kind})" for k, kind in enumerate(kinds, start=1)]
+    paths = kinds or [scenario.get("trajectory", "spiral")]
+    return paths, list(seeds), list(robust.get("payload_scale") or [1.0]), robust.get("viscous_friction")
 
 
 def scenario_labels(spec: Mapping[str, Any]) -> list[str]:
-    """What tells each tuning scenario of a spec apart, in the order of its `scenario_costs`: `seed 3,
-    payload ×1.5, b 20` (only what varies across the set; `nominal` for a set of one)."""
-    seeds, payloads, frictions = _robust_axes(spec)
+    """What tells each tuning scenario of a spec apart, in the order of its `scenario_costs`: `square,
+    seed 3, payload ×1.5, b 20` (only what varies across the set; `nominal` for a set of one)."""
+    paths, seeds, payloads, frictions = _robust_axes(spec)
     labels = []
-    for seed in seeds:  # the order of RobustSpec.combinations: seeds, then payloads, then frictions
-        for payload in payloads:
-            for friction in frictions or [None]:
-                parts = [f"seed {seed}"] * (len(seeds) > 1) + [f"payload ×{payload:g}"] * (len(payloads) > 1)
-                if frictions is not None and len(frictions) > 1:
-                    parts.append(f"b {friction:g}")
-                labels.append(", ".join(parts) or "nominal")
+    for path in paths:
+        for seed in seeds:
+            for payload in payloads:
+                for friction in frictions or [None]:
+                    parts = [path] * (len(paths) > 1) + [f"seed {seed}"] * (len(seeds) > 1)
+                    parts += [f"payload ×{payload:g}"] * (len(payloads) > 1)
+                    if frictions is not None and len(frictions) > 1:
+                        parts.append(f"b {friction:g}")
+                    labels.append(", ".join(parts) or "nominal")
     return labels
 
 
 def scenario_set_text(spec: Mapping[str, Any]) -> str:
     """`12 scenarios: noise seeds 0–3 × payload ×1, ×1.5 × b 0, 20 N·m·s/rad (mean)`, or
     `one scenario (noise seed 0)`."""
-    seeds, payloads, frictions = _robust_axes(spec)
-    count = len(seeds) * len(payloads) * (len(frictions) if frictions else 1)
+    paths, seeds, payloads, frictions = _robust_axes(spec)
+    count = len(paths) * len(seeds) * len(payloads) * (len(frictions) if frictions else 1)
     if count == 1 and payloads == [1.0] and not frictions:
         return f"one scenario (noise seed {seeds[0]})"
+    axes = ["paths " + ", ".join(paths)] if len(paths) > 1 else []
     contiguous = len(seeds) > 2 and seeds == list(range(seeds[0], seeds[0] + len(seeds)))
-    axes = [
-        f"noise seeds {seeds[0]}–{seeds[-1]}"
-        if contiguous
-        else "noise seed" + "s" * (len(seeds) > 1) + " " + ", ".join(map(str, seeds))
-    ]
+    seed_text = f"noise seeds {seeds[0]}–{seeds[-1]}" if contiguous else None
+    axes.append(seed_text or "noise seed" + "s" * (len(seeds) > 1) + " " + ", ".join(map(str, seeds)))
     axes.append("payload " + ", ".join(f"×{p:g}" for p in payloads))
     if frictions:
         axes.append("b " + ", ".join(f"{b:g}" for b in frictions) + " N·m·s/rad")

@@ -58,7 +58,7 @@ def simulation_spec(
     seed: int | None = None,
 ) -> dict:
     """The job spec (JSON fields) a gains file's `document` was tuned for, changed by the flags:
-    `trajectory` (the path's kind; the file's path parameters are dropped with its path), `robot`
+    `trajectory` (the path's kind; the file's path parameters and its set's paths are dropped), `robot`
     (the plant's overrides, replacing the file's), `noise_std` [rad], `seed` (the noise seed of the
     scenario set's first scenario: a set of several noise seeds keeps their count and counts from it)."""
     spec: dict[str, Any] = {name: copy.deepcopy(document[name]) for name in TUNED_FOR if name in document}
@@ -69,6 +69,7 @@ def simulation_spec(
     if trajectory is not None:
         scenario["trajectory"] = trajectory
         scenario.pop("trajectory_params", None)
+        (spec.get("robust") or {}).pop("paths", None)  # the one path asked for, not the set's
     if robot is not None:
         scenario["robot"] = dict(robot)
     if noise_std is not None:
