@@ -4,6 +4,7 @@
 import { api } from "../api.js";
 import { fill, h } from "../dom.js";
 import { CHOICES, explain } from "../ui.js";
+import { pathUpload } from "./path_upload.js";
 
 // [spec path, label, kind (choices list | "number" | "integer"), hint]
 const FIELDS = [
@@ -59,7 +60,8 @@ export function submitView(el) {
   );
   const pasted = h("textarea", { id: "field-spec", name: "spec", rows: 10, spellcheck: "false", placeholder: '{"controller": "pid", "ga": {"population": 20}}' });
   const pastedField = h("div", { class: "field wide", "data-field": "spec" }, h("label", { for: "field-spec" }, "or paste a whole spec (JSON; used instead of the fields above when not empty)"), pasted, h("span", { class: "field-error", role: "alert" }));
-  const form = h("form", { id: "submit-form", class: "submit", novalidate: true }, h("div", { class: "grid" }, fields), pastedField, h("div", { class: "actions" }, h("button", { type: "submit", id: "submit-button" }, "Submit the job")));
+  const upload = pathUpload({ scenario: () => specOf(form).scenario ?? {}, pathSelect: fields.find((f) => f.dataset.field === "scenario.trajectory").querySelector("select") });
+  const form = h("form", { id: "submit-form", class: "submit", novalidate: true }, h("div", { class: "grid" }, fields), upload.element, pastedField, h("div", { class: "actions" }, h("button", { type: "submit", id: "submit-button" }, "Submit the job")));
   fill(el, h("h1", {}, "Submit a tuning job"), h("p", { class: "muted" }, "Every field is optional: an empty form is the default job (model_based on the spiral, population 100, 20 generations)."), general, form);
 
   const toggle = () => {
@@ -82,7 +84,7 @@ export function submitView(el) {
     span.textContent = span.textContent ? `${span.textContent}; ${message}` : message;
   };
   const showErrors = (detail, usedPaste) => {
-    const paths = new Set(FIELDS.map(([p]) => p));
+    const paths = new Set([...FIELDS.map(([p]) => p), ...upload.paths]);
     const others = [];
     for (const item of Array.isArray(detail) ? detail : [{ loc: [], msg: String(detail) }]) {
       const loc = (item.loc || []).slice(item.loc?.[0] === "body" ? 1 : 0).map(String);
@@ -114,7 +116,10 @@ export function submitView(el) {
         show("spec", `not JSON: ${error.message}`);
         return;
       }
-    } else spec = specOf(form);
+    } else {
+      spec = specOf(form);
+      if (!upload.apply(spec)) return; // a chosen file that is not a path: its message is beside it
+    }
     const button = form.querySelector("#submit-button");
     button.disabled = true;
     try {
