@@ -34,6 +34,7 @@ OPERATIONS = {
     ("get", "/algorithms"): "list_algorithms",
     ("get", "/workers"): "list_workers",
     ("post", "/evaluate"): "evaluate",
+    ("post", "/paths/check"): "check_path",
     ("get", "/healthz"): "healthz",
 }
 """The public operation ids: a generated client's method names."""

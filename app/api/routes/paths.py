@@ -12,7 +12,8 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Depends
 
-from workers import InvalidSpec, JobSpec, PathFileError, PathReport, check_path, read_waypoints_csv
+import workers
+from workers import InvalidSpec, JobSpec, PathFileError, PathReport, read_waypoints_csv
 
 from ..deps import require_token
 from ..errors import error_responses
@@ -46,7 +47,7 @@ def _scenario(body: PathCheckRequest):
     responses=error_responses(400, 401),
     summary="Check a path before submitting a job on it",
 )
-def check(body: PathCheckRequest) -> PathReport:
+def check_path(body: PathCheckRequest) -> PathReport:
     """What a job's submission would say of the path (`errors`, `warnings`), its duration and peak
     speeds, and the sampled path to draw; `csv` a path file's text, or the scenario's own path."""
-    return check_path(JobSpec(scenario=_scenario(body)))
+    return workers.check_path(JobSpec(scenario=_scenario(body)))
