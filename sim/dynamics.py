@@ -34,6 +34,8 @@ from .kinematics import (
     euler_rate_dot_times_rates,
     euler_rate_matrix,
     euler_rates_from_omega,
+    jacobian,
+    jacobian_dot_xd,
     joint_acceleration_bias,
     leg_geometry,
     twist_jacobian,
@@ -45,6 +47,8 @@ __all__ = [
     "gravity_torque",
     "forward_dynamics",
     "mass_matrix",
+    "joint_space_inertia",
+    "bias_torque",
     "kinetic_energy",
     "potential_energy",
     "plant_accelerations",
@@ -248,6 +252,31 @@ def mass_matrix(robot: Robot, X) -> np.ndarray:
     T[..., 0:3, 0:3] = np.eye(3)
     T[..., 3:6, 3:6] = euler_rate_matrix(X[..., 3:6])
     return np.swapaxes(T, -1, -2) @ eq.M @ T
+
+
+def joint_space_inertia(robot: Robot, X) -> np.ndarray:
+    """The joint-space inertia M_q(X) of τ = M_q ψ'' + n(X, X') (`bias_torque`): M_q = J⁻ᵀ M J⁻¹.
+
+    From M X'' + h = Jᵀ τ + G (`mass_matrix`) and X'' = J⁻¹ (ψ'' - J' X') (Eq. 4). Symmetric and
+    positive definite wherever J is regular; ½ ψ'ᵀ M_q ψ' is the kinetic energy. X: (..., 6) ->
+    (..., 6, 6) [kg·m²]. Raises `OutOfReach`.
+    """
+    X = np.asarray(X, dtype=float)
+    J_transposed = np.swapaxes(jacobian(robot, X), -1, -2)
+    left = np.linalg.solve(J_transposed, mass_matrix(robot, X))  # J⁻ᵀ M
+    return np.swapaxes(np.linalg.solve(J_transposed, np.swapaxes(left, -1, -2)), -1, -2)  # (J⁻ᵀ (J⁻ᵀ M)ᵀ)ᵀ
+
+
+def bias_torque(robot: Robot, X, Xd) -> np.ndarray:
+    """The bias torques n(X, X') of τ = M_q ψ'' + n: the torques at zero joint acceleration, Coriolis and
+    centrifugal, gravity and the actuators' friction.
+
+    The inverse dynamics at the platform acceleration X'' = -J⁻¹ J' X' that gives ψ'' = 0 (Eq. 4).
+    X, Xd: (..., 6) -> (..., 6) [N·m]. Raises `OutOfReach`.
+    """
+    X, Xd = np.asarray(X, dtype=float), np.asarray(Xd, dtype=float)
+    joints_unaccelerated = np.linalg.solve(jacobian(robot, X), -jacobian_dot_xd(robot, X, Xd)[..., None])[..., 0]
+    return inverse_dynamics(robot, X, Xd, joints_unaccelerated)
 
 
 def kinetic_energy(robot: Robot, X, Xd) -> np.ndarray:

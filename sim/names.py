@@ -3,21 +3,25 @@ their gains, FIC forms, trajectories (each kind's parameters, defaults and sane 
 the measurement's limits.
 
 Each list is defined here once and imported wherever it is needed (the plant itself, the job
-spec's JSON schema, the command line's help). This module is pure Python (it imports only
-`sim.errors` and `math`), so a client that only needs the names (the `hexarot-tune`
-CLI) does not pay for numpy or numba.
+spec's JSON schema, the command line's help); the controllers' lists are read from their
+declarations (`sim.controllers.registry`). This module is pure Python (it imports only `sim.errors`,
+the controllers' pure-Python declarations and `math`), so a client that only needs the names (the
+`hexarot-tune` CLI) does not pay for numpy or numba.
 """
 
 from __future__ import annotations
 
 import math
 
+from .controllers.registry import REGISTRY
 from .errors import InvalidParameter
 
 __all__ = [
     "CONTROLLERS",
+    "PAPER_CONTROLLERS",
     "FIC_FORMS",
     "GAINS",
+    "DEFAULT_BOXES",
     "TRAJECTORIES",
     "ENGINES",
     "FEEDFORWARD",
@@ -37,26 +41,32 @@ __all__ = [
     "path_kinds_taking",
 ]
 
-CONTROLLERS = ("pid", "fic", "observer_pd", "model_based")
-"""The four controllers of the paper; `model_based` is observer-PD plus the feedforward (Eq. 10)."""
+CONTROLLERS = tuple(REGISTRY)
+"""The controllers: the paper's four (pid, fic, observer_pd, model_based = observer-PD plus the feedforward
+of Eq. 10), then computed_torque; one module each in `sim.controllers`."""
 
-FIC_FORMS = ("positional", "incremental")
+PAPER_CONTROLLERS = tuple(name for name, definition in REGISTRY.items() if definition.paper)
+"""The four controllers the paper compares, in `CONTROLLERS`' order: pid, fic, observer_pd, model_based."""
+
+FIC_FORMS = REGISTRY["fic"].forms
 """positional: a fuzzy PD (the default); incremental: the paper's fuzzy PI, u(k) = u(k-1) + S_u DU (Eq. 18)."""
 
-GAINS = {
-    "pid": ("K_P", "K_I", "K_D"),
-    "fic": ("S_e", "S_d", "S_u"),
-    "observer_pd": ("K_P", "K_D", "L_P", "L_D"),
-    "model_based": ("K_P", "K_D", "L_P", "L_D"),
-}
+GAINS = {name: definition.gain_names for name, definition in REGISTRY.items()}
 """Per controller, its gains in their canonical order (the order of a tuning job's variables)."""
+
+DEFAULT_BOXES = {
+    (name, form): definition.box(form) for name, definition in REGISTRY.items() for form in definition.forms or ("",)
+}
+"""Per (controller, form or ""), the default search box of each gain, (lo, hi) log10 of the SI gain, in its
+gains' order (docs/model.md, "Tuning: the GA and its search boxes")."""
 
 
 ENGINES = ("numpy", "compiled")
 """numpy: the readable reference closed loop; compiled: the numba kernel (the default)."""
 
 FEEDFORWARD = ("gravity", "full")
-"""The model-based controller's feedforward: the paper's gravity torque, or the full inverse dynamics."""
+"""The model-based controller's feedforward: the paper's gravity torque, or the full inverse dynamics
+(`sim.controllers.tracks`)."""
 
 INTEGRATORS = ("rk4",)
 """One classical RK4 step per sample."""

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -18,7 +19,8 @@ from ._checks import checked_sample_time, number, positive, whole_samples
 from ._lazy import lazy_property
 from ._paths import checked_path, path_key
 from .actuator import check_coulomb_velocity
-from .controllers import feedforward_torque
+from .controllers.registry import controller as controller_declaration
+from .controllers.tracks import controller_tracks
 from .errors import InvalidParameter
 from .names import (
     CONTROLLERS,
@@ -71,7 +73,8 @@ class Scenario:
     engine: one of `sim.ENGINES`: "compiled" (numba, the default) or "numpy" (the reference).
     feedforward: one of `sim.FEEDFORWARD`, for `model_based` (`sim.controllers.feedforward_torque`).
     fic_form: one of `sim.FIC_FORMS`: "positional" (a fuzzy PD, the default) or "incremental".
-    robot: the plant; model_robot: what the feedforward believes (None: the plant itself).
+    robot: the plant; model_robot: what the controller's model-based terms believe, the feedforward's
+        and computed torque's (None: the plant itself).
     torque_ref: [N·m] τ_ref of the effort (`sim.cost.effort`); None: the plant's τ_max.
     """
 
@@ -167,7 +170,8 @@ class Scenario:
         """The reference path as simulated (its first `duration` seconds), checked against the
         workspace; one path is shared by the scenarios that ask for the same (`sim._paths`)."""
         robots = (self.robot,)
-        if self.model_robot is not None and self.controller == "model_based":
+        if self.model_robot is not None and controller_declaration(self.controller).tracks:
+            # the controller's tracks are computed along this path for the model robot: it must reach it too
             robots = (self.robot, self.model_robot)
 
         def build() -> Trajectory:
@@ -188,16 +192,14 @@ class Scenario:
 
     @lazy_property
     def prepared(self) -> Prepared:
-        """The arrays every engine consumes: reference, joint reference, feedforward (u_ID of Eq. 10, for
-        `model_based` only), noise. Computed once per scenario: they do not depend on the gains."""
+        """The arrays every engine consumes: reference, joint reference, noise, and the tracks the controller
+        reads (`sim.controllers.tracks`: model_based's u_ID of Eq. 10, computed torque's terms), computed
+        for the model robot. Computed once per scenario: they do not depend on the gains."""
         path = self.reference
         K = path.t.shape[0]
         psi_ref = path.psi(self.robot)
-        feedforward = None
-        if self.controller == "model_based":
-            model = self.model_robot or self.robot
-            feedforward = feedforward_torque(model, self.feedforward, path.X, path.Xd, path.Xdd)
-            feedforward.flags.writeable = False
+        model = self.model_robot or self.robot
+        tracks = controller_tracks(controller_declaration(self.controller), model, path, feedforward=self.feedforward)
         noise = np.random.default_rng(self.seed).normal(0.0, self.noise_std, size=(K, 6))
         for array in (path.X, path.Xd, psi_ref, noise):
             array.flags.writeable = False
@@ -207,7 +209,7 @@ class Scenario:
             path.X,
             path.Xd,
             psi_ref,
-            feedforward,
+            MappingProxyType(tracks),
             noise,
             self.sample_time,
             self.encoder_resolution or 0.0,
@@ -223,11 +225,16 @@ class Prepared(NamedTuple):
     X_ref: np.ndarray  # pose [m, rad]
     Xd_ref: np.ndarray  # rates [m/s, rad/s]
     psi_ref: np.ndarray  # joint angles, unwrapped [rad]
-    feedforward: np.ndarray | None  # u_ID of Eq. 10 [N·m] for model_based; None for the other controllers
+    tracks: Mapping[str, np.ndarray]  # the controller's tracks by name, (K, 6) or (K, 6, 6), read-only
     noise: np.ndarray  # sensor noise [rad]
     sample_time: float  # [s]
     encoder_resolution: float  # [rad], 0: not quantised
     delay_samples: int  # measurement delay [samples]
+
+    @property
+    def feedforward(self) -> np.ndarray | None:
+        """u_ID of Eq. 10 (K, 6) [N·m] for a controller that adds it (model_based), else None."""
+        return self.tracks.get("feedforward")
 
 
 @dataclasses.dataclass(frozen=True)

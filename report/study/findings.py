@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from sim.names import PAPER_CONTROLLERS
+
 from .conditions import Tuned, shipped
 from .plan import VARIANTS
 from .run import StudyResult, select
@@ -33,7 +35,7 @@ __all__ = [
 PAPER_ORDER = ("model_based", "observer_pd", "fic", "pid")
 """The paper's ranking on the spiral, best first (Fig. 8: 4 or 7, 12, 20, 55 deg²)."""
 
-_FOUR = ("pid", "fic", "observer_pd", "model_based")
+_FOUR = PAPER_CONTROLLERS  # the paper's four, not every controller of sim: the study compares those
 
 
 def noisy(result: StudyResult, entry: dict[str, Any], index: int) -> list[float | None]:

@@ -13,6 +13,8 @@ import dataclasses
 import math
 from typing import Any
 
+from sim.names import PAPER_CONTROLLERS
+
 __all__ = ["StudyVariant", "VARIANTS", "Condition", "Study", "REALISM", "PAPER_E_MS"]
 
 
@@ -143,7 +145,7 @@ class Study:
     map_noise: tuple[float, ...] = (1e-4, 1e-3, 1e-2, 3e-2)
     paper_noise: tuple[float, ...] = (0.0, 1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1)
     map_paths: tuple[str, ...] = ("spiral", "square")
-    map_variants: tuple[str, ...] = ("pid", "fic", "observer_pd", "model_based")
+    map_variants: tuple[str, ...] = PAPER_CONTROLLERS
     paths: tuple[str, ...] = ("spiral", "square", "sine", "random")
     search_noise: tuple[float, ...] = (0.05, 0.1, 0.2)
     search_steps: int = 2

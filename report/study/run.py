@@ -22,6 +22,8 @@ from typing import Any
 
 import numpy as np
 
+from sim.names import PAPER_CONTROLLERS as PAPER_FOUR
+
 from .conditions import Tuned, shipped, start_boxes, tune_conditions
 from .evaluate import end_effector_errors, evaluate
 from .jobs import JobCache
@@ -31,7 +33,7 @@ from .stats import finite_mean, mean_or_inf
 
 __all__ = ["StudyResult", "run_study", "distance", "select"]
 
-SEARCH_VARIANTS = ("pid", "fic", "observer_pd", "model_based")
+SEARCH_VARIANTS = PAPER_FOUR
 """The paper's four controllers: those the operating-point search matches to the paper's e_MS,
 and those compared at equal effort and re-tuned under a realism setting."""
 

@@ -7,8 +7,9 @@ The closed loop at sample k = 0 … K-1 (t_k = k T_s), for every individual at o
 2. the loop has diverged at k if the state is not finite, the pose is out of reach or a joint
    error exceeds π: the individual stops and is charged the penalty of `sim.cost`;
 3. the encoder measures m(k) = q(ψ(k) + noise(k)), quantised to its resolution, and the controller
-   (`sim.controllers`) sees e(k) = ψ_ref(k) - m(max(k - d, 0)) after a delay of d samples
-   (`sim.sensor`); it commands u(k), which the actuator lags (`sim.actuator.lag_factor`) and the
+   (`sim.controllers`, its law run on arrays by `sim.controllers.batch`) sees
+   e(k) = ψ_ref(k) - m(max(k - d, 0)) after a delay of d samples (`sim.sensor`); it commands
+   u(k), which the actuator lags (`sim.actuator.lag_factor`) and the
    limit clips to ±τ_max: the torque applied (a sample whose lagged command was clipped is counted,
    `sim.cost.sample_saturated`);
 4. the plant integrates one step of RK4 over [t_k, t_k+1) with that torque held and the actuators'
@@ -25,7 +26,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..actuator import lag_factor
-from ..controllers import make_controller
+from ..controllers.batch import make_controller
 from ..cost import LoopSums, sample_cost, sample_joint_sq_deg, sample_saturated
 from ..dynamics import plant_accelerations
 from ..kinematics import leg_geometry, wrap_angle
@@ -70,7 +71,7 @@ def _closed_loop(prepared: Prepared, controller: str, gains: dict, *, fic_form, 
     robot, dt = prepared.robot, prepared.sample_time
     K = prepared.t.shape[0]
     n = next(iter(gains.values())).shape[0]
-    law = make_controller(controller, gains, dt, fic_form=fic_form, feedforward=prepared.feedforward)
+    law = make_controller(controller, gains, dt, fic_form=fic_form, tracks=prepared.tracks)
     tau_max = robot.tau_max
     lag = lag_factor(robot, dt)
     delay = DelayLine(prepared.delay_samples, n)

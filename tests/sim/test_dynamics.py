@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import sim
+from sim.dynamics import bias_torque, joint_space_inertia
 from sim.engines.numpy import rk4_step
 from sim.kinematics import leg_geometry, wrap_angle
 from tests.helpers.plant import random_poses
@@ -40,6 +41,35 @@ def test_inverse_dynamics_is_affine_in_the_acceleration(robot, rng):
     # Jᵀ (τ - τ(A = 0)) = M A: the generalised forces of the torques equal the inertia forces
     J = sim.jacobian(robot, X)
     assert np.allclose(np.einsum("nji,nj->ni", J, tau - bias), np.einsum("nij,nj->ni", M, A), rtol=1e-9, atol=1e-9)
+
+
+def test_joint_space_inertia_and_bias_give_the_inverse_dynamics_along_a_path(robot):
+    """M_q ψ'' + n = τ of inverse_dynamics at every sample of a path, friction included; ψ'' by Eq. 4."""
+    path = sim.make_trajectory("spiral").head(0.5)
+    for plant in (robot, robot.replace(b=20.0, coulomb=50.0, m_p=130.0)):
+        M_q = joint_space_inertia(plant, path.X)
+        n = bias_torque(plant, path.X, path.Xd)
+        psi_dd = np.einsum("kij,kj->ki", sim.jacobian(plant, path.X), path.Xdd) + sim.jacobian_dot_xd(
+            plant, path.X, path.Xd
+        )
+        tau = sim.inverse_dynamics(plant, path.X, path.Xd, path.Xdd)
+        assert np.abs(np.einsum("kij,kj->ki", M_q, psi_dd) + n - tau).max() <= 1e-9 * np.abs(tau).max()
+
+
+def test_joint_space_inertia_is_symmetric_positive_definite_and_gives_kinetic_energy(robot, rng):
+    X, Xd = random_poses(rng, 30), rng.normal(0, 0.3, (30, 6))
+    M_q = joint_space_inertia(robot, X)
+    assert M_q.shape == (30, 6, 6)
+    assert np.abs(M_q - np.swapaxes(M_q, -1, -2)).max() < 1e-12 * np.abs(M_q).max()
+    assert np.linalg.eigvalsh(M_q).min() > 0.0
+    psi_d = np.einsum("nij,nj->ni", sim.jacobian(robot, X), Xd)
+    quadratic = 0.5 * np.einsum("ni,nij,nj->n", psi_d, M_q, psi_d)
+    assert np.allclose(quadratic, sim.kinetic_energy(robot, X, Xd), rtol=1e-12)
+
+
+def test_the_bias_at_rest_is_the_gravity_torque(robot, rng):
+    X = random_poses(rng, 10)
+    np.testing.assert_allclose(bias_torque(robot, X, np.zeros_like(X)), sim.gravity_torque(robot, X), rtol=1e-12)
 
 
 def test_friction_adds_b_times_joint_rate(robot, rng):

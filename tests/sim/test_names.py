@@ -43,20 +43,23 @@ def test_engines_are_the_engine_table():
 
 
 def test_controllers_and_their_gains():
-    assert tuple(names.GAINS) == names.CONTROLLERS
-    assert set(compiled._CONTROLLER_CODES) | {"fic"} == set(names.CONTROLLERS)
+    assert tuple(names.GAINS) == names.CONTROLLERS == tuple(controllers.REGISTRY)
+    assert names.PAPER_CONTROLLERS == ("pid", "fic", "observer_pd", "model_based")
+    # the kernel has a code for each controller and form, and nothing else
+    assert set(compiled._CODES) == {(name, form) for name, form in names.DEFAULT_BOXES}
     for controller in names.CONTROLLERS:
         gains = check_gains(controller, per_joint(STABLE[controller]))
         assert tuple(gains) == names.gain_names(controller) == sim.Scenario(controller=controller).gain_names
-        feedforward = np.zeros((3, 6)) if controller == "model_based" else None
-        law = controllers.make_controller(controller, gains, 1e-3, feedforward=feedforward)
+        tracks = sim.Scenario(controller=controller, duration=0.003).prepared.tracks
+        assert set(tracks) == set(controllers.REGISTRY[controller].tracks)
+        law = controllers.make_controller(controller, gains, 1e-3, tracks=tracks)
         assert law.control(0, np.zeros((1, 6)), np.zeros((1, 6))).shape == (1, 6)
     with pytest.raises(sim.InvalidParameter, match="controller"):
         names.gain_names("lqr")
 
 
 def test_fic_forms_feedforwards_and_integrators():
-    assert tuple(compiled._FIC_CODES) == names.FIC_FORMS
+    assert tuple(form for controller, form in compiled._CODES if controller == "fic") == names.FIC_FORMS
     gains = check_gains("fic", per_joint(STABLE["fic"]))
     for form in names.FIC_FORMS:
         assert sim.Scenario(controller="fic", fic_form=form).fic_form == form

@@ -140,7 +140,7 @@ def test_every_controller_has_defaults_for_exactly_its_gains():
         forms = sim.FIC_FORMS if controller == "fic" else ("positional",)
         for form in forms:
             assert tuple(default_bounds(controller, form)) == sim.gain_names(controller)
-    assert len(DEFAULT_BOUNDS) == 5
+    assert len(DEFAULT_BOUNDS) == len(sim.CONTROLLERS) + len(sim.FIC_FORMS) - 1
 
 
 def _choices(model, field) -> set:

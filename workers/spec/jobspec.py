@@ -31,7 +31,7 @@ from pydantic import AfterValidator, Field, ValidationInfo, field_validator, mod
 from pydantic_core import PydanticCustomError
 from typing_extensions import TypeAliasType
 
-from sim.names import GAINS, MAX_DELAY_SAMPLES, MAX_ENCODER_RESOLUTION, MAX_NOISE_STD
+from sim.names import DEFAULT_BOXES, GAINS, MAX_DELAY_SAMPLES, MAX_ENCODER_RESOLUTION, MAX_NOISE_STD
 
 from .algorithms import AlgorithmSpec, GAAlgorithm, default_algorithm, wanted
 from .base import SEED_MAX, Integer, Number, SpecModel
@@ -81,15 +81,10 @@ ADDED_ROBUST_FIELDS = {"paths": None}
 """Fields of `robust` added after version-2 specs were first stored, with their defaults: at those
 values they stay out of the stored and hashed JSON, so a spec that does not use them keeps its hash."""
 
-# The default boxes (log10 SI) of docs/model.md, found on the spiral with σ = 1e-3 rad. The FIC's
-# two forms differ: the incremental form is a fuzzy PI and needs other scale gains than the positional PD.
-_BOXES: dict[tuple[str, str], dict[str, tuple[float, float]]] = {
-    ("pid", ""): {"K_P": (3.0, 6.5), "K_I": (0.0, 8.0), "K_D": (1.0, 4.1)},
-    ("observer_pd", ""): {"K_P": (4.5, 5.8), "K_D": (2.0, 3.5), "L_P": (5.0, 6.5), "L_D": (2.5, 3.45)},
-    ("model_based", ""): {"K_P": (4.5, 5.8), "K_D": (2.0, 3.5), "L_P": (5.0, 6.5), "L_D": (2.5, 3.45)},
-    ("fic", "positional"): {"S_e": (0.0, 4.0), "S_d": (-3.0, 1.0), "S_u": (2.0, 5.0)},
-    ("fic", "incremental"): {"S_e": (-1.0, 4.0), "S_d": (-4.0, 1.0), "S_u": (-2.0, 3.0)},
-}
+# The default boxes (log10 SI) of docs/model.md, each declared with its controller (`sim.controllers`):
+# found on the spiral with σ = 1e-3 rad. The FIC's two forms differ: the incremental form is a fuzzy
+# PI and needs other scale gains than the positional PD.
+_BOXES: dict[tuple[str, str], dict[str, tuple[float, float]]] = DEFAULT_BOXES
 
 
 def _in_gain_order(controller: str, boxes: dict[str, tuple[float, float]]) -> dict[str, tuple[float, float]]:

@@ -25,8 +25,10 @@ import numpy as np
 
 from ... import fuzzy
 from ...actuator import lag_factor
+from ...controllers.registry import REGISTRY
+from ...controllers.registry import controller as controller_declaration
 from ...cost import LoopSums
-from ...names import gain_names
+from ...errors import InvalidParameter
 from ...robot import Robot
 from ...scenario import Prepared, Scenario, check_gains
 from ..cache import use_shared_cache
@@ -39,8 +41,8 @@ __all__ = ["run", "warm_up", "robot_parameters", "scenario_parameters", "LANES"]
 
 LANES = _kernel.LANES
 
-_CONTROLLER_CODES = {"pid": _kernel.PID, "observer_pd": _kernel.OBSERVER, "model_based": _kernel.OBSERVER}
-_FIC_CODES = {"positional": _kernel.FIC_POSITIONAL, "incremental": _kernel.FIC_INCREMENTAL}
+_CODES = {key: code for code, key in enumerate(_kernel.CONTROLLER_KEYS)}
+"""(controller, form or "") -> the kernel's controller code."""
 # the rule table's outputs, CENTRES[RULES] flattened: row i_DE, column i_E
 _RECORDED = ("X", "psi", "tau", "psi_measured")  # the series the kernel records, in its argument order
 _FUZZY_TABLE = np.ascontiguousarray(fuzzy.CENTRES[fuzzy.RULES], dtype=np.float64).ravel()
@@ -111,14 +113,17 @@ def robot_parameters(
 
 def _tracks(prepared: Sequence[Prepared]) -> np.ndarray:
     """The scenarios' per-sample inputs as the kernel takes them: (S, K, N_TRACKS, 6) float64, laid out as
-    `_kernel.TRACKS` (a `Prepared` field that is None, the feedforward of a controller without one, is 0)."""
+    `_kernel.TRACKS` (`Prepared` fields) then `_kernel.CONTROLLER_TRACKS` (`Prepared.tracks`; 0 where the
+    scenario's controller does not read one; a (K, 6, 6) track is six rows)."""
     K = prepared[0].t.shape[0]
     tracks = np.zeros((len(prepared), K, _kernel.N_TRACKS, 6))
     for s, one in enumerate(prepared):
         for index, field in enumerate(_kernel.TRACKS):
-            values = getattr(one, field)
+            tracks[s, :, index] = getattr(one, field)
+        for name, first, rows in _kernel.CONTROLLER_TRACKS:
+            values = one.tracks.get(name)
             if values is not None:
-                tracks[s, :, index] = values
+                tracks[s, :, first : first + rows] = np.reshape(values, (K, rows, 6))
     return tracks
 
 
@@ -137,15 +142,18 @@ def run(
     one individual on several scenarios, and where its gains are unstable it diverges on all of them
     and the block stops early (a block runs until its last lane diverges or the path ends).
     """
-    if controller == "fic":
-        code = _FIC_CODES[fic_form]
-    else:
-        code = _CONTROLLER_CODES[controller]
-    names = gain_names(controller)  # the canonical order: the kernel reads gain rows G0… by position
+    definition = controller_declaration(controller)
+    form = (fic_form or definition.forms[0]) if definition.forms else ""
+    if (controller, form) not in _CODES:
+        raise InvalidParameter(
+            f"{controller}_form", f"must be one of {', '.join(map(repr, definition.forms))}, got {fic_form!r}"
+        )
+    code = _CODES[(controller, form)]
+    names = definition.gain_names  # the canonical order: the kernel reads gain rows G0… by position
     n = np.shape(gains[names[0]])[0]
     S = len(prepared)
     lanes = S * n
-    gain_array = np.zeros((4, n, 6))
+    gain_array = np.zeros((_kernel.N_GAINS, n, 6))
     for row, name in enumerate(names):
         gain_array[row] = gains[name]
     K = prepared[0].t.shape[0]
@@ -180,7 +188,7 @@ def warm_up() -> None:
     The kernel has one signature for every controller and option, so one call warms them all.
     A cold compile takes about ten seconds; loading from the cache a fraction of a second.
     """
-    scenario = Scenario(controller="observer_pd", duration=0.002, noise_std=0.0)  # K = 2 samples
-    values = {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}
-    gains = check_gains("observer_pd", {name: np.full(6, value) for name, value in values.items()})
-    run([scenario.prepared], "observer_pd", gains)
+    controller = next(iter(REGISTRY))  # any: the code is an argument, not a signature
+    scenario = Scenario(controller=controller, duration=0.002, noise_std=0.0)  # K = 2 samples
+    gains = check_gains(controller, {name: np.ones(6) for name in REGISTRY[controller].gains})
+    run([scenario.prepared], controller, gains)

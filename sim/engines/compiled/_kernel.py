@@ -18,11 +18,17 @@ PI = math.pi
 TWO_PI = 2.0 * math.pi
 RAD_TO_DEG = 180.0 / math.pi
 
-# controller codes
+# controller codes, one per controller and form (sim.controllers.registry)
 PID = 0  # pid
 FIC_POSITIONAL = 1  # fic, positional
 FIC_INCREMENTAL = 2  # fic, incremental
-OBSERVER = 3  # observer_pd and model_based
+OBSERVER_PD = 3  # observer_pd
+MODEL_BASED = 4  # model_based
+COMPUTED_TORQUE = 5  # computed_torque
+# (controller, form or "") of each code, in code order
+CONTROLLER_KEYS = (("pid", ""), ("fic", "positional"), ("fic", "incremental"), ("observer_pd", ""), ("model_based", ""), ("computed_torque", ""),)
+N_GAINS = 4  # gain rows of a lane: the most gains of any controller
+N_STATES = 2  # state rows of a lane: the most states of any controller
 
 # robot parameter vector p: index, name
 PARAMETERS = (
@@ -108,15 +114,20 @@ P_LAG = 36
 P_ENCODER_RESOLUTION = 37
 P_DELAY_SAMPLES = 38
 
-# per-sample inputs of a scenario, tracks[s, k, TRACK, :]: index, meaning
+# per-sample inputs of a scenario, tracks[s, k, TRACK + row, :]: first row, meaning
 X_REF = 0  # reference pose [m, rad]
 XD_REF = 1  # reference pose rates [m/s, rad/s]
 PSI_REF = 2  # reference joint angles, unwrapped [rad]
 NOISE = 3  # sensor noise on the measured joint angles [rad]
-FEEDFORWARD = 4  # torque added to every controller's command: u_ID of Eq. 10, or 0 [N·m]
-# the `Prepared` field each track is read from, in order
-TRACKS = ("X_ref", "Xd_ref", "psi_ref", "noise", "feedforward",)
-N_TRACKS = 5
+FEEDFORWARD = 4  # 1 row: u_ID of Eq. 10 along the reference, of the model robot [N·m]
+INERTIA = 5  # 6 rows: M_q(ψ_ref), the model robot's joint-space inertia along the reference [kg·m²]
+PSI_DD_REF = 11  # 1 row: ψ''_ref, the joint accelerations of the reference [rad/s²]
+BIAS = 12  # 1 row: n(ψ_ref, ψ'_ref), the model robot's bias torques along the reference [N·m]
+# the `Prepared` field each scenario track is read from, in order
+TRACKS = ("X_ref", "Xd_ref", "psi_ref", "noise",)
+# each controller track: its name in `Prepared.tracks`, first row, rows
+CONTROLLER_TRACKS = (("feedforward", 4, 1), ("inertia", 5, 6), ("psi_dd_ref", 11, 1), ("bias", 12, 1),)
+N_TRACKS = 13
 
 # workspace rows (each LANES values): first row of each quantity
 W_X = 0  # 6 rows: pose at the current sample [m, rad]
@@ -140,12 +151,12 @@ W_ACC = 141  # 6 rows: pose accelerations of the current stage
 W_TAU = 147  # 6 rows: applied (clipped) torque held over the step [N·m]
 W_LAG = 153  # 6 rows: the actuator lag's output y(k-1), before the clip [N·m]
 W_PSI = 159  # 6 rows: true joint angles at the last sample, unwrapped [rad]
-W_C0 = 165  # 6 rows: controller state: e(k-1) (pid, fic) or ê (observer)
-W_C1 = 171  # 6 rows: controller state: Σ e (pid) or ê' (observer)
+W_C0 = 165  # 6 rows: controller state 1 (in the order of its declaration's states, per joint)
+W_C1 = 171  # 6 rows: controller state 2 (in the order of its declaration's states, per joint)
 W_G0 = 177  # 6 rows: gain 1 of the controller (canonical order, per joint)
-W_G1 = 183  # 6 rows: gain 2
-W_G2 = 189  # 6 rows: gain 3
-W_G3 = 195  # 6 rows: gain 4
+W_G1 = 183  # 6 rows: gain 2 of the controller (canonical order, per joint)
+W_G2 = 189  # 6 rows: gain 3 of the controller (canonical order, per joint)
+W_G3 = 195  # 6 rows: gain 4 of the controller (canonical order, per joint)
 W_COST = 201  # 1 rows: running Σ of Eq. 12
 W_JSQ = 202  # 1 rows: running Σ of squared joint errors [deg²]
 W_PEAK = 203  # 6 rows: max |τ| [N·m]
@@ -1108,111 +1119,198 @@ def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, 
         e4 = tracks[s, k, PSI_REF, 4] - m4
         e5 = tracks[s, k, PSI_REF, 5] - m5
         if controller == PID:
-            ep = e0 if k == 0 else ws[1320 + j]  # C0[0]
-            integral = ws[1368 + j] + e0  # C1[0]
-            ws[1368 + j] = integral  # C1[0]
+            state_e_prev0 = ws[1320 + j]  # C0[0]
+            state_e_prev1 = ws[1328 + j]  # C0[1]
+            state_e_prev2 = ws[1336 + j]  # C0[2]
+            state_e_prev3 = ws[1344 + j]  # C0[3]
+            state_e_prev4 = ws[1352 + j]  # C0[4]
+            state_e_prev5 = ws[1360 + j]  # C0[5]
+            state_integral0 = ws[1368 + j]  # C1[0]
+            state_integral1 = ws[1376 + j]  # C1[1]
+            state_integral2 = ws[1384 + j]  # C1[2]
+            state_integral3 = ws[1392 + j]  # C1[3]
+            state_integral4 = ws[1400 + j]  # C1[4]
+            state_integral5 = ws[1408 + j]  # C1[5]
+            integral0 = state_integral0 + e0
+            integral1 = state_integral1 + e1
+            integral2 = state_integral2 + e2
+            integral3 = state_integral3 + e3
+            integral4 = state_integral4 + e4
+            integral5 = state_integral5 + e5
+            command0 = ws[1416 + j] * e0 + ws[1464 + j] * (dt * integral0) + ws[1512 + j] * ((e0 - (e0 if k == 0 else state_e_prev0)) / dt)  # G0[0], G1[0], G2[0]
+            command1 = ws[1424 + j] * e1 + ws[1472 + j] * (dt * integral1) + ws[1520 + j] * ((e1 - (e1 if k == 0 else state_e_prev1)) / dt)  # G0[1], G1[1], G2[1]
+            command2 = ws[1432 + j] * e2 + ws[1480 + j] * (dt * integral2) + ws[1528 + j] * ((e2 - (e2 if k == 0 else state_e_prev2)) / dt)  # G0[2], G1[2], G2[2]
+            command3 = ws[1440 + j] * e3 + ws[1488 + j] * (dt * integral3) + ws[1536 + j] * ((e3 - (e3 if k == 0 else state_e_prev3)) / dt)  # G0[3], G1[3], G2[3]
+            command4 = ws[1448 + j] * e4 + ws[1496 + j] * (dt * integral4) + ws[1544 + j] * ((e4 - (e4 if k == 0 else state_e_prev4)) / dt)  # G0[4], G1[4], G2[4]
+            command5 = ws[1456 + j] * e5 + ws[1504 + j] * (dt * integral5) + ws[1552 + j] * ((e5 - (e5 if k == 0 else state_e_prev5)) / dt)  # G0[5], G1[5], G2[5]
             ws[1320 + j] = e0  # C0[0]
-            u0 = ws[1416 + j] * e0 + ws[1464 + j] * (dt * integral) + ws[1512 + j] * ((e0 - ep) / dt)  # G0[0], G1[0], G2[0]
-            ep = e1 if k == 0 else ws[1328 + j]  # C0[1]
-            integral = ws[1376 + j] + e1  # C1[1]
-            ws[1376 + j] = integral  # C1[1]
             ws[1328 + j] = e1  # C0[1]
-            u1 = ws[1424 + j] * e1 + ws[1472 + j] * (dt * integral) + ws[1520 + j] * ((e1 - ep) / dt)  # G0[1], G1[1], G2[1]
-            ep = e2 if k == 0 else ws[1336 + j]  # C0[2]
-            integral = ws[1384 + j] + e2  # C1[2]
-            ws[1384 + j] = integral  # C1[2]
             ws[1336 + j] = e2  # C0[2]
-            u2 = ws[1432 + j] * e2 + ws[1480 + j] * (dt * integral) + ws[1528 + j] * ((e2 - ep) / dt)  # G0[2], G1[2], G2[2]
-            ep = e3 if k == 0 else ws[1344 + j]  # C0[3]
-            integral = ws[1392 + j] + e3  # C1[3]
-            ws[1392 + j] = integral  # C1[3]
             ws[1344 + j] = e3  # C0[3]
-            u3 = ws[1440 + j] * e3 + ws[1488 + j] * (dt * integral) + ws[1536 + j] * ((e3 - ep) / dt)  # G0[3], G1[3], G2[3]
-            ep = e4 if k == 0 else ws[1352 + j]  # C0[4]
-            integral = ws[1400 + j] + e4  # C1[4]
-            ws[1400 + j] = integral  # C1[4]
             ws[1352 + j] = e4  # C0[4]
-            u4 = ws[1448 + j] * e4 + ws[1496 + j] * (dt * integral) + ws[1544 + j] * ((e4 - ep) / dt)  # G0[4], G1[4], G2[4]
-            ep = e5 if k == 0 else ws[1360 + j]  # C0[5]
-            integral = ws[1408 + j] + e5  # C1[5]
-            ws[1408 + j] = integral  # C1[5]
             ws[1360 + j] = e5  # C0[5]
-            u5 = ws[1456 + j] * e5 + ws[1504 + j] * (dt * integral) + ws[1552 + j] * ((e5 - ep) / dt)  # G0[5], G1[5], G2[5]
-        elif controller == OBSERVER:
-            e_hat = ws[1320 + j]  # C0[0]
-            e_hat_rate = ws[1368 + j]  # C1[0]
-            u0 = ws[1416 + j] * e_hat + ws[1464 + j] * e_hat_rate  # G0[0], G1[0]
-            innovation = e0 - e_hat
-            ws[1320 + j] = e_hat + dt * (e_hat_rate + ws[1560 + j] * innovation)  # C0[0], G3[0]
-            ws[1368 + j] = e_hat_rate + dt * (ws[1512 + j] * innovation)  # C1[0], G2[0]
-            e_hat = ws[1328 + j]  # C0[1]
-            e_hat_rate = ws[1376 + j]  # C1[1]
-            u1 = ws[1424 + j] * e_hat + ws[1472 + j] * e_hat_rate  # G0[1], G1[1]
-            innovation = e1 - e_hat
-            ws[1328 + j] = e_hat + dt * (e_hat_rate + ws[1568 + j] * innovation)  # C0[1], G3[1]
-            ws[1376 + j] = e_hat_rate + dt * (ws[1520 + j] * innovation)  # C1[1], G2[1]
-            e_hat = ws[1336 + j]  # C0[2]
-            e_hat_rate = ws[1384 + j]  # C1[2]
-            u2 = ws[1432 + j] * e_hat + ws[1480 + j] * e_hat_rate  # G0[2], G1[2]
-            innovation = e2 - e_hat
-            ws[1336 + j] = e_hat + dt * (e_hat_rate + ws[1576 + j] * innovation)  # C0[2], G3[2]
-            ws[1384 + j] = e_hat_rate + dt * (ws[1528 + j] * innovation)  # C1[2], G2[2]
-            e_hat = ws[1344 + j]  # C0[3]
-            e_hat_rate = ws[1392 + j]  # C1[3]
-            u3 = ws[1440 + j] * e_hat + ws[1488 + j] * e_hat_rate  # G0[3], G1[3]
-            innovation = e3 - e_hat
-            ws[1344 + j] = e_hat + dt * (e_hat_rate + ws[1584 + j] * innovation)  # C0[3], G3[3]
-            ws[1392 + j] = e_hat_rate + dt * (ws[1536 + j] * innovation)  # C1[3], G2[3]
-            e_hat = ws[1352 + j]  # C0[4]
-            e_hat_rate = ws[1400 + j]  # C1[4]
-            u4 = ws[1448 + j] * e_hat + ws[1496 + j] * e_hat_rate  # G0[4], G1[4]
-            innovation = e4 - e_hat
-            ws[1352 + j] = e_hat + dt * (e_hat_rate + ws[1592 + j] * innovation)  # C0[4], G3[4]
-            ws[1400 + j] = e_hat_rate + dt * (ws[1544 + j] * innovation)  # C1[4], G2[4]
-            e_hat = ws[1360 + j]  # C0[5]
-            e_hat_rate = ws[1408 + j]  # C1[5]
-            u5 = ws[1456 + j] * e_hat + ws[1504 + j] * e_hat_rate  # G0[5], G1[5]
-            innovation = e5 - e_hat
-            ws[1360 + j] = e_hat + dt * (e_hat_rate + ws[1600 + j] * innovation)  # C0[5], G3[5]
-            ws[1408 + j] = e_hat_rate + dt * (ws[1552 + j] * innovation)  # C1[5], G2[5]
-        else:
-            ep = e0 if k == 0 else ws[1320 + j]  # C0[0]
+            ws[1368 + j] = integral0  # C1[0]
+            ws[1376 + j] = integral1  # C1[1]
+            ws[1384 + j] = integral2  # C1[2]
+            ws[1392 + j] = integral3  # C1[3]
+            ws[1400 + j] = integral4  # C1[4]
+            ws[1408 + j] = integral5  # C1[5]
+        elif controller == FIC_POSITIONAL:
+            state_e_prev0 = ws[1320 + j]  # C0[0]
+            state_e_prev1 = ws[1328 + j]  # C0[1]
+            state_e_prev2 = ws[1336 + j]  # C0[2]
+            state_e_prev3 = ws[1344 + j]  # C0[3]
+            state_e_prev4 = ws[1352 + j]  # C0[4]
+            state_e_prev5 = ws[1360 + j]  # C0[5]
+            command0 = ws[1512 + j] * _fuzzy(_clip(ws[1416 + j] * e0, 1.0), _clip(ws[1464 + j] * ((e0 - (e0 if k == 0 else state_e_prev0)) / dt), 1.0), table)  # G2[0], G0[0], G1[0]
+            command1 = ws[1520 + j] * _fuzzy(_clip(ws[1424 + j] * e1, 1.0), _clip(ws[1472 + j] * ((e1 - (e1 if k == 0 else state_e_prev1)) / dt), 1.0), table)  # G2[1], G0[1], G1[1]
+            command2 = ws[1528 + j] * _fuzzy(_clip(ws[1432 + j] * e2, 1.0), _clip(ws[1480 + j] * ((e2 - (e2 if k == 0 else state_e_prev2)) / dt), 1.0), table)  # G2[2], G0[2], G1[2]
+            command3 = ws[1536 + j] * _fuzzy(_clip(ws[1440 + j] * e3, 1.0), _clip(ws[1488 + j] * ((e3 - (e3 if k == 0 else state_e_prev3)) / dt), 1.0), table)  # G2[3], G0[3], G1[3]
+            command4 = ws[1544 + j] * _fuzzy(_clip(ws[1448 + j] * e4, 1.0), _clip(ws[1496 + j] * ((e4 - (e4 if k == 0 else state_e_prev4)) / dt), 1.0), table)  # G2[4], G0[4], G1[4]
+            command5 = ws[1552 + j] * _fuzzy(_clip(ws[1456 + j] * e5, 1.0), _clip(ws[1504 + j] * ((e5 - (e5 if k == 0 else state_e_prev5)) / dt), 1.0), table)  # G2[5], G0[5], G1[5]
             ws[1320 + j] = e0  # C0[0]
-            u0 = ws[1512 + j] * _fuzzy(_clip(ws[1416 + j] * e0, 1.0), _clip(ws[1464 + j] * ((e0 - ep) / dt), 1.0), table)  # G2[0], G0[0], G1[0]
-            if controller == FIC_INCREMENTAL:
-                u0 = ws[1176 + j] + u0  # TAU[0]
-            ep = e1 if k == 0 else ws[1328 + j]  # C0[1]
             ws[1328 + j] = e1  # C0[1]
-            u1 = ws[1520 + j] * _fuzzy(_clip(ws[1424 + j] * e1, 1.0), _clip(ws[1472 + j] * ((e1 - ep) / dt), 1.0), table)  # G2[1], G0[1], G1[1]
-            if controller == FIC_INCREMENTAL:
-                u1 = ws[1184 + j] + u1  # TAU[1]
-            ep = e2 if k == 0 else ws[1336 + j]  # C0[2]
             ws[1336 + j] = e2  # C0[2]
-            u2 = ws[1528 + j] * _fuzzy(_clip(ws[1432 + j] * e2, 1.0), _clip(ws[1480 + j] * ((e2 - ep) / dt), 1.0), table)  # G2[2], G0[2], G1[2]
-            if controller == FIC_INCREMENTAL:
-                u2 = ws[1192 + j] + u2  # TAU[2]
-            ep = e3 if k == 0 else ws[1344 + j]  # C0[3]
             ws[1344 + j] = e3  # C0[3]
-            u3 = ws[1536 + j] * _fuzzy(_clip(ws[1440 + j] * e3, 1.0), _clip(ws[1488 + j] * ((e3 - ep) / dt), 1.0), table)  # G2[3], G0[3], G1[3]
-            if controller == FIC_INCREMENTAL:
-                u3 = ws[1200 + j] + u3  # TAU[3]
-            ep = e4 if k == 0 else ws[1352 + j]  # C0[4]
             ws[1352 + j] = e4  # C0[4]
-            u4 = ws[1544 + j] * _fuzzy(_clip(ws[1448 + j] * e4, 1.0), _clip(ws[1496 + j] * ((e4 - ep) / dt), 1.0), table)  # G2[4], G0[4], G1[4]
-            if controller == FIC_INCREMENTAL:
-                u4 = ws[1208 + j] + u4  # TAU[4]
-            ep = e5 if k == 0 else ws[1360 + j]  # C0[5]
             ws[1360 + j] = e5  # C0[5]
-            u5 = ws[1552 + j] * _fuzzy(_clip(ws[1456 + j] * e5, 1.0), _clip(ws[1504 + j] * ((e5 - ep) / dt), 1.0), table)  # G2[5], G0[5], G1[5]
-            if controller == FIC_INCREMENTAL:
-                u5 = ws[1216 + j] + u5  # TAU[5]
+        elif controller == FIC_INCREMENTAL:
+            state_e_prev0 = ws[1320 + j]  # C0[0]
+            state_e_prev1 = ws[1328 + j]  # C0[1]
+            state_e_prev2 = ws[1336 + j]  # C0[2]
+            state_e_prev3 = ws[1344 + j]  # C0[3]
+            state_e_prev4 = ws[1352 + j]  # C0[4]
+            state_e_prev5 = ws[1360 + j]  # C0[5]
+            command0 = ws[1176 + j] + ws[1512 + j] * _fuzzy(_clip(ws[1416 + j] * e0, 1.0), _clip(ws[1464 + j] * ((e0 - (e0 if k == 0 else state_e_prev0)) / dt), 1.0), table)
+            command1 = ws[1184 + j] + ws[1520 + j] * _fuzzy(_clip(ws[1424 + j] * e1, 1.0), _clip(ws[1472 + j] * ((e1 - (e1 if k == 0 else state_e_prev1)) / dt), 1.0), table)
+            command2 = ws[1192 + j] + ws[1528 + j] * _fuzzy(_clip(ws[1432 + j] * e2, 1.0), _clip(ws[1480 + j] * ((e2 - (e2 if k == 0 else state_e_prev2)) / dt), 1.0), table)
+            command3 = ws[1200 + j] + ws[1536 + j] * _fuzzy(_clip(ws[1440 + j] * e3, 1.0), _clip(ws[1488 + j] * ((e3 - (e3 if k == 0 else state_e_prev3)) / dt), 1.0), table)
+            command4 = ws[1208 + j] + ws[1544 + j] * _fuzzy(_clip(ws[1448 + j] * e4, 1.0), _clip(ws[1496 + j] * ((e4 - (e4 if k == 0 else state_e_prev4)) / dt), 1.0), table)
+            command5 = ws[1216 + j] + ws[1552 + j] * _fuzzy(_clip(ws[1456 + j] * e5, 1.0), _clip(ws[1504 + j] * ((e5 - (e5 if k == 0 else state_e_prev5)) / dt), 1.0), table)
+            ws[1320 + j] = e0  # C0[0]
+            ws[1328 + j] = e1  # C0[1]
+            ws[1336 + j] = e2  # C0[2]
+            ws[1344 + j] = e3  # C0[3]
+            ws[1352 + j] = e4  # C0[4]
+            ws[1360 + j] = e5  # C0[5]
+        elif controller == OBSERVER_PD:
+            state_e_hat0 = ws[1320 + j]  # C0[0]
+            state_e_hat1 = ws[1328 + j]  # C0[1]
+            state_e_hat2 = ws[1336 + j]  # C0[2]
+            state_e_hat3 = ws[1344 + j]  # C0[3]
+            state_e_hat4 = ws[1352 + j]  # C0[4]
+            state_e_hat5 = ws[1360 + j]  # C0[5]
+            state_e_hat_rate0 = ws[1368 + j]  # C1[0]
+            state_e_hat_rate1 = ws[1376 + j]  # C1[1]
+            state_e_hat_rate2 = ws[1384 + j]  # C1[2]
+            state_e_hat_rate3 = ws[1392 + j]  # C1[3]
+            state_e_hat_rate4 = ws[1400 + j]  # C1[4]
+            state_e_hat_rate5 = ws[1408 + j]  # C1[5]
+            innovation0 = e0 - state_e_hat0
+            innovation1 = e1 - state_e_hat1
+            innovation2 = e2 - state_e_hat2
+            innovation3 = e3 - state_e_hat3
+            innovation4 = e4 - state_e_hat4
+            innovation5 = e5 - state_e_hat5
+            command0 = ws[1416 + j] * state_e_hat0 + ws[1464 + j] * state_e_hat_rate0  # G0[0], G1[0]
+            command1 = ws[1424 + j] * state_e_hat1 + ws[1472 + j] * state_e_hat_rate1  # G0[1], G1[1]
+            command2 = ws[1432 + j] * state_e_hat2 + ws[1480 + j] * state_e_hat_rate2  # G0[2], G1[2]
+            command3 = ws[1440 + j] * state_e_hat3 + ws[1488 + j] * state_e_hat_rate3  # G0[3], G1[3]
+            command4 = ws[1448 + j] * state_e_hat4 + ws[1496 + j] * state_e_hat_rate4  # G0[4], G1[4]
+            command5 = ws[1456 + j] * state_e_hat5 + ws[1504 + j] * state_e_hat_rate5  # G0[5], G1[5]
+            ws[1320 + j] = state_e_hat0 + dt * (state_e_hat_rate0 + ws[1560 + j] * innovation0)  # C0[0], G3[0]
+            ws[1328 + j] = state_e_hat1 + dt * (state_e_hat_rate1 + ws[1568 + j] * innovation1)  # C0[1], G3[1]
+            ws[1336 + j] = state_e_hat2 + dt * (state_e_hat_rate2 + ws[1576 + j] * innovation2)  # C0[2], G3[2]
+            ws[1344 + j] = state_e_hat3 + dt * (state_e_hat_rate3 + ws[1584 + j] * innovation3)  # C0[3], G3[3]
+            ws[1352 + j] = state_e_hat4 + dt * (state_e_hat_rate4 + ws[1592 + j] * innovation4)  # C0[4], G3[4]
+            ws[1360 + j] = state_e_hat5 + dt * (state_e_hat_rate5 + ws[1600 + j] * innovation5)  # C0[5], G3[5]
+            ws[1368 + j] = state_e_hat_rate0 + dt * (ws[1512 + j] * innovation0)  # C1[0], G2[0]
+            ws[1376 + j] = state_e_hat_rate1 + dt * (ws[1520 + j] * innovation1)  # C1[1], G2[1]
+            ws[1384 + j] = state_e_hat_rate2 + dt * (ws[1528 + j] * innovation2)  # C1[2], G2[2]
+            ws[1392 + j] = state_e_hat_rate3 + dt * (ws[1536 + j] * innovation3)  # C1[3], G2[3]
+            ws[1400 + j] = state_e_hat_rate4 + dt * (ws[1544 + j] * innovation4)  # C1[4], G2[4]
+            ws[1408 + j] = state_e_hat_rate5 + dt * (ws[1552 + j] * innovation5)  # C1[5], G2[5]
+        elif controller == MODEL_BASED:
+            state_e_hat0 = ws[1320 + j]  # C0[0]
+            state_e_hat1 = ws[1328 + j]  # C0[1]
+            state_e_hat2 = ws[1336 + j]  # C0[2]
+            state_e_hat3 = ws[1344 + j]  # C0[3]
+            state_e_hat4 = ws[1352 + j]  # C0[4]
+            state_e_hat5 = ws[1360 + j]  # C0[5]
+            state_e_hat_rate0 = ws[1368 + j]  # C1[0]
+            state_e_hat_rate1 = ws[1376 + j]  # C1[1]
+            state_e_hat_rate2 = ws[1384 + j]  # C1[2]
+            state_e_hat_rate3 = ws[1392 + j]  # C1[3]
+            state_e_hat_rate4 = ws[1400 + j]  # C1[4]
+            state_e_hat_rate5 = ws[1408 + j]  # C1[5]
+            innovation0 = e0 - state_e_hat0
+            innovation1 = e1 - state_e_hat1
+            innovation2 = e2 - state_e_hat2
+            innovation3 = e3 - state_e_hat3
+            innovation4 = e4 - state_e_hat4
+            innovation5 = e5 - state_e_hat5
+            command0 = ws[1416 + j] * state_e_hat0 + ws[1464 + j] * state_e_hat_rate0 + tracks[s, k, FEEDFORWARD, 0]  # G0[0], G1[0]
+            command1 = ws[1424 + j] * state_e_hat1 + ws[1472 + j] * state_e_hat_rate1 + tracks[s, k, FEEDFORWARD, 1]  # G0[1], G1[1]
+            command2 = ws[1432 + j] * state_e_hat2 + ws[1480 + j] * state_e_hat_rate2 + tracks[s, k, FEEDFORWARD, 2]  # G0[2], G1[2]
+            command3 = ws[1440 + j] * state_e_hat3 + ws[1488 + j] * state_e_hat_rate3 + tracks[s, k, FEEDFORWARD, 3]  # G0[3], G1[3]
+            command4 = ws[1448 + j] * state_e_hat4 + ws[1496 + j] * state_e_hat_rate4 + tracks[s, k, FEEDFORWARD, 4]  # G0[4], G1[4]
+            command5 = ws[1456 + j] * state_e_hat5 + ws[1504 + j] * state_e_hat_rate5 + tracks[s, k, FEEDFORWARD, 5]  # G0[5], G1[5]
+            ws[1320 + j] = state_e_hat0 + dt * (state_e_hat_rate0 + ws[1560 + j] * innovation0)  # C0[0], G3[0]
+            ws[1328 + j] = state_e_hat1 + dt * (state_e_hat_rate1 + ws[1568 + j] * innovation1)  # C0[1], G3[1]
+            ws[1336 + j] = state_e_hat2 + dt * (state_e_hat_rate2 + ws[1576 + j] * innovation2)  # C0[2], G3[2]
+            ws[1344 + j] = state_e_hat3 + dt * (state_e_hat_rate3 + ws[1584 + j] * innovation3)  # C0[3], G3[3]
+            ws[1352 + j] = state_e_hat4 + dt * (state_e_hat_rate4 + ws[1592 + j] * innovation4)  # C0[4], G3[4]
+            ws[1360 + j] = state_e_hat5 + dt * (state_e_hat_rate5 + ws[1600 + j] * innovation5)  # C0[5], G3[5]
+            ws[1368 + j] = state_e_hat_rate0 + dt * (ws[1512 + j] * innovation0)  # C1[0], G2[0]
+            ws[1376 + j] = state_e_hat_rate1 + dt * (ws[1520 + j] * innovation1)  # C1[1], G2[1]
+            ws[1384 + j] = state_e_hat_rate2 + dt * (ws[1528 + j] * innovation2)  # C1[2], G2[2]
+            ws[1392 + j] = state_e_hat_rate3 + dt * (ws[1536 + j] * innovation3)  # C1[3], G2[3]
+            ws[1400 + j] = state_e_hat_rate4 + dt * (ws[1544 + j] * innovation4)  # C1[4], G2[4]
+            ws[1408 + j] = state_e_hat_rate5 + dt * (ws[1552 + j] * innovation5)  # C1[5], G2[5]
+        elif controller == COMPUTED_TORQUE:
+            state_e_hat0 = ws[1320 + j]  # C0[0]
+            state_e_hat1 = ws[1328 + j]  # C0[1]
+            state_e_hat2 = ws[1336 + j]  # C0[2]
+            state_e_hat3 = ws[1344 + j]  # C0[3]
+            state_e_hat4 = ws[1352 + j]  # C0[4]
+            state_e_hat5 = ws[1360 + j]  # C0[5]
+            state_e_hat_rate0 = ws[1368 + j]  # C1[0]
+            state_e_hat_rate1 = ws[1376 + j]  # C1[1]
+            state_e_hat_rate2 = ws[1384 + j]  # C1[2]
+            state_e_hat_rate3 = ws[1392 + j]  # C1[3]
+            state_e_hat_rate4 = ws[1400 + j]  # C1[4]
+            state_e_hat_rate5 = ws[1408 + j]  # C1[5]
+            acceleration0 = tracks[s, k, PSI_DD_REF, 0] + ws[1464 + j] * state_e_hat_rate0 + ws[1416 + j] * state_e_hat0  # G1[0], G0[0]
+            acceleration1 = tracks[s, k, PSI_DD_REF, 1] + ws[1472 + j] * state_e_hat_rate1 + ws[1424 + j] * state_e_hat1  # G1[1], G0[1]
+            acceleration2 = tracks[s, k, PSI_DD_REF, 2] + ws[1480 + j] * state_e_hat_rate2 + ws[1432 + j] * state_e_hat2  # G1[2], G0[2]
+            acceleration3 = tracks[s, k, PSI_DD_REF, 3] + ws[1488 + j] * state_e_hat_rate3 + ws[1440 + j] * state_e_hat3  # G1[3], G0[3]
+            acceleration4 = tracks[s, k, PSI_DD_REF, 4] + ws[1496 + j] * state_e_hat_rate4 + ws[1448 + j] * state_e_hat4  # G1[4], G0[4]
+            acceleration5 = tracks[s, k, PSI_DD_REF, 5] + ws[1504 + j] * state_e_hat_rate5 + ws[1456 + j] * state_e_hat5  # G1[5], G0[5]
+            innovation0 = e0 - state_e_hat0
+            innovation1 = e1 - state_e_hat1
+            innovation2 = e2 - state_e_hat2
+            innovation3 = e3 - state_e_hat3
+            innovation4 = e4 - state_e_hat4
+            innovation5 = e5 - state_e_hat5
+            command0 = tracks[s, k, INERTIA + 0, 0] * acceleration0 + tracks[s, k, INERTIA + 0, 1] * acceleration1 + tracks[s, k, INERTIA + 0, 2] * acceleration2 + tracks[s, k, INERTIA + 0, 3] * acceleration3 + tracks[s, k, INERTIA + 0, 4] * acceleration4 + tracks[s, k, INERTIA + 0, 5] * acceleration5 + tracks[s, k, BIAS, 0]
+            command1 = tracks[s, k, INERTIA + 1, 0] * acceleration0 + tracks[s, k, INERTIA + 1, 1] * acceleration1 + tracks[s, k, INERTIA + 1, 2] * acceleration2 + tracks[s, k, INERTIA + 1, 3] * acceleration3 + tracks[s, k, INERTIA + 1, 4] * acceleration4 + tracks[s, k, INERTIA + 1, 5] * acceleration5 + tracks[s, k, BIAS, 1]
+            command2 = tracks[s, k, INERTIA + 2, 0] * acceleration0 + tracks[s, k, INERTIA + 2, 1] * acceleration1 + tracks[s, k, INERTIA + 2, 2] * acceleration2 + tracks[s, k, INERTIA + 2, 3] * acceleration3 + tracks[s, k, INERTIA + 2, 4] * acceleration4 + tracks[s, k, INERTIA + 2, 5] * acceleration5 + tracks[s, k, BIAS, 2]
+            command3 = tracks[s, k, INERTIA + 3, 0] * acceleration0 + tracks[s, k, INERTIA + 3, 1] * acceleration1 + tracks[s, k, INERTIA + 3, 2] * acceleration2 + tracks[s, k, INERTIA + 3, 3] * acceleration3 + tracks[s, k, INERTIA + 3, 4] * acceleration4 + tracks[s, k, INERTIA + 3, 5] * acceleration5 + tracks[s, k, BIAS, 3]
+            command4 = tracks[s, k, INERTIA + 4, 0] * acceleration0 + tracks[s, k, INERTIA + 4, 1] * acceleration1 + tracks[s, k, INERTIA + 4, 2] * acceleration2 + tracks[s, k, INERTIA + 4, 3] * acceleration3 + tracks[s, k, INERTIA + 4, 4] * acceleration4 + tracks[s, k, INERTIA + 4, 5] * acceleration5 + tracks[s, k, BIAS, 4]
+            command5 = tracks[s, k, INERTIA + 5, 0] * acceleration0 + tracks[s, k, INERTIA + 5, 1] * acceleration1 + tracks[s, k, INERTIA + 5, 2] * acceleration2 + tracks[s, k, INERTIA + 5, 3] * acceleration3 + tracks[s, k, INERTIA + 5, 4] * acceleration4 + tracks[s, k, INERTIA + 5, 5] * acceleration5 + tracks[s, k, BIAS, 5]
+            ws[1320 + j] = state_e_hat0 + dt * (state_e_hat_rate0 + ws[1560 + j] * innovation0)  # C0[0], G3[0]
+            ws[1328 + j] = state_e_hat1 + dt * (state_e_hat_rate1 + ws[1568 + j] * innovation1)  # C0[1], G3[1]
+            ws[1336 + j] = state_e_hat2 + dt * (state_e_hat_rate2 + ws[1576 + j] * innovation2)  # C0[2], G3[2]
+            ws[1344 + j] = state_e_hat3 + dt * (state_e_hat_rate3 + ws[1584 + j] * innovation3)  # C0[3], G3[3]
+            ws[1352 + j] = state_e_hat4 + dt * (state_e_hat_rate4 + ws[1592 + j] * innovation4)  # C0[4], G3[4]
+            ws[1360 + j] = state_e_hat5 + dt * (state_e_hat_rate5 + ws[1600 + j] * innovation5)  # C0[5], G3[5]
+            ws[1368 + j] = state_e_hat_rate0 + dt * (ws[1512 + j] * innovation0)  # C1[0], G2[0]
+            ws[1376 + j] = state_e_hat_rate1 + dt * (ws[1520 + j] * innovation1)  # C1[1], G2[1]
+            ws[1384 + j] = state_e_hat_rate2 + dt * (ws[1528 + j] * innovation2)  # C1[2], G2[2]
+            ws[1392 + j] = state_e_hat_rate3 + dt * (ws[1536 + j] * innovation3)  # C1[3], G2[3]
+            ws[1400 + j] = state_e_hat_rate4 + dt * (ws[1544 + j] * innovation4)  # C1[4], G2[4]
+            ws[1408 + j] = state_e_hat_rate5 + dt * (ws[1552 + j] * innovation5)  # C1[5], G2[5]
         tau_max = ws[2024 + j]  # P[35]
-        command0 = u0 + tracks[s, k, FEEDFORWARD, 0]
-        command1 = u1 + tracks[s, k, FEEDFORWARD, 1]
-        command2 = u2 + tracks[s, k, FEEDFORWARD, 2]
-        command3 = u3 + tracks[s, k, FEEDFORWARD, 3]
-        command4 = u4 + tracks[s, k, FEEDFORWARD, 4]
-        command5 = u5 + tracks[s, k, FEEDFORWARD, 5]
         lag = ws[2032 + j]  # P[36]
         if lag != 0.0:
             if k != 0:
@@ -1376,8 +1474,9 @@ def run_blocks(lane_scenario, p, table, controller, dt, gains, tracks, record, r
 
     lane_scenario: (L,) int64, the scenario s of each lane; p: (S, N_PARAMETERS) the scenarios'
     parameters (PARAMETERS); table: (49,) fuzzy rule outputs; controller: one of the controller
-    codes; dt: sample time [s]; gains: (4, L, 6) each lane's gains in the controller's canonical
-    order (unused rows 0); tracks: (S, K, N_TRACKS, 6) the scenarios' per-sample inputs (TRACKS);
+    codes; dt: sample time [s]; gains: (N_GAINS, L, 6) each lane's gains in the controller's canonical
+    order (unused rows 0); tracks: (S, K, N_TRACKS, 6) the scenarios' per-sample inputs (TRACKS, then
+    CONTROLLER_TRACKS: 0 where a scenario's controller does not read them);
     record: whether to fill rec_X, rec_psi, rec_tau, rec_measured (K, L, 6) (NaN-filled by the caller)
     or ignore them. Outputs (filled): cost_sum, joint_sq_deg (L,), diverged_at (L,) int64, torque_peak,
     torque_sq (L, 6), saturated (L,) int64.

@@ -28,7 +28,21 @@ import argparse
 import sys
 from pathlib import Path
 
-from .templates.layout import CONTROLLER_CODES, JIT, LANES, OFFSETS, PARAMETERS, ROWS, SLOTS, TRACKS, Source
+from .templates.layout import (
+    CONTROLLER_CODES,
+    CONTROLLER_TRACKS,
+    JIT,
+    LANES,
+    N_GAINS,
+    N_STATES,
+    N_TRACKS,
+    OFFSETS,
+    PARAMETERS,
+    ROWS,
+    SLOTS,
+    TRACKS,
+    Source,
+)
 from .templates.legs import emit_coulomb, emit_prepare, emit_trig
 from .templates.loop import HELPERS, emit_block, emit_sample
 from .templates.solve import emit_finish, emit_rk
@@ -59,9 +73,17 @@ def render() -> str:
     src("TWO_PI = 2.0 * math.pi")
     src("RAD_TO_DEG = 180.0 / math.pi")
     src()
-    src("# controller codes")
-    for code, (name, meaning) in enumerate(CONTROLLER_CODES):
-        src(f"{name} = {code}  # {meaning}")
+    src("# controller codes, one per controller and form (sim.controllers.registry)")
+    for code, (name, controller, form) in enumerate(CONTROLLER_CODES):
+        src(f"{name} = {code}  # {controller}" + (f", {form}" if form else ""))
+    src('# (controller, form or "") of each code, in code order')
+    src(
+        "CONTROLLER_KEYS = ("
+        + " ".join(f'("{controller}", "{form}"),' for _, controller, form in CONTROLLER_CODES)
+        + ")"
+    )
+    src(f"N_GAINS = {N_GAINS}  # gain rows of a lane: the most gains of any controller")
+    src(f"N_STATES = {N_STATES}  # state rows of a lane: the most states of any controller")
     src()
     src("# robot parameter vector p: index, name")
     src("PARAMETERS = (")
@@ -73,12 +95,20 @@ def render() -> str:
     for index, (name, _) in enumerate(PARAMETERS):
         src(f"P_{name.upper()} = {index}")
     src()
-    src("# per-sample inputs of a scenario, tracks[s, k, TRACK, :]: index, meaning")
+    src("# per-sample inputs of a scenario, tracks[s, k, TRACK + row, :]: first row, meaning")
     for index, (name, _, meaning) in enumerate(TRACKS):
         src(f"{name} = {index}  # {meaning}")
-    src("# the `Prepared` field each track is read from, in order")
+    for name, _, rows, first, meaning in CONTROLLER_TRACKS:
+        src(f"{name} = {first}  # {rows} row{'s' if rows > 1 else ''}: {meaning}")
+    src("# the `Prepared` field each scenario track is read from, in order")
     src("TRACKS = (" + " ".join(f'"{field}",' for _, field, _ in TRACKS) + ")")
-    src(f"N_TRACKS = {len(TRACKS)}")
+    src("# each controller track: its name in `Prepared.tracks`, first row, rows")
+    src(
+        "CONTROLLER_TRACKS = ("
+        + " ".join(f'("{field}", {first}, {rows}),' for _, field, rows, first, _ in CONTROLLER_TRACKS)
+        + ")"
+    )
+    src(f"N_TRACKS = {N_TRACKS}")
     src()
     src("# workspace rows (each LANES values): first row of each quantity")
     for name, rows, meaning in SLOTS:

@@ -3,16 +3,21 @@ text it is written into.
 
 What a scenario gives the kernel is laid out in two tables, so that a new plant or sensor property is
 one row: `PARAMETERS`, the constants of a scenario (one vector per scenario, copied into every lane
-of that scenario), and `TRACKS`, the per-sample inputs of a scenario (one (K, 6) array each). A
-block of lanes may mix scenarios: every pass reads a lane's parameters from its own rows.
+of that scenario), and `TRACKS`, the per-sample inputs of a scenario (rows of 6 values per sample:
+the reference, the noise, and the controllers' tracks, which come from their declarations in
+`sim.controllers`). A block of lanes may mix scenarios: every pass reads a lane's parameters from
+its own rows. The controllers' codes, their state rows and gain rows are sized from
+`sim.controllers.registry` too: a controller may have any number of gains and states.
 
-`Expr` and `Terms` let a definition written for numpy arrays (the cost of `sim.cost`) be called
-on symbols, so the kernel's code is that very definition written out.
+`Expr` and `Terms` let a definition written for numpy arrays (the cost of `sim.cost`, the
+controllers' laws) be called on symbols, so the kernel's code is that very definition written out.
 """
 
 from __future__ import annotations
 
 import re
+
+from ....controllers.registry import REGISTRY
 
 LANES = 8
 """Individuals per block: one AVX-512 register or two AVX2 registers of float64."""
@@ -47,15 +52,41 @@ PARAMETERS = (
 SAMPLE_PARAMETERS = ("coulomb", "coulomb_velocity", "tau_max", "lag", "encoder_resolution", "delay_samples")
 """The parameters the stage pass `_prepare` does not read (the friction pass, `_sample` and `_block` do)."""
 
-# A scenario's per-sample inputs, each (K, 6) at tracks[s, k, TRACK, :]: kernel name, the `Prepared` field
-# it is read from (a field that is None gives zeros), meaning.
+# A scenario's per-sample inputs of every loop, each (K, 6) at tracks[s, k, TRACK, :]: kernel name, the
+# `Prepared` field it is read from, meaning.
 TRACKS = (
     ("X_REF", "X_ref", "reference pose [m, rad]"),
     ("XD_REF", "Xd_ref", "reference pose rates [m/s, rad/s]"),
     ("PSI_REF", "psi_ref", "reference joint angles, unwrapped [rad]"),
     ("NOISE", "noise", "sensor noise on the measured joint angles [rad]"),
-    ("FEEDFORWARD", "feedforward", "torque added to every controller's command: u_ID of Eq. 10, or 0 [N·m]"),
 )
+
+
+def _controller_tracks():
+    """Every controller's tracks (`Prepared.tracks`), in the order they first appear in the registry:
+    (kernel name, name, rows, first row, meaning); a (6, 6) track is six rows, row r its matrix's row r."""
+    tracks, row = [], len(TRACKS)
+    seen = set()
+    for definition in REGISTRY.values():
+        for name, track in definition.tracks.items():
+            if name in seen:
+                continue
+            seen.add(name)
+            rows = 1 if len(track.shape) == 1 else track.shape[0]
+            tracks.append((name.upper(), name, rows, row, track.meaning))
+            row += rows
+    return tuple(tracks), row
+
+
+CONTROLLER_TRACKS, N_TRACKS = _controller_tracks()
+"""The controllers' tracks at tracks[s, k, FIRST + r, :] (0 in a scenario whose controller does not read
+one), and the number of track rows in all."""
+
+N_STATES = max(len(definition.states) for definition in REGISTRY.values())
+"""State rows C0… of a lane: the most states of any controller (a controller's state r is row Cr)."""
+
+N_GAINS = max(len(definition.gains) for definition in REGISTRY.values())
+"""Gain rows G0… of a lane: the most gains of any controller, in its canonical order."""
 
 # The workspace: name -> number of rows (each row is LANES values).
 SLOTS = (
@@ -80,12 +111,11 @@ SLOTS = (
     ("TAU", 6, "applied (clipped) torque held over the step [N·m]"),
     ("LAG", 6, "the actuator lag's output y(k-1), before the clip [N·m]"),
     ("PSI", 6, "true joint angles at the last sample, unwrapped [rad]"),
-    ("C0", 6, "controller state: e(k-1) (pid, fic) or ê (observer)"),
-    ("C1", 6, "controller state: Σ e (pid) or ê' (observer)"),
-    ("G0", 6, "gain 1 of the controller (canonical order, per joint)"),
-    ("G1", 6, "gain 2"),
-    ("G2", 6, "gain 3"),
-    ("G3", 6, "gain 4"),
+    *(
+        (f"C{r}", 6, f"controller state {r + 1} (in the order of its declaration's states, per joint)")
+        for r in range(N_STATES)
+    ),
+    *((f"G{r}", 6, f"gain {r + 1} of the controller (canonical order, per joint)") for r in range(N_GAINS)),
     ("COST", 1, "running Σ of Eq. 12"),
     ("JSQ", 1, "running Σ of squared joint errors [deg²]"),
     ("PEAK", 6, "max |τ| [N·m]"),
@@ -96,12 +126,12 @@ SLOTS = (
     ("P", len(PARAMETERS), "the lane's scenario parameters, in the order of PARAMETERS"),
 )
 
-CONTROLLER_CODES = (
-    ("PID", "pid"),
-    ("FIC_POSITIONAL", "fic, positional"),
-    ("FIC_INCREMENTAL", "fic, incremental"),
-    ("OBSERVER", "observer_pd and model_based"),
+CONTROLLER_CODES = tuple(
+    ((f"{name}_{form}" if form else name).upper(), name, form)
+    for name, definition in REGISTRY.items()
+    for form in definition.forms or ("",)
 )
+"""One code per controller and form: (kernel name, controller, form or ""); the code is its index."""
 
 
 def _offsets():
@@ -157,6 +187,13 @@ class Source:
         return "\n".join(self.lines) + "\n"
 
 
+def track(name: str, index, row=None) -> str:
+    """Source text of lane j's value of a track (`TRACKS`, `CONTROLLER_TRACKS`) at sample k, column `index`
+    (row `row` of a matrix track)."""
+    first = name if row is None else f"{name} + {row}"
+    return f"tracks[s, k, {first}, {index}]"
+
+
 def load_parameters(src: Source, names):
     # inside the lane loop, from the lane's own rows P of the workspace: a block may mix scenarios,
     # and literal workspace offsets keep the loads contiguous across lanes and free of aliasing
@@ -168,28 +205,73 @@ def load_parameters(src: Source, names):
 JIT = 'njit(cache=True, error_model="numpy")'
 
 
+_SUMS = ("+", "-")
+
+
+def operand(value) -> Expr | None:
+    """An `Expr` as is, a Python number as its literal; None for anything else."""
+    if isinstance(value, Expr):
+        return value
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return Expr(repr(float(value)))
+    return None
+
+
 class Expr:
-    """Source text of an arithmetic expression, built by running `*` and `+` on symbols.
+    """Source text of an arithmetic expression, built by running `+ - * /` on symbols and numbers.
 
     The text keeps the evaluation order of the Python that built it: an operand is bracketed
-    where the order needs it (a sum or product on the right), and both sums of a sum of two sums
-    are, which shows the two groups.
+    where the order needs it (a sum or difference on the right of `+` or `-`, anything but a symbol
+    on the right of `*` or `/`, a sum or difference on the left of `*` or `/`), and both sums of a
+    sum of two sums are, which shows the two groups. A call or a conditional is one symbol.
     """
 
     def __init__(self, text: str, operator: str | None = None):
         self.text = text
-        self.operator = operator  # "+", "*" or None for a symbol
+        self.operator = operator  # "+", "-", "*", "/" or None for a symbol
 
-    def __add__(self, other: Expr) -> Expr:
-        both_sums = self.operator == "+" and other.operator == "+"
-        left = f"({self.text})" if both_sums else self.text
-        right = f"({other.text})" if other.operator == "+" else other.text
-        return Expr(f"{left} + {right}", "+")
+    def _sum(self, other, sign: str, reverse: bool = False):
+        other = operand(other)
+        if other is None:
+            return NotImplemented
+        left, right = (other, self) if reverse else (self, other)
+        both_sums = left.operator in _SUMS and right.operator in _SUMS
+        left_text = f"({left.text})" if both_sums else left.text
+        right_text = f"({right.text})" if right.operator in _SUMS else right.text
+        return Expr(f"{left_text} {sign} {right_text}", sign)
 
-    def __mul__(self, other: Expr) -> Expr:
-        left = f"({self.text})" if self.operator == "+" else self.text
-        right = f"({other.text})" if other.operator is not None else other.text
-        return Expr(f"{left} * {right}", "*")
+    def _product(self, other, sign: str, reverse: bool = False):
+        other = operand(other)
+        if other is None:
+            return NotImplemented
+        left, right = (other, self) if reverse else (self, other)
+        left_text = f"({left.text})" if left.operator in _SUMS else left.text
+        right_text = f"({right.text})" if right.operator is not None else right.text
+        return Expr(f"{left_text} {sign} {right_text}", sign)
+
+    def __add__(self, other):
+        return self._sum(other, "+")
+
+    def __radd__(self, other):
+        return self._sum(other, "+", reverse=True)
+
+    def __sub__(self, other):
+        return self._sum(other, "-")
+
+    def __rsub__(self, other):
+        return self._sum(other, "-", reverse=True)
+
+    def __mul__(self, other):
+        return self._product(other, "*")
+
+    def __rmul__(self, other):
+        return self._product(other, "*", reverse=True)
+
+    def __truediv__(self, other):
+        return self._product(other, "/")
+
+    def __rtruediv__(self, other):
+        return self._product(other, "/", reverse=True)
 
     def __str__(self) -> str:
         return self.text

@@ -3,9 +3,9 @@ scalar helpers, `_block` (one block of lanes over all samples) and `run_blocks` 
 
 `_sample` is step 1-3 of the loop of `sim.engines.numpy.run`: the Eq. 12 and e_MS terms are
 written out from `sim.cost.sample_cost` and `sim.cost.squared_sum` called on symbols; the
-controllers are `sim.controllers`' laws per joint, and the feedforward column is u_ID of
-`sim.controllers.ModelBased` (Eq. 10), zero for the controllers without one; the clipping test
-counted for the saturation is `sim.cost.sample_saturated`, joint by joint.
+controllers are `sim.controllers`' laws written out the same way (`control`), one branch per
+controller code; the clipping test counted for the saturation is `sim.cost.sample_saturated`,
+joint by joint.
 
 Every lane reads its scenario's inputs: its parameters from its rows P of the workspace and its
 tracks at `tracks[s, k, TRACK, :]`, s = `scenarios[j]`; so a block may mix scenarios.
@@ -14,12 +14,8 @@ tracks at `tracks[s, k, TRACK, :]`, s = `scenarios[j]`; so a block may mix scena
 from __future__ import annotations
 
 from ....cost import sample_cost, squared_sum
-from .layout import JIT, LANES, PARAM_INDEX, Source, Terms, w
-
-
-def track(name: str, index: str) -> str:
-    """Source text of lane j's value of a track (`layout.TRACKS`) at sample k, column `index`."""
-    return f"tracks[s, k, {name}, {index}]"
+from .control import emit_control
+from .layout import JIT, LANES, N_GAINS, N_STATES, PARAM_INDEX, Source, Terms, track, w
 
 
 def emit_sample(src: Source):
@@ -87,42 +83,8 @@ def emit_sample(src: Source):
     # sim.cost.sample_joint_sq_deg, once the errors are in degrees (RAD_TO_DEG is sim.cost's)
     src(f"{w('JSQ')} = {w('JSQ')} + ({squared_sum(Terms('jd'))})")
     emit_measurement(src)
-    src("if controller == PID:")
-    src.indent()
-    for i in range(6):
-        src(f"ep = e{i} if k == 0 else {w('C0', i)}")
-        src(f"integral = {w('C1', i)} + e{i}")
-        src(f"{w('C1', i)} = integral")
-        src(f"{w('C0', i)} = e{i}")
-        src(f"u{i} = {w('G0', i)} * e{i} + {w('G1', i)} * (dt * integral) + {w('G2', i)} * ((e{i} - ep) / dt)")
-    src.dedent()
-    src("elif controller == OBSERVER:")
-    src.indent()
-    for i in range(6):
-        src(f"e_hat = {w('C0', i)}")
-        src(f"e_hat_rate = {w('C1', i)}")
-        src(f"u{i} = {w('G0', i)} * e_hat + {w('G1', i)} * e_hat_rate")
-        src(f"innovation = e{i} - e_hat")
-        src(f"{w('C0', i)} = e_hat + dt * (e_hat_rate + {w('G3', i)} * innovation)")
-        src(f"{w('C1', i)} = e_hat_rate + dt * ({w('G2', i)} * innovation)")
-    src.dedent()
-    src("else:")
-    src.indent()
-    for i in range(6):
-        src(f"ep = e{i} if k == 0 else {w('C0', i)}")
-        src(f"{w('C0', i)} = e{i}")
-        src(
-            f"u{i} = {w('G2', i)} * _fuzzy(_clip({w('G0', i)} * e{i}, 1.0), "
-            f"_clip({w('G1', i)} * ((e{i} - ep) / dt), 1.0), table)"
-        )
-        src("if controller == FIC_INCREMENTAL:")
-        src.indent()
-        src(f"u{i} = {w('TAU', i)} + u{i}")
-        src.dedent()
-    src.dedent()
+    emit_control(src)
     src(f"tau_max = {w('P', PARAM_INDEX['tau_max'])}")
-    for i in range(6):
-        src(f"command{i} = u{i} + {track('FEEDFORWARD', i)}")
     emit_lag(src)
     for i in range(6):
         src(f"tau{i} = _clip(command{i}, tau_max)")
@@ -238,6 +200,9 @@ def _fuzzy(E, DE, table):
 
 
 def emit_block(src: Source):
+    # a lane's controller state starts at 0 and its gains are rows of `gains`, as many as the registry needs
+    states = "".join(f"            ws[(W_C{r} + a) * LANES + j] = 0.0\n" for r in range(N_STATES))
+    gains = "".join(f"            ws[(W_G{r} + a) * LANES + j] = gains[{r}, g, a]\n" for r in range(N_GAINS))
     src(f'''@{JIT}
 def _block(ws, scenarios, history, start, n, lane_scenario, p, table, controller, dt, gains, tracks, record, rec_X,
            rec_psi, rec_tau, rec_measured, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated):
@@ -266,15 +231,9 @@ def _block(ws, scenarios, history, start, n, lane_scenario, p, table, controller
             ws[(W_PSI + a) * LANES + j] = tracks[s, 0, PSI_REF, a]
             ws[(W_TAU + a) * LANES + j] = 0.0
             ws[(W_LAG + a) * LANES + j] = 0.0
-            ws[(W_C0 + a) * LANES + j] = 0.0
-            ws[(W_C1 + a) * LANES + j] = 0.0
-            ws[(W_PEAK + a) * LANES + j] = 0.0
+{states}            ws[(W_PEAK + a) * LANES + j] = 0.0
             ws[(W_TSQ + a) * LANES + j] = 0.0
-            ws[(W_G0 + a) * LANES + j] = gains[0, g, a]
-            ws[(W_G1 + a) * LANES + j] = gains[1, g, a]
-            ws[(W_G2 + a) * LANES + j] = gains[2, g, a]
-            ws[(W_G3 + a) * LANES + j] = gains[3, g, a]
-        ws[W_COST * LANES + j] = 0.0
+{gains}        ws[W_COST * LANES + j] = 0.0
         ws[W_JSQ * LANES + j] = 0.0
         ws[W_ALIVE * LANES + j] = 1.0
         ws[W_KDIV * LANES + j] = K
@@ -321,8 +280,9 @@ def run_blocks(lane_scenario, p, table, controller, dt, gains, tracks, record, r
 
     lane_scenario: (L,) int64, the scenario s of each lane; p: (S, N_PARAMETERS) the scenarios'
     parameters (PARAMETERS); table: (49,) fuzzy rule outputs; controller: one of the controller
-    codes; dt: sample time [s]; gains: (4, L, 6) each lane's gains in the controller's canonical
-    order (unused rows 0); tracks: (S, K, N_TRACKS, 6) the scenarios' per-sample inputs (TRACKS);
+    codes; dt: sample time [s]; gains: (N_GAINS, L, 6) each lane's gains in the controller's canonical
+    order (unused rows 0); tracks: (S, K, N_TRACKS, 6) the scenarios' per-sample inputs (TRACKS, then
+    CONTROLLER_TRACKS: 0 where a scenario's controller does not read them);
     record: whether to fill rec_X, rec_psi, rec_tau, rec_measured (K, L, 6) (NaN-filled by the caller)
     or ignore them. Outputs (filled): cost_sum, joint_sq_deg (L,), diverged_at (L,) int64, torque_peak,
     torque_sq (L, 6), saturated (L,) int64.

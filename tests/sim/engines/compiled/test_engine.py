@@ -29,6 +29,7 @@ CASES = {
     "observer_pd": ("observer_pd", {}, {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}),
     "model_based_gravity": ("model_based", {}, {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}),
     "model_based_full": ("model_based", {"feedforward": "full"}, {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}),
+    "computed_torque": ("computed_torque", {}, {"K_P": 1.6e4, "K_D": 250.0, "L_P": 3e5, "L_D": 1e3}),
 }
 TRAJECTORIES = ("spiral", "sine", "square", "random")
 OBSERVER_GAINS = ("K_P", "K_D", "L_P", "L_D")
@@ -76,6 +77,25 @@ def same_bits(a, b):
 
 def test_compiled_is_the_default_engine():
     assert sim.Scenario().engine == "compiled"
+
+
+def test_the_cases_cover_every_controller_and_form():
+    covered = {(controller, keywords.get("fic_form", "positional")) for controller, keywords, _ in CASES.values()}
+    for controller in sim.CONTROLLERS:
+        forms = sim.FIC_FORMS if controller == "fic" else ("positional",)
+        assert {(controller, form) for form in forms} <= covered, controller
+
+
+def test_computed_torque_with_a_model_the_plant_does_not_match_agrees_with_numpy():
+    """A payload the model does not know and friction: the bias and inertia are the model's, not the plant's."""
+    plant = sim.Robot.default().replace(m_p=130.0, b=20.0)
+    controller, keywords, gains = CASES["computed_torque"]
+    scenario = sim.Scenario(controller=controller, duration=0.2, robot=plant, model_robot=sim.Robot.default())
+    reference, compiled = both(scenario, batch(gains, (1.0, 0.6)))
+    assert not reference.diverged.any()
+    assert_results_agree(reference, compiled)
+    matched = sim.evaluate(scenario.replace(model_robot=None), batch(gains, (1.0, 0.6)))
+    assert np.all(np.abs(matched.cost / compiled.cost - 1.0) > 1e-6)
 
 
 # ----------------------------------------------------------------------------- costs vs numpy

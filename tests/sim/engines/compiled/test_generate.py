@@ -3,9 +3,11 @@ writes out is `sim.cost`'s own definition."""
 
 from pathlib import Path
 
+import sim.names
 from sim import cost
+from sim.controllers.registry import REGISTRY
 from sim.engines.compiled import _kernel, generate
-from sim.engines.compiled.templates.layout import Expr, Terms
+from sim.engines.compiled.templates.layout import CONTROLLER_CODES, Expr, Terms
 
 
 def test_generator_reproduces_the_kernel():
@@ -29,6 +31,35 @@ def test_expressions_keep_the_order_of_evaluation():
     assert str(a * b + c * d) == "a * b + c * d"
     assert str((a + b) * c) == "(a + b) * c"
     assert str(a * (b * c)) == "a * (b * c)"
+    assert str(a - (b - c)) == "a - (b - c)"
+    assert str(a - b + c) == "a - b + c"
+    assert str((a - b) / c) == "(a - b) / c"
+    assert str(a / (b * c)) == "a / (b * c)"
+    assert str(a * b / c) == "a * b / c"
+    assert str(1.0 - a * 2) == "1.0 - a * 2.0"
+    assert str(c * (a - b) / d) == "c * (a - b) / d"
+    values = {"a": 0.1, "b": 0.7, "c": 3.3, "d": 1e-3}
+    for expression, expected in (
+        (a - (b - c), 0.1 - (0.7 - 3.3)),
+        ((a - b) / c * d, (0.1 - 0.7) / 3.3 * 1e-3),
+        (a / (b / c), 0.1 / (0.7 / 3.3)),
+        (2.0 / a - b * (c + d), 2.0 / 0.1 - 0.7 * (3.3 + 1e-3)),
+    ):
+        assert eval(str(expression), {}, values) == expected
+
+
+def test_each_controller_code_is_a_branch_of_its_law():
+    """One `controller == CODE` branch per controller and form, no catch-all; each code's constant and key."""
+    text = Path(_kernel.__file__).read_text()
+    assert len(CONTROLLER_CODES) == len(_kernel.CONTROLLER_KEYS) == len(sim.names.DEFAULT_BOXES)
+    for code, (name, controller, form) in enumerate(CONTROLLER_CODES):
+        assert getattr(_kernel, name) == code and _kernel.CONTROLLER_KEYS[code] == (controller, form)
+        assert text.count(f"if controller == {name}:") == 1
+    sample = text[text.index("def _sample(") : text.index("def _block(")]
+    assert "else:" not in sample.split("if controller ==", 1)[1].split("tau_max =", 1)[0]
+    # the gain and state rows are sized from the registry
+    assert _kernel.N_GAINS == max(len(d.gains) for d in REGISTRY.values())
+    assert _kernel.N_STATES == max(len(d.states) for d in REGISTRY.values())
 
 
 def test_the_kernel_writes_out_sim_cost(rng):

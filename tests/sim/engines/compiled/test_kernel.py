@@ -86,7 +86,7 @@ def test_a_sample_adds_the_cost_terms_of_sim_cost(rng):
     scenarios = np.arange(lanes, dtype=np.int64)
     history = np.empty(6 * lanes)  # a delay line of depth 1: no delay
     alive, died = _kernel._sample(
-        ws, 0, 0, lanes, scenarios, _kernel.OBSERVER, 1e-3, np.zeros(49), tracks, history, False, *(unused,) * 4
+        ws, 0, 0, lanes, scenarios, _kernel.MODEL_BASED, 1e-3, np.zeros(49), tracks, history, False, *(unused,) * 4
     )
     assert (alive, died) == (lanes, 0)
     joint_error = psi_ref - _rows(block, _kernel.W_PSI).T  # the kernel stores the ψ(k) it used
