@@ -203,7 +203,7 @@ class AlgorithmInfo(SpecModel):
 
     name: str
     title: str
-    objectives: Literal["single", "pareto"]
+    objectives: Literal[OBJECTIVE_KINDS]
     description: str
     options: list[AlgorithmOption]
 
