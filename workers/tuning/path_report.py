@@ -89,7 +89,9 @@ def _preview(path: sim.Trajectory) -> PathPreview:
 
 
 def _built(spec: JobSpec) -> tuple[sim.Scenario | None, sim.Trajectory | None, list[PathProblem]]:
-    """(the scenario and its path when reachable, the path sampled even when out of reach, refusals)."""
+    """(the scenario and its path when reachable, the path sampled even when out of reach, the
+    path's refusals). Raises `InvalidSpec` for the rest of the scenario (a bad robot override)."""
+    build_scenario(spec)  # the plant and the scenario's own fields: not the path's faults, the request's
     try:
         return check_scenario(spec), None, []
     except InvalidSpec as exc:
@@ -105,16 +107,14 @@ def _built(spec: JobSpec) -> tuple[sim.Scenario | None, sim.Trajectory | None, l
 
 def check_path(spec: JobSpec | Mapping[str, Any]) -> PathReport:
     """The `PathReport` of the scenario of `spec` (a `JobSpec` or its JSON fields). Raises
-    `InvalidSpec` only for a spec that does not parse; the path's own faults are its `errors`."""
+    `InvalidSpec` for a spec that does not parse or a scenario whose other fields a submission
+    refuses (a robot override); the path's own faults (its parameters, its reach) are its `errors`."""
     spec = parse_spec(spec)
     scenario, unreachable, errors = _built(spec)
     path = scenario.reference if scenario is not None else unreachable
     robot = scenario.robot if scenario is not None else None
-    try:
-        plant = build_scenario(spec).robot
-    except InvalidSpec:  # a robot override refused: among the errors already
-        plant = None
-    tau_max = plant.tau_max if plant is not None and math.isfinite(plant.tau_max) else None
+    plant = build_scenario(spec).robot
+    tau_max = plant.tau_max if math.isfinite(plant.tau_max) else None
     figures: dict[str, Any] = dict.fromkeys(
         ("peak_speed", "peak_acceleration", "peak_angular_rate", "peak_joint_speed", "peak_torque")
     ) | {"peak_torque_joint": None, "peak_torque_time": None}

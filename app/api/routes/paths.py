@@ -4,7 +4,8 @@ A path file's text (`csv`: waypoints, header `t,x,y,z,roll,pitch,yaw`, in `units
 own path, with the rest of the scenario (sample time, duration, plant): the answer is
 `workers.PathReport`, what a submission would refuse (each naming its field) and warn of, the
 path's duration and peak speeds, and a preview to draw. A file that is not a path is a 422 naming
-its line (`loc` ["body", "csv"]); nothing is stored either way. The route is a `def`: the path is
+its line (`loc` ["body", "csv"]), and the rest of the scenario is checked as in POST /jobs (a bad
+robot override is a 422 naming it); nothing is stored either way. The route is a `def`: the path is
 built in FastAPI's threadpool, not on the event loop.
 """
 

@@ -127,3 +127,9 @@ def test_evaluate_runs_a_waypoints_scenario(client):
     response = client.post("/evaluate", json={**body, "gains": gains})
     assert response.status_code == 200, response.text
     assert not response.json()["diverged"]
+
+
+def test_the_rest_of_the_scenario_is_checked_as_a_submission_checks_it(client):
+    body = {"csv": GOOD, "scenario": {"robot": {"tau_max": 200.0, "wheels": 4}}}
+    (detail,) = client.post("/paths/check", json=body).json()["detail"]
+    assert detail["loc"][:3] == ["body", "scenario", "robot"] and "wheels" in str(detail)
