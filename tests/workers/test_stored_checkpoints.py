@@ -36,8 +36,11 @@ def test_a_checkpoint_of_an_earlier_commit_resumes(versions, example, monkeypatc
     tuner, resumed = Tuner.resume(spec, blob)
     assert resumed and tuner.generation == 2
     row = tuner.step().model_dump(mode="json", exclude={"elapsed_s"})
-    assert row == approx_recorded(example["third_row"])
-    assert tuner.result().model_dump(mode="json") == approx_recorded(example["result"])
+    assert row.keys() >= example["third_row"].keys()  # a field added since (feasible) is not recorded
+    assert {key: row[key] for key in example["third_row"]} == approx_recorded(example["third_row"])
+    result = tuner.result().model_dump(mode="json")
+    assert result.keys() >= example["result"].keys()
+    assert {key: result[key] for key in example["result"]} == approx_recorded(example["result"])
 
 
 def test_both_layouts_are_recorded_for_every_optimiser_they_had():
