@@ -19,8 +19,9 @@ router = APIRouter(
 
 @router.get("", response_model=AlgorithmsPublic, summary="List the optimisers and their options")
 def list_algorithms() -> AlgorithmsPublic:
-    """ga (the paper's, the default), de, cmaes, pso, and nsga2 (the pareto objective's): each
-    with what it is, the objectives it takes and its options (name, type, default, meaning,
-    choices). An option is a field of the spec's `algorithm` beside its `name`."""
+    """Every optimiser a job may choose, in the registry's order (ga, the paper's, is the default;
+    nsga2 is the pareto objective's): each with what it is, the objectives it takes and its options
+    (name, type, default, meaning, choices). An option is a field of the spec's `algorithm` beside
+    its `name`."""
     listed = workers.algorithms()
     return AlgorithmsPublic(data=listed, count=len(listed))
