@@ -11,8 +11,9 @@ chart drawn) until its convergence chart holds all 200 generations and its figur
 its first page shows, the rows drawn and the bytes of the jobs the page fetched against the
 whole list's. The target of issue 12: the job page under 0.5 s; the table pages.
 
-`--screenshots DIR` also takes the screenshots of docs/dashboard (jobs, a job with its
-convergence, the submit form with a 422, compare, a pareto job's front) before the 1,000 jobs.
+`--screenshots DIR` also takes the screenshots of docs/dashboard (jobs, an infeasible and a
+saturated one among them, a job with its convergence, the submit form with a 422, compare, a
+pareto job's front with its knee selected) before the 1,000 jobs.
 
 Run: `python benchmarks/dashboard.py [--runs 5] [--screenshots docs/dashboard]` (about a minute).
 """
@@ -89,8 +90,13 @@ def screenshots(page, url: str, folder: Path) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     small = {"scenario": {"duration": 1.0}, "ga": {"population": 20, "generations": 30}}
     ids = [_submit(url, {**small, "controller": c}) for c in ("model_based", "pid", "observer_pd")]
+    # a job whose best misses its constraint and one whose robot is too weak: the table's badges
+    marked = [
+        _submit(url, {**small, "constraints": {"torque_rms_max": 150.0}, "robust": {"noise_seed_count": 2}}),
+        _submit(url, {**small, "scenario": {"duration": 1.0, "robot": {"tau_max": 400.0}}}),
+    ]
     pareto = _submit(url, {**small, "objective": {"kind": "pareto"}, "ga": {"population": 20, "generations": 20}})
-    for job_id in ids + [pareto]:
+    for job_id in ids + marked + [pareto]:
         _wait(url, job_id)
     shot = lambda name: page.screenshot(path=str(folder / f"{name}.png"), full_page=True)  # noqa: E731
     page.goto(f"{url}/#/jobs")
@@ -105,13 +111,12 @@ def screenshots(page, url: str, folder: Path) -> None:
     page.click("#submit-button")
     page.locator('.field[data-field="ga.population"] .field-error').wait_for(state="visible")
     shot("submit-422")
-    page.goto(f"{url}/#/compare?ids={','.join(map(str, ids))}")
+    page.goto(f"{url}/#/compare?ids={ids[0]},{ids[1]},{marked[0]}")
     page.locator("#compare-table table").wait_for()
     shot("compare")
     page.goto(f"{url}/#/jobs/{pareto}")
     page.wait_for_function("() => document.querySelector('#front-chart, #job-front p:not(#front-loading)')")
-    if page.locator("#front-chart").count():
-        page.locator("#job-front tr[data-point='2'] button").dispatch_event("click")
+    if page.locator("#front-chart").count():  # the knee is selected, its details beside the chart
         page.wait_for_function("() => document.querySelector('#front-tracking #tracking-joints')?.dataset.points > 0")
         page.locator("#job-front").screenshot(path=str(folder / "pareto-front.png"))
     else:

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from sim.names import CONTROLLERS, ENGINES, FEEDFORWARD, FIC_FORMS, TRAJECTORIES
-from workers.spec.names import ALGORITHMS, LAYOUTS, OBJECTIVES
+from workers.spec.names import AGGREGATES, ALGORITHMS, LAYOUTS, OBJECTIVES
 from workers.spec.states import JobStatus
 
 from . import options
@@ -108,12 +108,40 @@ def submit(
         ),
     ] = None,
     torque_weight: Annotated[float | None, typer.Option(help="w of a weighted objective J + w·E.")] = None,
+    torque_peak_max: Annotated[
+        float | None, typer.Option(help="[N·m] constraint: the worst joint's peak torque at most this.")
+    ] = None,
     torque_rms_max: Annotated[
         float | None, typer.Option(help="[N·m] constraint: the worst joint's RMS torque at most this.")
+    ] = None,
+    saturation_max: Annotated[
+        float | None, typer.Option(help="Constraint: at most this share (0…1) of samples clipped at τ_max.")
     ] = None,
     noise_seed_count: Annotated[
         int | None, typer.Option(help="Tune over this many noise seeds (the noise seed and the next ones).")
     ] = None,
+    payload_scale: Annotated[
+        list[float] | None,
+        typer.Option(
+            metavar="FACTOR",
+            help="A factor on the platform's mass and inertia to tune over (repeatable: each one a scenario; "
+            "default 1 alone).",
+            show_default=False,
+        ),
+    ] = None,
+    viscous_friction: Annotated[
+        list[float] | None,
+        typer.Option(
+            metavar="B",
+            help="[N·m·s/rad] a viscous friction b of the plant to tune over (repeatable: each one a scenario; "
+            "default the robot's own).",
+            show_default=False,
+        ),
+    ] = None,
+    aggregate: Annotated[
+        str | None, _choice(AGGREGATES, "How the scenarios' costs combine: their mean, max, or CVaR.")
+    ] = None,
+    cvar_alpha: Annotated[float | None, typer.Option(help="The worst share the cvar aggregate averages.")] = None,
     algorithm: Annotated[
         str | None, _choice(ALGORITHMS, "The optimiser (`hexarot-tune algorithms` lists their options).")
     ] = None,
@@ -183,8 +211,14 @@ def submit(
             "ga.seed": seed,
             "objective.kind": objective,
             "objective.torque_weight": torque_weight,
+            "constraints.torque_peak_max": torque_peak_max,
             "constraints.torque_rms_max": torque_rms_max,
+            "constraints.saturation_max": saturation_max,
             "robust.noise_seed_count": noise_seed_count,
+            "robust.payload_scale": payload_scale or None,
+            "robust.viscous_friction": viscous_friction or None,
+            "robust.aggregate": aggregate,
+            "robust.cvar_alpha": cvar_alpha,
             "algorithm.name": algorithm,
             "scenario.robot": robot,
         },

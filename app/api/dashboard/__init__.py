@@ -26,7 +26,16 @@ from fastapi.responses import HTMLResponse
 
 from sim.names import CONTROLLERS, ENGINES, FIC_FORMS, GAINS, TRAJECTORIES
 from sim.robot import Robot
-from workers import ALGORITHMS, LAYOUTS, MAX_DURATION, OBJECTIVES, distribution_version
+from workers import (
+    AGGREGATES,
+    ALGORITHMS,
+    CONSTRAINTS,
+    LAYOUTS,
+    MAX_DURATION,
+    OBJECTIVES,
+    SATURATED_SHARE,
+    distribution_version,
+)
 
 __all__ = ["router", "ASSET_VERSION", "ASSET_PREFIX", "CONTENT_SECURITY_POLICY", "VENDORED", "asset_url"]
 
@@ -104,6 +113,10 @@ def _choices() -> dict:
         "layouts": list(LAYOUTS),
         "objectives": list(OBJECTIVES),
         "algorithms": list(ALGORITHMS),
+        "aggregates": list(AGGREGATES),
+        "constraints": list(CONSTRAINTS),
+        # a result clipped on more of its samples than this is `saturated` (workers.spec.verdicts)
+        "saturated_share": SATURATED_SHARE,
         "max_duration": MAX_DURATION,
         # [N·m] the default robot's torque limit (null: none), which a job's robot may override
         "tau_max": _TAU_MAX if math.isfinite(_TAU_MAX) else None,

@@ -77,14 +77,20 @@ export function lineChart(el, { title, xLabel, yLabel, series, data, log = false
 }
 
 /**
- * A scatter plot of points (x[i], y[i]) in `el`, with `selected` (an index or null) marked; a click
- * picks the point nearest the cursor and calls `onPick(i)`. Points are drawn in ascending x.
+ * A scatter plot of points (x[i], y[i]) in `el`, with `selected` (an index or null) ringed and
+ * `knee` (an index or null) filled in a colour of its own and named in the legend; a click picks
+ * the point nearest the cursor and calls `onPick(i)`. Points are drawn in ascending x.
+ * `el.dataset.knee` and `el.dataset.selected` hold those indices (what the tests read).
  */
-export function scatterChart(el, { title, xLabel, yLabel, x, y, selected = null, onPick, height = 320 }) {
+export function scatterChart(el, { title, xLabel, yLabel, x, y, selected = null, onPick, height = 320, knee = null }) {
   const order = x.map((_, i) => i).sort((a, b) => x[a] - x[b]);
   const xs = order.map((i) => x[i]);
   const ys = order.map((i) => y[i]);
   const marked = (sel) => order.map((i) => (i === sel ? y[i] : null));
+  // the knee (an index of x, y, or null) as a series of its own: a filled marker the legend names
+  const kneeSeries = knee === null ? [] : [{ label: `knee (point ${knee + 1})`, stroke: PALETTE[3], paths: () => null, points: { show: true, size: 13, width: 2, fill: PALETTE[3] } }];
+  // the data of the series below: x, every J, the knee's J (if any), the selected one's J (a ring, drawn last)
+  const ordered = (sel) => [xs, ys, ...(knee === null ? [] : [marked(knee)]), marked(sel)];
   const opts = {
     title,
     width: width(el),
@@ -95,12 +101,14 @@ export function scatterChart(el, { title, xLabel, yLabel, x, y, selected = null,
     series: [
       { label: xLabel, value: (u, v) => num(v, 4) },
       { label: yLabel, stroke: PALETTE[0], paths: () => null, points: { show: true, size: 8, fill: PALETTE[0] }, value: (u, v) => num(v, 4) },
-      { label: "selected", stroke: PALETTE[1], paths: () => null, points: { show: true, size: 14, width: 3, fill: "#fff0" } },
+      ...kneeSeries,
+      { label: "selected", stroke: PALETTE[1], paths: () => null, points: { show: true, size: 17, width: 3, fill: "#fff0" } },
     ],
     cursor: { dataIdx: (u, seriesIdx, closest) => closest },
   };
   el.replaceChildren();
-  const plot = new uPlot(opts, [xs, ys, marked(selected)], el);
+  const plot = new uPlot(opts, ordered(selected), el);
+  el.dataset.knee = knee === null ? "" : String(knee);
   el.dataset.points = String(xs.length);
   follow(el, plot, height);
   plot.over.addEventListener("click", () => {
@@ -110,7 +118,8 @@ export function scatterChart(el, { title, xLabel, yLabel, x, y, selected = null,
   return {
     plot,
     select(sel) {
-      plot.setData([xs, ys, marked(sel)]);
+      plot.setData(ordered(sel));
+      el.dataset.selected = sel === null ? "" : String(sel);
     },
   };
 }

@@ -31,7 +31,9 @@ export function ago(iso, now = Date.now()) {
 
 // ----------------------------------------------------------------------------- TOML
 // JSON does not tell 2000.0 from 2000: the gains and costs are floats, other integral numbers integers
-const FLOATS = new Set(["cost", "e_ms"]);
+const FLOATS = new Set(["cost", "e_ms", "validation_cost"]);
+
+const isTable = (v) => v !== null && typeof v === "object" && !Array.isArray(v);
 
 function tomlValue(value, float = false) {
   if (typeof value === "string") return JSON.stringify(value);
@@ -42,10 +44,13 @@ function tomlValue(value, float = false) {
     return float && Number.isInteger(value) && !/e/.test(text) ? `${text}.0` : text;
   }
   if (Array.isArray(value)) return `[${value.map((v) => tomlValue(v, float)).join(", ")}]`;
+  if (isTable(value)) {
+    // a table inside an array (a robust set's paths): inline, its nulls and empty tables left out
+    const items = Object.entries(value).filter(([, v]) => v !== null && !(isTable(v) && Object.keys(v).length === 0));
+    return `{ ${items.map(([k, v]) => `${k} = ${tomlValue(v)}`).join(", ")} }`;
+  }
   throw new Error(`no TOML for ${value}`);
 }
-
-const isTable = (v) => v !== null && typeof v === "object" && !Array.isArray(v);
 
 function tomlTable(object, path) {
   const lines = [];
@@ -65,19 +70,27 @@ function tomlTable(object, path) {
   return out;
 }
 
+/** The job spec's tables of what the gains were tuned for (app/cli/export.py's TUNED_FOR). */
+const TUNED_FOR = ["scenario", "objective", "constraints", "robust", "validation"];
+
 /**
- * The tuned gains of `job` as the CLI's `result --toml` writes them (format 1): its result, or
- * `point` ([K, a point of its front], K from 1 in the front's order by J), or for a job that ended
- * without a result (cancelled, failed) the best gains found so far.
+ * The tuned gains of `job` as the CLI's `result --toml` writes them (format 2: with what they were
+ * tuned for): its result, or `point` ([K, a point of its front], K from 1 in the front's order by
+ * J), or for a job that ended without a result (cancelled, failed) the best gains found so far.
  */
 export function gainsToml(job, point = null) {
   const { result, spec } = job;
   const chosen = point ? point[1] : result ?? { cost: job.progress.best_cost, gains: job.progress.best_gains };
-  const doc = { format: 1, job: job.id, controller: spec.controller, layout: spec.layout, engine: result?.engine ?? spec.scenario.engine };
+  const doc = { format: 2, job: job.id };
   if (result) doc.spec_hash = result.spec_hash;
+  Object.assign(doc, { spec_version: spec.spec_version ?? 2, controller: spec.controller, layout: spec.layout, engine: result?.engine ?? spec.scenario.engine });
   if (point) doc.point = point[0];
   doc.cost = chosen.cost;
   for (const name of ["e_ms", "effort", "saturation"]) if (chosen[name] !== undefined && chosen[name] !== null) doc[name] = chosen[name];
+  if (!point && result) {
+    if (result.validation) doc.validation_cost = result.validation.mean;
+    doc.feasible = result.feasible ?? true;
+  }
   // a front point's e_MS is null only if it diverged
   if (point) doc.diverged = chosen.e_ms === null;
   else if (result) doc.diverged = Boolean(result.diverged);
@@ -85,11 +98,14 @@ export function gainsToml(job, point = null) {
   const header = [
     `# Gains tuned by hexarot-tune job ${job.id}${which}: ${spec.controller} controller, ${spec.layout} layout.`,
     "# [gains]: per joint (joints 1..6), SI units, as sim.evaluate takes them.",
-    "# cost: J of Eq. 12; e_ms: Eq. 13 [deg^2]; effort: E; [scenario]: what the gains were tuned on.",
+    "# cost: J of Eq. 12; e_ms: Eq. 13 [deg^2]; effort: E; [scenario], [objective], [constraints], [robust],",
+    "# [validation]: what the gains were tuned for (hexarot-tune simulate FILE runs them on it again).",
   ];
   if (!result) header.push(`# ${job.status} at generation ${job.progress.generation} of ${job.progress.generations}: the best found so far.`);
   const body = tomlTable(doc, "");
-  body.push("", ...tomlTable({ gains: chosen.gains, scenario: spec.scenario }, ""));
+  const tables = { gains: chosen.gains };
+  for (const name of TUNED_FOR) if (spec[name]) tables[name] = spec[name];
+  body.push("", ...tomlTable(tables, ""));
   return `${header.join("\n")}\n${body.join("\n")}\n`;
 }
 

@@ -3,6 +3,7 @@
 
 import { facts, h, table } from "../dom.js";
 import { num, percent } from "../format.js";
+import { hasConstraints, scenarioLabels } from "../goals.js";
 import { CHOICES } from "../ui.js";
 
 const JOINTS = [1, 2, 3, 4, 5, 6];
@@ -40,11 +41,27 @@ export function torqueTable(peak, rms, limit) {
   );
 }
 
-function feasibility(result) {
+function feasibility(result, spec) {
   if (result.feasible === undefined) return null;
-  const broken = Object.entries(result.constraint_violation || {}).filter(([, v]) => v === null || v > 0);
-  const text = result.feasible ? "yes: every constraint is met" : `no: ${broken.map(([name, v]) => `${name} over by ${num(v)}`).join(", ")}`;
-  return ["feasible", h("span", { class: result.feasible ? "ok" : "warning" }, text)];
+  if (!hasConstraints(spec)) return ["feasible", h("span", { class: "muted", id: "feasibility" }, "no constraints")];
+  const limits = spec.constraints;
+  const parts = Object.entries(result.constraint_violation || {}).map(([name, v]) => (v === 0 ? `${name} ≤ ${num(limits[name])}: met` : `${name} ≤ ${num(limits[name])}: missed by ${num(v)}`));
+  const text = `${result.feasible ? "yes" : "no"}: ${parts.join("; ")}`;
+  return ["feasible", h("span", { class: result.feasible ? "ok" : "warning", id: "feasibility" }, text)];
+}
+
+/** Each tuning scenario's J, labelled by what sets it apart (a robust job's scenario_costs). */
+export function scenarioCosts(result, spec) {
+  const costs = result.scenario_costs ?? [];
+  if (costs.length < 2) return null;
+  let labels = scenarioLabels(spec);
+  if (labels.length !== costs.length) labels = costs.map((_, i) => `scenario ${i + 1}`);
+  return h(
+    "div",
+    { id: "scenario-costs" },
+    h("h3", {}, `J per scenario (${spec.robust?.aggregate ?? "mean"} of ${costs.length})`),
+    table(["scenario", "J"], costs.map((c, i) => [labels[i], h("span", { class: "num" }, num(c))]), { class: "scenarios" }),
+  );
 }
 
 /** The figures of a result (a job's, or a front point's: fields absent from either are left out). */
@@ -58,7 +75,7 @@ export function figures(result, spec) {
       result.effort !== undefined ? ["effort E", num(result.effort)] : null,
       result.saturation !== undefined ? ["saturation", `${percent(result.saturation)} of samples clipped`] : null,
       result.diverged !== undefined ? ["diverged", result.diverged ? "yes" : "no"] : null,
-      feasibility(result),
+      feasibility(result, spec),
       v ? ["validation", `mean J ${num(v.mean)} on seeds ${v.noise_seeds.join(", ")} (gap ${num(v.gap)})`] : null,
       result.at_bound?.length ? ["at a bound", result.at_bound.join(", ")] : null,
       result.engine ? ["engine", result.engine] : null,
@@ -75,5 +92,6 @@ export function resultBlock(result, spec) {
     h("div", { class: "cols" }, h("section", {}, h("h3", {}, "Figures"), figures(result, spec)), h("section", {}, h("h3", {}, "Gains per joint (SI)"), gainsTable(result.gains))),
     h("h3", {}, "Torques"),
     torqueTable(result.torque_peak, result.torque_rms, tauMax(spec)),
+    scenarioCosts(result, spec),
   );
 }

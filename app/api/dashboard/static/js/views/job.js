@@ -5,10 +5,11 @@ import { api, streamEvents } from "../api.js";
 import { facts, fill, h } from "../dom.js";
 import { download, gainsToml, num, when } from "../format.js";
 import { lineChart } from "../charts.js";
+import { constraintsText, objectiveText, scenarioSetText } from "../goals.js";
 import { explain, jobSummary, say } from "../ui.js";
 import { front } from "./front.js";
 import { resultBlock } from "./figures.js";
-import { statusBadge } from "./jobs.js";
+import { statusBadges } from "./jobs.js";
 import { tracking } from "./tracking.js";
 
 const SEED_MAX = 2 ** 32 - 1;
@@ -68,19 +69,37 @@ function actions(job, reload) {
   );
 }
 
+/** "best J so far" with, for a job with constraints, whether that best meets them. */
+function bestText(job, best, feasible) {
+  const constrained = Object.values(job.spec.constraints ?? {}).some((v) => v !== null);
+  if (!constrained || feasible === null || feasible === undefined) return num(best);
+  return `${num(best)} (${feasible ? "feasible" : "no feasible point yet"})`;
+}
+
 function header(job) {
   const { generation, generations } = job.progress;
-  return facts(
-    [
-      ["status", h("span", { id: "job-status" }, statusBadge(job.status))],
-      ["job", jobSummary(job)],
-      ["progress", h("span", { id: "job-progress" }, `generation ${generation} of ${generations}`)],
-      ["best J so far", h("span", { id: "job-best" }, num(job.progress.best_cost))],
-      ["created", when(job.created_at)],
-      job.finished_at ? ["finished", when(job.finished_at)] : null,
-      job.error ? ["error", h("span", { class: "error" }, job.error)] : null,
-    ],
-    { class: "facts wide" },
+  const custom = Object.keys(job.spec.scenario.robot || {}).length > 0;
+  return h(
+    "div",
+    {},
+    facts(
+      [
+        ["status", h("span", { id: "job-status" }, statusBadges(job))],
+        ["job", jobSummary(job)],
+        ["goals", h("span", { id: "job-goals" }, `${objectiveText(job.spec)}; ${constraintsText(job.spec)}`)],
+        ["scenario set", h("span", { id: "job-scenarios" }, scenarioSetText(job.spec))],
+        ["robot", custom ? `custom: ${Object.entries(job.spec.scenario.robot).map(([k, v]) => `${k} = ${JSON.stringify(v)}`).join(", ")}` : "default"],
+        ["progress", h("span", { id: "job-progress" }, `generation ${generation} of ${generations}`)],
+        ["best J so far", h("span", { id: "job-best" }, bestText(job, job.progress.best_cost, job.progress.feasible))],
+        ["created", when(job.created_at)],
+        job.finished_at ? ["finished", when(job.finished_at)] : null,
+        job.error ? ["error", h("span", { class: "error" }, job.error)] : null,
+      ],
+      { class: "facts wide" },
+    ),
+    job.warnings?.length
+      ? h("ul", { class: "warnings", id: "job-warnings" }, job.warnings.map((w) => h("li", { "data-code": w.code }, h("strong", {}, w.code), `: ${w.message}`)))
+      : null,
   );
 }
 
@@ -164,7 +183,7 @@ export function jobView(el, id) {
         rows.push(ev.data);
         drawChart();
         fill(head.querySelector("#job-progress"), `generation ${ev.data.generation} of ${job.progress.generations}`);
-        fill(head.querySelector("#job-best"), num(ev.data.best_cost));
+        fill(head.querySelector("#job-best"), bestText(job, ev.data.best_cost, ev.data.feasible));
         if (job.status === "queued") reload();
         job = { ...job, status: "running" };
       } else if (ev.event === "final") render(ev.data);

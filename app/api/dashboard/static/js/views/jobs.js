@@ -3,6 +3,7 @@
 import { api } from "../api.js";
 import { fill, h, table } from "../dom.js";
 import { num, when } from "../format.js";
+import { marks } from "../goals.js";
 import { every, explain, say } from "../ui.js";
 
 export const STATUSES = ["queued", "running", "succeeded", "failed", "cancelled"];
@@ -10,6 +11,11 @@ const PAGE = 25; // jobs per page unless the URL says (`#/jobs?limit=50`); the s
 
 export function statusBadge(status) {
   return h("span", { class: `status status-${status}` }, status);
+}
+
+/** A job's state and its marks (goals.js): "succeeded · infeasible · saturated", each mark a badge of its own. */
+export function statusBadges(job) {
+  return h("span", { class: "statuses" }, statusBadge(job.status), marks(job).map((mark) => [" · ", h("span", { class: `mark mark-${mark.replace(/ /g, "-")}` }, mark)]));
 }
 
 function progressCell(job) {
@@ -26,7 +32,7 @@ function row(job, selected, onToggle) {
     { "data-job": job.id },
     h("td", {}, h("input", { type: "checkbox", checked: selected.has(job.id), "aria-label": `select job ${job.id}`, onchange: (e) => onToggle(job.id, e.target.checked) })),
     h("td", {}, h("a", { href: `#/jobs/${job.id}` }, `#${job.id}`)),
-    h("td", {}, statusBadge(job.status)),
+    h("td", {}, statusBadges(job)),
     h("td", {}, s.controller),
     h("td", {}, s.controller === "fic" ? s.scenario.fic_form : "—"),
     h("td", {}, s.scenario.trajectory),

@@ -1,8 +1,11 @@
-// Submit: a form for the common fields of a job spec, or a pasted spec; a 422 answer's messages
-// are shown beside the field each one names (its `loc`), the rest above the form.
+// Submit: a form for the fields of a job spec (the path, the GA, the objective and its weight, the
+// constraints, the robust set, the optimiser, a robot file), or a pasted spec; a 422 answer's
+// messages are shown beside the field each one names (its `loc`), the rest above the form. Each
+// field has its `hexarot-tune submit` flag (tests/app/test_dashboard_goals_browser.py).
 
 import { api } from "../api.js";
 import { fill, h } from "../dom.js";
+import { chosenRobot } from "../robot_file.js";
 import { CHOICES, explain } from "../ui.js";
 import { pathUpload } from "./path_upload.js";
 
@@ -21,6 +24,15 @@ const FIELDS = [
   ["objective.kind", "objective", CHOICES.objectives, "eq12: the paper's J"],
   ["objective.torque_weight", "torque weight w", "number", "weighted objective only: J + w·E"],
   ["algorithm.name", "optimiser", ["", ...CHOICES.algorithms], "empty: ga, or nsga2 for pareto"],
+  ["constraints.torque_peak_max", "peak torque at most [N·m]", "number", "constraint on the worst joint; empty: none"],
+  ["constraints.torque_rms_max", "RMS torque at most [N·m]", "number", "constraint on the worst joint; empty: none"],
+  ["constraints.saturation_max", "clipped samples at most (0…1)", "number", "constraint on the share clipped at τ_max; empty: none"],
+  ["robust.noise_seed_count", "noise seeds to tune over", "integer", "robust set: the seed and the next ones; empty: one"],
+  ["robust.payload_scale", "payload factors", "numbers", "robust set: e.g. 1, 1.5 (mass and inertia); empty: 1"],
+  ["robust.viscous_friction", "viscous frictions b [N·m·s/rad]", "numbers", "robust set: e.g. 0, 20; empty: the robot's own"],
+  ["robust.aggregate", "scenarios combined by", ["", ...CHOICES.aggregates], "empty: mean"],
+  ["robust.cvar_alpha", "CVaR share α", "number", "cvar only: the worst share averaged"],
+  ["scenario.robot", "robot file", "robot", "TOML or JSON, e.g. examples/robot-heavy.toml; empty: the default robot"],
   ["priority", "priority", "integer", "higher runs first"],
 ];
 
@@ -29,8 +41,12 @@ const DEFAULTS = { controller: "model_based", "scenario.trajectory": "spiral", "
 function input(path, kind) {
   const id = `field-${path.replace(/\./g, "-")}`;
   if (Array.isArray(kind)) return h("select", { id, name: path }, kind.map((c) => h("option", { value: c, selected: c === (DEFAULTS[path] ?? "") }, c || "default")));
+  if (kind === "robot") return h("input", { id, name: path, type: "file", accept: ".toml,.json" });
   return h("input", { id, name: path, type: "text", inputmode: kind === "integer" ? "numeric" : "decimal", autocomplete: "off" });
 }
+
+// a number the browser cannot read goes as typed: the service says what is wrong with it
+const number = (raw) => (Number.isFinite(Number(raw)) ? Number(raw) : raw);
 
 function setPath(obj, path, value) {
   const parts = path.split(".");
@@ -43,11 +59,11 @@ function setPath(obj, path, value) {
 function specOf(form) {
   const spec = {};
   for (const [path, , kind] of FIELDS) {
+    if (kind === "robot") continue; // a file, read when the form is submitted (robotOf)
     const raw = form.elements[path].value.trim();
     if (raw === "") continue;
     if (path === "scenario.fic_form" && form.elements.controller.value !== "fic") continue;
-    // a number the browser cannot read goes as typed: the service says what is wrong with it
-    const value = Array.isArray(kind) ? raw : Number.isFinite(Number(raw)) ? Number(raw) : raw;
+    const value = Array.isArray(kind) ? raw : kind === "numbers" ? raw.split(/[\s,;]+/).filter(Boolean).map(number) : number(raw);
     setPath(spec, path, value);
   }
   return spec;
@@ -119,6 +135,15 @@ export function submitView(el) {
     } else {
       spec = specOf(form);
       if (!upload.apply(spec)) return; // a chosen file that is not a path: its message is beside it
+    }
+    if (!usedPaste) {
+      try {
+        const robot = await chosenRobot(form.elements["scenario.robot"]);
+        if (robot) setPath(spec, "scenario.robot", robot);
+      } catch (error) {
+        show("scenario.robot", `the robot file: ${error.message}`);
+        return;
+      }
     }
     const button = form.querySelector("#submit-button");
     button.disabled = true;
