@@ -1,8 +1,8 @@
 """Real processes: `hexarot-tune serve` and `hexarot-tune worker` on a fresh SQLite file and a free
 port, driven by the CLI as a user runs it (each command a subprocess of its own).
 
-The processes share this process's numba cache (`NUMBA_CACHE_DIR`, which CI warms; warmed here
-too), so none of them compiles the kernel.
+The processes share this process's numba cache (`NUMBA_CACHE_DIR`, which CI warms, or the default
+place of `sim.engines.cache`; warmed here too), so none of them compiles the kernel.
 """
 
 from __future__ import annotations

@@ -58,7 +58,8 @@ def warm_engine():
     """Compile (or load) the compiled engine in this process before worker processes start.
 
     Worker processes inherit this environment, so they share this process's numba cache: the
-    `NUMBA_CACHE_DIR` of the environment (CI warms it), or numba's default beside the kernel.
+    `NUMBA_CACHE_DIR` of the environment (CI warms it), or the project's default place
+    (`sim.engines.cache`: `$XDG_CACHE_HOME/hexarot-tune/numba`), which every process shares.
     A cold compile takes seconds; each worker then only loads the cache. Two samples of one
     individual compile it: the kernel has one signature for every controller and option.
     """
