@@ -23,7 +23,7 @@ from .plain import PlainCommand, PlainGroup
 __all__ = ["path_app", "check", "report_lines", "save_path_figure"]
 
 path_app = typer.Typer(
-    help="Check a path file (waypoints as CSV) before submitting a job on it.",
+    help="Check a path file of waypoints before submitting it.",
     no_args_is_help=True,
     rich_markup_mode=None,
     cls=PlainGroup,
@@ -53,9 +53,9 @@ def check(
     ] = None,
     as_json: AsJson = False,
 ) -> None:
-    """Check a path file as a job's submission would: reach, duration, peak speeds and torque.
+    """Check a path file as a submission would: reach, speeds, torque.
 
-    The waypoints are interpolated as the job will follow them (a clamped quintic spline, at rest at
+    Its duration, reach, peak speeds and peak torque, as a job's submission finds them. The waypoints are interpolated as the job will follow them (a clamped quintic spline, at rest at
     both ends). Exit status 1 when a submission would refuse the path.
     """
     from .path_input import read_path_file
