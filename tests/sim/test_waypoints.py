@@ -172,7 +172,7 @@ def test_the_length_check_reads_the_last_waypoint():
 
 
 # ------------------------------------------------------------------------------ tracking
-@pytest.mark.parametrize("controller", sim.CONTROLLERS)
+@pytest.mark.parametrize("controller", ["pid", "fic", "observer_pd", "model_based"])  # the paper's four
 def test_the_square_sampled_every_50_ms_tracks_as_the_square(controller):
     """The square starts and ends at rest, so a clamped spline through its poses every 50 ms is
     nearly the same path: the same gains give e_MS within 1 % on both."""
