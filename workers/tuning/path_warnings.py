@@ -9,6 +9,8 @@ it still runs (a tuned controller may track well enough clipped), so this is a `
 from __future__ import annotations
 
 import math
+import threading
+import weakref
 from collections.abc import Iterable
 
 import numpy as np
@@ -24,13 +26,27 @@ TORQUE_ABOVE_MAX = "torque_above_max"
 """The code of the warning that a path's inverse dynamics need more than τ_max."""
 
 
+# path -> plant -> its peak: a path and a robot are immutable and shared by the submissions that
+# ask for the same (`sim._paths`, the spec's cache of robots), and the inverse dynamics of the
+# default path cost 25 ms, more than the rest of a submission's checks; kept while both live
+_peaks: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_lock = threading.Lock()
+
+
 def peak_torque(scenario: sim.Scenario) -> tuple[float, int, float]:
     """(peak |τ| [N·m], its joint 1…6, its time [s]) of the inverse dynamics along the scenario's
     reference path on its plant. The path must be checked for reach (`scenario.reference`)."""
-    path = scenario.reference
-    tau = np.abs(inverse_dynamics(scenario.robot, path.X, path.Xd, path.Xdd))  # (K, 6) [N·m]
+    path, robot = scenario.reference, scenario.robot
+    with _lock:
+        known = _peaks.get(path, {}).get(robot)
+    if known is not None:
+        return known
+    tau = np.abs(inverse_dynamics(robot, path.X, path.Xd, path.Xdd))  # (K, 6) [N·m]
     k, joint = np.unravel_index(int(np.argmax(tau)), tau.shape)
-    return float(tau[k, joint]), int(joint) + 1, float(path.t[k])
+    peak = (float(tau[k, joint]), int(joint) + 1, float(path.t[k]))
+    with _lock:
+        _peaks.setdefault(path, weakref.WeakKeyDictionary())[robot] = peak
+    return peak
 
 
 def torque_warnings(labelled: Iterable[tuple[str, sim.Scenario]]) -> list[JobWarning]:
