@@ -44,14 +44,16 @@ def small_job(service) -> dict:
 def test_submit_wait_watches_every_generation(service, small_job):
     # the watch reported each generation (plain lines: stderr is not a terminal here)
     done = _ok(service.cli("watch", str(small_job["id"])))
-    assert done.stdout.startswith(f"job {small_job['id']} succeeded: best J")
+    # this small job's best gains clip the torque on most samples: the outcome says so beside its state
+    assert done.stdout.startswith(f"job {small_job['id']} succeeded · saturated: best J")
+    assert "warning (saturated): the best gains' torque is clipped at tau_max" in done.stdout
     assert small_job["progress"]["generation"] == 4
 
 
 def test_status_list_history(service, small_job):
     job_id = str(small_job["id"])
     status = _ok(service.cli("status", job_id)).stdout
-    assert status.splitlines()[0] == f"job {job_id}: succeeded"
+    assert status.splitlines()[0] == f"job {job_id}: succeeded · saturated"
     assert "population 20 × 4 generations, seed 11" in status
     assert job_id in _ok(service.cli("list")).stdout
     rows = json.loads(_ok(service.cli("history", job_id, "--json")).stdout)
