@@ -2,8 +2,9 @@
 port, driven by the CLI as a user runs it (each command a subprocess of its own).
 
 The processes share this process's numba cache (`NUMBA_CACHE_DIR`, which CI warms, or the default
-place of `sim.engines.cache`; warmed here too), so none of them compiles the kernel. Their logs are printed when a test fails. `service` is
-one such pair for the whole session; a test that kills its service starts its own (`start_stack`).
+place of `sim.engines.cache`; warmed here too), so none of them compiles the kernel. Their logs
+are printed when a test fails. `service` is one such pair for the whole session; a test that kills
+its service starts its own (`start_stack`).
 """
 
 from __future__ import annotations
