@@ -1,4 +1,4 @@
-"""`python -m sim`: the four controllers on the default spiral with hand-picked gains, as a table.
+"""`python -m sim`: the controllers on the default spiral with hand-picked gains, as a table.
 
 A quick look at the plant without the tuning service: each controller runs the default scenario
 (2 s spiral, sensor noise σ = 1e-3 rad; docs/model.md) with gains that track it stably.
@@ -18,6 +18,7 @@ EXAMPLE_GAINS = {
     "fic": {"S_e": 10.0, "S_d": 0.01, "S_u": 1e4},
     "observer_pd": {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3},
     "model_based": {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3},
+    "computed_torque": {"K_P": 600.0, "K_D": 25.0, "L_P": 4.8e5, "L_D": 1.2e3},
 }
 
 
@@ -38,7 +39,7 @@ def main(argv=None) -> int:
         "saturation",
         "time [s]",
     )
-    print(f"{header[0]:<12}" + "".join(f" {name:>13}" for name in header[1:]))
+    print(f"{header[0]:<16}" + "".join(f" {name:>13}" for name in header[1:]))
     for controller, gains in EXAMPLE_GAINS.items():
         scenario = Scenario(
             controller=controller, trajectory=args.trajectory, noise_std=args.noise_std, engine=args.engine
@@ -55,7 +56,7 @@ def main(argv=None) -> int:
             f"{result.saturation[0]:.3f}",
             f"{elapsed:.2f}",
         )
-        print(f"{controller:<12}" + "".join(f" {figure:>13}" for figure in figures))
+        print(f"{controller:<16}" + "".join(f" {figure:>13}" for figure in figures))
     return 0
 
 

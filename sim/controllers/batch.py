@@ -17,7 +17,16 @@ from ..errors import InvalidParameter
 from .base import Controller, Sample
 from .registry import controller as declaration
 
-__all__ = ["BatchController", "make_controller", "PID", "FIC", "ObserverPD", "ModelBased", "ComputedTorque"]
+__all__ = [
+    "BatchController",
+    "make_controller",
+    "checked_form",
+    "PID",
+    "FIC",
+    "ObserverPD",
+    "ModelBased",
+    "ComputedTorque",
+]
 
 
 class _Arrays(Sample):
@@ -71,7 +80,7 @@ class BatchController:
         self.definition = definition
         self.gains = {name: gains[name] for name in definition.gains}
         self.dt = sample_time
-        self.form = _checked_form(definition, form)
+        self.form = checked_form(definition, form)
         self.tracks = _checked_tracks(definition, tracks or {})
         n = next(iter(self.gains.values())).shape[0]
         self.state = {name: np.zeros((n, 6)) for name in definition.states}
@@ -93,7 +102,9 @@ class BatchController:
         self.state = {name: value[index] for name, value in self.state.items()}
 
 
-def _checked_form(definition: Controller, form: str) -> str:
+def checked_form(definition: Controller, form: str) -> str:
+    """`form` of a controller with forms ("" for its default), "" for one without; raises `InvalidParameter`
+    (field "<name>_form", the FIC's `fic_form`) for a form it does not have."""
     if not definition.forms:
         return ""
     form = form or definition.forms[0]

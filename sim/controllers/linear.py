@@ -27,7 +27,7 @@ import numpy as np
 from .. import fuzzy
 from ..errors import InvalidParameter
 from .base import JOINTS, Sample
-from .batch import _checked_form
+from .batch import checked_form
 from .registry import controller as declaration
 
 __all__ = ["LinearForm", "linear_form"]
@@ -182,7 +182,7 @@ def linear_form(
     may be left out. Raises `InvalidParameter` for an unknown controller, a gain or matrix missing.
     """
     definition = declaration(controller)
-    form = _checked_form(definition, form)
+    form = checked_form(definition, form)
     tracks = dict(tracks or {})
     constants = {}
     for name in definition.gains:
@@ -213,7 +213,8 @@ def linear_form(
     sample.state = {name: unit(JOINTS * r) for r, name in enumerate(states)}
     command, new_state = definition.law(sample)
     command = sample.e._lift(command)
-    rows = np.vstack([sample.e._lift(new_state[name]).coefficients for name in states]).reshape(n_x, variables)
+    rows = np.zeros((0, variables))  # a law without a state has an empty x
+    rows = np.vstack([rows, *(sample.e._lift(new_state[name]).coefficients for name in states)])
     x, e, u_prev = slice(0, n_x), slice(n_x, n_x + JOINTS), slice(n_x + JOINTS, variables)
     A, B, C, D = rows[:, x], rows[:, e], command.coefficients[:, x], command.coefficients[:, e]
     if np.any(rows[:, u_prev]) or np.any(command.coefficients[:, u_prev]):

@@ -20,8 +20,8 @@ STABLE = {
     "fic": {"S_e": 10.0, "S_d": 0.01, "S_u": 1e4},
     "observer_pd": {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3},
     "model_based": {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3},
-    # a 20 Hz outer loop (K_P = ω², K_D = 2ω) on observer-PD's observer
-    "computed_torque": {"K_P": 1.6e4, "K_D": 250.0, "L_P": 3e5, "L_D": 1e3},
+    # near where the GA lands in its box (docs/model.md): a 4 Hz outer loop, ζ about 0.5
+    "computed_torque": {"K_P": 600.0, "K_D": 25.0, "L_P": 4.8e5, "L_D": 1.2e3},
 }
 
 

@@ -25,10 +25,10 @@ import numpy as np
 
 from ... import fuzzy
 from ...actuator import lag_factor
+from ...controllers.batch import checked_form
 from ...controllers.registry import REGISTRY
 from ...controllers.registry import controller as controller_declaration
 from ...cost import LoopSums
-from ...errors import InvalidParameter
 from ...robot import Robot
 from ...scenario import Prepared, Scenario, check_gains
 from ..cache import use_shared_cache
@@ -111,19 +111,19 @@ def robot_parameters(
     return np.array([values[name] for name in _kernel.PARAMETERS], dtype=np.float64)
 
 
-def _tracks(prepared: Sequence[Prepared]) -> np.ndarray:
-    """The scenarios' per-sample inputs as the kernel takes them: (S, K, N_TRACKS, 6) float64, laid out as
-    `_kernel.TRACKS` (`Prepared` fields) then `_kernel.CONTROLLER_TRACKS` (`Prepared.tracks`; 0 where the
-    scenario's controller does not read one; a (K, 6, 6) track is six rows)."""
+def _tracks(prepared: Sequence[Prepared], controller: str) -> np.ndarray:
+    """The scenarios' per-sample inputs as the kernel takes them: (S, K, R, 6) float64, laid out as
+    `_kernel.TRACKS` (`Prepared` fields) then the controller's `_kernel.CONTROLLER_TRACKS` (from
+    `Prepared.tracks`; a (K, 6, 6) track is six rows), R rows in all."""
     K = prepared[0].t.shape[0]
-    tracks = np.zeros((len(prepared), K, _kernel.N_TRACKS, 6))
+    own = _kernel.CONTROLLER_TRACKS[controller]
+    rows_in_all = len(_kernel.TRACKS) + sum(rows for _, _, rows in own)
+    tracks = np.empty((len(prepared), K, rows_in_all, 6))
     for s, one in enumerate(prepared):
         for index, field in enumerate(_kernel.TRACKS):
             tracks[s, :, index] = getattr(one, field)
-        for name, first, rows in _kernel.CONTROLLER_TRACKS:
-            values = one.tracks.get(name)
-            if values is not None:
-                tracks[s, :, first : first + rows] = np.reshape(values, (K, rows, 6))
+        for name, first, rows in own:
+            tracks[s, :, first : first + rows] = np.reshape(one.tracks[name], (K, rows, 6))
     return tracks
 
 
@@ -143,12 +143,7 @@ def run(
     and the block stops early (a block runs until its last lane diverges or the path ends).
     """
     definition = controller_declaration(controller)
-    form = (fic_form or definition.forms[0]) if definition.forms else ""
-    if (controller, form) not in _CODES:
-        raise InvalidParameter(
-            f"{controller}_form", f"must be one of {', '.join(map(repr, definition.forms))}, got {fic_form!r}"
-        )
-    code = _CODES[(controller, form)]
+    code = _CODES[(controller, checked_form(definition, fic_form))]
     names = definition.gain_names  # the canonical order: the kernel reads gain rows G0… by position
     n = np.shape(gains[names[0]])[0]
     S = len(prepared)
@@ -169,7 +164,7 @@ def run(
         code,
         float(prepared[0].sample_time),
         np.repeat(gain_array, S, axis=1),
-        _tracks(prepared),
+        _tracks(prepared, controller),
         bool(series),
         *(recorded[name] for name in _RECORDED),  # the kernel's rec_X, rec_psi, rec_tau, rec_measured
         *sums,  # the kernel's outputs are the fields of LoopSums, in order

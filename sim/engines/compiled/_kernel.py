@@ -119,15 +119,22 @@ X_REF = 0  # reference pose [m, rad]
 XD_REF = 1  # reference pose rates [m/s, rad/s]
 PSI_REF = 2  # reference joint angles, unwrapped [rad]
 NOISE = 3  # sensor noise on the measured joint angles [rad]
-FEEDFORWARD = 4  # 1 row: u_ID of Eq. 10 along the reference, of the model robot [N·m]
-INERTIA = 5  # 6 rows: M_q(ψ_ref), the model robot's joint-space inertia along the reference [kg·m²]
-PSI_DD_REF = 11  # 1 row: ψ''_ref, the joint accelerations of the reference [rad/s²]
-BIAS = 12  # 1 row: n(ψ_ref, ψ'_ref), the model robot's bias torques along the reference [N·m]
+# each controller's own tracks, after those (one controller runs per call: their rows overlap)
+MODEL_BASED_FEEDFORWARD = 4  # 1 row: u_ID of Eq. 10 along the reference, of the model robot [N·m]
+COMPUTED_TORQUE_INERTIA = 4  # 6 rows: M_q(ψ_ref), the model robot's joint-space inertia along the reference [kg·m²]
+COMPUTED_TORQUE_PSI_DD_REF = 10  # 1 row: ψ''_ref, the joint accelerations of the reference [rad/s²]
+COMPUTED_TORQUE_BIAS = 11  # 1 row: n(ψ_ref, ψ'_ref), the model robot's bias torques along the reference [N·m]
 # the `Prepared` field each scenario track is read from, in order
 TRACKS = ("X_ref", "Xd_ref", "psi_ref", "noise",)
-# each controller track: its name in `Prepared.tracks`, first row, rows
-CONTROLLER_TRACKS = (("feedforward", 4, 1), ("inertia", 5, 6), ("psi_dd_ref", 11, 1), ("bias", 12, 1),)
-N_TRACKS = 13
+# per controller, each of its tracks: its name in `Prepared.tracks`, first row, rows
+CONTROLLER_TRACKS = {
+    "pid": (),
+    "fic": (),
+    "observer_pd": (),
+    "model_based": (("feedforward", 4, 1),),
+    "computed_torque": (("inertia", 4, 6), ("psi_dd_ref", 10, 1), ("bias", 11, 1),),
+}
+N_TRACKS = 12  # the most track rows of any controller's call
 
 # workspace rows (each LANES values): first row of each quantity
 W_X = 0  # 6 rows: pose at the current sample [m, rad]
@@ -1249,12 +1256,12 @@ def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, 
             innovation3 = e3 - state_e_hat3
             innovation4 = e4 - state_e_hat4
             innovation5 = e5 - state_e_hat5
-            command0 = ws[1416 + j] * state_e_hat0 + ws[1464 + j] * state_e_hat_rate0 + tracks[s, k, FEEDFORWARD, 0]  # G0[0], G1[0]
-            command1 = ws[1424 + j] * state_e_hat1 + ws[1472 + j] * state_e_hat_rate1 + tracks[s, k, FEEDFORWARD, 1]  # G0[1], G1[1]
-            command2 = ws[1432 + j] * state_e_hat2 + ws[1480 + j] * state_e_hat_rate2 + tracks[s, k, FEEDFORWARD, 2]  # G0[2], G1[2]
-            command3 = ws[1440 + j] * state_e_hat3 + ws[1488 + j] * state_e_hat_rate3 + tracks[s, k, FEEDFORWARD, 3]  # G0[3], G1[3]
-            command4 = ws[1448 + j] * state_e_hat4 + ws[1496 + j] * state_e_hat_rate4 + tracks[s, k, FEEDFORWARD, 4]  # G0[4], G1[4]
-            command5 = ws[1456 + j] * state_e_hat5 + ws[1504 + j] * state_e_hat_rate5 + tracks[s, k, FEEDFORWARD, 5]  # G0[5], G1[5]
+            command0 = ws[1416 + j] * state_e_hat0 + ws[1464 + j] * state_e_hat_rate0 + tracks[s, k, MODEL_BASED_FEEDFORWARD, 0]  # G0[0], G1[0]
+            command1 = ws[1424 + j] * state_e_hat1 + ws[1472 + j] * state_e_hat_rate1 + tracks[s, k, MODEL_BASED_FEEDFORWARD, 1]  # G0[1], G1[1]
+            command2 = ws[1432 + j] * state_e_hat2 + ws[1480 + j] * state_e_hat_rate2 + tracks[s, k, MODEL_BASED_FEEDFORWARD, 2]  # G0[2], G1[2]
+            command3 = ws[1440 + j] * state_e_hat3 + ws[1488 + j] * state_e_hat_rate3 + tracks[s, k, MODEL_BASED_FEEDFORWARD, 3]  # G0[3], G1[3]
+            command4 = ws[1448 + j] * state_e_hat4 + ws[1496 + j] * state_e_hat_rate4 + tracks[s, k, MODEL_BASED_FEEDFORWARD, 4]  # G0[4], G1[4]
+            command5 = ws[1456 + j] * state_e_hat5 + ws[1504 + j] * state_e_hat_rate5 + tracks[s, k, MODEL_BASED_FEEDFORWARD, 5]  # G0[5], G1[5]
             ws[1320 + j] = state_e_hat0 + dt * (state_e_hat_rate0 + ws[1560 + j] * innovation0)  # C0[0], G3[0]
             ws[1328 + j] = state_e_hat1 + dt * (state_e_hat_rate1 + ws[1568 + j] * innovation1)  # C0[1], G3[1]
             ws[1336 + j] = state_e_hat2 + dt * (state_e_hat_rate2 + ws[1576 + j] * innovation2)  # C0[2], G3[2]
@@ -1280,24 +1287,24 @@ def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, 
             state_e_hat_rate3 = ws[1392 + j]  # C1[3]
             state_e_hat_rate4 = ws[1400 + j]  # C1[4]
             state_e_hat_rate5 = ws[1408 + j]  # C1[5]
-            acceleration0 = tracks[s, k, PSI_DD_REF, 0] + ws[1464 + j] * state_e_hat_rate0 + ws[1416 + j] * state_e_hat0  # G1[0], G0[0]
-            acceleration1 = tracks[s, k, PSI_DD_REF, 1] + ws[1472 + j] * state_e_hat_rate1 + ws[1424 + j] * state_e_hat1  # G1[1], G0[1]
-            acceleration2 = tracks[s, k, PSI_DD_REF, 2] + ws[1480 + j] * state_e_hat_rate2 + ws[1432 + j] * state_e_hat2  # G1[2], G0[2]
-            acceleration3 = tracks[s, k, PSI_DD_REF, 3] + ws[1488 + j] * state_e_hat_rate3 + ws[1440 + j] * state_e_hat3  # G1[3], G0[3]
-            acceleration4 = tracks[s, k, PSI_DD_REF, 4] + ws[1496 + j] * state_e_hat_rate4 + ws[1448 + j] * state_e_hat4  # G1[4], G0[4]
-            acceleration5 = tracks[s, k, PSI_DD_REF, 5] + ws[1504 + j] * state_e_hat_rate5 + ws[1456 + j] * state_e_hat5  # G1[5], G0[5]
+            acceleration0 = tracks[s, k, COMPUTED_TORQUE_PSI_DD_REF, 0] + ws[1464 + j] * state_e_hat_rate0 + ws[1416 + j] * state_e_hat0  # G1[0], G0[0]
+            acceleration1 = tracks[s, k, COMPUTED_TORQUE_PSI_DD_REF, 1] + ws[1472 + j] * state_e_hat_rate1 + ws[1424 + j] * state_e_hat1  # G1[1], G0[1]
+            acceleration2 = tracks[s, k, COMPUTED_TORQUE_PSI_DD_REF, 2] + ws[1480 + j] * state_e_hat_rate2 + ws[1432 + j] * state_e_hat2  # G1[2], G0[2]
+            acceleration3 = tracks[s, k, COMPUTED_TORQUE_PSI_DD_REF, 3] + ws[1488 + j] * state_e_hat_rate3 + ws[1440 + j] * state_e_hat3  # G1[3], G0[3]
+            acceleration4 = tracks[s, k, COMPUTED_TORQUE_PSI_DD_REF, 4] + ws[1496 + j] * state_e_hat_rate4 + ws[1448 + j] * state_e_hat4  # G1[4], G0[4]
+            acceleration5 = tracks[s, k, COMPUTED_TORQUE_PSI_DD_REF, 5] + ws[1504 + j] * state_e_hat_rate5 + ws[1456 + j] * state_e_hat5  # G1[5], G0[5]
             innovation0 = e0 - state_e_hat0
             innovation1 = e1 - state_e_hat1
             innovation2 = e2 - state_e_hat2
             innovation3 = e3 - state_e_hat3
             innovation4 = e4 - state_e_hat4
             innovation5 = e5 - state_e_hat5
-            command0 = tracks[s, k, INERTIA + 0, 0] * acceleration0 + tracks[s, k, INERTIA + 0, 1] * acceleration1 + tracks[s, k, INERTIA + 0, 2] * acceleration2 + tracks[s, k, INERTIA + 0, 3] * acceleration3 + tracks[s, k, INERTIA + 0, 4] * acceleration4 + tracks[s, k, INERTIA + 0, 5] * acceleration5 + tracks[s, k, BIAS, 0]
-            command1 = tracks[s, k, INERTIA + 1, 0] * acceleration0 + tracks[s, k, INERTIA + 1, 1] * acceleration1 + tracks[s, k, INERTIA + 1, 2] * acceleration2 + tracks[s, k, INERTIA + 1, 3] * acceleration3 + tracks[s, k, INERTIA + 1, 4] * acceleration4 + tracks[s, k, INERTIA + 1, 5] * acceleration5 + tracks[s, k, BIAS, 1]
-            command2 = tracks[s, k, INERTIA + 2, 0] * acceleration0 + tracks[s, k, INERTIA + 2, 1] * acceleration1 + tracks[s, k, INERTIA + 2, 2] * acceleration2 + tracks[s, k, INERTIA + 2, 3] * acceleration3 + tracks[s, k, INERTIA + 2, 4] * acceleration4 + tracks[s, k, INERTIA + 2, 5] * acceleration5 + tracks[s, k, BIAS, 2]
-            command3 = tracks[s, k, INERTIA + 3, 0] * acceleration0 + tracks[s, k, INERTIA + 3, 1] * acceleration1 + tracks[s, k, INERTIA + 3, 2] * acceleration2 + tracks[s, k, INERTIA + 3, 3] * acceleration3 + tracks[s, k, INERTIA + 3, 4] * acceleration4 + tracks[s, k, INERTIA + 3, 5] * acceleration5 + tracks[s, k, BIAS, 3]
-            command4 = tracks[s, k, INERTIA + 4, 0] * acceleration0 + tracks[s, k, INERTIA + 4, 1] * acceleration1 + tracks[s, k, INERTIA + 4, 2] * acceleration2 + tracks[s, k, INERTIA + 4, 3] * acceleration3 + tracks[s, k, INERTIA + 4, 4] * acceleration4 + tracks[s, k, INERTIA + 4, 5] * acceleration5 + tracks[s, k, BIAS, 4]
-            command5 = tracks[s, k, INERTIA + 5, 0] * acceleration0 + tracks[s, k, INERTIA + 5, 1] * acceleration1 + tracks[s, k, INERTIA + 5, 2] * acceleration2 + tracks[s, k, INERTIA + 5, 3] * acceleration3 + tracks[s, k, INERTIA + 5, 4] * acceleration4 + tracks[s, k, INERTIA + 5, 5] * acceleration5 + tracks[s, k, BIAS, 5]
+            command0 = tracks[s, k, COMPUTED_TORQUE_INERTIA + 0, 0] * acceleration0 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 0, 1] * acceleration1 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 0, 2] * acceleration2 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 0, 3] * acceleration3 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 0, 4] * acceleration4 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 0, 5] * acceleration5 + tracks[s, k, COMPUTED_TORQUE_BIAS, 0]
+            command1 = tracks[s, k, COMPUTED_TORQUE_INERTIA + 1, 0] * acceleration0 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 1, 1] * acceleration1 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 1, 2] * acceleration2 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 1, 3] * acceleration3 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 1, 4] * acceleration4 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 1, 5] * acceleration5 + tracks[s, k, COMPUTED_TORQUE_BIAS, 1]
+            command2 = tracks[s, k, COMPUTED_TORQUE_INERTIA + 2, 0] * acceleration0 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 2, 1] * acceleration1 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 2, 2] * acceleration2 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 2, 3] * acceleration3 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 2, 4] * acceleration4 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 2, 5] * acceleration5 + tracks[s, k, COMPUTED_TORQUE_BIAS, 2]
+            command3 = tracks[s, k, COMPUTED_TORQUE_INERTIA + 3, 0] * acceleration0 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 3, 1] * acceleration1 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 3, 2] * acceleration2 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 3, 3] * acceleration3 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 3, 4] * acceleration4 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 3, 5] * acceleration5 + tracks[s, k, COMPUTED_TORQUE_BIAS, 3]
+            command4 = tracks[s, k, COMPUTED_TORQUE_INERTIA + 4, 0] * acceleration0 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 4, 1] * acceleration1 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 4, 2] * acceleration2 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 4, 3] * acceleration3 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 4, 4] * acceleration4 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 4, 5] * acceleration5 + tracks[s, k, COMPUTED_TORQUE_BIAS, 4]
+            command5 = tracks[s, k, COMPUTED_TORQUE_INERTIA + 5, 0] * acceleration0 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 5, 1] * acceleration1 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 5, 2] * acceleration2 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 5, 3] * acceleration3 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 5, 4] * acceleration4 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 5, 5] * acceleration5 + tracks[s, k, COMPUTED_TORQUE_BIAS, 5]
             ws[1320 + j] = state_e_hat0 + dt * (state_e_hat_rate0 + ws[1560 + j] * innovation0)  # C0[0], G3[0]
             ws[1328 + j] = state_e_hat1 + dt * (state_e_hat_rate1 + ws[1568 + j] * innovation1)  # C0[1], G3[1]
             ws[1336 + j] = state_e_hat2 + dt * (state_e_hat_rate2 + ws[1576 + j] * innovation2)  # C0[2], G3[2]
@@ -1475,8 +1482,8 @@ def run_blocks(lane_scenario, p, table, controller, dt, gains, tracks, record, r
     lane_scenario: (L,) int64, the scenario s of each lane; p: (S, N_PARAMETERS) the scenarios'
     parameters (PARAMETERS); table: (49,) fuzzy rule outputs; controller: one of the controller
     codes; dt: sample time [s]; gains: (N_GAINS, L, 6) each lane's gains in the controller's canonical
-    order (unused rows 0); tracks: (S, K, N_TRACKS, 6) the scenarios' per-sample inputs (TRACKS, then
-    CONTROLLER_TRACKS: 0 where a scenario's controller does not read them);
+    order (unused rows 0); tracks: (S, K, R, 6) the scenarios' per-sample inputs (TRACKS, then the
+    controller's rows of CONTROLLER_TRACKS);
     record: whether to fill rec_X, rec_psi, rec_tau, rec_measured (K, L, 6) (NaN-filled by the caller)
     or ignore them. Outputs (filled): cost_sum, joint_sq_deg (L,), diverged_at (L,) int64, torque_peak,
     torque_sq (L, 6), saturated (L,) int64.

@@ -98,17 +98,19 @@ def render() -> str:
     src("# per-sample inputs of a scenario, tracks[s, k, TRACK + row, :]: first row, meaning")
     for index, (name, _, meaning) in enumerate(TRACKS):
         src(f"{name} = {index}  # {meaning}")
-    for name, _, rows, first, meaning in CONTROLLER_TRACKS:
-        src(f"{name} = {first}  # {rows} row{'s' if rows > 1 else ''}: {meaning}")
+    src("# each controller's own tracks, after those (one controller runs per call: their rows overlap)")
+    for tracks in CONTROLLER_TRACKS.values():
+        for name, _, rows, first, meaning in tracks:
+            src(f"{name} = {first}  # {rows} row{'s' if rows > 1 else ''}: {meaning}")
     src("# the `Prepared` field each scenario track is read from, in order")
     src("TRACKS = (" + " ".join(f'"{field}",' for _, field, _ in TRACKS) + ")")
-    src("# each controller track: its name in `Prepared.tracks`, first row, rows")
-    src(
-        "CONTROLLER_TRACKS = ("
-        + " ".join(f'("{field}", {first}, {rows}),' for _, field, rows, first, _ in CONTROLLER_TRACKS)
-        + ")"
-    )
-    src(f"N_TRACKS = {N_TRACKS}")
+    src("# per controller, each of its tracks: its name in `Prepared.tracks`, first row, rows")
+    src("CONTROLLER_TRACKS = {")
+    for controller, tracks in CONTROLLER_TRACKS.items():
+        entries = " ".join(f'("{field}", {first}, {rows}),' for _, field, rows, first, _ in tracks)
+        src(f'    "{controller}": ({entries}),')
+    src("}")
+    src(f"N_TRACKS = {N_TRACKS}  # the most track rows of any controller's call")
     src()
     src("# workspace rows (each LANES values): first row of each quantity")
     for name, rows, meaning in SLOTS:

@@ -83,11 +83,12 @@ class _Symbols(Sample):
         self.state = {name: _per_joint(lambda i, name=name: f"state_{name}{i}") for name in definition.states}
         self.track = {}
         for name, declared in definition.tracks.items():
+            row = f"{definition.name}_{name}".upper()  # its first row (layout.CONTROLLER_TRACKS)
             if len(declared.shape) == 1:
-                self.track[name] = _per_joint(lambda i, name=name: track(name.upper(), i))
-            else:  # a matrix over the joints: row r is track row r
+                self.track[name] = _per_joint(lambda i, row=row: track(row, i))
+            else:  # a matrix over the joints: its row r is track row r
                 self.track[name] = tuple(
-                    _per_joint(lambda c, name=name, r=r: track(name.upper(), c, row=r)) for r in range(JOINTS)
+                    _per_joint(lambda c, row=row, r=r: track(row, c, row=r)) for r in range(JOINTS)
                 )
         self.form = form
 

@@ -63,24 +63,26 @@ TRACKS = (
 
 
 def _controller_tracks():
-    """Every controller's tracks (`Prepared.tracks`), in the order they first appear in the registry:
-    (kernel name, name, rows, first row, meaning); a (6, 6) track is six rows, row r its matrix's row r."""
-    tracks, row = [], len(TRACKS)
-    seen = set()
-    for definition in REGISTRY.values():
+    """Per controller, its tracks (`Prepared.tracks`) in the rows after `TRACKS`, in its declaration's
+    order: (kernel name, name, rows, first row, meaning); a (6, 6) track is six rows, row r its matrix's
+    row r. One controller runs per call, so the controllers' rows overlap: a call's tracks array holds
+    its controller's rows only, and the paper's four keep the layout they had before there were more."""
+    out = {}
+    for controller, definition in REGISTRY.items():
+        entries, row = [], len(TRACKS)
         for name, track in definition.tracks.items():
-            if name in seen:
-                continue
-            seen.add(name)
             rows = 1 if len(track.shape) == 1 else track.shape[0]
-            tracks.append((name.upper(), name, rows, row, track.meaning))
+            entries.append((f"{controller}_{name}".upper(), name, rows, row, track.meaning))
             row += rows
-    return tuple(tracks), row
+        out[controller] = tuple(entries)
+    return out
 
 
-CONTROLLER_TRACKS, N_TRACKS = _controller_tracks()
-"""The controllers' tracks at tracks[s, k, FIRST + r, :] (0 in a scenario whose controller does not read
-one), and the number of track rows in all."""
+CONTROLLER_TRACKS = _controller_tracks()
+"""controller -> its tracks at tracks[s, k, FIRST + r, :], after the scenario's `TRACKS`."""
+
+N_TRACKS = len(TRACKS) + max(sum(rows for _, _, rows, _, _ in tracks) for tracks in CONTROLLER_TRACKS.values())
+"""The most track rows of any controller's call."""
 
 N_STATES = max(len(definition.states) for definition in REGISTRY.values())
 """State rows C0… of a lane: the most states of any controller (a controller's state r is row Cr)."""

@@ -281,8 +281,8 @@ def run_blocks(lane_scenario, p, table, controller, dt, gains, tracks, record, r
     lane_scenario: (L,) int64, the scenario s of each lane; p: (S, N_PARAMETERS) the scenarios'
     parameters (PARAMETERS); table: (49,) fuzzy rule outputs; controller: one of the controller
     codes; dt: sample time [s]; gains: (N_GAINS, L, 6) each lane's gains in the controller's canonical
-    order (unused rows 0); tracks: (S, K, N_TRACKS, 6) the scenarios' per-sample inputs (TRACKS, then
-    CONTROLLER_TRACKS: 0 where a scenario's controller does not read them);
+    order (unused rows 0); tracks: (S, K, R, 6) the scenarios' per-sample inputs (TRACKS, then the
+    controller's rows of CONTROLLER_TRACKS);
     record: whether to fill rec_X, rec_psi, rec_tau, rec_measured (K, L, 6) (NaN-filled by the caller)
     or ignore them. Outputs (filled): cost_sum, joint_sq_deg (L,), diverged_at (L,) int64, torque_peak,
     torque_sq (L, 6), saturated (L,) int64.

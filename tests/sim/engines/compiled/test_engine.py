@@ -29,7 +29,7 @@ CASES = {
     "observer_pd": ("observer_pd", {}, {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}),
     "model_based_gravity": ("model_based", {}, {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}),
     "model_based_full": ("model_based", {"feedforward": "full"}, {"K_P": 1e5, "K_D": 1e3, "L_P": 3e5, "L_D": 1e3}),
-    "computed_torque": ("computed_torque", {}, {"K_P": 1.6e4, "K_D": 250.0, "L_P": 3e5, "L_D": 1e3}),
+    "computed_torque": ("computed_torque", {}, {"K_P": 600.0, "K_D": 25.0, "L_P": 4.8e5, "L_D": 1.2e3}),
 }
 TRAJECTORIES = ("spiral", "sine", "square", "random")
 OBSERVER_GAINS = ("K_P", "K_D", "L_P", "L_D")

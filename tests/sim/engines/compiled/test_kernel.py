@@ -81,7 +81,7 @@ def test_a_sample_adds_the_cost_terms_of_sim_cost(rng):
     tracks = np.zeros((lanes, 1, _kernel.N_TRACKS, 6))  # one scenario per lane, K = 1
     tracks[:, 0, _kernel.X_REF] = X_ref
     tracks[:, 0, _kernel.PSI_REF] = psi_ref
-    tracks[:, 0, _kernel.FEEDFORWARD] = lane_feedforward
+    tracks[:, 0, _kernel.MODEL_BASED_FEEDFORWARD] = lane_feedforward
     unused = np.empty((1, 1, 6))
     scenarios = np.arange(lanes, dtype=np.int64)
     history = np.empty(6 * lanes)  # a delay line of depth 1: no delay
