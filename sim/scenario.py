@@ -10,7 +10,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
-from types import MappingProxyType
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -209,7 +208,7 @@ class Scenario:
             path.X,
             path.Xd,
             psi_ref,
-            MappingProxyType(tracks),
+            tracks,
             noise,
             self.sample_time,
             self.encoder_resolution or 0.0,
@@ -225,7 +224,7 @@ class Prepared(NamedTuple):
     X_ref: np.ndarray  # pose [m, rad]
     Xd_ref: np.ndarray  # rates [m/s, rad/s]
     psi_ref: np.ndarray  # joint angles, unwrapped [rad]
-    tracks: Mapping[str, np.ndarray]  # the controller's tracks by name, (K, 6) or (K, 6, 6), read-only
+    tracks: dict[str, np.ndarray]  # the controller's tracks by name, (K, 6) or (K, 6, 6), each read-only
     noise: np.ndarray  # sensor noise [rad]
     sample_time: float  # [s]
     encoder_resolution: float  # [rad], 0: not quantised

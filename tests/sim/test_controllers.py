@@ -1,6 +1,7 @@
 """The controllers: their declarations, their laws one sample at a time (each the formula of docs/model.md),
 the tracks a scenario computes for them, their loop gains and their linear state-space forms."""
 
+import pickle
 import subprocess
 import sys
 from pathlib import Path
@@ -334,3 +335,10 @@ def test_computed_torque_s_linear_form_couples_the_joints_through_the_inertia(rn
     assert diagonal.joint(0)[2].tolist() == [[2.0 * gains["K_P"], 2.0 * gains["K_D"]]]
     with pytest.raises(sim.InvalidParameter, match="inertia"):
         linear_form("computed_torque", gains, DT)
+
+
+def test_a_prepared_scenario_pickles():
+    """Its tracks are a plain dict of arrays: a scenario with its prepared inputs can go to another process."""
+    scenario = sim.Scenario(controller="computed_torque", duration=0.01)
+    prepared = pickle.loads(pickle.dumps(scenario.prepared))
+    assert all(np.array_equal(prepared.tracks[name], scenario.prepared.tracks[name]) for name in prepared.tracks)
