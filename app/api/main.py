@@ -8,14 +8,14 @@ Routes (JSON bodies; gains per joint in SI units, name -> six values; bounds log
   processes) until their job is deleted.
 - `GET /jobs?status=&limit=50&offset=0` → `{"data": [job, …], "count": total matching}`, newest first.
 - `GET /jobs/{id}` → the job: `{"id", "status", "spec", "progress": {"generation", "generations",
-  "best_cost", "best_gains"}, "result": {"cost", "e_ms", "diverged", "gains", "torque_peak",
+  "best_cost", "best_gains", "feasible"}, "result": {"cost", "e_ms", "diverged", "gains", "torque_peak",
   "torque_rms", "effort", "saturation", "objective_value", "feasible", "constraint_violation",
   "scenario_costs", "validation", "at_bound", "engine", "spec_hash"} | null, "error", "created_at",
-  "started_at", "finished_at", "attempts", "store_faults", "lost_leases", "links": {"self",
-  "history", "events", "cancel"}}`.
+  "started_at", "finished_at", "attempts", "store_faults", "lost_leases", "warnings": [{"code",
+  "message"}, …], "links": {"self", "history", "events", "cancel"}}`.
 - `GET /jobs/{id}/history` → `{"data": [row, …], "count": n}`, rows `{"generation",
   "evaluations", "best_cost", "mean_cost", "median_cost", "n_diverged", "best_gains", "elapsed_s",
-  "objective_value", "validation_cost", "front_size", "hypervolume", "best_effort"}`.
+  "objective_value", "validation_cost", "front_size", "hypervolume", "best_effort", "feasible"}`.
 - `GET /jobs/{id}/front` → `{"data": [{"cost", "effort", "e_ms", "gains", "torque_peak",
   "torque_rms", "saturation"}, …], "count": n}`, a pareto job's front so far, sorted by cost; 409
   for a job whose objective is not pareto.
@@ -39,6 +39,9 @@ Routes (JSON bodies; gains per joint in SI units, name -> six values; bounds log
   diverged), "diverged", "torque_peak", "torque_rms", "effort", "saturation", "engine", "series"}`;
   with `series=true`, `series` holds `t`, `X`, `X_ref`, `psi`, `psi_ref`, `tau` (T rows of 6).
   Bounded by HEXAROT_EVALUATE_MAX_SAMPLES (…_SERIES_SAMPLES).
+- `POST /paths/check` — body `{"csv" (a path file's text, or null: the scenario's own path), "units",
+  "scenario"}` → what a submission would refuse and warn of, the path's duration and peak speeds,
+  and a preview to draw (`workers.PathReport`); a file that is not a path → 422 naming its line.
 - `GET /healthz` → 200 `{"status": "ok", …}` when the store answers at this code's schema, else 503.
 - `GET /openapi.json` (the contract, `app.api.openapi`; committed as docs/openapi.json), `GET /docs`
   (Swagger UI), `GET /redoc`, `GET /licences`, `GET /static/…`: the API's description and its

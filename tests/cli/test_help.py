@@ -10,6 +10,7 @@ import re
 import typer.main
 
 import app.cli as cli
+from sim.names import CONTROLLERS
 from workers.versions import distribution_version
 
 
@@ -55,7 +56,7 @@ def test_help_shows_plain_metavars(run_cli):
         # none of typer's `<int range>`, `<list[str]>`, `{job_id}`, `{JOB_ID}` or `INT`
         assert not re.search(r"<[a-z][\w\[\] ]*>|\{[A-Za-z_]+\}| INT\b", text), (path, text)
     submit = run_cli("submit", "--help", env={"COLUMNS": "100"}).stdout
-    for shown in ("--url URL", "--spec FILE", "--robot FILE", "--controller [pid|fic|observer_pd|model_based]"):
+    for shown in ("--url URL", "--spec FILE", "--robot FILE", f"--controller [{'|'.join(CONTROLLERS)}]"):
         assert shown in submit, shown
     assert "--population INTEGER" in submit and "--duration FLOAT" in submit and "--bound NAME=LO:HI" in submit
     result = run_cli("result", "--help").stdout

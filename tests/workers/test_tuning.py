@@ -31,6 +31,7 @@ HISTORY_FIELDS = [
     "front_size",
     "hypervolume",
     "best_effort",
+    "feasible",
 ]
 RESULT_FIELDS = [
     "cost",

@@ -64,6 +64,10 @@ class HistoryRow(_Record):
     then, and when `feasible` turns true; from then on the best is the best feasible one.
     """
 
+    # `feasible` defaults to null for the rows and cached histories written before it existed; a
+    # response always carries it, so the document marks it required like every other field
+    model_config = ConfigDict(extra="forbid", frozen=True, json_schema_serialization_defaults_required=True)
+
     generation: int
     evaluations: int
     best_cost: float

@@ -53,6 +53,8 @@ ROW_KEYS = {
     "front_size",
     "hypervolume",
     "best_effort",
+    # revision 0006: whether the best meets every constraint
+    "feasible",
 }
 
 
@@ -66,7 +68,13 @@ def test_submit_poll_history_result(client):
     job = _submit(client)
     assert set(job) == JOB_KEYS
     assert job["status"] == "queued" and job["result"] is None and job["error"] is None
-    assert job["progress"] == {"generation": 0, "generations": 3, "best_cost": None, "best_gains": None}
+    assert job["progress"] == {
+        "generation": 0,
+        "generations": 3,
+        "best_cost": None,
+        "best_gains": None,
+        "feasible": None,
+    }
     assert job["spec"] == workers.validate_spec(SPEC).model_dump(mode="json")  # stored complete, seed kept
     assert job["links"] == {
         "self": f"/jobs/{job['id']}",
@@ -91,6 +99,7 @@ def test_submit_poll_history_result(client):
         "generations": 3,
         "best_cost": last["best_cost"],
         "best_gains": last["best_gains"],
+        "feasible": True,  # no constraints: every best is feasible
     }
     # the reported best cost is the simulation of the reported best gains, exactly, through JSON
     stored = workers.get(job["id"], store=client.app.state.store)
