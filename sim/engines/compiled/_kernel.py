@@ -205,7 +205,9 @@ def _nan_max(peak, value):
     return peak
 
 
-@njit(cache=True, error_model="numpy")
+# inlined by numba, not left to LLVM: whether LLVM inlines the FIC's six calls a sample into `_sample`
+# hangs on the size of the other controllers' branches, and once cost the FIC a tenth of its speed
+@njit(cache=True, error_model="numpy", inline="always")
 def _fuzzy(E, DE, table):
     """sim.fuzzy.infer for one pair E, DE in [-1, 1]; table: (49,) rule outputs, row DE, column E."""
     position = (E + 1.0) * 3.0

@@ -31,6 +31,7 @@ from pathlib import Path
 from .templates.layout import (
     CONTROLLER_CODES,
     CONTROLLER_TRACKS,
+    INLINE_JIT,
     JIT,
     LANES,
     N_GAINS,
@@ -117,7 +118,7 @@ def render() -> str:
         src(f"W_{name} = {OFFSETS[name]}  # {rows} rows: {meaning}")
     src(f"WS_ROWS = {ROWS}")
     src("WS_SIZE = WS_ROWS * LANES")
-    src(HELPERS.format(jit=JIT))
+    src(HELPERS.format(jit=JIT, inline_jit=INLINE_JIT))
     src()
     emit_trig(src)
     emit_prepare(src)

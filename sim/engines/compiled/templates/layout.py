@@ -205,6 +205,8 @@ def load_parameters(src: Source, names):
 
 
 JIT = 'njit(cache=True, error_model="numpy")'
+INLINE_JIT = 'njit(cache=True, error_model="numpy", inline="always")'
+"""A helper numba inlines into its callers itself (so LLVM's heuristics do not decide it)."""
 
 
 _SUMS = ("+", "-")

@@ -182,7 +182,9 @@ def _nan_max(peak, value):
     return peak
 
 
-@{jit}
+# inlined by numba, not left to LLVM: whether LLVM inlines the FIC's six calls a sample into `_sample`
+# hangs on the size of the other controllers' branches, and once cost the FIC a tenth of its speed
+@{inline_jit}
 def _fuzzy(E, DE, table):
     """sim.fuzzy.infer for one pair E, DE in [-1, 1]; table: (49,) rule outputs, row DE, column E."""
     position = (E + 1.0) * 3.0
