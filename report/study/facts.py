@@ -10,6 +10,7 @@ import math
 import numpy as np
 
 from sim.names import PATH_KINDS
+from sim.scenario import Scenario
 
 from . import findings as f
 from .conditions import shipped
@@ -74,6 +75,7 @@ def _header(result: StudyResult, record: dict) -> dict[str, str]:
         "generations": str(result.study.generations),
         "tuning_seeds": ", ".join(map(str, result.study.tuning_seeds)),
         "tuning_seed_count": str(len(result.study.tuning_seeds)),
+        "own_tuning_seeds": _own_tuning_seeds(result.study),
         "validation_seeds": f"{min(some['validation']['noise_seeds'])} to {max(some['validation']['noise_seeds'])}",
         "validation_seed_count": str(len(some["validation"]["noise_seeds"])),
         "evaluation_seeds": f"{min(result.study.evaluation_seeds)} to {max(result.study.evaluation_seeds)}",
@@ -88,6 +90,21 @@ def _header(result: StudyResult, record: dict) -> dict[str, str]:
         "random_tuned_seconds": f"{random_tuned:g}",
         "random_factor": f"{PATH_KINDS['random']['duration'] / random_tuned:g}",
     }
+
+
+def _own_tuning_seeds(study) -> str:
+    """The paths tuned on other noise seeds than the rest, and why, as a clause ("" if none)."""
+    sample_time = Scenario().sample_time
+    clauses = []
+    for path, seeds in study.path_tuning_seeds:
+        samples = PATH_KINDS[path]["duration"] / sample_time * len(seeds)
+        spiral = PATH_KINDS["spiral"]["duration"] / sample_time * len(study.tuning_seeds)
+        clauses.append(
+            f"; the {path} path over {len(seeds)} ({', '.join(map(str, seeds))}), since its "
+            f"{PATH_KINDS[path]['duration']:g} s hold {samples:,.0f} samples of noise, more than the spiral's "
+            f"{len(study.tuning_seeds)} seeds of {PATH_KINDS['spiral']['duration']:g} s ({spiral:,.0f})"
+        )
+    return "".join(clauses)
 
 
 def _paper_gains(result: StudyResult) -> dict[str, str]:

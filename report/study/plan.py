@@ -210,7 +210,9 @@ class Study:
     population, generations: the GA budget per job, the paper's (plan 1: 15 generations);
     ga_seeds: GA seeds per condition; ga_seeds_operating: at the operating point and (plan 2) at
     every σ of `focus_noise`, in every part but the search (one GA seed);
-    tuning_seeds: the noise seeds every job tunes over (robust, mean); evaluation_seeds: the noise
+    tuning_seeds: the noise seeds every job tunes over (robust, mean); path_tuning_seeds: per path,
+    the seeds instead of those (the random path's 10 s hold 10,000 samples of noise on one seed, more
+    than the spiral's three seeds of 2 s, 6,000, so one seed averages its noise as well); evaluation_seeds: the noise
     seeds of every evaluation, disjoint from those and from the validation seeds the workers draw;
     map_variants: the variants of the ranking map (the full feedforward is in the operating point
     and the ablation); map_noise, paper_noise: [rad] σ of the ranking map and of the paper's-gains
@@ -234,6 +236,7 @@ class Study:
     ga_seeds: int = 3
     ga_seeds_operating: int = 5
     tuning_seeds: tuple[int, ...] = (0, 1, 2)
+    path_tuning_seeds: tuple[tuple[str, tuple[int, ...]], ...] = (("random", (0,)),)
     evaluation_seeds: tuple[int, ...] = tuple(range(1000, 1010))
     map_noise: tuple[float, ...] = (1e-4, 1e-3, 1e-2, 3e-2)
     paper_noise: tuple[float, ...] = (0.0, 1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1)
@@ -256,10 +259,11 @@ class Study:
     fallbacks: int = 2
 
     def __post_init__(self):
-        overlap = set(self.tuning_seeds) & set(self.evaluation_seeds)
+        tuned = set(self.tuning_seeds).union(*(seeds for _, seeds in self.path_tuning_seeds))
+        overlap = tuned & set(self.evaluation_seeds)
         if overlap:
             raise ValueError(f"evaluation_seeds must be disjoint from tuning_seeds, both hold {sorted(overlap)}")
-        overlap = set(self.search_seeds) & (set(self.evaluation_seeds) | set(self.tuning_seeds))
+        overlap = set(self.search_seeds) & (set(self.evaluation_seeds) | tuned)
         if overlap:
             raise ValueError(
                 f"search_seeds must be disjoint from evaluation_seeds and tuning_seeds, both hold {sorted(overlap)}"
@@ -279,6 +283,10 @@ class Study:
             return self.ga_seeds_operating
         return self.ga_seeds
 
+    def tuned_seeds(self, path: str) -> tuple[int, ...]:
+        """The noise seeds a job on `path` tunes over (`path_tuning_seeds`, else `tuning_seeds`)."""
+        return dict(self.path_tuning_seeds).get(path, self.tuning_seeds)
+
     def tuned_duration(self, path: str) -> float | None:
         """[s] the part of `path` a job tunes on (None: all of it)."""
         own = dict(self.tuning_duration).get(path)
@@ -293,7 +301,7 @@ class Study:
         scenario: dict[str, Any] = {
             "trajectory": condition.path,
             "noise_std": condition.noise_std,
-            "seed": self.tuning_seeds[0],
+            "seed": self.tuned_seeds(condition.path)[0],
             "feedforward": variant.feedforward,
             "fic_form": variant.fic_form,
             "engine": self.engine,
@@ -308,7 +316,7 @@ class Study:
         spec: dict[str, Any] = {
             "controller": variant.controller,
             "scenario": scenario,
-            "robust": {"noise_seeds": list(self.tuning_seeds)},
+            "robust": {"noise_seeds": list(self.tuned_seeds(condition.path))},
             "ga": {"population": self.population, "generations": self.generations, "seed": ga_seed},
         }
         if bounds:

@@ -83,7 +83,8 @@ def test_evaluation_seeds_are_neither_tuning_nor_validation_seeds(tiny_run):
         for job in tuned.jobs:
             assert not evaluation & set(job.spec["robust"]["noise_seeds"])
             assert not evaluation & set(job.spec["validation"]["noise_seeds"])
-            assert job.spec["robust"]["noise_seeds"] == list(result.study.tuning_seeds)
+            path = job.spec["scenario"]["trajectory"]
+            assert job.spec["robust"]["noise_seeds"] == list(result.study.tuned_seeds(path))
     with pytest.raises(ValueError, match="disjoint"):
         Study(tuning_seeds=(0, 1), evaluation_seeds=(1, 2))
 
