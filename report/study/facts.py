@@ -92,6 +92,11 @@ def _header(result: StudyResult, record: dict) -> dict[str, str]:
     }
 
 
+def _unresolved_clause(paths: list[str]) -> str:
+    """ " (on the spiral not resolved after the adjustment)", or "" where every path is resolved."""
+    return f" (on the {', '.join(paths)} not resolved after the adjustment)" if paths else ""
+
+
 def _own_tuning_seeds(study) -> str:
     """The paths tuned on other noise seeds than the rest, and why, as a clause ("" if none)."""
     sample_time = Scenario().sample_time
@@ -252,6 +257,7 @@ def _operating(result: StudyResult) -> dict[str, str]:
         "mb_beats_opd": ", ".join(beats["observer_pd"]) or "no path",
         "mb_beats_pid": ", ".join(beats["pid"]) or "no path",
         "mb_not_beats_pid": ", ".join(p for p in paths if p not in beats["pid"]) or "no path",
+        "mb_not_beats_pid_clause": _unresolved_clause([p for p in paths if p not in beats["pid"]]),
         "op_fic_pid_spiral": words(result, "operating", sigma, "spiral", "fic", "pid", part="operating"),
         "op_fic_pid_square": words(result, "operating", sigma, "square", "fic", "pid", part="operating"),
         "op_fic_square": g(tuned(result, "operating", "fic", "square", sigma)),
@@ -263,6 +269,11 @@ def _operating(result: StudyResult) -> dict[str, str]:
         "op_pid_random_diverged": _diverged(result, "operating", "pid", "random", sigma),
         "op_fic_random_diverged": _diverged(result, "operating", "fic", "random", sigma),
         "random_diverged_at": " and ".join(random_at),
+        "random_shipped_clause": (
+            "their shipped gains do not diverge"
+            if set(random_at) == {"never"}
+            else f"their shipped gains diverge at {' and '.join(random_at)} s"
+        ),
         "full_fold": f"{min(ratio):.0f} to {max(ratio):.0f}",
         "full_less_torque": "on every path" if len(lower) == len(paths) else "on " + (", ".join(lower) or "no path"),
         "mbf_spiral": g(tuned(result, "operating", "model_based_full", "spiral", sigma), 2),

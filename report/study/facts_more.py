@@ -66,6 +66,11 @@ def _effort(result: StudyResult) -> dict[str, str]:
     return {
         "effort_limit": g(result.effort_limit),
         "effort_infeasible": " and ".join(infeasible) or "none",
+        "effort_meets": (
+            f"{' and '.join(infeasible)} cannot meet it on the tuning seeds"
+            if infeasible
+            else "every controller meets it on the tuning seeds"
+        ),
         "effort_pid_diverged": _diverged(result, "effort", "pid", sigma),
         "effort_fic_diverged": _diverged(result, "effort", "fic", sigma),
         "effort_opd": g(tuned(result, "effort", "observer_pd", "spiral", sigma), 2),

@@ -32,6 +32,21 @@ def _where(result: StudyResult, at: float | None) -> str:
     return f"{side}, at σ = {sigma_list([at])} rad"
 
 
+def _rule_unmet(result: StudyResult) -> str:
+    """Where the picked σ's own GA seeds still diverged (the fallbacks spent), a sentence saying so; else ""."""
+    point = next(p for p in result.search if p["noise_std"] == result.operating_noise)
+    lost = {k: n for k, n in (point.get("confirm_diverged") or {}).items() if n}
+    if not lost:
+        return ""
+    runs = len(result.study.search_seeds) * result.study.ga_seeds_operating * len(point["confirm_diverged"])
+    who = ", ".join(f"{result.study.variant(k).title} {n}" for k, n in lost.items())
+    return (
+        f" Its own rule is not met there: after {result.study.fallbacks} fallbacks the search stopped at it"
+        f" with {sum(lost.values())} of its {runs} confirming runs diverged ({who}), so the operating"
+        " point is where the search stopped, not a σ its rule accepts."
+    )
+
+
 def _search(result: StudyResult) -> dict[str, str]:
     study, sigma = result.study, result.operating_noise
     at = next(p for p in result.search if p["noise_std"] == sigma)["e_ms"]
@@ -52,6 +67,8 @@ def _search(result: StudyResult) -> dict[str, str]:
         "focus_noise": sigma_list(study.focus_noise),
         "search_rejected": ("σ = " + sigma_list(rejected)) if rejected else "no σ",
         "search_lost": ("σ = " + sigma_list(lost)) if lost else "no σ",
+        "search_unmet": _rule_unmet(result),
+        "op_rule_note": "; its divergence rule is not met there, section 2" if _rule_unmet(result) else "",
         "search_pid": g(at["pid"]),
         "search_fic": g(at["fic"]),
         "search_opd": g(at["observer_pd"]),
@@ -124,7 +141,20 @@ def _friction(result: StudyResult) -> dict[str, str]:
         "rho_paper_b100": f"{paper['rho_friction']:.4f}",
         "rho_tuned_b0_min": f"{min(r['rho_frictionless'] for r in tuned_rows):.4f}",
         "rho_tuned_b100_min": f"{min(r['rho_friction'] for r in tuned_rows):.4f}",
+        "fic_b0_note": _bounded_note(lost, min(r["rho_frictionless"] for r in tuned_rows)),
     }
+
+
+def _bounded_note(lost: int, rho: float) -> str:
+    """Where the frictionless FIC's runs stay bounded although its linear loop is unstable, a sentence
+    saying what that means; else ""."""
+    if lost or rho < 1.0:
+        return ""
+    return (
+        " Its runs stay bounded although its linear loop is unstable: the linear loop describes the FIC"
+        " only inside its linear region, so these runs cannot have stayed there, and for such gains the"
+        " simulation, not the linear test, decides."
+    )
 
 
 def _linear(result: StudyResult) -> dict[str, str]:
@@ -140,9 +170,9 @@ def _random(result: StudyResult) -> dict[str, str]:
     out = {"random_noise": sigma_list(result.study.random_noise)}
     lost = []
     for s in result.study.random_noise:
-        parts = [f"{f.short(k)} {f.summary(result, 'random', k, 'random', s)[2]}" for k in ("pid", "fic")]
+        counts = [str(f.summary(result, "random", k, "random", s)[2]) for k in ("pid", "fic")]
         runs = f.summary(result, "random", "pid", "random", s)[3]
-        lost.append(f"at σ = {sigma_list([s])} rad {' and '.join(parts)} of {runs}")
+        lost.append(f"{' and '.join(counts)} of {runs} runs at σ = {sigma_list([s])} rad")
     out["random_diverged"] = "; ".join(lost)
     return out
 

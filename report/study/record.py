@@ -85,7 +85,9 @@ def load_study(path) -> tuple[StudyResult, dict]:
 def study_of(data: dict) -> StudyResult:
     """A record's JSON fields as the `StudyResult` it was written from."""
     # a record written before plans were numbered is of plan 1
-    study = Study(**{"plan": 1, "path_tuning_seeds": (), **{name: _tuple(value) for name, value in data["study"].items()}})
+    study = Study(
+        **{"plan": 1, "path_tuning_seeds": (), **{name: _tuple(value) for name, value in data["study"].items()}}
+    )
     jobs = {job["result"]["spec_hash"]: Job.from_json(job) for job in data["jobs"]}
     tuned = {}
     for entry in data["conditions"]:

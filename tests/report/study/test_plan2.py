@@ -125,11 +125,16 @@ def test_the_record_keeps_the_structure_and_the_margins_of_every_shipped_gain_se
         assert row["kp"] == pytest.approx(row["S_e"] * row["S_u"])
 
 
-def test_the_committed_record_is_plan_1():
+def test_the_committed_record_is_plan_2_at_the_papers_budget_with_its_own_search_seeds():
     from pathlib import Path
 
     result, _ = load_study(Path(__file__).resolve().parents[3] / "docs" / "results" / RECORD)
-    assert result.study.plan == 1 and result.study.generations == 15
+    study = result.study
+    assert study.plan == 2 and study.generations == 20 and study.population == 100
+    assert not set(study.search_seeds) & set(study.evaluation_seeds)
+    for tuned in result.tuned.values():
+        for job in tuned.jobs:
+            assert job.spec["ga"]["generations"] == 20
 
 
 GRID = [
