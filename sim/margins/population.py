@@ -18,7 +18,9 @@ only for the gain sets still at or above α_req:
    loop_margins' inversion by rounding only (about 1e-14 relative on the default job's
    populations, far inside `TIE`).
 3. stability: the closed loop's spectral radius at every pose (loop_margins' own computation on the
-   same forms); an unstable loop's bound is 0.
+   same forms); an unstable loop's bound is 0. For a shared layout, Gershgorin's discs in the plant's
+   modes prove most poses' loops stable without their eigenvalues (`sim.margins.bound_stability`);
+   the eigenvalues are computed at the poses they do not.
 
 So a bound at or above α_req is a lower bound of the reported margin of a stable loop; a bound below
 it is the grid's value (an upper bound: stage 1), the refined one (stage 2) or 0 (unstable).
@@ -30,6 +32,15 @@ S = (I + κ P)⁻¹ = V (I + κ Λ)⁻¹ V⁻¹ with the scalar κ = (lag, delay
 inversion of I + L. It is used where cond(V) ≤ `COND_MAX` at every point, so that its difference from
 the inversion (below 1e-12 relative at the condition numbers of this robot) stays far inside `TIE`;
 elsewhere, and for other laws, S is the inversion itself.
+
+For a shared layout on such a plant the grid runs in a numba kernel (`sim.margins.bound_kernels`),
+which keeps of each joint only its largest |S_jj - 1/2|², where it is and the largest elsewhere:
+that point is the one to refine, unless the largest elsewhere is within `TIE` of it (a near tie,
+rare), when the gain set's points are found on the numpy grid. The refinement's points run in a
+kernel too: the push-through form above, or, on an undamped plant (D = 0, the default robot's),
+its modes: P(z) = V Π(z) V⁻¹ M⁻¹ with V the eigenvectors of M⁻¹ G and Π diagonal, each entry the
+hold of one mode 1/(s² + h_m), so that S = V (I + g Π Q)⁻¹ V⁻¹ (Q = V⁻¹ M⁻¹ V) is one 6 × 6 solve
+(rounding apart, the same S: tests/sim/margins/test_population.py holds each form to loop_margins').
 """
 
 from __future__ import annotations
@@ -37,13 +48,15 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+from threadpoolctl import ThreadpoolController
 
-from ..controllers.linear import linear_form
 from ..controllers.registry import controller as declaration
+from . import bound_kernels, bound_stability
 from .disk import golden_minimum
 from .frequency import grid, point_sensitivity
 from .linearise import frozen_plant
 from .loop import ControllerForms, Loop, controller_forms, controller_response
+from .shared import COND_MAX, joint_forms, kernel_forms, undamped_modes
 from .stability import spectral_radius
 
 __all__ = ["PopulationMargins", "Bound", "TIE", "COND_MAX", "GRID", "REFINED", "UNSTABLE", "MET"]
@@ -51,11 +64,12 @@ __all__ = ["PopulationMargins", "Bound", "TIE", "COND_MAX", "GRID", "REFINED", "
 TIE = 1e-7
 """Relative width within which grid values count as the same minimum, and the bound's shrink factor."""
 
-COND_MAX = 1e3
-"""Largest condition number of the plant's eigenvectors at which the diagonalised sensitivity is used."""
-
 CHUNK = 32
 """Gain sets per batch of the grid (its arrays stay near 40 MB at 20 poses)."""
+
+_BLAS = ThreadpoolController()
+"""The BLAS the process has loaded, held to one thread while a bound computes (as `loop_margins` holds
+it): the bound's matrices are small, and BLAS threads spinning beside them cost CPU time for nothing."""
 
 GRID, REFINED, UNSTABLE, MET = 1, 2, 3, 4
 """The stage that decided a gain set: below α_req on the grid, below it refined, unstable, at or above it."""
@@ -63,46 +77,13 @@ GRID, REFINED, UNSTABLE, MET = 1, 2, 3, 4
 
 class Bound(NamedTuple):
     """Per gain set (N,): alpha, the disk margin bound [1] (module docstring); stage, the stage that decided
-    it (`GRID`, `REFINED`, `UNSTABLE`, `MET`); spectral_radius, the largest over the poses (NaN where
-    stage 3 did not run)."""
+    it (`GRID`, `REFINED`, `UNSTABLE`, `MET`); spectral_radius, the largest over the poses, or for a
+    shared layout an upper bound of it where the discs proved a pose stable (NaN where stage 3 did
+    not run)."""
 
     alpha: np.ndarray
     stage: np.ndarray
     spectral_radius: np.ndarray
-
-
-def _joint_forms(controller: str, sets: np.ndarray, sample_time: float, form: str) -> tuple | None:
-    """(the six joints' forms, one joint's form) of gain sets (N, p, 6) [SI] whose law is six copies of
-    one joint's, or None where the law couples the joints or a set's gains differ between joints. The
-    joint's form: a (N, r, r), b (N, r, 1), c (N, 1, r), d (N, 1, 1).
-
-    A law that acts on each joint alone computes each joint from its own gains, so one call of
-    `linear_form` with six gain sets, one per joint, gives six sets' forms: the same numbers, joint
-    by joint, as six calls."""
-    definition = declaration(controller)
-    if any(len(track.shape) == 2 for track in definition.tracks.values()):
-        return None
-    if not np.all(sets == sets[:, :, :1]):
-        return None
-    names = definition.gain_names
-    N = sets.shape[0]
-    parts: list[tuple] = []
-    for start in range(0, N, 6):
-        these = sets[start : start + 6, :, 0]  # (≤ 6, p): one gain set per joint
-        padded = np.concatenate([these, np.repeat(these[-1:], 6 - these.shape[0], axis=0)])
-        law = linear_form(controller, dict(zip(names, padded.T, strict=True)), sample_time, form=form)
-        try:
-            parts.extend(law.joint(j) for j in range(these.shape[0]))
-        except ValueError:
-            return None
-    eye = np.eye(6)
-    a, b, c, d = (np.array([part[i] for part in parts]) for i in range(4))
-    # state r of joint j at row 6 r + j, as `linear_form` stacks them
-    A = np.einsum("nrs,ij->nrisj", a, eye).reshape(N, 1, 6 * a.shape[1], 6 * a.shape[1])
-    B = np.einsum("nr,ij->nrij", b[:, :, 0], eye).reshape(N, 1, 6 * a.shape[1], 6)
-    C = np.einsum("ns,ij->nisj", c[:, 0, :], eye).reshape(N, 1, 6, 6 * a.shape[1])
-    D = (d[:, 0, 0, None, None] * eye)[:, None]
-    return ControllerForms(A, B, C, D), ControllerForms(a[:, None], b[:, None], c[:, None], d[:, None])
 
 
 class PopulationMargins:
@@ -125,13 +106,19 @@ class PopulationMargins:
         self._eigenvalues = values  # (P, F, 6)
         # S_jj = Σ_m V_jm W_mj / (1 + κ λ_m): the weights as (P, F, m, j) for a product on the right
         self._weights = np.ascontiguousarray(vectors.transpose(0, 1, 3, 2) * inverse)
+        # the kernels' inputs: real and imaginary parts apart, each contiguous
+        self._parts = tuple(np.ascontiguousarray(part) for x in (values, self._weights) for part in (x.real, x.imag))
+        self._z = np.exp(1j * self.omega * self.plant.sample_time)
+        self._scalar = self._empty.scalar(self.omega)
+        self._modes = undamped_modes(self.plant)
+        self._modal = bound_stability.modal_plant(self.plant)
 
     # ------------------------------------------------------------------ forms and loops
     def forms(self, sets: np.ndarray) -> tuple[ControllerForms, ControllerForms | None]:
         """(the forms of gain sets (N, p, 6) [SI], one joint's form where the six are copies of it, else None)."""
         s = self.scenario
         form = s.fic_form if declaration(s.controller).forms else ""
-        joint = _joint_forms(s.controller, sets, self.plant.sample_time, form)
+        joint = joint_forms(s.controller, sets, self.plant.sample_time, form)
         if joint is not None:
             return joint
         return controller_forms(s, self.plant, sets), None
@@ -169,6 +156,14 @@ class PopulationMargins:
         """(α_grid (len(rows), 6), the points to refine): with `required`, the (row, pose, index, joint) of
         every gain set at or above it on the grid within `TIE` of its joint's grid minimum, found while
         the chunk's sweep is at hand rather than in a second sweep."""
+        if joint is not None and self.diagonal:
+            return self._kernel_grid(loop, rows, joint, required)
+        return self._numpy_grid(loop, rows, joint, required)
+
+    def _numpy_grid(
+        self, loop: Loop, rows: np.ndarray, joint: ControllerForms | None, required: float | None = None
+    ) -> tuple[np.ndarray, tuple]:
+        """`_grid_alpha` on numpy's whole grid, chunk by chunk."""
         out = np.empty((rows.size, 6))
         ties = [np.empty(0, dtype=int)] * 4
         for start in range(0, rows.size, CHUNK):
@@ -186,6 +181,36 @@ class PopulationMargins:
                     for old, new in zip(ties, (passed[found[0]] + start, *found[1:]), strict=True)
                 ]
         return out, tuple(ties)
+
+    def _kernel_grid(
+        self, loop: Loop, rows: np.ndarray, joint: ControllerForms, required: float | None
+    ) -> tuple[np.ndarray, tuple]:
+        """`_grid_alpha` of a shared layout on a plant that diagonalises, by `bound_kernels.grid_extremes`:
+        each joint's grid maximum of |S_jj - 1/2|², where it is, and the largest elsewhere. Where that
+        one is within `TIE` of the maximum (a near tie, rare), the gain set's points are found on the
+        numpy grid instead; else the maximum's point is the one point to refine."""
+        forms = kernel_forms(joint, rows)
+        n, F = rows.size, self.omega.size
+        kr, ki = np.empty((F, n)), np.empty((F, n))
+        bound_kernels.loop_factors(*forms, self._z, self._scalar, kr, ki)
+        first, second, where = np.empty((6, n)), np.empty((6, n)), np.empty((6, n), dtype=np.int64)
+        bound_kernels.grid_extremes(kr, ki, *self._parts, first, second, where)
+        with np.errstate(divide="ignore"):
+            least = 1.0 / np.sqrt(first.T)  # (n, 6)
+        if required is None:
+            return least, (np.empty(0, dtype=int),) * 4
+        passed = np.flatnonzero(least.min(axis=1) >= required)
+        near = np.any(second[:, passed] * (1.0 + TIE) ** 2 >= first[:, passed], axis=0)
+        alone = passed[~near]
+        pose, index = np.divmod(where[:, alone].T.ravel(), F)
+        ties = [np.repeat(alone, 6), pose, index, np.tile(np.arange(6), alone.size)]
+        for row in passed[near]:
+            distance = self._distance(loop, rows[row : row + 1], joint)[0]  # (P, F, 6)
+            found = np.nonzero(distance * (1.0 + TIE) ** 2 >= distance.max(axis=(0, 1)))
+            ties = [
+                np.concatenate([old, new]) for old, new in zip(ties, (np.full(found[0].size, row), *found), strict=True)
+            ]
+        return least, tuple(ties)
 
     # ------------------------------------------------------------------ the refinement
     def _refined(
@@ -210,7 +235,8 @@ class PopulationMargins:
         With one joint's form, K = g I, g = scalar · k the r-state form's response, and P = C_p (zI - Φ)⁻¹ Γ:
         then S = (I + g P)⁻¹ = I - g C_p (zI - Φ + g Γ C_p)⁻¹ Γ (the push-through identity), so that
         S_jj = 1 - g C_p,j (zI - Φ + g Γ C_p)⁻¹ Γ_j is one 12-state solve with one right-hand side, in
-        place of the plant's solve with six and the inversion of I + L."""
+        place of the plant's solve with six and the inversion of I + L; on an undamped plant, one
+        6 × 6 solve in its modes (module docstring)."""
         rows = np.arange(gains.size)
         if joint is None:
 
@@ -219,29 +245,55 @@ class PopulationMargins:
                 return 1.0 / np.abs(S[rows, joints, joints] - 0.5)
 
             return at
-        forms = ControllerForms(*(part[gains, 0] for part in joint))
-        Phi, Gamma = self.plant.Phi[pose], self.plant.Gamma[pose]
-        n = Phi.shape[-1]
-        feedback = np.zeros(Phi.shape)
-        feedback[:, :, :6] = Gamma  # Γ C_p: C_p reads the first six states, ψ
-        column = Gamma[rows, :, joints][:, :, None] + 0j  # Γ_j (M, 12, 1)
-        T = self.plant.sample_time
+        forms = kernel_forms(joint, np.arange(joint.A.shape[0]))
+        plant = self.plant
+        Phi, Gamma = np.ascontiguousarray(plant.Phi), np.ascontiguousarray(plant.Gamma)
+        indices = [np.ascontiguousarray(x, dtype=np.int64) for x in (gains, pose, joints)]
+
+        modes = self._modes
 
         def at(log_omega):
-            omega = np.exp(log_omega)
-            z = np.exp(1j * omega * T)
-            g = controller_response(forms, z)[:, 0, 0] * loop.scalar(omega)  # (M,)
-            closed = z[:, None, None] * np.eye(n) - Phi + g[:, None, None] * feedback
-            x = np.linalg.solve(closed, column)[rows, joints, 0]
-            return 1.0 / np.abs(0.5 - g * x)
+            out = np.empty(rows.size)
+            omega = np.ascontiguousarray(np.exp(log_omega))
+            T, lag, delay = plant.sample_time, loop.lag, loop.delay
+            if modes is not None:
+                bound_kernels.undamped_alphas(*forms, *modes, *indices, omega, T, lag, delay, out)
+            else:
+                bound_kernels.point_alphas(*forms, Phi, Gamma, *indices, omega, T, lag, delay, out)
+            return out
 
         return at
 
     # ------------------------------------------------------------------ the three stages
+    # ------------------------------------------------------------------ stability
+    def _radius(self, loop: Loop, rows: np.ndarray, joint: ControllerForms | None) -> np.ndarray:
+        """The largest spectral radius over the poses (len(rows),) of the gain sets `rows`, or, for a shared
+        layout, a bound of it: Gershgorin's discs in the plant's modes where they prove it below 1
+        (`bound_stability`), the eigenvalues (`loop_margins`' own computation) at the other poses."""
+
+        def subset(which):
+            return Loop(
+                self.plant, ControllerForms(*(part[which] for part in loop.forms)), lag=loop.lag, delay=loop.delay
+            )
+
+        if joint is None:
+            return spectral_radius(subset(rows)).max(axis=1)
+        a, b, c, d = kernel_forms(joint, rows)
+        radius = bound_stability.certificates(
+            *self._modal, *bound_stability.mode_rows(a, b, c, d, loop.lag, loop.delay)
+        )
+        which, pose = np.nonzero(~(radius < 1.0 - bound_stability.MARGIN))
+        if which.size:
+            radius[which, pose] = spectral_radius(subset(rows[which]), pairs=pose)[:, 0]
+        return radius.max(axis=1)
+
     def bound(self, sets: np.ndarray, required: float) -> Bound:
         """The bound of gain sets (N, p, 6) [SI, the controller's gain order] against α_req = `required` [1]
         (module docstring)."""
-        sets = np.asarray(sets, dtype=float)
+        with _BLAS.limit(limits=1, user_api="blas"):
+            return self._bound(np.asarray(sets, dtype=float), required)
+
+    def _bound(self, sets: np.ndarray, required: float) -> Bound:
         N = sets.shape[0]
         forms, joint = self.forms(sets)
         loop = self._loop(forms)
@@ -255,8 +307,7 @@ class PopulationMargins:
             stage[rows] = REFINED
             rows = rows[alpha[rows] >= required]
         if rows.size:
-            subset = Loop(self.plant, ControllerForms(*(part[rows] for part in forms)), lag=loop.lag, delay=loop.delay)
-            rho[rows] = spectral_radius(subset).max(axis=1)
+            rho[rows] = self._radius(loop, rows, joint)
             unstable = rows[~(rho[rows] < 1.0)]
             alpha[unstable] = 0.0
             stage[rows] = MET

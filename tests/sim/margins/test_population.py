@@ -1,15 +1,17 @@
 """sim.margins.population: the bound a tuning constraint checks never says a disk margin is met that
 loop_margins reports missed, over many random gain sets of every controller, with the shared and the
-per-joint gains, a lag and a delay; its grid is loop_margins' grid; its forms are loop_margins' forms."""
+per-joint gains, a lag and a delay, on an undamped and a damped plant; its grid is loop_margins'
+grid; its forms are loop_margins' forms; its kernels (sim.margins.bound_kernels) are its numpy forms."""
 
 import numpy as np
 import pytest
 
 import sim
-from sim.margins import loop_margins
+from sim.margins import bound_kernels, bound_stability, loop_margins, population, shared
 from sim.margins.frequency import grid, sweep
 from sim.margins.loop import Loop, controller_forms
 from sim.margins.population import GRID, MET, REFINED, TIE, UNSTABLE, PopulationMargins
+from sim.margins.stability import spectral_radius
 from sim.names import CONTROLLERS
 from tests.helpers.plant import STABLE
 
@@ -63,6 +65,14 @@ def test_with_a_lag_a_delay_and_per_joint_gains():
     scenario = _scenario("pid", robot=robot, delay_samples=1)
     _never_met_when_missed(scenario, _gain_sets("pid", 10, seed=7, per_joint=True))
     _never_met_when_missed(scenario, _gain_sets("pid", 10, seed=8))
+
+
+@pytest.mark.parametrize("robot", [{"b": 20.0}, {"coulomb": 30.0}], ids=["viscous", "coulomb"])
+def test_on_a_damped_plant(robot):
+    """A damped plant has no undamped modes: the refinement's points are the 12-state push-through."""
+    scenario = _scenario("model_based", robot=sim.Robot(**robot), delay_samples=1)
+    check, _ = _never_met_when_missed(scenario, _gain_sets("model_based", 12, seed=12))
+    assert check._modes is None
 
 
 @pytest.mark.slow
@@ -120,12 +130,15 @@ def test_coupled_laws_and_per_joint_gains_take_the_full_forms():
 
 
 @pytest.mark.parametrize("controller", ["model_based", "pid", "fic"])
-def test_the_refinements_point_is_loop_margins_point(controller):
-    """The push-through S_jj of a shared layout (`_point_alpha`) is loop_margins' inversion but for rounding."""
-    robot = sim.Robot(actuator_time_constant=0.002)
+@pytest.mark.parametrize("damping", [0.0, 20.0], ids=["undamped", "damped"])
+def test_the_refinements_point_is_loop_margins_point(controller, damping):
+    """S_jj of a shared layout at a point (`_point_alpha`: an undamped plant's modes, a damped one's
+    push-through) is loop_margins' inversion but for rounding."""
+    robot = sim.Robot(actuator_time_constant=0.002, b=damping)
     scenario = _scenario(controller, robot=robot, delay_samples=1)
     sets = _gain_sets(controller, 12, seed=4)
     check = PopulationMargins(scenario)
+    assert (check._modes is None) == (damping > 0)
     forms, joint = check.forms(sets)
     assert joint is not None
     loop = check._loop(forms)
@@ -136,3 +149,106 @@ def test_the_refinements_point_is_loop_margins_point(controller):
     fast = check._point_alpha(loop, gains, pose, joints, joint)(log_omega)
     slow = check._point_alpha(loop, gains, pose, joints, None)(log_omega)  # point_sensitivity: loop_margins' own
     np.testing.assert_allclose(fast, slow, rtol=1e-10)
+
+
+@pytest.mark.parametrize("controller", ["model_based", "pid", "fic"])
+def test_the_grid_kernel_is_the_numpy_grid(controller):
+    """`bound_kernels.grid_extremes` keeps each joint's largest |S_jj - 1/2|², where it is and the largest
+    elsewhere, of the numpy grid's distances (`_distance`)."""
+    scenario = _scenario(controller, robot=sim.Robot(actuator_time_constant=0.002), delay_samples=2)
+    sets = _gain_sets(controller, 7, seed=6)
+    check = PopulationMargins(scenario)
+    forms, joint = check.forms(sets)
+    loop = check._loop(forms)
+    rows = np.arange(sets.shape[0])
+    kr, ki = np.empty((check.omega.size, rows.size)), np.empty((check.omega.size, rows.size))
+    bound_kernels.loop_factors(*shared.kernel_forms(joint, rows), check._z, check._scalar, kr, ki)
+    first, second, where = np.empty((6, rows.size)), np.empty((6, rows.size)), np.empty((6, rows.size), dtype=np.int64)
+    bound_kernels.grid_extremes(kr, ki, *check._parts, first, second, where)
+    distance = check._distance(loop, rows, joint).reshape(rows.size, -1, 6)  # (n, P F, 6)
+    ordered = np.sort(distance, axis=1)
+    np.testing.assert_allclose(first.T, ordered[:, -1], rtol=1e-12)
+    np.testing.assert_allclose(second.T, ordered[:, -2], rtol=1e-12)
+    picked = np.take_along_axis(distance, where.T[:, None, :], axis=1)[:, 0]
+    np.testing.assert_allclose(picked, ordered[:, -1], rtol=1e-12)
+
+
+@pytest.mark.parametrize("tie", [TIE, 0.05], ids=["TIE", "wide"])
+def test_the_kernels_points_to_refine_are_the_numpy_grids(monkeypatch, tie):
+    """The points the kernel's grid hands to the refinement are those of the numpy grid: each joint's
+    maximum alone, or, where another point is within the tie's width (forced with a wide one), all
+    of them, found on the numpy grid."""
+    monkeypatch.setattr(population, "TIE", tie)
+    scenario = _scenario("model_based")
+    sets = _gain_sets("model_based", 16, seed=3)
+    check = PopulationMargins(scenario)
+    forms, joint = check.forms(sets)
+    loop = check._loop(forms)
+    rows = np.arange(sets.shape[0])
+    fast, fast_ties = check._kernel_grid(loop, rows, joint, 0.2)
+    slow, slow_ties = check._numpy_grid(loop, rows, joint, 0.2)
+    np.testing.assert_allclose(fast, slow, rtol=1e-12)
+    assert sorted(zip(*fast_ties, strict=True)) == sorted(zip(*slow_ties, strict=True))
+    if tie > TIE:
+        assert len(fast_ties[0]) > 6 * len(np.unique(fast_ties[0]))  # near ties were there to find
+
+
+@pytest.mark.parametrize(
+    "controller, robot, delay, share",
+    [
+        ("model_based", {}, 0, 0.9),  # the default job's loop: the discs decide nearly every pose
+        ("model_based", {"actuator_time_constant": 0.002}, 2, 0.0),
+        ("pid", {"b": 20.0}, 1, 0.5),
+        ("fic", {"coulomb": 30.0}, 0, 0.5),
+    ],
+)
+def test_the_discs_bound_the_spectral_radius_from_above(controller, robot, delay, share):
+    """Gershgorin's discs in the plant's modes (`bound_stability`) never put the spectral radius below the
+    eigenvalues' (they bound it from above), never prove an unstable pose stable, and prove most of a
+    stable population's poses stable where the coupling is weak (a delay's and a lag's loops are
+    closer to the unit circle: fewer): the eigenvalues are left for the rest."""
+    scenario = _scenario(controller, robot=sim.Robot(**robot), delay_samples=delay)
+    sets = _gain_sets(controller, 24, seed=21)
+    check = PopulationMargins(scenario)
+    forms, joint = check.forms(sets)
+    loop = check._loop(forms)
+    rows = np.arange(sets.shape[0])
+    rows_, torque = bound_stability.mode_rows(*shared.kernel_forms(joint, rows), loop.lag, loop.delay)
+    discs = bound_stability.certificates(*check._modal, rows_, torque)
+    exact = spectral_radius(loop)  # (N, P)
+    assert np.all(discs >= exact * (1.0 - 1e-12))
+    proved = discs < 1.0 - bound_stability.MARGIN
+    assert np.all(exact[proved] < 1.0)
+    stable = exact < 0.999
+    assert stable.sum() >= 5 and proved[stable].mean() >= share, proved[stable].mean()
+    # and the bound's stage 3 answers what the eigenvalues answer, per gain set
+    np.testing.assert_array_equal(check._radius(loop, rows, joint) < 1.0, exact.max(axis=1) < 1.0)
+
+
+@pytest.mark.parametrize("lag, delay", [(0.0, 0), (0.002, 2)], ids=["plain", "lag-delay"])
+def test_the_modes_blocks_are_the_closed_loop_in_the_inertias_eigenvectors(lag, delay):
+    """`modal_plant` and `mode_rows` give `Loop.closed`'s matrix in the inertia's eigenvectors, each mode's
+    states together: its blocks B_m on the diagonal, the coupling only in the plant's rows."""
+    scenario = _scenario("pid", robot=sim.Robot(actuator_time_constant=lag, b=5.0), delay_samples=delay)
+    sets = _gain_sets("pid", 3, seed=5)
+    check = PopulationMargins(scenario)
+    forms, joint = check.forms(sets)
+    loop = check._loop(forms)
+    Phi4, Gamma3 = check._modal
+    rows, torque = bound_stability.mode_rows(*shared.kernel_forms(joint, np.arange(3)), loop.lag, loop.delay)
+    n, s = rows.shape[:2]
+    P = Phi4.shape[0]
+    built = np.zeros((n, P, 6, s, 6, s))
+    for m in range(6):
+        built[:, :, m, 2:, m, :] = rows[:, None, 2:, :]
+    built[:, :, :, 0:2, :, 0:2] += Phi4[None]
+    built[:, :, :, 0:2, :, :] += Gamma3[None, :, :, :, :, None] * torque[:, None, None, None, None, :]
+    _, W = np.linalg.eigh(check.plant.M)
+    T = np.zeros((P, 12, 12))
+    T[:, :6, :6] = T[:, 6:, 6:] = W
+    plant = check.plant._replace(
+        Phi=np.swapaxes(T, 1, 2) @ check.plant.Phi @ T, Gamma=np.swapaxes(T, 1, 2) @ check.plant.Gamma @ W
+    )
+    closed = Loop(plant, forms, lag=loop.lag, delay=loop.delay).closed()
+    order = np.argsort(np.arange(6 * s) % 6, kind="stable")
+    np.testing.assert_allclose(built.reshape(n, P, 6 * s, 6 * s), closed[..., order][..., order, :], atol=1e-12)
