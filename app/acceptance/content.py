@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from .sheet import Sheet
-from .verdicts import Verdict
+from .verdicts import Verdict, limit_text
 
 __all__ = ["Table", "Section", "sections", "SECTION_TITLES", "number"]
 
@@ -75,7 +75,7 @@ def _goals(sheet: Sheet) -> tuple:
         ("path", f"{s['trajectory']} {s.get('trajectory_params') or ''}".strip()),
         ("sample time, noise σ, seed", f"{s['sample_time']} s, {s['noise_std']} rad, {s['seed']}"),
         ("objective", objective.get("kind", "eq12")),
-        ("constraints", ", ".join(f"{k} ≤ {v}" for k, v in constraints.items()) or "none"),
+        ("constraints", ", ".join(limit_text(k, v) for k, v in constraints.items()) or "none"),
         (
             "optimiser",
             f"{(spec.get('algorithm') or {}).get('name', 'ga')}, population {spec['ga']['population']}, "

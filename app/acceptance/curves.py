@@ -1,11 +1,12 @@
 """The margins' curves a report draws: the disk margin against frequency at the worst pose, the
 disk margin along the path, and python-control's multi-loop disk margin at the worst pose.
 
-Every number here is `sim.margins`' (its frozen plant, loop, grid, sensitivity and μ bound), read at
-finer grain than `sim.margins.loop_margins` returns it: `loop_margins` keeps the worst over poses and
-frequencies, a plot needs the values at each. python-control (`control.disk_margins`, which calls
-SLICOT's AB13MD through slycot for a MIMO loop) is the independent check of the multi-loop bound: it
-is handed the same discrete loop L = lag · z⁻ᵈ · K · P at the worst pose as a state-space system.
+Every number but python-control's is `sim.margins.curves.disk_margin_curves`' (the margins' own
+frozen plant, loop, grid, sensitivity and μ bound, at each pose and frequency rather than the worst
+`sim.margins.loop_margins` keeps). python-control (`control.disk_margins`, which calls SLICOT's
+AB13MD through slycot for a MIMO loop) is the independent check of the multi-loop bound: it is
+handed the same discrete loop L = lag · z⁻ᵈ · K · P at the worst pose (`LoopParts`) as a
+state-space system.
 """
 
 from __future__ import annotations
@@ -16,10 +17,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from sim.margins.disk import disk_gain_db, mu_upper
-from sim.margins.frequency import grid, point_sensitivity, sweep
-from sim.margins.report import prepare
-from sim.margins.stability import spectral_radius
+from sim.margins import LoopParts, disk_margin_curves
+from sim.margins.disk import disk_gain_db
 
 __all__ = ["Curves", "margin_curves", "python_control_margin"]
 
@@ -58,25 +57,28 @@ def margin_curves(
     frozen every `pose_step` [s]; the worst pose the one at `worst_time` [s] (the reported margin's).
     None for a loop unstable at some pose, which has no margins."""
     one = {name: np.asarray(value, dtype=float)[None, :] for name, value in gains.items()}
-    scenario, plant, loop, _ = prepare(None, scenario, scenario.controller, one, pose_step)
-    if spectral_radius(loop).max() >= 1.0:
+    found = disk_margin_curves(scenario, one, pose_step=pose_step, at_time=worst_time)
+    if found is None:
         return None
-    omega = grid(plant.sample_time)
-    swept = sweep(loop, omega, np.array([0]))
-    pose = int(np.argmin(np.abs(plant.times - (worst_time or 0.0))))
-    S = point_sensitivity(loop, omega, np.zeros(omega.size, dtype=int), np.full(omega.size, pose))
-    joint_alpha = 1.0 / np.abs(np.einsum("fii->fi", S) - 0.5)
-    multi_alpha = 1.0 / mu_upper(S - 0.5 * np.eye(6))
-    control_alpha, note = python_control_margin(loop, pose, omega)
-    return Curves(omega, joint_alpha, multi_alpha, control_alpha, note, plant.times.copy(), swept.disk[0], pose)
+    control_alpha, note = python_control_margin(found.loop, found.omega)
+    return Curves(
+        found.omega,
+        found.joint_alpha,
+        found.multi_alpha,
+        control_alpha,
+        note,
+        found.times,
+        found.path_alpha,
+        found.pose,
+    )
 
 
-def _state_space_loop(control, loop, pose: int):
-    """L = lag · z⁻ᵈ · K · P at frozen pose `pose` for gain set 0 of `loop`, as a python-control system."""
-    ts = loop.plant.sample_time
+def _state_space_loop(control, loop: LoopParts):
+    """L = lag · z⁻ᵈ · K · P of `loop` as a python-control system."""
+    ts = loop.sample_time
     sensor = np.hstack([np.eye(6), np.zeros((6, 6))])
-    plant = control.ss(loop.plant.Phi[pose], loop.plant.Gamma[pose], sensor, np.zeros((6, 6)), dt=ts)
-    A, B, C, D = (part[0, pose if part.shape[1] > 1 else 0] for part in loop.forms)
+    plant = control.ss(loop.Phi, loop.Gamma, sensor, np.zeros((6, 6)), dt=ts)
+    A, B, C, D = loop.A, loop.B, loop.C, loop.D
     L = (control.ss(A, B, C, D, dt=ts) if A.shape[0] else control.ss([], [], [], D, dt=ts)) * plant
     if loop.delay:
         n = 6 * loop.delay
@@ -93,15 +95,15 @@ def _state_space_loop(control, loop, pose: int):
     return L
 
 
-def python_control_margin(loop, pose: int, omega: np.ndarray) -> tuple[np.ndarray | None, str]:
-    """(python-control's multi-loop disk margin α per frequency of `omega` (F,) [rad/s] at `pose`, a
-    note): None with the reason where python-control or slycot is missing."""
+def python_control_margin(loop: LoopParts, omega: np.ndarray) -> tuple[np.ndarray | None, str]:
+    """(python-control's multi-loop disk margin α per frequency of `omega` (F,) [rad/s] of `loop` (one
+    pose's `LoopParts`), a note): None with the reason where python-control or slycot is missing."""
     try:
         import control
         import slycot  # noqa: F401 - control.disk_margins needs it for a MIMO loop
     except ImportError as exc:
         return None, f"python-control with slycot is not installed ({exc.name})"
-    L = _state_space_loop(control, loop, pose)
+    L = _state_space_loop(control, loop)
     with warnings.catch_warnings():
         # python-control warns of frequencies above Nyquist for discrete systems; the grid ends at π/T_s
         warnings.simplefilter("ignore")

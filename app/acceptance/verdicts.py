@@ -16,10 +16,17 @@ from sim.margins.disk import disk_gain_db, disk_phase_deg
 
 from .sheet import Sheet
 
-__all__ = ["Verdict", "verdicts", "DEFAULT_MIN_GM_DB", "DEFAULT_MIN_PM_DEG"]
+__all__ = ["Verdict", "verdicts", "DEFAULT_MIN_GM_DB", "DEFAULT_MIN_PM_DEG", "MARGIN_LIMITS", "limit_text"]
 
 DEFAULT_MIN_GM_DB = 6.0
 DEFAULT_MIN_PM_DEG = 45.0
+
+MARGIN_LIMITS = {
+    "disk_gain_margin_min_db": ("disk_gain_margin_db", "disk gain margin", " dB"),
+    "disk_phase_margin_min_deg": ("disk_phase_margin_deg", "disk phase margin", "°"),
+}
+"""The job's margin constraints (lower limits): name -> (the reported margin's field, what it is, its
+unit as printed). The other constraints are upper limits."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,6 +51,35 @@ def _deg(value: float | None) -> str:
     return "none (no crossover)" if value is None else f"{value:.3f}°"
 
 
+def limit_text(name: str, limit: float) -> str:
+    """A constraint of the spec as the report prints it: `name ≥ limit unit` for a margin, `name ≤ limit` else."""
+    if name in MARGIN_LIMITS:
+        return f"{name} ≥ {limit:g}{MARGIN_LIMITS[name][2]}"
+    return f"{name} ≤ {limit:g}"
+
+
+def _margin_constraints(sheet: Sheet) -> list[Verdict]:
+    """A verdict per margin constraint of the job: its reported margin against the job's own limit."""
+    limits = {
+        k: v for k, v in (sheet.job["spec"].get("constraints") or {}).items() if k in MARGIN_LIMITS and v is not None
+    }
+    out = []
+    m = sheet.margins
+    for name, limit in limits.items():
+        field, what, unit = MARGIN_LIMITS[name]
+        check = f"job's margin constraint {name}: the reported {what} (worst joint and pose)"
+        if m is None:
+            out.append(Verdict(check, "not computed", f"≥ {limit:g}{unit}", None))
+        elif not m["stable"]:
+            out.append(Verdict(check, "none: the linearised loop is unstable", f"≥ {limit:g}{unit}", False))
+        else:
+            value = m[field]
+            shown = _db(value) if unit == " dB" else _deg(value)
+            passed = _at_least(value, limit, none_passes=unit == " dB")
+            out.append(Verdict(check, shown, f"≥ {limit:g}{unit}", passed))
+    return out
+
+
 def _at_least(value: float | None, limit: float, *, none_passes: bool) -> bool:
     if value is None:
         return none_passes
@@ -65,6 +101,7 @@ def verdicts(sheet: Sheet, *, min_gm_db: float, min_pm_deg: float) -> list[Verdi
             "every constraint of the spec met",
             bool(sheet.figures.get("feasible")),
         ),
+        *_margin_constraints(sheet),
     ]
     m = sheet.margins
     if m is None:

@@ -17,5 +17,6 @@ __getattr__, __dir__, __all__ = lazy_loader.attach(
         "drift": ["gain_drift", "FACTORS"],
         "linearise": ["FrozenPlant", "frozen_plant"],
         "boundary": ["factor_boundary", "delay_boundary", "held_path", "limiting_poses"],
+        "curves": ["disk_margin_curves", "DiskCurves", "LoopParts"],
     },
 )

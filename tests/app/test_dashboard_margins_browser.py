@@ -2,30 +2,42 @@
 headless Chromium against a real service and worker: the summary (stable, the worst disk margin,
 the loop-gain factor range), one row per joint with its margins, the drift's runs; a result stored
 before margins says they were not computed; a pareto job's front point shows its margins. It plots
-the margins' two curves (GET /jobs/{id}/margins/curves) and opens the acceptance report, with a
-token too (fetched with the header, opened as a blob).
+the margins' two curves (GET /jobs/{id}/margins/curves) with the thresholds' lines (the job's own
+margin limits, or the report's defaults, 6 dB and 45°, as α and as dB) and opens the acceptance
+report, with a token too (fetched with the header, opened as a blob).
 
 Skipped, saying why, where Playwright or Chromium is missing.
 """
 
 from __future__ import annotations
 
+import json
+
 import httpx
 import pytest
 from sqlalchemy import create_engine, update
 
-from app.acceptance import SECTION_TITLES
+from app.acceptance import DEFAULT_MIN_GM_DB, DEFAULT_MIN_PM_DEG, SECTION_TITLES
+from sim.margins.disk import disk_gain_db
 from tests.helpers.jobs import ENGINE
 from tests.helpers.processes import free_port, start_cli, stop_all
 from tests.helpers.stack import FAST_QUEUE_ENV as FAST_QUEUE
 from tests.helpers.stack import finished_job, store_env, submit_job, wait_healthy
 from workers.store.models import JobRow
+from workers.tuning.margin_bound import least_alpha
 
 from .chromium import BROWSER_TEST, fresh_page, page_problems
 
 pytestmark = BROWSER_TEST
 
 TOKEN = "margins-token-7"
+
+THRESHOLDS_OF = """async (constraints) => {
+  const base = document.querySelector('script[type="module"]').src;
+  const module = await import(new URL("views/margin_plots.js", base).href);
+  return module.thresholds(constraints);
+}"""
+"""The dashboard's threshold lines of a job's constraints, from the page's own module."""
 
 SMALL = {"scenario": {"duration": 0.4, "engine": ENGINE}, "ga": {"population": 8, "generations": 3, "seed": 2}}
 
@@ -166,6 +178,24 @@ def test_the_job_page_plots_the_margins_curves(stack, page):
     title = frequency.locator(".u-title").inner_text()
     assert f"t = {curves['worst_time']:.3g} s" in title or f"t = {curves['worst_time']} s" in title
     assert "joint 1" in path.locator(".u-legend").inner_text()
+    # the report's default thresholds (the job asks for no margin), as α and as the disk gain margin
+    gm = least_alpha("disk_gain_margin_min_db", DEFAULT_MIN_GM_DB)
+    pm = least_alpha("disk_phase_margin_min_deg", DEFAULT_MIN_PM_DEG)
+    assert json.loads(frequency.get_attribute("data-thresholds")) == pytest.approx([gm, pm], rel=1e-12)
+    assert json.loads(path.get_attribute("data-thresholds")) == pytest.approx(
+        [DEFAULT_MIN_GM_DB, float(disk_gain_db(pm))]
+    )
+    assert f"{DEFAULT_MIN_GM_DB:g} dB gain margin (the report's default, α {gm:.3f})" in legend
+    assert f"{DEFAULT_MIN_PM_DEG:g}° phase margin (the report's default, α {pm:.3f}" in legend
+    assert f"{DEFAULT_MIN_PM_DEG:g}° phase margin" in path.locator(".u-legend").inner_text()
+    # a job's own margin limits replace the defaults: only the limits it sets are drawn
+    own = page.evaluate(THRESHOLDS_OF, {"disk_gain_margin_min_db": 3.0, "disk_phase_margin_min_deg": None})
+    assert [line["alpha"] for line in own] == pytest.approx([least_alpha("disk_gain_margin_min_db", 3.0)], rel=1e-12)
+    assert own[0]["label"].startswith("3 dB gain margin (the job's limit")
+    own = page.evaluate(THRESHOLDS_OF, {"disk_phase_margin_min_deg": 30.0})
+    assert [line["db"] for line in own] == pytest.approx(
+        [float(disk_gain_db(least_alpha("disk_phase_margin_min_deg", 30.0)))]
+    )
     page.locator("#job-margin-plots").scroll_into_view_if_needed()
     page.locator("#job-margin-plots").screenshot(path=str(stack["workdir"] / "job-margin-plots.png"))
 

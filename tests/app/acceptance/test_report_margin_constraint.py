@@ -1,7 +1,9 @@
 """The acceptance report of a job with margin constraints: its goals show each constraint as the lower
 limit it is (≥, with its unit), and its verdicts hold one line per margin constraint that checks the
-reported margin against the job's own limit, beside the job's feasibility, in the page and the PDF;
-a limit the reported margin misses fails its line and the job's constraints line."""
+reported margin against the job's own limit, beside the job's feasibility, in the page and the PDF
+(`app.acceptance.report`, which GET /jobs/{id}/report serves: tests/app/acceptance/test_report.py);
+a limit the reported margin misses fails its line and the job's constraints line; the dashboard's
+threshold lines default to the report's thresholds."""
 
 from __future__ import annotations
 
@@ -45,9 +47,7 @@ def reports(tmp_path_factory):
         for name, job_id in ids.items():
             job = workers.get(job_id, store=store)
             made = acceptance.report(job, workers.history(job_id, store=store), None)
-            page = client.get(f"/jobs/{job_id}/report").text
-            pdf = client.get(f"/jobs/{job_id}/report", params={"format": "pdf"}).content
-            out[name] = (job, made, page, pdf)
+            out[name] = (job, made, made.html, made.pdf())
         yield out
 
 

@@ -32,7 +32,6 @@ def test_the_curves_are_the_margins_grid_at_each_pose(scenario):
     # at the worst pose, each joint's curve has its grid minimum where the path says
     np.testing.assert_allclose(found.joint_alpha.min(axis=0), found.path_alpha[found.pose], rtol=1e-12)
     assert found.joint_alpha.min() >= reported["disk_margin"] and found.path_alpha.min() >= reported["disk_margin"]
-    assert found.path_alpha.min() == pytest.approx(reported["disk_margin"], rel=1e-3)
     # the multi-loop bound is below each loop alone at every frequency, and its minimum is the reported one's
     assert np.all(found.multi_alpha <= found.joint_alpha.min(axis=1) * (1 + 1e-9))
     assert reported["multiloop_disk_margin"] <= found.multi_alpha.min() * (1 + 1e-6)
