@@ -5,10 +5,11 @@ Both jobs (`{"ga": {"seed": S}}`: model_based on the 2 s spiral, population 100,
 four validation seeds, and the same with the constraint) run in this process (`workers.run`, no
 store) `--repeat` times each, alternately, so that a change of the machine's load touches both.
 Printed: every wall time and CPU time (this process's, `time.process_time`), the medians and their
-ratio against the target (at most 1.3), the time inside the margin bound
-(`workers.tuning.margin_bound.MarginBound.alpha`) and how many individuals each of its stages
-decided. Then what the two results say (J, e_MS, the worst joint's RMS torque, feasibility, the
-reported disk margin): with `--record FILE` written as JSON, which docs/api.md's table of the two
+ratio against the target (at most 1.3), the load average before and after, the time inside the
+margin bound (`workers.tuning.margin_bound.MarginBound.alpha`, wall and CPU, and the CPU time of
+its grid, refinement and stability stages) and how many individuals each of its stages decided.
+Then what the two results say (J, e_MS, the worst joint's RMS torque, feasibility, the reported
+disk margin): with `--record FILE` written as JSON, which docs/api.md's table of the two
 jobs is made from (`python benchmarks/margin_constraint.py --record docs/margin_constraint.json
 --repeat 3`; tests/workers/test_margin_constraint_record.py ties the page and the record).
 
@@ -19,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import sys
 import time
@@ -51,10 +53,33 @@ def specs(seed: int) -> dict[str, dict]:
     }
 
 
+PARTS = {
+    "grid": (population.PopulationMargins, "_grid_alpha"),
+    "refinement": (population.PopulationMargins, "_refined"),
+    "stability": (population.PopulationMargins, "_radius"),
+}
+"""The bound's stages, timed (CPU) inside it: where its time goes."""
+
+
+def _timed(owner, name, inside, key):
+    real = getattr(owner, name)
+
+    def timed(*args, **kwargs):
+        cpu = time.process_time()
+        try:
+            return real(*args, **kwargs)
+        finally:
+            inside[key] += time.process_time() - cpu
+
+    setattr(owner, name, timed)
+    return lambda: setattr(owner, name, real)
+
+
 def _one(spec: dict) -> tuple[dict, workers.TuningResult]:
-    inside = {"bound wall": 0.0, "bound cpu": 0.0}
+    inside = {"bound wall": 0.0, "bound cpu": 0.0, **{f"{part} cpu": 0.0 for part in PARTS}}
     stages: Counter = Counter()
     real_alpha, real_bound = margin_bound.MarginBound.alpha, population.PopulationMargins.bound
+    restore = [_timed(owner, name, inside, f"{part} cpu") for part, (owner, name) in PARTS.items()]
 
     def alpha(self, gains):
         wall, cpu = time.perf_counter(), time.process_time()
@@ -76,6 +101,8 @@ def _one(spec: dict) -> tuple[dict, workers.TuningResult]:
         times = {"wall": time.perf_counter() - wall, "cpu": time.process_time() - cpu, **inside}
     finally:
         margin_bound.MarginBound.alpha, population.PopulationMargins.bound = real_alpha, real_bound
+        for put_back in reversed(restore):
+            put_back()
     return {**times, **{f"stage {name}": stages[name] for name in STAGES.values()}}, result
 
 
@@ -102,7 +129,10 @@ def main() -> None:
     parser.add_argument("--record", type=Path, help="write the two results' figures and the times as JSON")
     args = parser.parse_args()
     jobs = specs(args.seed)
-    workers.run(workers.validate_spec({"ga": {"seed": 1, "population": 4, "generations": 1}}))  # the kernel loaded
+    # the engine's kernel loaded, and the bound's kernels (`sim.margins.bound_kernels`) compiled or loaded
+    small = {"ga": {"seed": 1, "population": 4, "generations": 1}}
+    workers.run(workers.validate_spec({**small, "constraints": {"disk_gain_margin_min_db": LIMIT_DB}}))
+    load = (os.getloadavg(),)
     runs: dict[str, list[dict]] = {name: [] for name in jobs}
     results = {}
     for _ in range(args.repeat):
@@ -119,9 +149,12 @@ def main() -> None:
     )
     for name, m in medians.items():
         print(
-            f"  {name:>13}: median wall {m['wall']:.1f} s, cpu {m['cpu']:.1f} s; in the bound {m['bound wall']:.2f} s"
+            f"  {name:>13}: median wall {m['wall']:.2f} s, cpu {m['cpu']:.2f} s; in the bound {m['bound wall']:.2f} s"
+            f" wall, {m['bound cpu']:.2f} s cpu (" + ", ".join(f"{part} {m[f'{part} cpu']:.2f}" for part in PARTS) + ")"
         )
     print(f"  ratio of the medians: wall {ratio:.3f}, cpu {cpu_ratio:.3f} (target at most {TARGET:g})")
+    after = os.getloadavg()
+    print(f"  load average (1, 5, 15 min) before and after: {load[0]}, {after}")
     print(
         "  stages of the constrained job's bound (individuals):",
         {k: v for k, v in runs["constrained"][0].items() if k.startswith("stage")},
@@ -133,7 +166,13 @@ def main() -> None:
             "made_by": "python benchmarks/margin_constraint.py --record",
             "specs": jobs,
             "results": {name: outcome(result) for name, result in results.items()},
-            "times": {"runs": runs, "medians": medians, "wall_ratio": ratio, "cpu_ratio": cpu_ratio},
+            "times": {
+                "runs": runs,
+                "medians": medians,
+                "wall_ratio": ratio,
+                "cpu_ratio": cpu_ratio,
+                "load_average": {"before": load[0], "after": after},
+            },
         }
         args.record.write_text(json.dumps(record, indent=1, default=float) + "\n")
 

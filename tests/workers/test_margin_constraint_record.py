@@ -39,6 +39,14 @@ def test_the_table_is_the_records():
     times = RECORD["times"]
     assert f"{times['wall_ratio']:.2f} times the unconstrained one's wall time" in SECTION
     assert f"{times['cpu_ratio']:.2f} times its CPU time" in SECTION
+    runs = len(times["runs"]["constrained"])
+    assert f"medians of {runs} runs each" in SECTION
+    loads = [times["load_average"]["before"][0], times["load_average"]["after"][0]]
+    assert f"a load average of {min(loads):.1f} to {max(loads):.1f} on two cores" in SECTION
+    m = times["medians"]["constrained"]
+    assert f"Of its {m['cpu']:.2f} s of CPU time the bound took {m['bound cpu']:.2f} s" in SECTION
+    assert f"{m['grid cpu']:.2f} s its grid,\n{m['refinement cpu']:.2f} s its refinement" in SECTION
+    assert f"{m['stability cpu']:.2f} s its stability stage" in SECTION
 
 
 def test_the_constants_are_the_codes():
