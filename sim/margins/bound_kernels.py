@@ -99,6 +99,7 @@ def grid_extremes(kr, ki, lr, li, wr, wi, first, second, where):  # pragma: no c
     P, F, n = lr.shape[0], lr.shape[1], kr.shape[1]
     tr = np.empty((6, n))
     ti = np.empty((6, n))
+    dist = np.empty(n)
     for j in range(6):
         for i in range(n):
             first[j, i] = -1.0
@@ -116,13 +117,15 @@ def grid_extremes(kr, ki, lr, li, wr, wi, first, second, where):  # pragma: no c
                     ti[m, i] = -di * scale
             at = p * F + f
             for j in range(6):
-                for i in range(n):
+                for i in range(n):  # branch-free, so that the compiler may take several gain sets at once
                     sr, si = 0.0, 0.0
                     for m in range(6):
                         sr += wr[p, f, m, j] * tr[m, i] - wi[p, f, m, j] * ti[m, i]
                         si += wr[p, f, m, j] * ti[m, i] + wi[p, f, m, j] * tr[m, i]
                     x = sr - 0.5
-                    distance = x * x + si * si
+                    dist[i] = x * x + si * si
+                for i in range(n):
+                    distance = dist[i]
                     if distance != distance:
                         distance = math.inf
                     if distance > first[j, i]:
