@@ -55,14 +55,14 @@ def revision_text(revision: str) -> str:
     ).stdout
 
 
-def version_text(name: str) -> str:
+def version_text(name: str, on: str = "worktree") -> str:
     """The source of version `name`: `worktree`, a git revision, or a comma-separated list of
-    experiments applied in order to this checkout's kernel (`lanes=N` first if given; `interleave=G`,
-    `vector-trig`; `benchmarks/kernel_variants.py`)."""
+    experiments applied in order to the kernel `on` (`worktree` or a revision; `lanes=N` writes it
+    anew with this checkout's generator; `interleave=G`, `vector-trig`: `benchmarks/kernel_variants.py`)."""
     experiments = [part for part in name.split(",") if part.split("=")[0] in ("lanes", "interleave", "vector-trig")]
     if name != "worktree" and not experiments:
         return revision_text(name)
-    text = (ROOT / KERNEL_PATH).read_text()
+    text = (ROOT / KERNEL_PATH).read_text() if on == "worktree" else revision_text(on)
     for part in experiments:
         key, _, value = part.partition("=")
         if key == "lanes":
@@ -84,6 +84,7 @@ def load(text: str):
         path.write_text(text)
     spec = importlib.util.spec_from_file_location(f"kernel_{digest}", path)
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # numba's cached build imports its module by name when it loads
     spec.loader.exec_module(module)
     return module
 
@@ -148,13 +149,14 @@ def main(argv=None) -> None:
         default="worktree",
         help="worktree, a git revision, or experiments: lanes=N,interleave=G,vector-trig",
     )
+    parser.add_argument("--on", default="worktree", help="the kernel the experiments change: worktree or a revision")
     parser.add_argument("--threads", type=int, nargs="+", default=[2])
     parser.add_argument("--rounds", type=int, default=ROUNDS)
     args = parser.parse_args(argv)
     versions = {}
     for label, name in (("base", args.base), ("candidate", args.candidate)):
         start = time.perf_counter()
-        module = load(version_text(name))
+        module = load(version_text(name, args.on))
         with using(module):
             compiled.warm_up()
         versions[label] = module
