@@ -82,13 +82,6 @@ BRANCHES = (
     (r"delay != 0", lambda m, config, stage: config.delay),
     (r"lag != 0\.0", lambda m, config, stage: config.lag),
     (r"friction", lambda m, config, stage: config.friction),
-    (r"lag_on and k != 0", lambda m, config, stage: config.lag),
-    (r"lag_on and live", lambda m, config, stage: config.lag),
-    (r"live", lambda m, config, stage: True),
-    (r"live and saturated", lambda m, config, stage: False),
-    (r"alive == 0", lambda m, config, stage: False),
-    (r"record", lambda m, config, stage: False),
-    (r"ws\[\d+ \+ j\] != 0\.0 and start \+ j < n", lambda m, config, stage: False),  # recording
     (r"k != 0", lambda m, config, stage: True),
     (r"k == 0", lambda m, config, stage: False),
     (r"ws\[\d+ \+ j\] == 0\.0", lambda m, config, stage: False),  # ALIVE == 0: a dead lane

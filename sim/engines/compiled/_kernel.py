@@ -172,13 +172,7 @@ W_ALIVE = 215  # 1 rows: 1 while the lane's loop has not diverged, else 0
 W_KDIV = 216  # 1 rows: sample of divergence (K if none), as a float
 W_SAT = 217  # 1 rows: samples whose command was clipped (sim.cost.sample_saturated), as a float
 W_P = 218  # 39 rows: the lane's scenario parameters, in the order of PARAMETERS
-W_JE = 257  # 6 rows: joint errors ψ_ref - ψ of the sample [rad], for the vector passes of _sample
-W_PE = 263  # 6 rows: pose errors X_ref - X of the sample [m, rad]
-W_M = 269  # 6 rows: measured joint angles of the sample (noise, encoder, delay) [rad]
-W_E = 275  # 6 rows: measured errors ψ_ref - m of the sample [rad]
-W_CMD = 281  # 6 rows: the controller's command before the lag and the clip [N·m]
-W_TRK = 287  # 48 rows: the controller's tracks at the sample, row r column c at 6 r + c
-WS_ROWS = 335
+WS_ROWS = 257
 WS_SIZE = WS_ROWS * LANES
 
 @njit(cache=True, error_model="numpy")
@@ -1002,17 +996,17 @@ def _rk(ws, stage, dt):
 def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, record, rec_X, rec_psi, rec_tau, rec_measured):
     """Sample k of the closed loop for each lane (sim.engines.numpy.run, steps 1-3).
 
-    A scalar pass (templates/sample.py): from the stage-1 kinematics at X (CPS, SPS, MARGIN, RHO2) the
-    true ψ(k) unwrapped against ψ(k-1), the divergence test, the measurement (noise, encoder, delay:
-    sim.sensor) and the sample's inputs into rows JE, PE, M, E, TRK; then vector passes over the block:
-    the cost sums, the controller, the actuator lag and the clipped torque TAU. A lane that diverges
-    records k in KDIV; from then on its state is pinned to the reference with zero torque. Lanes ≥ n
-    are padding and record nothing. history: the block's delay line, measurement of slot q, joint i,
-    lane j at (q * 6 + i) * LANES + j. Returns (lanes alive, lanes that diverged at this sample).
+    From the stage-1 kinematics at X (CPS, SPS, MARGIN, RHO2): the true ψ(k) unwrapped against
+    ψ(k-1), the divergence test, the cost sums, the measurement (noise, encoder, delay: sim.sensor),
+    the controller, the actuator lag and the clipped torque TAU. A lane
+    that diverges records k in KDIV; from then on its state is pinned to the reference with zero
+    torque so that it computes only finite, harmless numbers. Lanes start..start+LANES-1 are
+    lanes start… of the batch, of scenarios `scenarios`; those ≥ n are padding and record nothing.
+    history: the block's delay line, measurement of slot q, joint i, lane j at (q * 6 + i) * LANES + j.
+    Returns (lanes alive, lanes that diverged at this sample).
     """
     alive = 0
     died = 0
-    R = tracks.shape[2]
     for j in range(8):
         s = scenarios[j]
         if ws[1720 + j] == 0.0:  # ALIVE
@@ -1081,24 +1075,21 @@ def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, 
             _pin(ws, j, s, k, tracks)
             continue
         alive += 1
-        ws[2056 + j] = je0  # JE[0]
-        ws[2104 + j] = tracks[s, k, X_REF, 0] - ws[0 + j]  # PE[0], X[0]
-        ws[1272 + j] = psi0  # PSI[0]
-        ws[2064 + j] = je1  # JE[1]
-        ws[2112 + j] = tracks[s, k, X_REF, 1] - ws[8 + j]  # PE[1], X[1]
-        ws[1280 + j] = psi1  # PSI[1]
-        ws[2072 + j] = je2  # JE[2]
-        ws[2120 + j] = tracks[s, k, X_REF, 2] - ws[16 + j]  # PE[2], X[2]
-        ws[1288 + j] = psi2  # PSI[2]
-        ws[2080 + j] = je3  # JE[3]
-        ws[2128 + j] = tracks[s, k, X_REF, 3] - ws[24 + j]  # PE[3], X[3]
-        ws[1296 + j] = psi3  # PSI[3]
-        ws[2088 + j] = je4  # JE[4]
-        ws[2136 + j] = tracks[s, k, X_REF, 4] - ws[32 + j]  # PE[4], X[4]
-        ws[1304 + j] = psi4  # PSI[4]
-        ws[2096 + j] = je5  # JE[5]
-        ws[2144 + j] = tracks[s, k, X_REF, 5] - ws[40 + j]  # PE[5], X[5]
-        ws[1312 + j] = psi5  # PSI[5]
+        # Eq. 12 and the e_MS sum: squared_sum(joint) + squared_sum(pose), each left to right
+        pe0 = tracks[s, k, X_REF, 0] - ws[0 + j]  # X[0]
+        pe1 = tracks[s, k, X_REF, 1] - ws[8 + j]  # X[1]
+        pe2 = tracks[s, k, X_REF, 2] - ws[16 + j]  # X[2]
+        pe3 = tracks[s, k, X_REF, 3] - ws[24 + j]  # X[3]
+        pe4 = tracks[s, k, X_REF, 4] - ws[32 + j]  # X[4]
+        pe5 = tracks[s, k, X_REF, 5] - ws[40 + j]  # X[5]
+        ws[1608 + j] = ws[1608 + j] + ((je0 * je0 + je1 * je1 + je2 * je2 + je3 * je3 + je4 * je4 + je5 * je5) + (pe0 * pe0 + pe1 * pe1 + pe2 * pe2 + pe3 * pe3 + pe4 * pe4 + pe5 * pe5))  # COST, COST
+        jd0 = je0 * RAD_TO_DEG
+        jd1 = je1 * RAD_TO_DEG
+        jd2 = je2 * RAD_TO_DEG
+        jd3 = je3 * RAD_TO_DEG
+        jd4 = je4 * RAD_TO_DEG
+        jd5 = je5 * RAD_TO_DEG
+        ws[1616 + j] = ws[1616 + j] + (jd0 * jd0 + jd1 * jd1 + jd2 * jd2 + jd3 * jd3 + jd4 * jd4 + jd5 * jd5)  # JSQ, JSQ
         # the encoder: noise, then the nearest level (sim.sensor.quantise), then the delay line
         m0 = psi0 + tracks[s, k, NOISE, 0]
         m1 = psi1 + tracks[s, k, NOISE, 1]
@@ -1136,57 +1127,7 @@ def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, 
         e3 = tracks[s, k, PSI_REF, 3] - m3
         e4 = tracks[s, k, PSI_REF, 4] - m4
         e5 = tracks[s, k, PSI_REF, 5] - m5
-        ws[2152 + j] = m0  # M[0]
-        ws[2200 + j] = e0  # E[0]
-        ws[2160 + j] = m1  # M[1]
-        ws[2208 + j] = e1  # E[1]
-        ws[2168 + j] = m2  # M[2]
-        ws[2216 + j] = e2  # E[2]
-        ws[2176 + j] = m3  # M[3]
-        ws[2224 + j] = e3  # E[3]
-        ws[2184 + j] = m4  # M[4]
-        ws[2232 + j] = e4  # E[4]
-        ws[2192 + j] = m5  # M[5]
-        ws[2240 + j] = e5  # E[5]
-        for r in range(4, R):
-            for c in range(6):
-                ws[(W_TRK + (r - 4) * 6 + c) * LANES + j] = tracks[s, k, r, c]
-    if alive == 0:
-        return alive, died
-    # Eq. 12 and the e_MS sum of the live lanes: squared_sum(joint) + squared_sum(pose), each left to right
-    for j in range(8):
-        live = ws[1720 + j] != 0.0  # ALIVE
-        je0 = ws[2056 + j]  # JE[0]
-        pe0 = ws[2104 + j]  # PE[0]
-        je1 = ws[2064 + j]  # JE[1]
-        pe1 = ws[2112 + j]  # PE[1]
-        je2 = ws[2072 + j]  # JE[2]
-        pe2 = ws[2120 + j]  # PE[2]
-        je3 = ws[2080 + j]  # JE[3]
-        pe3 = ws[2128 + j]  # PE[3]
-        je4 = ws[2088 + j]  # JE[4]
-        pe4 = ws[2136 + j]  # PE[4]
-        je5 = ws[2096 + j]  # JE[5]
-        pe5 = ws[2144 + j]  # PE[5]
-        cost = ws[1608 + j] + ((je0 * je0 + je1 * je1 + je2 * je2 + je3 * je3 + je4 * je4 + je5 * je5) + (pe0 * pe0 + pe1 * pe1 + pe2 * pe2 + pe3 * pe3 + pe4 * pe4 + pe5 * pe5))  # COST
-        jd0 = je0 * RAD_TO_DEG
-        jd1 = je1 * RAD_TO_DEG
-        jd2 = je2 * RAD_TO_DEG
-        jd3 = je3 * RAD_TO_DEG
-        jd4 = je4 * RAD_TO_DEG
-        jd5 = je5 * RAD_TO_DEG
-        jsq = ws[1616 + j] + (jd0 * jd0 + jd1 * jd1 + jd2 * jd2 + jd3 * jd3 + jd4 * jd4 + jd5 * jd5)  # JSQ
-        ws[1608 + j] = cost if live else ws[1608 + j]  # COST, COST
-        ws[1616 + j] = jsq if live else ws[1616 + j]  # JSQ, JSQ
-    if controller == PID:
-        for j in range(8):
-            live = ws[1720 + j] != 0.0  # ALIVE
-            e0 = ws[2200 + j]  # E[0]
-            e1 = ws[2208 + j]  # E[1]
-            e2 = ws[2216 + j]  # E[2]
-            e3 = ws[2224 + j]  # E[3]
-            e4 = ws[2232 + j]  # E[4]
-            e5 = ws[2240 + j]  # E[5]
+        if controller == PID:
             state_e_prev0 = ws[1320 + j]  # C0[0]
             state_e_prev1 = ws[1328 + j]  # C0[1]
             state_e_prev2 = ws[1336 + j]  # C0[2]
@@ -1205,111 +1146,63 @@ def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, 
             integral3 = state_integral3 + e3
             integral4 = state_integral4 + e4
             integral5 = state_integral5 + e5
-            ws[2248 + j] = ws[1416 + j] * e0 + ws[1464 + j] * (dt * integral0) + ws[1512 + j] * ((e0 - (e0 if k == 0 else state_e_prev0)) / dt)
-            ws[2256 + j] = ws[1424 + j] * e1 + ws[1472 + j] * (dt * integral1) + ws[1520 + j] * ((e1 - (e1 if k == 0 else state_e_prev1)) / dt)
-            ws[2264 + j] = ws[1432 + j] * e2 + ws[1480 + j] * (dt * integral2) + ws[1528 + j] * ((e2 - (e2 if k == 0 else state_e_prev2)) / dt)
-            ws[2272 + j] = ws[1440 + j] * e3 + ws[1488 + j] * (dt * integral3) + ws[1536 + j] * ((e3 - (e3 if k == 0 else state_e_prev3)) / dt)
-            ws[2280 + j] = ws[1448 + j] * e4 + ws[1496 + j] * (dt * integral4) + ws[1544 + j] * ((e4 - (e4 if k == 0 else state_e_prev4)) / dt)
-            ws[2288 + j] = ws[1456 + j] * e5 + ws[1504 + j] * (dt * integral5) + ws[1552 + j] * ((e5 - (e5 if k == 0 else state_e_prev5)) / dt)
-            new_e_prev0 = e0
-            new_e_prev1 = e1
-            new_e_prev2 = e2
-            new_e_prev3 = e3
-            new_e_prev4 = e4
-            new_e_prev5 = e5
-            new_integral0 = integral0
-            new_integral1 = integral1
-            new_integral2 = integral2
-            new_integral3 = integral3
-            new_integral4 = integral4
-            new_integral5 = integral5
-            ws[1320 + j] = new_e_prev0 if live else state_e_prev0  # C0[0]
-            ws[1328 + j] = new_e_prev1 if live else state_e_prev1  # C0[1]
-            ws[1336 + j] = new_e_prev2 if live else state_e_prev2  # C0[2]
-            ws[1344 + j] = new_e_prev3 if live else state_e_prev3  # C0[3]
-            ws[1352 + j] = new_e_prev4 if live else state_e_prev4  # C0[4]
-            ws[1360 + j] = new_e_prev5 if live else state_e_prev5  # C0[5]
-            ws[1368 + j] = new_integral0 if live else state_integral0  # C1[0]
-            ws[1376 + j] = new_integral1 if live else state_integral1  # C1[1]
-            ws[1384 + j] = new_integral2 if live else state_integral2  # C1[2]
-            ws[1392 + j] = new_integral3 if live else state_integral3  # C1[3]
-            ws[1400 + j] = new_integral4 if live else state_integral4  # C1[4]
-            ws[1408 + j] = new_integral5 if live else state_integral5  # C1[5]
-    elif controller == FIC_POSITIONAL:
-        for j in range(8):
-            live = ws[1720 + j] != 0.0  # ALIVE
-            e0 = ws[2200 + j]  # E[0]
-            e1 = ws[2208 + j]  # E[1]
-            e2 = ws[2216 + j]  # E[2]
-            e3 = ws[2224 + j]  # E[3]
-            e4 = ws[2232 + j]  # E[4]
-            e5 = ws[2240 + j]  # E[5]
+            command0 = ws[1416 + j] * e0 + ws[1464 + j] * (dt * integral0) + ws[1512 + j] * ((e0 - (e0 if k == 0 else state_e_prev0)) / dt)  # G0[0], G1[0], G2[0]
+            command1 = ws[1424 + j] * e1 + ws[1472 + j] * (dt * integral1) + ws[1520 + j] * ((e1 - (e1 if k == 0 else state_e_prev1)) / dt)  # G0[1], G1[1], G2[1]
+            command2 = ws[1432 + j] * e2 + ws[1480 + j] * (dt * integral2) + ws[1528 + j] * ((e2 - (e2 if k == 0 else state_e_prev2)) / dt)  # G0[2], G1[2], G2[2]
+            command3 = ws[1440 + j] * e3 + ws[1488 + j] * (dt * integral3) + ws[1536 + j] * ((e3 - (e3 if k == 0 else state_e_prev3)) / dt)  # G0[3], G1[3], G2[3]
+            command4 = ws[1448 + j] * e4 + ws[1496 + j] * (dt * integral4) + ws[1544 + j] * ((e4 - (e4 if k == 0 else state_e_prev4)) / dt)  # G0[4], G1[4], G2[4]
+            command5 = ws[1456 + j] * e5 + ws[1504 + j] * (dt * integral5) + ws[1552 + j] * ((e5 - (e5 if k == 0 else state_e_prev5)) / dt)  # G0[5], G1[5], G2[5]
+            ws[1320 + j] = e0  # C0[0]
+            ws[1328 + j] = e1  # C0[1]
+            ws[1336 + j] = e2  # C0[2]
+            ws[1344 + j] = e3  # C0[3]
+            ws[1352 + j] = e4  # C0[4]
+            ws[1360 + j] = e5  # C0[5]
+            ws[1368 + j] = integral0  # C1[0]
+            ws[1376 + j] = integral1  # C1[1]
+            ws[1384 + j] = integral2  # C1[2]
+            ws[1392 + j] = integral3  # C1[3]
+            ws[1400 + j] = integral4  # C1[4]
+            ws[1408 + j] = integral5  # C1[5]
+        elif controller == FIC_POSITIONAL:
             state_e_prev0 = ws[1320 + j]  # C0[0]
             state_e_prev1 = ws[1328 + j]  # C0[1]
             state_e_prev2 = ws[1336 + j]  # C0[2]
             state_e_prev3 = ws[1344 + j]  # C0[3]
             state_e_prev4 = ws[1352 + j]  # C0[4]
             state_e_prev5 = ws[1360 + j]  # C0[5]
-            ws[2248 + j] = ws[1512 + j] * _fuzzy(_clip(ws[1416 + j] * e0, 1.0), _clip(ws[1464 + j] * ((e0 - (e0 if k == 0 else state_e_prev0)) / dt), 1.0), table)
-            ws[2256 + j] = ws[1520 + j] * _fuzzy(_clip(ws[1424 + j] * e1, 1.0), _clip(ws[1472 + j] * ((e1 - (e1 if k == 0 else state_e_prev1)) / dt), 1.0), table)
-            ws[2264 + j] = ws[1528 + j] * _fuzzy(_clip(ws[1432 + j] * e2, 1.0), _clip(ws[1480 + j] * ((e2 - (e2 if k == 0 else state_e_prev2)) / dt), 1.0), table)
-            ws[2272 + j] = ws[1536 + j] * _fuzzy(_clip(ws[1440 + j] * e3, 1.0), _clip(ws[1488 + j] * ((e3 - (e3 if k == 0 else state_e_prev3)) / dt), 1.0), table)
-            ws[2280 + j] = ws[1544 + j] * _fuzzy(_clip(ws[1448 + j] * e4, 1.0), _clip(ws[1496 + j] * ((e4 - (e4 if k == 0 else state_e_prev4)) / dt), 1.0), table)
-            ws[2288 + j] = ws[1552 + j] * _fuzzy(_clip(ws[1456 + j] * e5, 1.0), _clip(ws[1504 + j] * ((e5 - (e5 if k == 0 else state_e_prev5)) / dt), 1.0), table)
-            new_e_prev0 = e0
-            new_e_prev1 = e1
-            new_e_prev2 = e2
-            new_e_prev3 = e3
-            new_e_prev4 = e4
-            new_e_prev5 = e5
-            ws[1320 + j] = new_e_prev0 if live else state_e_prev0  # C0[0]
-            ws[1328 + j] = new_e_prev1 if live else state_e_prev1  # C0[1]
-            ws[1336 + j] = new_e_prev2 if live else state_e_prev2  # C0[2]
-            ws[1344 + j] = new_e_prev3 if live else state_e_prev3  # C0[3]
-            ws[1352 + j] = new_e_prev4 if live else state_e_prev4  # C0[4]
-            ws[1360 + j] = new_e_prev5 if live else state_e_prev5  # C0[5]
-    elif controller == FIC_INCREMENTAL:
-        for j in range(8):
-            live = ws[1720 + j] != 0.0  # ALIVE
-            e0 = ws[2200 + j]  # E[0]
-            e1 = ws[2208 + j]  # E[1]
-            e2 = ws[2216 + j]  # E[2]
-            e3 = ws[2224 + j]  # E[3]
-            e4 = ws[2232 + j]  # E[4]
-            e5 = ws[2240 + j]  # E[5]
+            command0 = ws[1512 + j] * _fuzzy(_clip(ws[1416 + j] * e0, 1.0), _clip(ws[1464 + j] * ((e0 - (e0 if k == 0 else state_e_prev0)) / dt), 1.0), table)  # G2[0], G0[0], G1[0]
+            command1 = ws[1520 + j] * _fuzzy(_clip(ws[1424 + j] * e1, 1.0), _clip(ws[1472 + j] * ((e1 - (e1 if k == 0 else state_e_prev1)) / dt), 1.0), table)  # G2[1], G0[1], G1[1]
+            command2 = ws[1528 + j] * _fuzzy(_clip(ws[1432 + j] * e2, 1.0), _clip(ws[1480 + j] * ((e2 - (e2 if k == 0 else state_e_prev2)) / dt), 1.0), table)  # G2[2], G0[2], G1[2]
+            command3 = ws[1536 + j] * _fuzzy(_clip(ws[1440 + j] * e3, 1.0), _clip(ws[1488 + j] * ((e3 - (e3 if k == 0 else state_e_prev3)) / dt), 1.0), table)  # G2[3], G0[3], G1[3]
+            command4 = ws[1544 + j] * _fuzzy(_clip(ws[1448 + j] * e4, 1.0), _clip(ws[1496 + j] * ((e4 - (e4 if k == 0 else state_e_prev4)) / dt), 1.0), table)  # G2[4], G0[4], G1[4]
+            command5 = ws[1552 + j] * _fuzzy(_clip(ws[1456 + j] * e5, 1.0), _clip(ws[1504 + j] * ((e5 - (e5 if k == 0 else state_e_prev5)) / dt), 1.0), table)  # G2[5], G0[5], G1[5]
+            ws[1320 + j] = e0  # C0[0]
+            ws[1328 + j] = e1  # C0[1]
+            ws[1336 + j] = e2  # C0[2]
+            ws[1344 + j] = e3  # C0[3]
+            ws[1352 + j] = e4  # C0[4]
+            ws[1360 + j] = e5  # C0[5]
+        elif controller == FIC_INCREMENTAL:
             state_e_prev0 = ws[1320 + j]  # C0[0]
             state_e_prev1 = ws[1328 + j]  # C0[1]
             state_e_prev2 = ws[1336 + j]  # C0[2]
             state_e_prev3 = ws[1344 + j]  # C0[3]
             state_e_prev4 = ws[1352 + j]  # C0[4]
             state_e_prev5 = ws[1360 + j]  # C0[5]
-            ws[2248 + j] = ws[1176 + j] + ws[1512 + j] * _fuzzy(_clip(ws[1416 + j] * e0, 1.0), _clip(ws[1464 + j] * ((e0 - (e0 if k == 0 else state_e_prev0)) / dt), 1.0), table)
-            ws[2256 + j] = ws[1184 + j] + ws[1520 + j] * _fuzzy(_clip(ws[1424 + j] * e1, 1.0), _clip(ws[1472 + j] * ((e1 - (e1 if k == 0 else state_e_prev1)) / dt), 1.0), table)
-            ws[2264 + j] = ws[1192 + j] + ws[1528 + j] * _fuzzy(_clip(ws[1432 + j] * e2, 1.0), _clip(ws[1480 + j] * ((e2 - (e2 if k == 0 else state_e_prev2)) / dt), 1.0), table)
-            ws[2272 + j] = ws[1200 + j] + ws[1536 + j] * _fuzzy(_clip(ws[1440 + j] * e3, 1.0), _clip(ws[1488 + j] * ((e3 - (e3 if k == 0 else state_e_prev3)) / dt), 1.0), table)
-            ws[2280 + j] = ws[1208 + j] + ws[1544 + j] * _fuzzy(_clip(ws[1448 + j] * e4, 1.0), _clip(ws[1496 + j] * ((e4 - (e4 if k == 0 else state_e_prev4)) / dt), 1.0), table)
-            ws[2288 + j] = ws[1216 + j] + ws[1552 + j] * _fuzzy(_clip(ws[1456 + j] * e5, 1.0), _clip(ws[1504 + j] * ((e5 - (e5 if k == 0 else state_e_prev5)) / dt), 1.0), table)
-            new_e_prev0 = e0
-            new_e_prev1 = e1
-            new_e_prev2 = e2
-            new_e_prev3 = e3
-            new_e_prev4 = e4
-            new_e_prev5 = e5
-            ws[1320 + j] = new_e_prev0 if live else state_e_prev0  # C0[0]
-            ws[1328 + j] = new_e_prev1 if live else state_e_prev1  # C0[1]
-            ws[1336 + j] = new_e_prev2 if live else state_e_prev2  # C0[2]
-            ws[1344 + j] = new_e_prev3 if live else state_e_prev3  # C0[3]
-            ws[1352 + j] = new_e_prev4 if live else state_e_prev4  # C0[4]
-            ws[1360 + j] = new_e_prev5 if live else state_e_prev5  # C0[5]
-    elif controller == OBSERVER_PD:
-        for j in range(8):
-            live = ws[1720 + j] != 0.0  # ALIVE
-            e0 = ws[2200 + j]  # E[0]
-            e1 = ws[2208 + j]  # E[1]
-            e2 = ws[2216 + j]  # E[2]
-            e3 = ws[2224 + j]  # E[3]
-            e4 = ws[2232 + j]  # E[4]
-            e5 = ws[2240 + j]  # E[5]
+            command0 = ws[1176 + j] + ws[1512 + j] * _fuzzy(_clip(ws[1416 + j] * e0, 1.0), _clip(ws[1464 + j] * ((e0 - (e0 if k == 0 else state_e_prev0)) / dt), 1.0), table)
+            command1 = ws[1184 + j] + ws[1520 + j] * _fuzzy(_clip(ws[1424 + j] * e1, 1.0), _clip(ws[1472 + j] * ((e1 - (e1 if k == 0 else state_e_prev1)) / dt), 1.0), table)
+            command2 = ws[1192 + j] + ws[1528 + j] * _fuzzy(_clip(ws[1432 + j] * e2, 1.0), _clip(ws[1480 + j] * ((e2 - (e2 if k == 0 else state_e_prev2)) / dt), 1.0), table)
+            command3 = ws[1200 + j] + ws[1536 + j] * _fuzzy(_clip(ws[1440 + j] * e3, 1.0), _clip(ws[1488 + j] * ((e3 - (e3 if k == 0 else state_e_prev3)) / dt), 1.0), table)
+            command4 = ws[1208 + j] + ws[1544 + j] * _fuzzy(_clip(ws[1448 + j] * e4, 1.0), _clip(ws[1496 + j] * ((e4 - (e4 if k == 0 else state_e_prev4)) / dt), 1.0), table)
+            command5 = ws[1216 + j] + ws[1552 + j] * _fuzzy(_clip(ws[1456 + j] * e5, 1.0), _clip(ws[1504 + j] * ((e5 - (e5 if k == 0 else state_e_prev5)) / dt), 1.0), table)
+            ws[1320 + j] = e0  # C0[0]
+            ws[1328 + j] = e1  # C0[1]
+            ws[1336 + j] = e2  # C0[2]
+            ws[1344 + j] = e3  # C0[3]
+            ws[1352 + j] = e4  # C0[4]
+            ws[1360 + j] = e5  # C0[5]
+        elif controller == OBSERVER_PD:
             state_e_hat0 = ws[1320 + j]  # C0[0]
             state_e_hat1 = ws[1328 + j]  # C0[1]
             state_e_hat2 = ws[1336 + j]  # C0[2]
@@ -1328,45 +1221,25 @@ def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, 
             innovation3 = e3 - state_e_hat3
             innovation4 = e4 - state_e_hat4
             innovation5 = e5 - state_e_hat5
-            ws[2248 + j] = ws[1416 + j] * state_e_hat0 + ws[1464 + j] * state_e_hat_rate0  # CMD[0], G0[0], G1[0]
-            ws[2256 + j] = ws[1424 + j] * state_e_hat1 + ws[1472 + j] * state_e_hat_rate1  # CMD[1], G0[1], G1[1]
-            ws[2264 + j] = ws[1432 + j] * state_e_hat2 + ws[1480 + j] * state_e_hat_rate2  # CMD[2], G0[2], G1[2]
-            ws[2272 + j] = ws[1440 + j] * state_e_hat3 + ws[1488 + j] * state_e_hat_rate3  # CMD[3], G0[3], G1[3]
-            ws[2280 + j] = ws[1448 + j] * state_e_hat4 + ws[1496 + j] * state_e_hat_rate4  # CMD[4], G0[4], G1[4]
-            ws[2288 + j] = ws[1456 + j] * state_e_hat5 + ws[1504 + j] * state_e_hat_rate5  # CMD[5], G0[5], G1[5]
-            new_e_hat0 = state_e_hat0 + dt * (state_e_hat_rate0 + ws[1560 + j] * innovation0)  # G3[0]
-            new_e_hat1 = state_e_hat1 + dt * (state_e_hat_rate1 + ws[1568 + j] * innovation1)  # G3[1]
-            new_e_hat2 = state_e_hat2 + dt * (state_e_hat_rate2 + ws[1576 + j] * innovation2)  # G3[2]
-            new_e_hat3 = state_e_hat3 + dt * (state_e_hat_rate3 + ws[1584 + j] * innovation3)  # G3[3]
-            new_e_hat4 = state_e_hat4 + dt * (state_e_hat_rate4 + ws[1592 + j] * innovation4)  # G3[4]
-            new_e_hat5 = state_e_hat5 + dt * (state_e_hat_rate5 + ws[1600 + j] * innovation5)  # G3[5]
-            new_e_hat_rate0 = state_e_hat_rate0 + dt * (ws[1512 + j] * innovation0)  # G2[0]
-            new_e_hat_rate1 = state_e_hat_rate1 + dt * (ws[1520 + j] * innovation1)  # G2[1]
-            new_e_hat_rate2 = state_e_hat_rate2 + dt * (ws[1528 + j] * innovation2)  # G2[2]
-            new_e_hat_rate3 = state_e_hat_rate3 + dt * (ws[1536 + j] * innovation3)  # G2[3]
-            new_e_hat_rate4 = state_e_hat_rate4 + dt * (ws[1544 + j] * innovation4)  # G2[4]
-            new_e_hat_rate5 = state_e_hat_rate5 + dt * (ws[1552 + j] * innovation5)  # G2[5]
-            ws[1320 + j] = new_e_hat0 if live else state_e_hat0  # C0[0]
-            ws[1328 + j] = new_e_hat1 if live else state_e_hat1  # C0[1]
-            ws[1336 + j] = new_e_hat2 if live else state_e_hat2  # C0[2]
-            ws[1344 + j] = new_e_hat3 if live else state_e_hat3  # C0[3]
-            ws[1352 + j] = new_e_hat4 if live else state_e_hat4  # C0[4]
-            ws[1360 + j] = new_e_hat5 if live else state_e_hat5  # C0[5]
-            ws[1368 + j] = new_e_hat_rate0 if live else state_e_hat_rate0  # C1[0]
-            ws[1376 + j] = new_e_hat_rate1 if live else state_e_hat_rate1  # C1[1]
-            ws[1384 + j] = new_e_hat_rate2 if live else state_e_hat_rate2  # C1[2]
-            ws[1392 + j] = new_e_hat_rate3 if live else state_e_hat_rate3  # C1[3]
-            ws[1400 + j] = new_e_hat_rate4 if live else state_e_hat_rate4  # C1[4]
-            ws[1408 + j] = new_e_hat_rate5 if live else state_e_hat_rate5  # C1[5]
-    elif controller == MODEL_BASED:
-        for j in range(8):
-            live = ws[1720 + j] != 0.0  # ALIVE
-            e0 = ws[2200 + j]  # E[0]
-            e1 = ws[2208 + j]  # E[1]
-            e2 = ws[2216 + j]  # E[2]
-            e3 = ws[2224 + j]  # E[3]
-            e4 = ws[2232 + j]  # E[4]
-            e5 = ws[2240 + j]  # E[5]
+            command0 = ws[1416 + j] * state_e_hat0 + ws[1464 + j] * state_e_hat_rate0  # G0[0], G1[0]
+            command1 = ws[1424 + j] * state_e_hat1 + ws[1472 + j] * state_e_hat_rate1  # G0[1], G1[1]
+            command2 = ws[1432 + j] * state_e_hat2 + ws[1480 + j] * state_e_hat_rate2  # G0[2], G1[2]
+            command3 = ws[1440 + j] * state_e_hat3 + ws[1488 + j] * state_e_hat_rate3  # G0[3], G1[3]
+            command4 = ws[1448 + j] * state_e_hat4 + ws[1496 + j] * state_e_hat_rate4  # G0[4], G1[4]
+            command5 = ws[1456 + j] * state_e_hat5 + ws[1504 + j] * state_e_hat_rate5  # G0[5], G1[5]
+            ws[1320 + j] = state_e_hat0 + dt * (state_e_hat_rate0 + ws[1560 + j] * innovation0)  # C0[0], G3[0]
+            ws[1328 + j] = state_e_hat1 + dt * (state_e_hat_rate1 + ws[1568 + j] * innovation1)  # C0[1], G3[1]
+            ws[1336 + j] = state_e_hat2 + dt * (state_e_hat_rate2 + ws[1576 + j] * innovation2)  # C0[2], G3[2]
+            ws[1344 + j] = state_e_hat3 + dt * (state_e_hat_rate3 + ws[1584 + j] * innovation3)  # C0[3], G3[3]
+            ws[1352 + j] = state_e_hat4 + dt * (state_e_hat_rate4 + ws[1592 + j] * innovation4)  # C0[4], G3[4]
+            ws[1360 + j] = state_e_hat5 + dt * (state_e_hat_rate5 + ws[1600 + j] * innovation5)  # C0[5], G3[5]
+            ws[1368 + j] = state_e_hat_rate0 + dt * (ws[1512 + j] * innovation0)  # C1[0], G2[0]
+            ws[1376 + j] = state_e_hat_rate1 + dt * (ws[1520 + j] * innovation1)  # C1[1], G2[1]
+            ws[1384 + j] = state_e_hat_rate2 + dt * (ws[1528 + j] * innovation2)  # C1[2], G2[2]
+            ws[1392 + j] = state_e_hat_rate3 + dt * (ws[1536 + j] * innovation3)  # C1[3], G2[3]
+            ws[1400 + j] = state_e_hat_rate4 + dt * (ws[1544 + j] * innovation4)  # C1[4], G2[4]
+            ws[1408 + j] = state_e_hat_rate5 + dt * (ws[1552 + j] * innovation5)  # C1[5], G2[5]
+        elif controller == MODEL_BASED:
             state_e_hat0 = ws[1320 + j]  # C0[0]
             state_e_hat1 = ws[1328 + j]  # C0[1]
             state_e_hat2 = ws[1336 + j]  # C0[2]
@@ -1385,45 +1258,25 @@ def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, 
             innovation3 = e3 - state_e_hat3
             innovation4 = e4 - state_e_hat4
             innovation5 = e5 - state_e_hat5
-            ws[2248 + j] = ws[1416 + j] * state_e_hat0 + ws[1464 + j] * state_e_hat_rate0 + ws[2296 + j]
-            ws[2256 + j] = ws[1424 + j] * state_e_hat1 + ws[1472 + j] * state_e_hat_rate1 + ws[2304 + j]
-            ws[2264 + j] = ws[1432 + j] * state_e_hat2 + ws[1480 + j] * state_e_hat_rate2 + ws[2312 + j]
-            ws[2272 + j] = ws[1440 + j] * state_e_hat3 + ws[1488 + j] * state_e_hat_rate3 + ws[2320 + j]
-            ws[2280 + j] = ws[1448 + j] * state_e_hat4 + ws[1496 + j] * state_e_hat_rate4 + ws[2328 + j]
-            ws[2288 + j] = ws[1456 + j] * state_e_hat5 + ws[1504 + j] * state_e_hat_rate5 + ws[2336 + j]
-            new_e_hat0 = state_e_hat0 + dt * (state_e_hat_rate0 + ws[1560 + j] * innovation0)  # G3[0]
-            new_e_hat1 = state_e_hat1 + dt * (state_e_hat_rate1 + ws[1568 + j] * innovation1)  # G3[1]
-            new_e_hat2 = state_e_hat2 + dt * (state_e_hat_rate2 + ws[1576 + j] * innovation2)  # G3[2]
-            new_e_hat3 = state_e_hat3 + dt * (state_e_hat_rate3 + ws[1584 + j] * innovation3)  # G3[3]
-            new_e_hat4 = state_e_hat4 + dt * (state_e_hat_rate4 + ws[1592 + j] * innovation4)  # G3[4]
-            new_e_hat5 = state_e_hat5 + dt * (state_e_hat_rate5 + ws[1600 + j] * innovation5)  # G3[5]
-            new_e_hat_rate0 = state_e_hat_rate0 + dt * (ws[1512 + j] * innovation0)  # G2[0]
-            new_e_hat_rate1 = state_e_hat_rate1 + dt * (ws[1520 + j] * innovation1)  # G2[1]
-            new_e_hat_rate2 = state_e_hat_rate2 + dt * (ws[1528 + j] * innovation2)  # G2[2]
-            new_e_hat_rate3 = state_e_hat_rate3 + dt * (ws[1536 + j] * innovation3)  # G2[3]
-            new_e_hat_rate4 = state_e_hat_rate4 + dt * (ws[1544 + j] * innovation4)  # G2[4]
-            new_e_hat_rate5 = state_e_hat_rate5 + dt * (ws[1552 + j] * innovation5)  # G2[5]
-            ws[1320 + j] = new_e_hat0 if live else state_e_hat0  # C0[0]
-            ws[1328 + j] = new_e_hat1 if live else state_e_hat1  # C0[1]
-            ws[1336 + j] = new_e_hat2 if live else state_e_hat2  # C0[2]
-            ws[1344 + j] = new_e_hat3 if live else state_e_hat3  # C0[3]
-            ws[1352 + j] = new_e_hat4 if live else state_e_hat4  # C0[4]
-            ws[1360 + j] = new_e_hat5 if live else state_e_hat5  # C0[5]
-            ws[1368 + j] = new_e_hat_rate0 if live else state_e_hat_rate0  # C1[0]
-            ws[1376 + j] = new_e_hat_rate1 if live else state_e_hat_rate1  # C1[1]
-            ws[1384 + j] = new_e_hat_rate2 if live else state_e_hat_rate2  # C1[2]
-            ws[1392 + j] = new_e_hat_rate3 if live else state_e_hat_rate3  # C1[3]
-            ws[1400 + j] = new_e_hat_rate4 if live else state_e_hat_rate4  # C1[4]
-            ws[1408 + j] = new_e_hat_rate5 if live else state_e_hat_rate5  # C1[5]
-    elif controller == COMPUTED_TORQUE:
-        for j in range(8):
-            live = ws[1720 + j] != 0.0  # ALIVE
-            e0 = ws[2200 + j]  # E[0]
-            e1 = ws[2208 + j]  # E[1]
-            e2 = ws[2216 + j]  # E[2]
-            e3 = ws[2224 + j]  # E[3]
-            e4 = ws[2232 + j]  # E[4]
-            e5 = ws[2240 + j]  # E[5]
+            command0 = ws[1416 + j] * state_e_hat0 + ws[1464 + j] * state_e_hat_rate0 + tracks[s, k, MODEL_BASED_FEEDFORWARD, 0]  # G0[0], G1[0]
+            command1 = ws[1424 + j] * state_e_hat1 + ws[1472 + j] * state_e_hat_rate1 + tracks[s, k, MODEL_BASED_FEEDFORWARD, 1]  # G0[1], G1[1]
+            command2 = ws[1432 + j] * state_e_hat2 + ws[1480 + j] * state_e_hat_rate2 + tracks[s, k, MODEL_BASED_FEEDFORWARD, 2]  # G0[2], G1[2]
+            command3 = ws[1440 + j] * state_e_hat3 + ws[1488 + j] * state_e_hat_rate3 + tracks[s, k, MODEL_BASED_FEEDFORWARD, 3]  # G0[3], G1[3]
+            command4 = ws[1448 + j] * state_e_hat4 + ws[1496 + j] * state_e_hat_rate4 + tracks[s, k, MODEL_BASED_FEEDFORWARD, 4]  # G0[4], G1[4]
+            command5 = ws[1456 + j] * state_e_hat5 + ws[1504 + j] * state_e_hat_rate5 + tracks[s, k, MODEL_BASED_FEEDFORWARD, 5]  # G0[5], G1[5]
+            ws[1320 + j] = state_e_hat0 + dt * (state_e_hat_rate0 + ws[1560 + j] * innovation0)  # C0[0], G3[0]
+            ws[1328 + j] = state_e_hat1 + dt * (state_e_hat_rate1 + ws[1568 + j] * innovation1)  # C0[1], G3[1]
+            ws[1336 + j] = state_e_hat2 + dt * (state_e_hat_rate2 + ws[1576 + j] * innovation2)  # C0[2], G3[2]
+            ws[1344 + j] = state_e_hat3 + dt * (state_e_hat_rate3 + ws[1584 + j] * innovation3)  # C0[3], G3[3]
+            ws[1352 + j] = state_e_hat4 + dt * (state_e_hat_rate4 + ws[1592 + j] * innovation4)  # C0[4], G3[4]
+            ws[1360 + j] = state_e_hat5 + dt * (state_e_hat_rate5 + ws[1600 + j] * innovation5)  # C0[5], G3[5]
+            ws[1368 + j] = state_e_hat_rate0 + dt * (ws[1512 + j] * innovation0)  # C1[0], G2[0]
+            ws[1376 + j] = state_e_hat_rate1 + dt * (ws[1520 + j] * innovation1)  # C1[1], G2[1]
+            ws[1384 + j] = state_e_hat_rate2 + dt * (ws[1528 + j] * innovation2)  # C1[2], G2[2]
+            ws[1392 + j] = state_e_hat_rate3 + dt * (ws[1536 + j] * innovation3)  # C1[3], G2[3]
+            ws[1400 + j] = state_e_hat_rate4 + dt * (ws[1544 + j] * innovation4)  # C1[4], G2[4]
+            ws[1408 + j] = state_e_hat_rate5 + dt * (ws[1552 + j] * innovation5)  # C1[5], G2[5]
+        elif controller == COMPUTED_TORQUE:
             state_e_hat0 = ws[1320 + j]  # C0[0]
             state_e_hat1 = ws[1328 + j]  # C0[1]
             state_e_hat2 = ws[1336 + j]  # C0[2]
@@ -1436,124 +1289,114 @@ def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, 
             state_e_hat_rate3 = ws[1392 + j]  # C1[3]
             state_e_hat_rate4 = ws[1400 + j]  # C1[4]
             state_e_hat_rate5 = ws[1408 + j]  # C1[5]
-            acceleration0 = ws[2584 + j] + ws[1464 + j] * state_e_hat_rate0 + ws[1416 + j] * state_e_hat0  # TRK[36], G1[0], G0[0]
-            acceleration1 = ws[2592 + j] + ws[1472 + j] * state_e_hat_rate1 + ws[1424 + j] * state_e_hat1  # TRK[37], G1[1], G0[1]
-            acceleration2 = ws[2600 + j] + ws[1480 + j] * state_e_hat_rate2 + ws[1432 + j] * state_e_hat2  # TRK[38], G1[2], G0[2]
-            acceleration3 = ws[2608 + j] + ws[1488 + j] * state_e_hat_rate3 + ws[1440 + j] * state_e_hat3  # TRK[39], G1[3], G0[3]
-            acceleration4 = ws[2616 + j] + ws[1496 + j] * state_e_hat_rate4 + ws[1448 + j] * state_e_hat4  # TRK[40], G1[4], G0[4]
-            acceleration5 = ws[2624 + j] + ws[1504 + j] * state_e_hat_rate5 + ws[1456 + j] * state_e_hat5  # TRK[41], G1[5], G0[5]
+            acceleration0 = tracks[s, k, COMPUTED_TORQUE_PSI_DD_REF, 0] + ws[1464 + j] * state_e_hat_rate0 + ws[1416 + j] * state_e_hat0  # G1[0], G0[0]
+            acceleration1 = tracks[s, k, COMPUTED_TORQUE_PSI_DD_REF, 1] + ws[1472 + j] * state_e_hat_rate1 + ws[1424 + j] * state_e_hat1  # G1[1], G0[1]
+            acceleration2 = tracks[s, k, COMPUTED_TORQUE_PSI_DD_REF, 2] + ws[1480 + j] * state_e_hat_rate2 + ws[1432 + j] * state_e_hat2  # G1[2], G0[2]
+            acceleration3 = tracks[s, k, COMPUTED_TORQUE_PSI_DD_REF, 3] + ws[1488 + j] * state_e_hat_rate3 + ws[1440 + j] * state_e_hat3  # G1[3], G0[3]
+            acceleration4 = tracks[s, k, COMPUTED_TORQUE_PSI_DD_REF, 4] + ws[1496 + j] * state_e_hat_rate4 + ws[1448 + j] * state_e_hat4  # G1[4], G0[4]
+            acceleration5 = tracks[s, k, COMPUTED_TORQUE_PSI_DD_REF, 5] + ws[1504 + j] * state_e_hat_rate5 + ws[1456 + j] * state_e_hat5  # G1[5], G0[5]
             innovation0 = e0 - state_e_hat0
             innovation1 = e1 - state_e_hat1
             innovation2 = e2 - state_e_hat2
             innovation3 = e3 - state_e_hat3
             innovation4 = e4 - state_e_hat4
             innovation5 = e5 - state_e_hat5
-            ws[2248 + j] = ws[2296 + j] * acceleration0 + ws[2304 + j] * acceleration1 + ws[2312 + j] * acceleration2 + ws[2320 + j] * acceleration3 + ws[2328 + j] * acceleration4 + ws[2336 + j] * acceleration5 + ws[2632 + j]
-            ws[2256 + j] = ws[2344 + j] * acceleration0 + ws[2352 + j] * acceleration1 + ws[2360 + j] * acceleration2 + ws[2368 + j] * acceleration3 + ws[2376 + j] * acceleration4 + ws[2384 + j] * acceleration5 + ws[2640 + j]
-            ws[2264 + j] = ws[2392 + j] * acceleration0 + ws[2400 + j] * acceleration1 + ws[2408 + j] * acceleration2 + ws[2416 + j] * acceleration3 + ws[2424 + j] * acceleration4 + ws[2432 + j] * acceleration5 + ws[2648 + j]
-            ws[2272 + j] = ws[2440 + j] * acceleration0 + ws[2448 + j] * acceleration1 + ws[2456 + j] * acceleration2 + ws[2464 + j] * acceleration3 + ws[2472 + j] * acceleration4 + ws[2480 + j] * acceleration5 + ws[2656 + j]
-            ws[2280 + j] = ws[2488 + j] * acceleration0 + ws[2496 + j] * acceleration1 + ws[2504 + j] * acceleration2 + ws[2512 + j] * acceleration3 + ws[2520 + j] * acceleration4 + ws[2528 + j] * acceleration5 + ws[2664 + j]
-            ws[2288 + j] = ws[2536 + j] * acceleration0 + ws[2544 + j] * acceleration1 + ws[2552 + j] * acceleration2 + ws[2560 + j] * acceleration3 + ws[2568 + j] * acceleration4 + ws[2576 + j] * acceleration5 + ws[2672 + j]
-            new_e_hat0 = state_e_hat0 + dt * (state_e_hat_rate0 + ws[1560 + j] * innovation0)  # G3[0]
-            new_e_hat1 = state_e_hat1 + dt * (state_e_hat_rate1 + ws[1568 + j] * innovation1)  # G3[1]
-            new_e_hat2 = state_e_hat2 + dt * (state_e_hat_rate2 + ws[1576 + j] * innovation2)  # G3[2]
-            new_e_hat3 = state_e_hat3 + dt * (state_e_hat_rate3 + ws[1584 + j] * innovation3)  # G3[3]
-            new_e_hat4 = state_e_hat4 + dt * (state_e_hat_rate4 + ws[1592 + j] * innovation4)  # G3[4]
-            new_e_hat5 = state_e_hat5 + dt * (state_e_hat_rate5 + ws[1600 + j] * innovation5)  # G3[5]
-            new_e_hat_rate0 = state_e_hat_rate0 + dt * (ws[1512 + j] * innovation0)  # G2[0]
-            new_e_hat_rate1 = state_e_hat_rate1 + dt * (ws[1520 + j] * innovation1)  # G2[1]
-            new_e_hat_rate2 = state_e_hat_rate2 + dt * (ws[1528 + j] * innovation2)  # G2[2]
-            new_e_hat_rate3 = state_e_hat_rate3 + dt * (ws[1536 + j] * innovation3)  # G2[3]
-            new_e_hat_rate4 = state_e_hat_rate4 + dt * (ws[1544 + j] * innovation4)  # G2[4]
-            new_e_hat_rate5 = state_e_hat_rate5 + dt * (ws[1552 + j] * innovation5)  # G2[5]
-            ws[1320 + j] = new_e_hat0 if live else state_e_hat0  # C0[0]
-            ws[1328 + j] = new_e_hat1 if live else state_e_hat1  # C0[1]
-            ws[1336 + j] = new_e_hat2 if live else state_e_hat2  # C0[2]
-            ws[1344 + j] = new_e_hat3 if live else state_e_hat3  # C0[3]
-            ws[1352 + j] = new_e_hat4 if live else state_e_hat4  # C0[4]
-            ws[1360 + j] = new_e_hat5 if live else state_e_hat5  # C0[5]
-            ws[1368 + j] = new_e_hat_rate0 if live else state_e_hat_rate0  # C1[0]
-            ws[1376 + j] = new_e_hat_rate1 if live else state_e_hat_rate1  # C1[1]
-            ws[1384 + j] = new_e_hat_rate2 if live else state_e_hat_rate2  # C1[2]
-            ws[1392 + j] = new_e_hat_rate3 if live else state_e_hat_rate3  # C1[3]
-            ws[1400 + j] = new_e_hat_rate4 if live else state_e_hat_rate4  # C1[4]
-            ws[1408 + j] = new_e_hat_rate5 if live else state_e_hat_rate5  # C1[5]
-    for j in range(8):
-        live = ws[1720 + j] != 0.0  # ALIVE
+            command0 = tracks[s, k, COMPUTED_TORQUE_INERTIA + 0, 0] * acceleration0 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 0, 1] * acceleration1 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 0, 2] * acceleration2 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 0, 3] * acceleration3 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 0, 4] * acceleration4 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 0, 5] * acceleration5 + tracks[s, k, COMPUTED_TORQUE_BIAS, 0]
+            command1 = tracks[s, k, COMPUTED_TORQUE_INERTIA + 1, 0] * acceleration0 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 1, 1] * acceleration1 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 1, 2] * acceleration2 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 1, 3] * acceleration3 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 1, 4] * acceleration4 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 1, 5] * acceleration5 + tracks[s, k, COMPUTED_TORQUE_BIAS, 1]
+            command2 = tracks[s, k, COMPUTED_TORQUE_INERTIA + 2, 0] * acceleration0 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 2, 1] * acceleration1 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 2, 2] * acceleration2 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 2, 3] * acceleration3 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 2, 4] * acceleration4 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 2, 5] * acceleration5 + tracks[s, k, COMPUTED_TORQUE_BIAS, 2]
+            command3 = tracks[s, k, COMPUTED_TORQUE_INERTIA + 3, 0] * acceleration0 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 3, 1] * acceleration1 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 3, 2] * acceleration2 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 3, 3] * acceleration3 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 3, 4] * acceleration4 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 3, 5] * acceleration5 + tracks[s, k, COMPUTED_TORQUE_BIAS, 3]
+            command4 = tracks[s, k, COMPUTED_TORQUE_INERTIA + 4, 0] * acceleration0 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 4, 1] * acceleration1 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 4, 2] * acceleration2 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 4, 3] * acceleration3 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 4, 4] * acceleration4 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 4, 5] * acceleration5 + tracks[s, k, COMPUTED_TORQUE_BIAS, 4]
+            command5 = tracks[s, k, COMPUTED_TORQUE_INERTIA + 5, 0] * acceleration0 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 5, 1] * acceleration1 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 5, 2] * acceleration2 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 5, 3] * acceleration3 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 5, 4] * acceleration4 + tracks[s, k, COMPUTED_TORQUE_INERTIA + 5, 5] * acceleration5 + tracks[s, k, COMPUTED_TORQUE_BIAS, 5]
+            ws[1320 + j] = state_e_hat0 + dt * (state_e_hat_rate0 + ws[1560 + j] * innovation0)  # C0[0], G3[0]
+            ws[1328 + j] = state_e_hat1 + dt * (state_e_hat_rate1 + ws[1568 + j] * innovation1)  # C0[1], G3[1]
+            ws[1336 + j] = state_e_hat2 + dt * (state_e_hat_rate2 + ws[1576 + j] * innovation2)  # C0[2], G3[2]
+            ws[1344 + j] = state_e_hat3 + dt * (state_e_hat_rate3 + ws[1584 + j] * innovation3)  # C0[3], G3[3]
+            ws[1352 + j] = state_e_hat4 + dt * (state_e_hat_rate4 + ws[1592 + j] * innovation4)  # C0[4], G3[4]
+            ws[1360 + j] = state_e_hat5 + dt * (state_e_hat_rate5 + ws[1600 + j] * innovation5)  # C0[5], G3[5]
+            ws[1368 + j] = state_e_hat_rate0 + dt * (ws[1512 + j] * innovation0)  # C1[0], G2[0]
+            ws[1376 + j] = state_e_hat_rate1 + dt * (ws[1520 + j] * innovation1)  # C1[1], G2[1]
+            ws[1384 + j] = state_e_hat_rate2 + dt * (ws[1528 + j] * innovation2)  # C1[2], G2[2]
+            ws[1392 + j] = state_e_hat_rate3 + dt * (ws[1536 + j] * innovation3)  # C1[3], G2[3]
+            ws[1400 + j] = state_e_hat_rate4 + dt * (ws[1544 + j] * innovation4)  # C1[4], G2[4]
+            ws[1408 + j] = state_e_hat_rate5 + dt * (ws[1552 + j] * innovation5)  # C1[5], G2[5]
         tau_max = ws[2024 + j]  # P[35]
-        command0 = ws[2248 + j]  # CMD[0]
-        command1 = ws[2256 + j]  # CMD[1]
-        command2 = ws[2264 + j]  # CMD[2]
-        command3 = ws[2272 + j]  # CMD[3]
-        command4 = ws[2280 + j]  # CMD[4]
-        command5 = ws[2288 + j]  # CMD[5]
         lag = ws[2032 + j]  # P[36]
-        lag_on = lag != 0.0
-        command0 = lag * ws[1224 + j] + (1.0 - lag) * command0 if lag_on and k != 0 else command0  # LAG[0]
-        ws[1224 + j] = command0 if lag_on and live else ws[1224 + j]  # LAG[0], LAG[0]
-        command1 = lag * ws[1232 + j] + (1.0 - lag) * command1 if lag_on and k != 0 else command1  # LAG[1]
-        ws[1232 + j] = command1 if lag_on and live else ws[1232 + j]  # LAG[1], LAG[1]
-        command2 = lag * ws[1240 + j] + (1.0 - lag) * command2 if lag_on and k != 0 else command2  # LAG[2]
-        ws[1240 + j] = command2 if lag_on and live else ws[1240 + j]  # LAG[2], LAG[2]
-        command3 = lag * ws[1248 + j] + (1.0 - lag) * command3 if lag_on and k != 0 else command3  # LAG[3]
-        ws[1248 + j] = command3 if lag_on and live else ws[1248 + j]  # LAG[3], LAG[3]
-        command4 = lag * ws[1256 + j] + (1.0 - lag) * command4 if lag_on and k != 0 else command4  # LAG[4]
-        ws[1256 + j] = command4 if lag_on and live else ws[1256 + j]  # LAG[4], LAG[4]
-        command5 = lag * ws[1264 + j] + (1.0 - lag) * command5 if lag_on and k != 0 else command5  # LAG[5]
-        ws[1264 + j] = command5 if lag_on and live else ws[1264 + j]  # LAG[5], LAG[5]
+        if lag != 0.0:
+            if k != 0:
+                command0 = lag * ws[1224 + j] + (1.0 - lag) * command0  # LAG[0]
+            ws[1224 + j] = command0  # LAG[0]
+            if k != 0:
+                command1 = lag * ws[1232 + j] + (1.0 - lag) * command1  # LAG[1]
+            ws[1232 + j] = command1  # LAG[1]
+            if k != 0:
+                command2 = lag * ws[1240 + j] + (1.0 - lag) * command2  # LAG[2]
+            ws[1240 + j] = command2  # LAG[2]
+            if k != 0:
+                command3 = lag * ws[1248 + j] + (1.0 - lag) * command3  # LAG[3]
+            ws[1248 + j] = command3  # LAG[3]
+            if k != 0:
+                command4 = lag * ws[1256 + j] + (1.0 - lag) * command4  # LAG[4]
+            ws[1256 + j] = command4  # LAG[4]
+            if k != 0:
+                command5 = lag * ws[1264 + j] + (1.0 - lag) * command5  # LAG[5]
+            ws[1264 + j] = command5  # LAG[5]
         tau0 = _clip(command0, tau_max)
-        ws[1176 + j] = tau0 if live else ws[1176 + j]  # TAU[0], TAU[0]
-        ws[1624 + j] = _nan_max(ws[1624 + j], abs(tau0)) if live else ws[1624 + j]  # PEAK[0], PEAK[0], PEAK[0]
-        ws[1672 + j] = ws[1672 + j] + tau0 * tau0 if live else ws[1672 + j]  # TSQ[0], TSQ[0], TSQ[0]
+        ws[1176 + j] = tau0  # TAU[0]
+        ws[1624 + j] = _nan_max(ws[1624 + j], abs(tau0))  # PEAK[0], PEAK[0]
+        ws[1672 + j] = ws[1672 + j] + tau0 * tau0  # TSQ[0], TSQ[0]
+        ws[1272 + j] = psi0  # PSI[0]
         tau1 = _clip(command1, tau_max)
-        ws[1184 + j] = tau1 if live else ws[1184 + j]  # TAU[1], TAU[1]
-        ws[1632 + j] = _nan_max(ws[1632 + j], abs(tau1)) if live else ws[1632 + j]  # PEAK[1], PEAK[1], PEAK[1]
-        ws[1680 + j] = ws[1680 + j] + tau1 * tau1 if live else ws[1680 + j]  # TSQ[1], TSQ[1], TSQ[1]
+        ws[1184 + j] = tau1  # TAU[1]
+        ws[1632 + j] = _nan_max(ws[1632 + j], abs(tau1))  # PEAK[1], PEAK[1]
+        ws[1680 + j] = ws[1680 + j] + tau1 * tau1  # TSQ[1], TSQ[1]
+        ws[1280 + j] = psi1  # PSI[1]
         tau2 = _clip(command2, tau_max)
-        ws[1192 + j] = tau2 if live else ws[1192 + j]  # TAU[2], TAU[2]
-        ws[1640 + j] = _nan_max(ws[1640 + j], abs(tau2)) if live else ws[1640 + j]  # PEAK[2], PEAK[2], PEAK[2]
-        ws[1688 + j] = ws[1688 + j] + tau2 * tau2 if live else ws[1688 + j]  # TSQ[2], TSQ[2], TSQ[2]
+        ws[1192 + j] = tau2  # TAU[2]
+        ws[1640 + j] = _nan_max(ws[1640 + j], abs(tau2))  # PEAK[2], PEAK[2]
+        ws[1688 + j] = ws[1688 + j] + tau2 * tau2  # TSQ[2], TSQ[2]
+        ws[1288 + j] = psi2  # PSI[2]
         tau3 = _clip(command3, tau_max)
-        ws[1200 + j] = tau3 if live else ws[1200 + j]  # TAU[3], TAU[3]
-        ws[1648 + j] = _nan_max(ws[1648 + j], abs(tau3)) if live else ws[1648 + j]  # PEAK[3], PEAK[3], PEAK[3]
-        ws[1696 + j] = ws[1696 + j] + tau3 * tau3 if live else ws[1696 + j]  # TSQ[3], TSQ[3], TSQ[3]
+        ws[1200 + j] = tau3  # TAU[3]
+        ws[1648 + j] = _nan_max(ws[1648 + j], abs(tau3))  # PEAK[3], PEAK[3]
+        ws[1696 + j] = ws[1696 + j] + tau3 * tau3  # TSQ[3], TSQ[3]
+        ws[1296 + j] = psi3  # PSI[3]
         tau4 = _clip(command4, tau_max)
-        ws[1208 + j] = tau4 if live else ws[1208 + j]  # TAU[4], TAU[4]
-        ws[1656 + j] = _nan_max(ws[1656 + j], abs(tau4)) if live else ws[1656 + j]  # PEAK[4], PEAK[4], PEAK[4]
-        ws[1704 + j] = ws[1704 + j] + tau4 * tau4 if live else ws[1704 + j]  # TSQ[4], TSQ[4], TSQ[4]
+        ws[1208 + j] = tau4  # TAU[4]
+        ws[1656 + j] = _nan_max(ws[1656 + j], abs(tau4))  # PEAK[4], PEAK[4]
+        ws[1704 + j] = ws[1704 + j] + tau4 * tau4  # TSQ[4], TSQ[4]
+        ws[1304 + j] = psi4  # PSI[4]
         tau5 = _clip(command5, tau_max)
-        ws[1216 + j] = tau5 if live else ws[1216 + j]  # TAU[5], TAU[5]
-        ws[1664 + j] = _nan_max(ws[1664 + j], abs(tau5)) if live else ws[1664 + j]  # PEAK[5], PEAK[5], PEAK[5]
-        ws[1712 + j] = ws[1712 + j] + tau5 * tau5 if live else ws[1712 + j]  # TSQ[5], TSQ[5], TSQ[5]
-        saturated = abs(command0) > tau_max or abs(command1) > tau_max or abs(command2) > tau_max or abs(command3) > tau_max or abs(command4) > tau_max or abs(command5) > tau_max
-        ws[1736 + j] = ws[1736 + j] + 1.0 if live and saturated else ws[1736 + j]  # SAT, SAT, SAT
-    if record:
-        for j in range(8):
-            if ws[1720 + j] != 0.0 and start + j < n:  # ALIVE
-                rec_X[k, start + j, 0] = ws[0 + j]  # X[0]
-                rec_psi[k, start + j, 0] = ws[1272 + j]  # PSI[0]
-                rec_tau[k, start + j, 0] = ws[1176 + j]  # TAU[0]
-                rec_measured[k, start + j, 0] = ws[2152 + j]  # M[0]
-                rec_X[k, start + j, 1] = ws[8 + j]  # X[1]
-                rec_psi[k, start + j, 1] = ws[1280 + j]  # PSI[1]
-                rec_tau[k, start + j, 1] = ws[1184 + j]  # TAU[1]
-                rec_measured[k, start + j, 1] = ws[2160 + j]  # M[1]
-                rec_X[k, start + j, 2] = ws[16 + j]  # X[2]
-                rec_psi[k, start + j, 2] = ws[1288 + j]  # PSI[2]
-                rec_tau[k, start + j, 2] = ws[1192 + j]  # TAU[2]
-                rec_measured[k, start + j, 2] = ws[2168 + j]  # M[2]
-                rec_X[k, start + j, 3] = ws[24 + j]  # X[3]
-                rec_psi[k, start + j, 3] = ws[1296 + j]  # PSI[3]
-                rec_tau[k, start + j, 3] = ws[1200 + j]  # TAU[3]
-                rec_measured[k, start + j, 3] = ws[2176 + j]  # M[3]
-                rec_X[k, start + j, 4] = ws[32 + j]  # X[4]
-                rec_psi[k, start + j, 4] = ws[1304 + j]  # PSI[4]
-                rec_tau[k, start + j, 4] = ws[1208 + j]  # TAU[4]
-                rec_measured[k, start + j, 4] = ws[2184 + j]  # M[4]
-                rec_X[k, start + j, 5] = ws[40 + j]  # X[5]
-                rec_psi[k, start + j, 5] = ws[1312 + j]  # PSI[5]
-                rec_tau[k, start + j, 5] = ws[1216 + j]  # TAU[5]
-                rec_measured[k, start + j, 5] = ws[2192 + j]  # M[5]
+        ws[1216 + j] = tau5  # TAU[5]
+        ws[1664 + j] = _nan_max(ws[1664 + j], abs(tau5))  # PEAK[5], PEAK[5]
+        ws[1712 + j] = ws[1712 + j] + tau5 * tau5  # TSQ[5], TSQ[5]
+        ws[1312 + j] = psi5  # PSI[5]
+        if abs(command0) > tau_max or abs(command1) > tau_max or abs(command2) > tau_max or abs(command3) > tau_max or abs(command4) > tau_max or abs(command5) > tau_max:
+            ws[1736 + j] = ws[1736 + j] + 1.0  # SAT, SAT
+        if record and start + j < n:
+            rec_X[k, start + j, 0] = ws[0 + j]  # X[0]
+            rec_psi[k, start + j, 0] = psi0
+            rec_tau[k, start + j, 0] = tau0
+            rec_measured[k, start + j, 0] = m0
+            rec_X[k, start + j, 1] = ws[8 + j]  # X[1]
+            rec_psi[k, start + j, 1] = psi1
+            rec_tau[k, start + j, 1] = tau1
+            rec_measured[k, start + j, 1] = m1
+            rec_X[k, start + j, 2] = ws[16 + j]  # X[2]
+            rec_psi[k, start + j, 2] = psi2
+            rec_tau[k, start + j, 2] = tau2
+            rec_measured[k, start + j, 2] = m2
+            rec_X[k, start + j, 3] = ws[24 + j]  # X[3]
+            rec_psi[k, start + j, 3] = psi3
+            rec_tau[k, start + j, 3] = tau3
+            rec_measured[k, start + j, 3] = m3
+            rec_X[k, start + j, 4] = ws[32 + j]  # X[4]
+            rec_psi[k, start + j, 4] = psi4
+            rec_tau[k, start + j, 4] = tau4
+            rec_measured[k, start + j, 4] = m4
+            rec_X[k, start + j, 5] = ws[40 + j]  # X[5]
+            rec_psi[k, start + j, 5] = psi5
+            rec_tau[k, start + j, 5] = tau5
+            rec_measured[k, start + j, 5] = m5
     return alive, died
 
 
@@ -1652,7 +1495,7 @@ def run_blocks(lane_scenario, p, table, controller, dt, gains, tracks, record, r
     for s in range(p.shape[0]):
         depth = max(depth, int(p[s, P_DELAY_SAMPLES]) + 1)
     for block in prange((n + 8 - 1) // 8):
-        ws = np.zeros(WS_SIZE)  # every row defined: a vector pass reads rows of lanes that skipped
+        ws = np.empty(WS_SIZE)
         scenarios = np.empty(8, dtype=np.int64)
         history = np.empty(depth * 6 * 8)
         _block(ws, scenarios, history, block * 8, n, lane_scenario, p, table, controller, dt, gains, tracks,

@@ -45,8 +45,7 @@ from .templates.layout import (
     Source,
 )
 from .templates.legs import emit_coulomb, emit_prepare, emit_trig
-from .templates.loop import HELPERS, emit_block
-from .templates.sample import emit_sample_split
+from .templates.loop import HELPERS, emit_block, emit_sample
 from .templates.solve import emit_finish, emit_rk
 
 KERNEL_PATH = Path(__file__).with_name("_kernel.py")
@@ -126,7 +125,7 @@ def render() -> str:
     emit_coulomb(src)
     emit_finish(src)
     emit_rk(src)
-    emit_sample_split(src)
+    emit_sample(src)
     emit_block(src)
     text = src.text()
     while text.endswith("\n\n"):

@@ -126,12 +126,6 @@ SLOTS = (
     ("KDIV", 1, "sample of divergence (K if none), as a float"),
     ("SAT", 1, "samples whose command was clipped (sim.cost.sample_saturated), as a float"),
     ("P", len(PARAMETERS), "the lane's scenario parameters, in the order of PARAMETERS"),
-    ("JE", 6, "joint errors ψ_ref - ψ of the sample [rad], for the vector passes of _sample"),
-    ("PE", 6, "pose errors X_ref - X of the sample [m, rad]"),
-    ("M", 6, "measured joint angles of the sample (noise, encoder, delay) [rad]"),
-    ("E", 6, "measured errors ψ_ref - m of the sample [rad]"),
-    ("CMD", 6, "the controller's command before the lag and the clip [N·m]"),
-    ("TRK", 6 * (N_TRACKS - len(TRACKS)), "the controller's tracks at the sample, row r column c at 6 r + c"),
 )
 
 CONTROLLER_CODES = tuple(

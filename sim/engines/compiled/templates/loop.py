@@ -294,7 +294,7 @@ def run_blocks(lane_scenario, p, table, controller, dt, gains, tracks, record, r
     for s in range(p.shape[0]):
         depth = max(depth, int(p[s, P_DELAY_SAMPLES]) + 1)
     for block in prange((n + {LANES} - 1) // {LANES}):
-        ws = np.zeros(WS_SIZE)  # every row defined: a vector pass reads rows of lanes that skipped
+        ws = np.empty(WS_SIZE)
         scenarios = np.empty({LANES}, dtype=np.int64)
         history = np.empty(depth * 6 * {LANES})
         _block(ws, scenarios, history, block * {LANES}, n, lane_scenario, p, table, controller, dt, gains, tracks,
