@@ -81,6 +81,17 @@ class Settings(BaseSettings):
         ),
     )
 
+    worker_threads: int = Field(
+        0,
+        ge=0,
+        le=1024,
+        description=(
+            "simulation threads of each worker process (the compiled engine's); 0: the host's cores shared "
+            "among the pool's processes, one each when there are at least as many processes as cores, whose "
+            "threads would otherwise wait for each other's cores (a job's numbers are the same whatever the count)"
+        ),
+    )
+
     @model_validator(mode="after")
     def _heartbeat_within_lease(self):
         if self.heartbeat_seconds >= self.lease_seconds:

@@ -1,17 +1,21 @@
 """What keeps a burst of submissions fast: one transaction per submission (`submit_and_get`), the
 process's SQLite writers queued on a lock of their own, pooled connections kept, shared robots,
-and workers that yield the CPU to a service on the same host."""
+workers that yield the CPU to a service on the same host, and worker processes that share the
+host's cores rather than each running a thread per core."""
 
 from __future__ import annotations
 
+import os
 import threading
 
+import numba
 import pytest
 
 import workers
 from tests.helpers.jobs import TINY, spec_dict
 from workers.errors import IdempotencyConflict, StoreUnavailable
-from workers.runtime import process
+from workers.runtime import process, worker_process
+from workers.runtime.threads import host_cores, kernel_threads
 from workers.settings import Settings
 from workers.spec.jobspec import JobSpec
 from workers.store.connections import POOL_SIZE
@@ -103,3 +107,30 @@ def test_the_worker_pool_lowers_its_priority(monkeypatch, nice, calls):
     process._lower_priority(nice)
     assert seen == calls
     assert Settings().worker_nice == 10
+
+
+@pytest.mark.parametrize(
+    ("setting", "concurrency", "cores", "threads"),
+    [(0, 4, 2, 1), (0, 2, 2, 1), (0, 1, 2, 2), (0, 3, 2, 1), (0, 2, 8, 4), (0, 3, 8, 2), (3, 4, 2, 3), (1, 1, 8, 1)],
+)
+def test_each_worker_process_simulates_on_its_share_of_the_cores(setting, concurrency, cores, threads):
+    assert kernel_threads(setting, concurrency, cores) == threads
+
+
+def test_the_share_is_of_the_cores_this_process_may_use(monkeypatch):
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 3, 5}, raising=False)
+    assert host_cores() == 3 and kernel_threads(0, 2) == 1 and kernel_threads(0, 1) == 3
+    assert Settings().worker_threads == 0  # the share, unless the environment sets a count
+
+
+@pytest.fixture
+def restore_threads():
+    threads = numba.get_num_threads()
+    yield
+    numba.set_num_threads(threads)
+
+
+def test_a_worker_process_takes_its_threads_before_it_simulates_at_most_numbas(restore_threads):
+    assert worker_process.use_threads(1) == 1 and numba.get_num_threads() == 1
+    most = numba.config.NUMBA_NUM_THREADS
+    assert worker_process.use_threads(most + 5) == most and numba.get_num_threads() == most

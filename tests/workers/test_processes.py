@@ -12,11 +12,13 @@ import os
 import signal
 import sqlite3
 
+import numba
 import pytest
 from sqlalchemy.engine import make_url
 
 import workers
 from tests.helpers.jobs import ENGINE, SMALL, TINY, log_text, spec_dict, wait_until
+from workers.runtime.threads import kernel_threads
 from workers.spec.states import JobStatus
 from workers.store import migrate
 from workers.store.database import Store
@@ -218,6 +220,10 @@ def test_four_worker_processes_on_postgresql_run_each_job_exactly_once(pg_url, s
     # server (`connections.worker_session_options`): a store fault, by design, and counted
     owners = _exactly_once(store, [parent], reference_tiny, workers_expected=4, store_faults_expected=True)
     assert len(owners) >= 2
+    # each on its share of the cores (one thread on a host of four cores or fewer), and the histories
+    # the same bits as this process's, which simulated on all of numba's threads
+    threads = min(kernel_threads(0, 4), numba.config.NUMBA_NUM_THREADS)
+    assert log_text(parent).count(f"simulating on {threads} thread(s)") == 4
     store.dispose()
 
 

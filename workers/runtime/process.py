@@ -9,7 +9,9 @@ They are forked from a fork server, a fresh interpreter (so none inherits the pa
 connections) that has imported what each of them needs once (`preload`), while the parent applied
 the migrations; where there is no fork server (Windows), they are spawned and each imports it all.
 The processes run at a lower scheduling priority (`HEXAROT_WORKER_NICE`, default 10), so that a
-service on the same host keeps answering while they simulate. Each worker's store is
+service on the same host keeps answering while they simulate, and each simulates on its share of
+the host's cores (`threads`: one thread each when there are as many processes as cores or more;
+`HEXAROT_WORKER_THREADS`). Each worker's store is
 `Store.for_worker`: on PostgreSQL its sessions are bounded by the lease; the migrations run in a
 plain session first.
 """
@@ -28,6 +30,7 @@ from ..settings import Settings, get_settings
 from ..store.database import Store
 from ..store.migrate import upgrade
 from .startup import configure_logging, stop_on_signals
+from .threads import kernel_threads
 
 __all__ = ["run_pool"]
 
@@ -63,9 +66,9 @@ def _worker_process():
     return worker_process
 
 
-def _child(once: bool) -> None:
+def _child(once: bool, threads: int) -> None:
     """The target of a pool's process (the worker process's body, imported already by the fork server)."""
-    _worker_process().child(once)
+    _worker_process().child(once, threads)
 
 
 def run_pool(*, concurrency: int = 1, once: bool = False, settings: Settings | None = None) -> int:
@@ -81,12 +84,15 @@ def run_pool(*, concurrency: int = 1, once: bool = False, settings: Settings | N
     upgrade(store)
     log.info("job store %s is at the current schema", store.display_url)
     store.dispose()
+    threads = kernel_threads(settings.worker_threads, concurrency)
     if context is None:
-        return _worker_process().work(once=once, settings=settings)
+        return _worker_process().work(once=once, settings=settings, threads=threads)
 
     stop = threading.Event()
     stop_on_signals(stop)
-    children = [context.Process(target=_child, args=(once,), name=f"worker-{i + 1}") for i in range(concurrency)]
+    children = [
+        context.Process(target=_child, args=(once, threads), name=f"worker-{i + 1}") for i in range(concurrency)
+    ]
     for child in children:
         child.start()
     forwarded = False
