@@ -25,6 +25,7 @@ from workers.settings import Settings
 from workers.spec.states import JobStatus
 from workers.store.database import utcnow
 from workers.store.models import JobRow
+from workers.tuning.tuner import Tuner
 
 from .exactly_once import claim_counts, generations_written
 
@@ -141,3 +142,36 @@ print(os.waitpid(pid, 0)[1])
 """
     done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0 and done.stdout.strip() == "0", done.stderr[-2000:]
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="the fork server's case")
+def test_the_preload_leaves_cma_to_a_processs_first_cmaes_job_with_the_same_numbers():
+    # cma imports scipy.stats, which would cost every pool's start more than the rest of the
+    # optimisers together; the driver of a worker's PostgreSQL store is loaded once, before the forks
+    spec = {
+        "scenario": {"engine": "numpy", "duration": 0.01},
+        "algorithm": {"name": "cmaes"},
+        "ga": {"seed": 3, "population": 8, "generations": 2},
+    }
+    code = f"""
+import json, os, sys
+import workers.runtime.preload
+assert "cma" not in sys.modules and "scipy.stats" not in sys.modules and "psycopg" in sys.modules
+from workers.tuning.tuner import Tuner
+from workers.tuning.validation import validate_spec
+read, write = os.pipe()
+pid = os.fork()
+if pid == 0:
+    row = Tuner(validate_spec({spec!r})).step()
+    os.write(write, row.model_dump_json(exclude={{"elapsed_s"}}).encode())
+    os._exit(0)
+os.close(write)
+print(os.read(read, 1 << 20).decode())
+print(os.waitpid(pid, 0)[1])
+"""
+    done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    row, status = done.stdout.strip().splitlines()
+    assert status == "0"
+    expected = Tuner(workers.validate_spec(spec)).step()
+    assert row == expected.model_dump_json(exclude={"elapsed_s"})

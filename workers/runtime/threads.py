@@ -3,8 +3,8 @@
 The compiled engine runs a call's lanes on numba's threads (GNU OpenMP here), all the host's cores
 by default. A pool of as many worker processes as cores, or more, then runs more threads than there
 are cores, and each thread that waits for its team at the end of a parallel loop spins on a core
-another process needs: four workers on two cores spent about a quarter of their CPU time so on
-tiny jobs. So each process gets its share, `cores // concurrency` and at least one, unless
+another process needs: four workers on two cores spent about a fifth of their CPU time so on
+tiny jobs (`benchmarks/queue_drain.py`). So each process gets its share, `cores // concurrency` and at least one, unless
 `HEXAROT_WORKER_THREADS` says otherwise. A job's numbers do not depend on it: the engine's lanes are
 independent, each the same bits on any number of threads (`sim.engines.compiled`).
 
