@@ -4,9 +4,10 @@ The compiled engine runs a call's lanes on numba's threads (GNU OpenMP here), al
 by default. A pool of as many worker processes as cores, or more, then runs more threads than there
 are cores, and each thread that waits for its team at the end of a parallel loop spins on a core
 another process needs: four workers on two cores spent about a fifth of their CPU time so on
-tiny jobs (`benchmarks/queue_drain.py`). So each process gets its share, `cores // concurrency` and at least one, unless
-`HEXAROT_WORKER_THREADS` says otherwise. A job's numbers do not depend on it: the engine's lanes are
-independent, each the same bits on any number of threads (`sim.engines.compiled`).
+tiny jobs (`benchmarks/queue_drain.py`). So each process gets its share, `cores // concurrency`
+and at least one, unless `HEXAROT_WORKER_THREADS` says otherwise. A job's numbers do not depend
+on it: the engine's lanes are independent, each the same bits on any number of threads
+(`sim.engines.compiled`).
 
 Pure Python: the pool's parent decides, and each worker process applies it before its kernel loads
 (`worker_process`).
