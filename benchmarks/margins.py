@@ -1,5 +1,6 @@
 """Wall time of `sim.margins.loop_margins` on the default spiral (2 s, pose_step 0.1 s: 20 frozen poses):
-prints a table, asserts nothing.
+prints a table (wall and this process's CPU time, and the load average before and after), asserts
+nothing.
 
 Per controller: one gain set (the sim tests' stable gains, `tests/helpers/plant.py`'s STABLE, the
 first call's set-up of scipy and the kernel cache excluded by a warm-up call) and a front of 100
@@ -12,6 +13,7 @@ Run: `python benchmarks/margins.py` from the repository root (a few minutes).
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -32,22 +34,26 @@ def _draws(controller: str, n: int) -> np.ndarray:
     return 10.0 ** rng.uniform(low, high, (n, low.size))
 
 
-def _timed(controller: str, gains: np.ndarray) -> tuple[float, list]:
-    start = time.perf_counter()
+def _timed(controller: str, gains: np.ndarray) -> tuple[float, float, list]:
+    """(wall [s], this process's CPU time [s], the margins) of one `loop_margins` call."""
+    start, cpu = time.perf_counter(), time.process_time()
     out = loop_margins(None, sim.Scenario(controller=controller), controller, gains)
-    return time.perf_counter() - start, out
+    return time.perf_counter() - start, time.process_time() - cpu, out
 
 
 def main() -> None:
     controllers = sys.argv[1:] or list(sim.names.CONTROLLERS)
     loop_margins(None, sim.Scenario(), "model_based", np.array(list(STABLE["model_based"].values())))
-    print("| controller | one gain set [s] | front of 100 [s] | stable of 100 |")
-    print("| --- | --- | --- | --- |")
+    print(f"load average {os.getloadavg()[0]:.2f} (1 min) at the start")
+    print("| controller | one gain set, wall [s] | cpu [s] | front of 100, wall [s] | cpu [s] | stable of 100 |")
+    print("| --- | --- | --- | --- | --- | --- |")
     for controller in controllers:
-        one, _ = _timed(controller, np.array(list(STABLE[controller].values())))
-        hundred, out = _timed(controller, _draws(controller, 100))
+        one, one_cpu, _ = _timed(controller, np.array(list(STABLE[controller].values())))
+        hundred, hundred_cpu, out = _timed(controller, _draws(controller, 100))
         stable = sum(item["stable"] for item in out)
-        print(f"| {controller} | {one:.3f} | {hundred:.2f} | {stable} |", flush=True)
+        row = f"| {controller} | {one:.3f} | {one_cpu:.3f} | {hundred:.2f} | {hundred_cpu:.2f} | {stable} |"
+        print(row, flush=True)
+    print(f"load average {os.getloadavg()[0]:.2f} (1 min) at the end")
 
 
 if __name__ == "__main__":

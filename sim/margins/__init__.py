@@ -3,7 +3,9 @@
 `linearise` (the plant frozen at poses along the reference, its zero-order hold), `loop` (the
 discrete loop: hold, delay, the controller's linear form, the lag; the gain sets), `frequency` (the
 batched frequency responses and the grid), `disk` (disk and classical margins, the multi-loop
-bound), `stability` (spectral radius, loop-gain factor range, delay margin), `report`
+bound; `simplex`, its polish on all the gain sets at once), `loci` (where the characteristic loci
+cross the unit circle: each pose's delay margin), `stability` (spectral radius, loop-gain factor
+range, delay margin), `report`
 (`loop_margins`), `drift` (`gain_drift`), `boundary` (where the nonlinear plant itself turns unstable,
 the check of the margins). docs/model.md, "Stability margins".
 """

@@ -17,7 +17,18 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["disk_gain_db", "disk_phase_deg", "mu_upper", "mu_polished", "frobenius_bound", "golden_minimum", "GOLDEN"]
+from .simplex import nelder_mead
+
+__all__ = [
+    "disk_gain_db",
+    "disk_phase_deg",
+    "mu_upper",
+    "mu_descended",
+    "mu_polished",
+    "frobenius_bound",
+    "golden_minimum",
+    "GOLDEN",
+]
 
 GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
 
@@ -92,23 +103,46 @@ def _descend(M: np.ndarray, iterations: int) -> tuple[np.ndarray, np.ndarray]:
     return value, x
 
 
-def mu_polished(M: np.ndarray) -> np.ndarray:
-    """`mu_upper` of a few matrices M (Q, 6, 6) polished by Nelder-Mead from the descent's end: where σ̄'s
-    top two values meet at the minimum (a kink), the descent crawls, the simplex does not. -> (Q,)."""
-    from scipy.optimize import minimize  # noqa: PLC0415 - scipy.optimize loads in 0.3 s; only here is it needed
+def mu_descended(M: np.ndarray, iterations: int = 400) -> tuple[np.ndarray, np.ndarray]:
+    """(`mu_upper` (Q,), log D (Q, 6) where its descent ended) of M (Q, 6, 6): the end is where
+    `mu_polished` starts, each matrix's path its own whatever the batch."""
+    return _descend(M, iterations)
 
-    ends = _descent_end(M)  # one batched descent for all; each matrix's path is its own
-    ends = ends[:, 1:] - ends[:, :1]
-    out = np.empty(M.shape[0])
-    for q, one in enumerate(M):  # a handful per call: the worst point of each gain set
 
-        def value(x, one=one):
-            d = np.exp(np.concatenate([[0.0], x]))
-            return np.linalg.svd(one * (d[:, None] / d[None, :]), compute_uv=False)[0]
+def mu_polished(M: np.ndarray, ends: np.ndarray | None = None) -> np.ndarray:
+    """`mu_upper` of a few matrices M (Q, 6, 6) polished by Nelder-Mead from the descent's end (`ends`
+    (Q, 6) log D, `mu_descended`'s of the same matrices; None: descended here): where σ̄'s top two values
+    meet at the minimum (a kink), the descent crawls, the simplex does not. scipy's simplex, run on
+    all Q together (`sim.margins.simplex`). -> (Q,)."""
+    if ends is None:
+        ends = _descent_end(M)  # one batched descent for all; each matrix's path is its own
+    start = ends[:, 1:] - ends[:, :1]
 
-        best = minimize(value, ends[q], method="Nelder-Mead", options={"xatol": 1e-10, "fatol": 1e-14, "maxiter": 4000})
-        out[q] = min(best.fun, value(ends[q]))
-    return out
+    def value(rows, x):
+        d = np.exp(np.concatenate([np.zeros((x.shape[0], 1)), x], axis=1))
+        return np.linalg.svd(M[rows] * (d[:, :, None] / d[:, None, :]), compute_uv=False)[:, 0]
+
+    if M.shape[0] < BATCHED_FROM:  # scipy's own loop has less to do per step than the batch
+        from scipy.optimize import minimize  # noqa: PLC0415 - scipy.optimize loads in 0.3 s; only here is it needed
+
+        fun = np.array(
+            [
+                minimize(
+                    lambda x, q=q: value(np.array([q]), x[None])[0], start[q], method="Nelder-Mead", options=_SIMPLEX
+                ).fun
+                for q in range(M.shape[0])
+            ]
+        )
+    else:
+        _, fun = nelder_mead(value, start, **_SIMPLEX)
+    return np.minimum(fun, value(np.arange(M.shape[0]), start))
+
+
+_SIMPLEX = {"xatol": 1e-10, "fatol": 1e-14, "maxiter": 4000}
+"""The polish's Nelder-Mead options."""
+
+BATCHED_FROM = 4
+"""Matrices from which the polish runs its simplexes as one batch (`sim.margins.simplex`)."""
 
 
 def _descent_end(M: np.ndarray, iterations: int = 400) -> np.ndarray:

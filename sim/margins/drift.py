@@ -2,9 +2,10 @@
 
 The gains that scale the feedback command (the registry's `loop_gains`) times each factor k, and
 the nominal gains with `extra_delay` more samples of measurement delay, simulated on the scenario
-itself (its path, noise, plant and engine) in one engine call: the factors are individuals of one
-population and the delayed scenario a second scenario of the same call. J is Eq. 12 and e_MS
-Eq. 13 [deg²] as `sim.evaluate` reports them.
+itself (its path, noise, plant and engine) in one engine call (`sim.evaluate_groups`): the nominal
+gains and the factors are one population on the scenario, the nominal gains alone a second group on
+the delayed scenario, so the call runs the len(factors) + 2 loops it reports and no others. J is
+Eq. 12 and e_MS Eq. 13 [deg²] as `sim.evaluate` reports them, bit for bit.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import numpy as np
 from ..controllers.registry import controller as declaration
 from ..errors import InvalidParameter
 from ..names import MAX_DELAY_SAMPLES
-from ..simulate import evaluate_scenarios
+from ..simulate import evaluate_groups
 from .loop import gain_sets
 
 __all__ = ["gain_drift", "FACTORS"]
@@ -66,7 +67,8 @@ def gain_drift(robot, scenario, controller: str, gains, *, factors=FACTORS, extr
         if name in definition.loop_gains:
             value = value * scale[:, None]
         population[name] = value
-    plain, late = evaluate_scenarios((nominal, delayed), population)
+    alone = {name: value[:1] for name, value in population.items()}
+    ((plain,), (late,)) = evaluate_groups((((nominal,), population), ((delayed,), alone)))
     return {
         "factors": [{"k": k, **_figures(plain, i + 1)} for i, k in enumerate(factors)],
         "extra_delay": {"samples": int(extra_delay), **_figures(late, 0)},

@@ -18,9 +18,10 @@ from typing import NamedTuple
 import numpy as np
 
 from .disk import frobenius_bound
+from .loci import above_one
 from .loop import Loop, controller_response, plant_response
 
-__all__ = ["GRID_POINTS", "OMEGA_LOW", "grid", "Sweep", "sweep", "sensitivity", "CHUNK"]
+__all__ = ["GRID_POINTS", "OMEGA_LOW", "grid", "Sweep", "sweep", "sensitivity", "CHUNK", "LOCI_FROM"]
 
 GRID_POINTS = 200
 """Frequencies of the base grid."""
@@ -30,6 +31,10 @@ OMEGA_LOW = 0.1
 
 CHUNK = 8
 """Gain sets per batch of the sweep (the arrays of a batch stay near 30 MB)."""
+
+LOCI_FROM = 4
+"""[samples] the loop-at-a-time estimate of the delay margin from which its characteristic loci are read
+(`Sweep.above`): below it the spectral radius with the few more samples is cheaper."""
 
 
 def grid(sample_time: float, points: int = GRID_POINTS) -> np.ndarray:
@@ -49,7 +54,9 @@ class Sweep(NamedTuple):
     gm: (N, 6) the phase crossover nearest 0 dB over the poses, as (pose, grid index i, |log GM|)
     with ω in [ω_i, ω_i+1] (pose -1: none); pm: (N, 6) the gain crossover of least |PM| as (pose, i, |PM|);
     delay: (N,) min over the gain crossovers of PM/ω_c [s] where PM > 0 (inf: none); delay_pose: (N,) its pose;
-    multi: (N, P, F) the multi-loop screening bound ‖D (S - I/2) D⁻¹‖_F (`frobenius_bound`)."""
+    multi: (N, P, F) the multi-loop screening bound ‖D (S - I/2) D⁻¹‖_F (`frobenius_bound`);
+    above: (N, P, F) how many eigenvalues of L have a modulus above 1 (`sim.margins.loci.above_one`), for
+    the gain sets whose delay estimate is at least `LOCI_FROM` samples; -1 for the others."""
 
     disk: np.ndarray
     disk_at: np.ndarray
@@ -58,6 +65,7 @@ class Sweep(NamedTuple):
     delay: np.ndarray
     delay_pose: np.ndarray
     multi: np.ndarray
+    above: np.ndarray
 
 
 def _crossings(l: np.ndarray, omega: np.ndarray):
@@ -103,7 +111,11 @@ def sweep(loop: Loop, omega: np.ndarray, rows: np.ndarray) -> Sweep:
     half = 0.5 * np.eye(6)
     for start in range(0, rows.size, CHUNK):
         these = rows[start : start + CHUNK]
-        K = controller_response(type(loop.forms)(A[these], B[these], C[these], D[these]), z[None, None, :])
+        if loop.factored is None:
+            K = controller_response(type(loop.forms)(A[these], B[these], C[these], D[these]), z[None, None, :])
+        else:  # K_p(z) = M_p K(z): the controller's response once per gain set, not per pose
+            base = controller_response(loop.factored.subset(these).base, z[None, None, :])  # (n, 1, F, 6, 6)
+            K = loop.factored.left[None, :, None] @ base
         L = scalar[:, None, None] * (K @ plant[None])  # (n, P, F, 6, 6)
         S = sensitivity(L)
         diagonal = np.einsum("...ii->...i", S)  # (n, P, F, 6)
@@ -118,6 +130,12 @@ def sweep(loop: Loop, omega: np.ndarray, rows: np.ndarray) -> Sweep:
         parts["delay"].append(per_pose.min(axis=1))
         parts["delay_pose"].append(per_pose.argmin(axis=1))
         parts["multi"].append(frobenius_bound(S - half))
+        # the loci where the delay margin may be long: the spectral radius checks it cheaply where it is short
+        above = np.full(L.shape[:3], -1, dtype=np.int8)
+        long = np.flatnonzero(per_pose.min(axis=1) >= LOCI_FROM * loop.plant.sample_time)
+        if long.size:
+            above[long] = above_one(L[long])
+        parts["above"].append(above)
     return Sweep(*(np.concatenate(parts[name]) for name in Sweep._fields))
 
 

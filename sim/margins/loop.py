@@ -7,7 +7,9 @@ y(k) = a y(k-1) + (1 - a) u(k) and y(k) is held over the step: so the loop trans
 plant's input is L(z) = (1 - a) z/(z - a) · z⁻ᵈ · K(z) · P(z), with P(z) = C_p (zI - Φ)⁻¹ Γ. The
 feedforward is an input of the loop and does not enter it. A loop-gain factor k multiplies the
 gains that scale the feedback command (the registry's `loop_gains`), which is the command's
-feedback part times k: the form's C and D times k (the observers' gains are not scaled).
+feedback part times k: the form's C and D times k (the observers' gains are not scaled). A law whose
+matrix track only multiplies its command from the left (computed torque's M_q) has its form built
+once per gain set at the identity and taken times each pose's matrix (`Factored`).
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from ..controllers.registry import controller as declaration
 from ..errors import InvalidParameter
 from .linearise import FrozenPlant
 
-__all__ = ["ControllerForms", "Loop", "gain_sets", "controller_forms"]
+__all__ = ["ControllerForms", "Factored", "Loop", "gain_sets", "controller_forms"]
 
 
 def gain_sets(controller: str, gains) -> np.ndarray:
@@ -91,37 +93,103 @@ class ControllerForms(NamedTuple):
 def controller_forms(scenario, plant: FrozenPlant, sets: np.ndarray) -> ControllerForms:
     """The linear form of each gain set `sets` (N, p, 6) [SI] of the scenario's controller, at the frozen
     poses' samples where its law multiplies by a matrix track (read from `scenario.prepared.tracks`)."""
+    return _forms(scenario, plant, sets)[0]
+
+
+def _forms(scenario, plant: FrozenPlant, sets: np.ndarray) -> tuple[ControllerForms, Factored | None]:
+    """(`controller_forms`, its factors where the pose enters as a left factor of the command, else None)."""
     definition = declaration(scenario.controller)
     names = definition.gain_names
     matrices = [name for name, track in definition.tracks.items() if len(track.shape) == 2]
-    tracks = scenario.prepared.tracks if matrices else {}
-    at_poses = [{name: tracks[name][k] for name in matrices} for k in plant.indices] if matrices else [{}]
     form = scenario.fic_form if definition.forms else ""
-    # one form per gain set and matrix track: each is the law run once on affine maps (about 0.5 ms)
-    forms = [
-        [
-            linear_form(scenario.controller, dict(zip(names, one, strict=True)), plant.sample_time, form=form, tracks=t)
-            for t in at_poses
-        ]
-        for one in sets
-    ]
+
+    def one(gains, tracks):  # the law run once on affine maps: about 0.5 ms
+        return linear_form(
+            scenario.controller, dict(zip(names, gains, strict=True)), plant.sample_time, form=form, tracks=tracks
+        )
+
+    if not matrices:
+        forms = [one(gains, {}) for gains in sets]
+        return ControllerForms(*(np.array([[getattr(f, part)] for f in forms]) for part in ("A", "B", "C", "D"))), None
+    tracks = scenario.prepared.tracks
+    factored = _factored(one, sets, {name: tracks[name][plant.indices] for name in matrices})
+    if factored is not None:
+        return factored.forms(), factored
+    at_poses = [{name: tracks[name][k] for name in matrices} for k in plant.indices]
+    forms = [[one(gains, t) for t in at_poses] for gains in sets]
     stack = [np.array([[getattr(f, part) for f in row] for row in forms]) for part in ("A", "B", "C", "D")]
-    return ControllerForms(*stack)
+    return ControllerForms(*stack), None
+
+
+class Factored(NamedTuple):
+    """The forms of a law whose one matrix track M enters only as a left factor of its command, u = M (C x + D e)
+    with A, B free of it (computed torque's M_q): base, the forms at M = I (N, 1, ·, ·); left, M at each
+    pose (P, 6, 6). The form at pose p is (A, B, M_p C, M_p D) and K_p(z) = M_p K(z): one form per gain
+    set instead of one per gain set and pose."""
+
+    base: ControllerForms
+    left: np.ndarray
+
+    def forms(self) -> ControllerForms:
+        """The forms at every pose, as `controller_forms` gives them: A, B (N, P, ·, ·) views of the base's."""
+        A, B, C, D = self.base
+        N, P = A.shape[0], self.left.shape[0]
+        # the command's matrix as the law multiplies it (x's and e's columns together), pose by pose
+        CD = self.left[None] @ np.concatenate([C, D], axis=-1)  # (N, P, 6, n + 6)
+        n = C.shape[-1]
+        return ControllerForms(
+            np.broadcast_to(A, (N, P) + A.shape[2:]),
+            np.broadcast_to(B, (N, P) + B.shape[2:]),
+            np.ascontiguousarray(CD[..., :n]),
+            np.ascontiguousarray(CD[..., n:]),
+        )
+
+    def subset(self, rows) -> Factored:
+        return Factored(ControllerForms(*(part[rows] for part in self.base)), self.left)
+
+
+def _factored(one, sets: np.ndarray, matrices: dict) -> Factored | None:
+    """The factors of the forms of gain sets `sets` (N, p, 6) where the law's one matrix track (`matrices`:
+    name -> (P, 6, 6)) is a left factor of its command, which the first gain set's form at the first pose
+    shows (else None, and each pose gets its own forms)."""
+    if len(matrices) != 1 or not sets.shape[0]:
+        return None
+    ((name, left),) = matrices.items()
+    base = [one(gains, {name: np.eye(6)}) for gains in sets]
+    base = ControllerForms(*(np.array([[getattr(f, part)] for f in base]) for part in ("A", "B", "C", "D")))
+    factored = Factored(base, left)
+    direct = one(sets[0], {name: left[0]})
+    at_first = Factored(ControllerForms(*(part[:1] for part in base)), left[:1]).forms()
+    same = all(
+        np.allclose(np.asarray(getattr(direct, part)), at_first[i][0, 0], rtol=1e-13, atol=0.0)
+        for i, part in enumerate(("A", "B", "C", "D"))
+    )
+    return factored if same else None
 
 
 class Loop:
     """The loops of N gain sets at P frozen poses (module docstring); `lag` a = exp(-T_s/T) (0: none),
     `delay` d [samples]."""
 
-    def __init__(self, plant: FrozenPlant, forms: ControllerForms, *, lag: float, delay: int):
+    def __init__(
+        self, plant: FrozenPlant, forms: ControllerForms, *, lag: float, delay: int, factored: Factored | None = None
+    ):
         self.plant, self.forms, self.lag, self.delay = plant, forms, float(lag), int(delay)
         self.count = forms.A.shape[0]
+        self.factored = factored  # the forms' factors where the pose is a left factor of the command
+
+    def subset(self, rows) -> Loop:
+        """The loops of the gain sets `rows` (indices or a boolean mask over the N) alone."""
+        factored = None if self.factored is None else self.factored.subset(rows)
+        forms = type(self.forms)(*(part[rows] for part in self.forms))
+        return Loop(self.plant, forms, lag=self.lag, delay=self.delay, factored=factored)
 
     @classmethod
     def of(cls, scenario, plant: FrozenPlant, sets: np.ndarray) -> Loop:
         """The loops of `scenario` (its lag and delay) for gain sets (N, p, 6) at the frozen poses `plant`."""
         lag = lag_factor(scenario.robot, scenario.sample_time)
-        return cls(plant, controller_forms(scenario, plant, sets), lag=lag, delay=scenario.delay_samples)
+        forms, factored = _forms(scenario, plant, sets)
+        return cls(plant, forms, lag=lag, delay=scenario.delay_samples, factored=factored)
 
     def closed(self, factor=1.0, extra_delay: int = 0, *, pairs=None) -> np.ndarray:
         """The closed loop's state matrix (N, P, n, n) with the loop gains times `factor` ((N,) or a

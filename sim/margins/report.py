@@ -14,9 +14,10 @@ from threadpoolctl import ThreadpoolController
 from ..controllers.registry import controller as declaration
 from ..errors import InvalidParameter
 from ..names import MAX_MARGIN_DELAY_SAMPLES
-from .disk import disk_gain_db, disk_phase_deg, golden_minimum, mu_polished, mu_upper
+from .disk import disk_gain_db, disk_phase_deg, golden_minimum, mu_descended, mu_polished
 from .frequency import grid, point_sensitivity, sweep
 from .linearise import frozen_plant
+from .loci import crossing_delays
 from .loop import Loop, gain_sets
 from .stability import delay_margin, factor_range, spectral_radius
 
@@ -112,8 +113,11 @@ def _refined_crossing(loop: Loop, omega, rows, chosen, kind: str):
         c = 0.5 * (a + b)
         fc = measure(loop_at(np.exp(c)))
         same = np.sign(fc) == np.sign(fa)
-        a, fa = np.where(same, c, a), np.where(same, fc, fa)
-        b = np.where(same, b, c)
+        moved_a, moved_b = np.where(same, c, a), np.where(same, b, c)
+        # ends that no longer move (the midpoint rounds to one of them) stay where they are: stop there
+        if np.array_equal(moved_a, a) and np.array_equal(moved_b, b):
+            break
+        a, fa, b = moved_a, np.where(same, fc, fa), moved_b
     l = loop_at(np.exp(0.5 * (a + b)))
     if kind == "gm":
         value = -20.0 * np.log10(np.abs(l))
@@ -131,17 +135,21 @@ def _multiloop(loop: Loop, omega, rows, screen):
     flat = screen.reshape(n, P * F)
     order = np.argsort(-flat, axis=1)
     best = np.zeros(n)
-    where = np.zeros((n, 2), dtype=int)  # (pose, grid index) of each gain set's largest bound
+    worst = np.zeros((n, 6, 6), dtype=complex)  # S - I/2 at each gain set's largest bound so far
+    ends = np.zeros((n, 6))  # log D where its descent ended: the polish starts from there
     todo = np.arange(n)
     for taken in range(0, min(P * F, MULTI_ROUNDS * MULTI_CANDIDATES), MULTI_CANDIDATES):
         picks = order[todo, taken : taken + MULTI_CANDIDATES]
         pose, index = np.divmod(picks, F)
         S = point_sensitivity(loop, omega[index].ravel(), np.repeat(rows[todo], picks.shape[1]), pose.ravel())
-        mu = mu_upper(S - 0.5 * np.eye(6)).reshape(picks.shape)
+        M = S - 0.5 * np.eye(6)
+        mu, x = mu_descended(M)
+        mu, x = mu.reshape(picks.shape), x.reshape(picks.shape + (6,))
         top = np.argmax(mu, axis=1)
         larger = mu[np.arange(todo.size), top] > best[todo]
         rows_larger = todo[larger]
-        where[rows_larger] = np.stack([pose[larger, top[larger]], index[larger, top[larger]]], axis=1)
+        ends[rows_larger] = x[larger, top[larger]]
+        worst[rows_larger] = M.reshape(picks.shape + (6, 6))[larger, top[larger]]
         best[todo] = np.maximum(best[todo], mu.max(axis=1))
         following = taken + picks.shape[1]
         if following >= P * F:
@@ -149,8 +157,7 @@ def _multiloop(loop: Loop, omega, rows, screen):
         todo = todo[flat[todo, order[todo, following]] > best[todo]]
         if not todo.size:
             break
-    S = point_sensitivity(loop, omega[where[:, 1]], rows, where[:, 0])
-    return 1.0 / np.minimum(best, mu_polished(S - 0.5 * np.eye(6)))
+    return 1.0 / np.minimum(best, mu_polished(worst, ends))
 
 
 def loop_margins(robot, scenario, controller: str, gains, *, pose_step: float = 0.1) -> list[dict]:
@@ -202,7 +209,8 @@ def _margins(scenario, plant, loop, sets) -> list[dict]:
     pm = _refined_crossing(loop, omega, rows, swept.pm, "pm")
     multi = _multiloop(loop, omega, rows, swept.multi)
     k_min, k_max = factor_range(loop, rows)
-    delays = delay_margin(loop, rows, swept.delay / plant.sample_time, swept.delay_pose)
+    tau = crossing_delays(loop, omega, rows, swept.above)
+    delays = delay_margin(loop, rows, swept.delay / plant.sample_time, swept.delay_pose, tau)
     for i, n in enumerate(rows):
         worst = int(np.argmin(alpha[i]))
         joints = [

@@ -6,9 +6,11 @@ loop's state matrix (`Loop.closed`) is checked first. The factor range and the d
 found on the spectral radius itself, not on a frequency plot: k_max is the root of
 max_poses ρ(k) = 1 above k = 1 (and k_min below it), bracketed by doubling (halving) and refined
 by the Illinois form of regula falsi in log k; the delay margin is the largest whole number of
-extra samples m such that the loop with m more samples of delay is still stable at every pose,
-stepped from the estimate that the loop-at-a-time phase margins give (Δ = PM/ω_c), on the premise
-that a loop a delay destabilises stays unstable with a longer one.
+extra samples m such that the loop with m more samples of delay is still stable at every pose:
+⌈min τ⌉ - 1 from the characteristic loci (`sim.margins.loci`), confirmed by the spectral radius
+with m + 1 at the pose of min τ, or else stepped from the estimate that the loop-at-a-time phase
+margins give (Δ = PM/ω_c), on the premise that a loop a delay destabilises stays unstable with a
+longer one.
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ def spectral_radius(loop: Loop, factor=1.0, extra_delay: int = 0, *, pairs=None)
 
 
 def _subset(loop: Loop, rows: np.ndarray) -> Loop:
-    return Loop(loop.plant, type(loop.forms)(*(part[rows] for part in loop.forms)), lag=loop.lag, delay=loop.delay)
+    return loop.subset(rows)
 
 
 def _worst(loop: Loop, factor: np.ndarray, rows: np.ndarray, pairs=None) -> tuple[np.ndarray, np.ndarray]:
@@ -144,13 +146,17 @@ def _stable_with(loop: Loop, rows: np.ndarray, extra: np.ndarray, pairs=None) ->
     return out
 
 
-def _step(loop: Loop, rows: np.ndarray, m: np.ndarray, pairs=None) -> np.ndarray:
+def _step(loop: Loop, rows: np.ndarray, m: np.ndarray, pairs=None, *, down_only: bool = False) -> np.ndarray:
     """From m (len(rows),): the largest extra delay with every smaller one stable, stepping one sample
-    at a time up from a stable m or down from an unstable one."""
+    at a time up from a stable m or down from an unstable one; `down_only`: a stable m is the answer
+    (the delay above it is known unstable)."""
     m = m.copy()
     going_up = _stable_with(loop, rows, m, pairs)
     result = np.zeros(rows.shape, dtype=int)
     todo = np.arange(rows.size)
+    if down_only:
+        result[going_up] = m[going_up]
+        todo = todo[~going_up]
     while todo.size:
         up = going_up[todo]
         trial = np.where(up, m[todo] + 1, m[todo] - 1)
@@ -168,14 +174,82 @@ def _step(loop: Loop, rows: np.ndarray, m: np.ndarray, pairs=None) -> np.ndarray
     return result
 
 
-def delay_margin(loop: Loop, rows: np.ndarray, estimate: np.ndarray, pose: np.ndarray) -> np.ndarray:
+def _unstable_poses(loop: Loop, rows: np.ndarray, extra: np.ndarray) -> np.ndarray:
+    """(len(rows), P) whether each gain set of `rows` (each stable with no extra delay, at every pose) is
+    unstable with `extra` (len(rows),) more samples, at each pose."""
+    P = loop.plant.Phi.shape[0]
+    out = np.zeros((rows.size, P), dtype=bool)
+    for m in np.unique(extra[extra > 0]):  # one closed-loop size per delay; with none, each is stable
+        these = np.flatnonzero(extra == m)
+        out[these] = ~(spectral_radius(_subset(loop, rows[these]), 1.0, int(m)) < 1.0)
+    return out
+
+
+def _step_down(loop: Loop, rows: np.ndarray, m: np.ndarray, unstable: np.ndarray) -> np.ndarray:
+    """The largest extra delay below m (len(rows),) with every pose stable, for gain sets `rows` each
+    unstable at m at the poses `unstable` (len(rows), P).
+
+    Each pose unstable at m is stepped down alone to its largest stable delay below m; the least of
+    those, m*, is then checked at every pose, and the poses unstable there are stepped down from m*
+    in turn. Every delay between m* and m leaves the pose of m* unstable, so this is the first delay
+    stepping down from m at which every pose is stable, found with one eigenvalue check of every pose
+    per round instead of one per delay."""
+    m = m.copy()
+    todo = np.arange(rows.size)
+    while todo.size:
+        gain, pose = np.nonzero(unstable[todo])
+        start = m[todo][gain]
+        stable = _step(loop, rows[todo][gain], start - 1, pose, down_only=True)
+        least = np.full(todo.size, np.iinfo(int).max)
+        np.minimum.at(least, gain, stable)
+        m[todo] = least
+        unstable = _unstable_poses(loop, rows[todo], m[todo])
+        again = unstable.any(axis=1)
+        todo, unstable = todo[again], unstable[again]
+    return m
+
+
+def delay_margin(loop: Loop, rows: np.ndarray, estimate: np.ndarray, pose: np.ndarray, tau=None) -> np.ndarray:
     """The extra samples of delay each gain set of `rows` (stable with none) tolerates, (len(rows),) int.
 
-    Stepped from `estimate` (len(rows),) [samples] at the pose `pose` (len(rows),) the estimate came
-    from, then checked at every pose and stepped down over every pose where that fails."""
+    With `tau` (len(rows), P) [samples], each pose's least delay at which a characteristic locus meets -1
+    (`sim.margins.loci.crossing_delays`; NaN: not read, for that gain set): every pose is stable with
+    every whole delay below its τ, so the margin is m = ⌈min τ⌉ - 1, confirmed by the spectral radius at
+    m + 1 at the pose of min τ (unstable) and at m at any pose whose τ is within `LOCI_SLACK` of m
+    (stable). Where that fails, or without `tau`: stepped from `estimate` (len(rows),) [samples] at the
+    pose `pose` (len(rows),) the estimate came from, then checked at every pose and, where that fails,
+    stepped down to the first delay at which every pose is stable (`_step_down`)."""
+    m = np.zeros(rows.shape, dtype=int)
+    todo = np.ones(rows.shape, dtype=bool)
+    if tau is not None:
+        read = ~np.any(np.isnan(tau), axis=1)  # a gain set whose loci were not read is stepped
+        least = np.where(read, tau.min(axis=1), np.inf)
+        m = np.where(np.isfinite(least), np.clip(np.ceil(least) - 1, 0, MAX_EXTRA_DELAY), MAX_EXTRA_DELAY).astype(int)
+        limiting = np.argmin(tau, axis=1)
+        room = read & (m < MAX_EXTRA_DELAY)
+        confirmed = read.copy()
+        if np.any(room):
+            at = np.flatnonzero(room)
+            confirmed[at] = ~_stable_with(loop, rows[at], m[at] + 1, limiting[at])
+        close = np.nonzero(read[:, None] & (tau < m[:, None] + LOCI_SLACK) & (m[:, None] > 0))
+        if close[0].size:
+            fine = _stable_with(loop, rows[close[0]], m[close[0]], close[1])
+            np.logical_and.at(confirmed, close[0], fine)
+        todo = ~confirmed
+    if np.any(todo):
+        m[todo] = _stepped(loop, rows[todo], estimate[todo], pose[todo])
+    return m
+
+
+LOCI_SLACK = 1e-6
+"""[samples] a pose whose τ is this close above the margin m is checked at m by its spectral radius."""
+
+
+def _stepped(loop: Loop, rows: np.ndarray, estimate: np.ndarray, pose: np.ndarray) -> np.ndarray:
     start = np.where(np.isfinite(estimate), np.clip(np.floor(estimate), 0, MAX_EXTRA_DELAY), MAX_EXTRA_DELAY)
     m = _step(loop, rows, start.astype(int), pose)
-    wrong = ~_stable_with(loop, rows, m)
+    unstable = _unstable_poses(loop, rows, m)
+    wrong = unstable.any(axis=1)
     if np.any(wrong):
-        m[wrong] = _step(loop, rows[wrong], m[wrong])
+        m[wrong] = _step_down(loop, rows[wrong], m[wrong], unstable[wrong])
     return m

@@ -19,6 +19,7 @@ from workers.settings import Settings
 from workers.spec.margins import DRIFT_RUNS, LoopMargins
 from workers.spec.states import JobStatus
 from workers.store.models import JobRow
+from workers.tuning import margins as tuning_margins
 from workers.tuning.margins import loop_margins
 from workers.tuning.scenarios import build_scenario
 
@@ -111,6 +112,29 @@ def test_a_pareto_jobs_last_front_has_margins():
     again = workers.reevaluate(spec, gains, margins=True)
     assert [point.margins for point in last] == [figures.margins for figures in again]
     assert tuner.result().margins == last[0].margins  # the result is the front's point of lowest J
+
+
+def test_a_pareto_jobs_result_and_front_compute_each_gain_sets_margins_once(monkeypatch):
+    spec = workers.validate_spec(PARETO)
+    tuner = workers.Tuner(spec)
+    while not tuner.done:
+        tuner.step()
+    computed = []
+    real = tuning_margins.sim_margins.loop_margins
+
+    def counted(robot, scenario, controller, gains, **keywords):
+        found = real(robot, scenario, controller, gains, **keywords)
+        computed.extend(np.stack([gains[name] for name in spec.gain_names], axis=1).tolist())
+        return found
+
+    monkeypatch.setattr(tuning_margins.sim_margins, "loop_margins", counted)
+    result, front = tuner.result(), tuner.front()
+    distinct = {tuple(map(tuple, (point.gains[name] for name in spec.gain_names))) for point in front}
+    assert len(computed) == len(distinct)  # the result's gain set is the front's first point's
+    assert result.margins == front[0].margins
+    # and what they share is what each computed alone gives
+    alone = loop_margins(spec, tuner.scenario, np.array([front[0].gains[name] for name in spec.gain_names]))
+    assert alone[0] == result.margins
 
 
 def test_a_result_stored_before_margins_reads_as_null(store):

@@ -13,11 +13,15 @@ drift is still measured, and the job's warnings say why (`workers.runtime.outcom
 
 They are computed once, when a job ends: the tuner's result has them (`with_margins`) and its
 last front each point's (`front_with_margins`), so the generations pay nothing for them and the
-fronts of the generations before have none.
+fronts of the generations before have none. A pareto job's result is one of its front's points:
+the two share each gain set's margins, computed for whichever asks first (`_known`, held while the
+job's scenario lives), which are the same numbers either way, since a gain set's margins do not
+depend on the others computed beside it.
 """
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -68,6 +72,27 @@ def loop_margins(spec: JobSpec, scenario: sim.Scenario, gains: np.ndarray) -> li
     return [LoopMargins.model_validate(_numbered(finite_json(margins))) for margins in found]
 
 
+_known: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""scenario -> {(pose step, gain names, the gain set's bytes): its `LoopMargins`}, for `_shared`."""
+
+KNOWN_MAX = 1024
+"""Gain sets kept per scenario at most (a front is at most a population)."""
+
+
+def _shared(spec: JobSpec, scenario: sim.Scenario, gains: np.ndarray) -> list[LoopMargins]:
+    """`loop_margins` of `gains` (N, G, 6), computed only for the gain sets not yet computed on `scenario`."""
+    known = _known.setdefault(scenario, {})
+    keys = [(spec.margins.pose_step, tuple(spec.gain_names), np.ascontiguousarray(one).tobytes()) for one in gains]
+    missing = [i for i, key in enumerate(keys) if key not in known]
+    if len(known) + len(missing) > KNOWN_MAX:
+        known.clear()
+        missing = list(range(len(keys)))
+    if missing:
+        for i, margins in zip(missing, loop_margins(spec, scenario, gains[missing]), strict=True):
+            known[keys[i]] = margins
+    return [known[key] for key in keys]
+
+
 def _numbered(margins: dict) -> dict:
     """`margins` with its joints numbered 1…6, as the service numbers joints everywhere (sim's
     per-joint list is in joint order, its own `joint` field counting from 0)."""
@@ -98,7 +123,7 @@ def _array(spec: JobSpec, gains: Mapping[str, Sequence[float]]) -> np.ndarray:
 def with_margins(spec: JobSpec, scenario: sim.Scenario, result: TuningResult) -> TuningResult:
     """`result` with its gains' margins and drift on `scenario` (the job's nominal one)."""
     gains = _array(spec, result.gains)
-    margins = loop_margins(spec, scenario, gains)[0] if margins_computed(scenario) else None
+    margins = _shared(spec, scenario, gains[None])[0] if margins_computed(scenario) else None
     return result.model_copy(update={"margins": margins, "drift": gain_drift(spec, scenario, gains)})
 
 
@@ -108,5 +133,5 @@ def front_with_margins(spec: JobSpec, scenario: sim.Scenario, points: list[Front
     if not points or not margins_computed(scenario):
         return points
     gains = np.stack([_array(spec, point.gains) for point in points])
-    found = loop_margins(spec, scenario, gains)
+    found = _shared(spec, scenario, gains)
     return [point.model_copy(update={"margins": margins}) for point, margins in zip(points, found, strict=True)]

@@ -10,7 +10,9 @@ import pytest
 
 import sim
 from sim.margins import METHOD, loop_margins
-from sim.margins.frequency import GRID_POINTS, OMEGA_LOW
+from sim.margins.drift import FACTORS
+from sim.margins.frequency import GRID_POINTS, LOCI_FROM, OMEGA_LOW
+from sim.margins.stability import LOCI_SLACK
 from tests.helpers.plant import STABLE
 
 MODEL = Path(__file__).resolve().parents[3] / "docs" / "model.md"
@@ -50,3 +52,7 @@ def test_docs_state_the_grid_and_the_method():
     text = MODEL.read_text()
     assert f"a grid of {GRID_POINTS} frequencies log-spaced from {OMEGA_LOW:g} rad/s to π/T_s" in text
     assert f'(`method` "{METHOD}")' in text
+    flat = " ".join(text.split())
+    assert f"estimate min PM/ω_c is at least {LOCI_FROM} samples" in flat
+    assert LOCI_SLACK == 1e-6 and "τ is within 1e-6 of m" in flat
+    assert len(FACTORS) + 2 == 6 and "in one engine call of six loops" in flat
