@@ -75,7 +75,9 @@ def mu_upper(M: np.ndarray, iterations: int = 400) -> np.ndarray:
     return _descend(M, iterations)[0]
 
 
-def _descend(M: np.ndarray, iterations: int) -> tuple[np.ndarray, np.ndarray]:
+def _descend(M: np.ndarray, iterations: int, floor=None) -> tuple[np.ndarray, np.ndarray]:
+    """(σ̄ (Q,), log D (Q, 6)) where each matrix's descent ended: at 400 steps, where its step fell below
+    1e-12, or (with `floor` (Q,)) where σ̄ fell below its floor."""
     Q, n = M.shape[0], M.shape[-1]
     x = np.zeros((Q, n))
     step = np.full(Q, 0.5)
@@ -97,16 +99,21 @@ def _descend(M: np.ndarray, iterations: int) -> tuple[np.ndarray, np.ndarray]:
         value[active[better]] = new_value[better]
         gradient[active[better]] = new_gradient[better]
         step[active] = np.where(better, step[active] * 1.5, step[active] * 0.5)
-        active = active[step[active] >= 1e-12]
+        going = step[active] >= 1e-12
+        if floor is not None:
+            going &= ~(value[active] < floor[active])
+        active = active[going]
         if not active.size:
             break
     return value, x
 
 
-def mu_descended(M: np.ndarray, iterations: int = 400) -> tuple[np.ndarray, np.ndarray]:
+def mu_descended(M: np.ndarray, iterations: int = 400, floor=None) -> tuple[np.ndarray, np.ndarray]:
     """(`mu_upper` (Q,), log D (Q, 6) where its descent ended) of M (Q, 6, 6): the end is where
-    `mu_polished` starts, each matrix's path its own whatever the batch."""
-    return _descend(M, iterations)
+    `mu_polished` starts, each matrix's path its own whatever the batch. With `floor` (Q,), a matrix
+    stops once its σ̄ is below its floor (its value then above `mu_upper`'s, its end elsewhere): for a
+    caller that wants only the largest, and knows it is at least the floor."""
+    return _descend(M, iterations, floor)
 
 
 def mu_polished(M: np.ndarray, ends: np.ndarray | None = None) -> np.ndarray:

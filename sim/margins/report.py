@@ -143,7 +143,11 @@ def _multiloop(loop: Loop, omega, rows, screen):
         pose, index = np.divmod(picks, F)
         S = point_sensitivity(loop, omega[index].ravel(), np.repeat(rows[todo], picks.shape[1]), pose.ravel())
         M = S - 0.5 * np.eye(6)
-        mu, x = mu_descended(M)
+        # only each gain set's largest matters, which is at least the spectral radius of each of its
+        # candidates (μ's lower bound) and its largest of the rounds before: a descent below both stops
+        radius = np.abs(np.linalg.eigvals(M)).max(axis=-1).reshape(picks.shape).max(axis=1)
+        floor = np.maximum(best[todo], radius * (1.0 - 1e-12))
+        mu, x = mu_descended(M, floor=np.repeat(floor, picks.shape[1]))
         mu, x = mu.reshape(picks.shape), x.reshape(picks.shape + (6,))
         top = np.argmax(mu, axis=1)
         larger = mu[np.arange(todo.size), top] > best[todo]
