@@ -109,10 +109,11 @@ def sweep(loop: Loop, omega: np.ndarray, rows: np.ndarray) -> Sweep:
     A, B, C, D = loop.forms
     z = np.exp(1j * omega * loop.plant.sample_time)
     half = 0.5 * np.eye(6)
+    free = _GainFree(plant)
     for start in range(0, rows.size, CHUNK):
         these = rows[start : start + CHUNK]
         if loop.factored is None:
-            K = controller_response(type(loop.forms)(A[these], B[these], C[these], D[these]), z[None, None, :])
+            K = base = controller_response(type(loop.forms)(A[these], B[these], C[these], D[these]), z[None, None, :])
         else:  # K_p(z) = M_p K(z): the controller's response once per gain set, not per pose
             base = controller_response(loop.factored.subset(these).base, z[None, None, :])  # (n, 1, F, 6, 6)
             K = loop.factored.left[None, :, None] @ base
@@ -134,9 +135,31 @@ def sweep(loop: Loop, omega: np.ndarray, rows: np.ndarray) -> Sweep:
         above = np.full(L.shape[:3], -1, dtype=np.int8)
         long = np.flatnonzero(per_pose.min(axis=1) >= LOCI_FROM * loop.plant.sample_time)
         if long.size:
-            above[long] = above_one(L[long])
+            above[long] = free.above(loop, omega, base[long], L[long], scalar)
         parts["above"].append(above)
     return Sweep(*(np.concatenate(parts[name]) for name in Sweep._fields))
+
+
+class _GainFree:
+    """The count of L's eigenvalues outside the unit circle, through the gain-free part of L where the
+    controller's response is a scalar k(z) times I (the same law on every joint, with the same gains):
+    then L = s k Q with Q = P (or M_q P, a factored law's), and its eigenvalues are s k times Q's,
+    which are computed once, on first need, for every pose and frequency."""
+
+    def __init__(self, plant: np.ndarray):
+        self.plant, self.values = plant, None  # plant: (P, F, 6, 6)
+
+    def above(self, loop: Loop, omega, base: np.ndarray, L: np.ndarray, scalar: np.ndarray) -> np.ndarray:
+        """(n, P, F) int8 for the gain sets of `base` (n, 1, F, 6, 6), the controller's response (its
+        factored base for a factored law), and their loops L (n, P, F, 6, 6)."""
+        k = base[..., 0, 0]
+        if not np.array_equal(base, k[..., None, None] * np.eye(6)):
+            return above_one(L)
+        if self.values is None:
+            Q = self.plant if loop.factored is None else loop.factored.left[:, None] @ self.plant
+            self.values = np.linalg.eigvals(Q)  # (P, F, 6)
+        values = (scalar[None, None, :] * k)[..., None] * self.values[None]
+        return (np.abs(values) > 1.0).sum(axis=-1).astype(np.int8)
 
 
 def point_sensitivity(loop: Loop, omega, gains, poses) -> np.ndarray:
