@@ -66,7 +66,7 @@ def test_a_finished_job_has_its_gain_drift(finished):
     result = finished.result
     drift = result.drift
     assert [run.k for run in drift.factors] == [0.5, 0.8, 1.25, 2.0]
-    assert 2 * (len(drift.factors) + 1) == DRIFT_RUNS
+    assert len(drift.factors) + 2 == DRIFT_RUNS
     assert drift.extra_delay.samples == 1
     # the nominal run is the result's own simulation: the same scenario and gains, bit for bit
     assert drift.nominal.J == result.cost and not drift.nominal.diverged

@@ -36,9 +36,9 @@ POSE_STEP_RANGE = (0.01, 60.0)
 """[s] what `margins.pose_step` may be: below 10 ms the poses of a long path cost more than the job's
 end should (the computation grows with their number); above the longest path there is one pose."""
 
-DRIFT_RUNS = 10
-"""Runs one gain set's drift simulates (in one engine call): the nominal gains and each of the four
-loop-gain factors, on the scenario and on the scenario with one more sample of delay."""
+DRIFT_RUNS = 6
+"""Runs one gain set's drift simulates (in one engine call, `sim.margins.drift`): the nominal gains and
+each of the four loop-gain factors on the scenario, and the nominal gains with one more sample of delay."""
 
 
 class MarginsSpec(SpecModel):
