@@ -89,10 +89,12 @@ def test_model_md_says_the_sigma_the_record_gives(committed):
 
 def test_the_corrected_statements_are_generated(committed):
     """The statements a referee found wrong, as the record now gives them."""
+    result, _ = committed
     page = " ".join((DOCS / "results.md").read_text().split())
     assert "within 0.3 s" not in page and "all within 0.45 s" in page  # the latest divergence of any run
-    assert "paper's FIC figure (20 deg²)" in page
-    assert "observer-PD is 3.7 times better" in page and "model-based 1.4–2.4 times" in page
+    if result.study.plan == 1:  # plan 2's page reads magnitudes and ratios off its own tables instead
+        assert "paper's FIC figure (20 deg²)" in page
+        assert "observer-PD is 3.7 times better" in page and "model-based 1.4–2.4 times" in page
     assert "a few per cent" not in page and "never separated" not in page and "ranking survives" not in page
     assert "is not the paper's order" in page
     assert "not established over GA seeds" in page
