@@ -137,6 +137,20 @@ def grid_extremes(kr, ki, lr, li, wr, wi, first, second, where):  # pragma: no c
 
 
 @njit(cache=True)
+def _hold_and_delay(omega, T, lag, delay):  # pragma: no cover - compiled
+    """(z, the lag's and the delay's factor (1 - a) z/(z - a) · z⁻ᵈ) at omega [rad/s], as
+    `sim.margins.loop.Loop.scalar` computes them."""
+    z = complex(math.cos(omega * T), math.sin(omega * T))
+    scalar = 1.0 + 0j
+    for _ in range(delay):
+        scalar = scalar * z
+    scalar = 1.0 / scalar
+    if lag != 0.0:
+        scalar = scalar * (1.0 - lag) * z / (z - lag)
+    return z, scalar
+
+
+@njit(cache=True)
 def point_alphas(a, b, c, d, Phi, Gamma, gains, poses, joints, omega, T, lag, delay, out):  # pragma: no cover
     """1/|S_jj - 1/2| at points, S_jj = 1 - g C_p,j (zI - Φ + g Γ C_p)⁻¹ Γ_j (the push-through form of
     (I + g P)⁻¹, g = k(z) · the lag's and delay's factor).
@@ -151,13 +165,7 @@ def point_alphas(a, b, c, d, Phi, Gamma, gains, poses, joints, omega, T, lag, de
     x = np.empty(n, dtype=np.complex128)
     for q in range(omega.shape[0]):
         i, p, j = gains[q], poses[q], joints[q]
-        z = complex(math.cos(omega[q] * T), math.sin(omega[q] * T))
-        scalar = 1.0 + 0j
-        for _ in range(delay):
-            scalar = scalar * z
-        scalar = 1.0 / scalar
-        if lag != 0.0:
-            scalar = scalar * (1.0 - lag) * z / (z - lag)
+        z, scalar = _hold_and_delay(omega[q], T, lag, delay)
         g = _controller(a[i], b[i], c[i], d[i], z, work, rhs) * scalar
         for u in range(n):
             for v in range(n):
@@ -186,13 +194,7 @@ def undamped_alphas(a, b, c, d, V, W, Q, u, beta, gains, poses, joints, omega, T
     modes = np.empty(6, dtype=np.complex128)
     for q in range(omega.shape[0]):
         i, p, j = gains[q], poses[q], joints[q]
-        z = complex(math.cos(omega[q] * T), math.sin(omega[q] * T))
-        scalar = 1.0 + 0j
-        for _ in range(delay):
-            scalar = scalar * z
-        scalar = 1.0 / scalar
-        if lag != 0.0:
-            scalar = scalar * (1.0 - lag) * z / (z - lag)
+        z, scalar = _hold_and_delay(omega[q], T, lag, delay)
         g = _controller(a[i], b[i], c[i], d[i], z, work, rhs) * scalar
         step = z - 1.0
         for m in range(6):

@@ -4,32 +4,25 @@ nominal peak from /proc/cpuinfo texts."""
 
 from __future__ import annotations
 
-import importlib.util
 import sys
 from pathlib import Path
 
 import pytest
 
+from tests.helpers.benchmarks import load_benchmark
+
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def _load(name: str):
-    spec = importlib.util.spec_from_file_location(f"benchmarks_{name}", ROOT / "benchmarks" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.fixture(scope="module")
 def flops():
-    yield _load("kernel_flops")
+    yield load_benchmark("kernel_flops")
     del sys.modules["benchmarks_kernel_flops"]
 
 
 @pytest.fixture(scope="module")
 def peak():
-    yield _load("kernel_peak")
+    yield load_benchmark("kernel_peak")
     del sys.modules["benchmarks_kernel_peak"]
 
 

@@ -4,29 +4,21 @@ side-by-side benchmark compiles are what they say, and the census counts what it
 from __future__ import annotations
 
 import ast
-import importlib.util
 import re
 import sys
 from pathlib import Path
 
 import pytest
 
+from tests.helpers.benchmarks import load_benchmark
+
 ROOT = Path(__file__).resolve().parents[2]
 KERNEL = (ROOT / "sim" / "engines" / "compiled" / "_kernel.py").read_text()
 
 
-def _load(name: str):
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    spec = importlib.util.spec_from_file_location(f"benchmarks_{name}", ROOT / "benchmarks" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
 @pytest.fixture(scope="module")
 def variants():
-    yield _load("kernel_variants")
+    yield load_benchmark("kernel_variants")
     del sys.modules["benchmarks_kernel_variants"]
 
 
@@ -72,7 +64,7 @@ def test_the_vector_trig_bound_calls_no_libm_in_trig(variants):
 
 
 def test_the_census_counts_packed_scalar_and_fused_arithmetic():
-    simd = _load("kernel_simd")
+    simd = load_benchmark("kernel_simd")
     asm = "\n".join(
         (
             "vmulpd %ymm1, %ymm2, %ymm3",
