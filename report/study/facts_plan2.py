@@ -52,6 +52,7 @@ def _search(result: StudyResult) -> dict[str, str]:
     at = next(p for p in result.search if p["noise_std"] == sigma)["e_ms"]
     rejected = [p["noise_std"] for p in result.search if p.get("rejected")]
     lost = [p["noise_std"] for p in result.search if sum(p.get("diverged", {}).values())]
+    unmet = _rule_unmet(result)
     out = {
         "sigma": f"{sigma:g}",
         "sigma_deg": f"{math.degrees(sigma):.2g}",
@@ -67,8 +68,8 @@ def _search(result: StudyResult) -> dict[str, str]:
         "focus_noise": sigma_list(study.focus_noise),
         "search_rejected": ("σ = " + sigma_list(rejected)) if rejected else "no σ",
         "search_lost": ("σ = " + sigma_list(lost)) if lost else "no σ",
-        "search_unmet": _rule_unmet(result),
-        "op_rule_note": "; its divergence rule is not met there, section 2" if _rule_unmet(result) else "",
+        "search_unmet": unmet,
+        "op_rule_note": "; its divergence rule is not met there, section 2" if unmet else "",
         "search_pid": g(at["pid"]),
         "search_fic": g(at["fic"]),
         "search_opd": g(at["observer_pd"]),

@@ -109,16 +109,20 @@ def _forms(scenario, plant: FrozenPlant, sets: np.ndarray) -> tuple[ControllerFo
         )
 
     if not matrices:
-        forms = [one(gains, {}) for gains in sets]
-        return ControllerForms(*(np.array([[getattr(f, part)] for f in forms]) for part in ("A", "B", "C", "D"))), None
+        return _stacked([[one(gains, {})] for gains in sets]), None
     tracks = scenario.prepared.tracks
     factored = _factored(one, sets, {name: tracks[name][plant.indices] for name in matrices})
     if factored is not None:
         return factored.forms(), factored
     at_poses = [{name: tracks[name][k] for name in matrices} for k in plant.indices]
-    forms = [[one(gains, t) for t in at_poses] for gains in sets]
-    stack = [np.array([[getattr(f, part) for f in row] for row in forms]) for part in ("A", "B", "C", "D")]
-    return ControllerForms(*stack), None
+    return _stacked([[one(gains, t) for t in at_poses] for gains in sets]), None
+
+
+def _stacked(forms) -> ControllerForms:
+    """Linear forms, a list per gain set of one per pose (or one for all), as arrays (N, Pc, ·, ·)."""
+    return ControllerForms(
+        *(np.array([[getattr(f, part) for f in row] for row in forms]) for part in ("A", "B", "C", "D"))
+    )
 
 
 class Factored(NamedTuple):
@@ -155,8 +159,7 @@ def _factored(one, sets: np.ndarray, matrices: dict) -> Factored | None:
     if len(matrices) != 1 or not sets.shape[0]:
         return None
     ((name, left),) = matrices.items()
-    base = [one(gains, {name: np.eye(6)}) for gains in sets]
-    base = ControllerForms(*(np.array([[getattr(f, part)] for f in base]) for part in ("A", "B", "C", "D")))
+    base = _stacked([[one(gains, {name: np.eye(6)})] for gains in sets])
     factored = Factored(base, left)
     direct = one(sets[0], {name: left[0]})
     at_first = Factored(ControllerForms(*(part[:1] for part in base)), left[:1]).forms()
