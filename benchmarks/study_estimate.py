@@ -7,8 +7,11 @@ in as many processes as the study would use.
 The count follows the study's order (`report.study.parts.first_conditions`, the search's
 refinements, the operating point, equal effort and sensitivity) and drops the jobs two parts share
 (a spec tuned once serves both: the search's grid at the map's σ, the operating point's spiral GA
-seed 1 at a searched σ). It assumes no box is widened and no σ rejected by the search's rule (each
-adds a pilot job, or the four controllers' spiral jobs, to the count). The measurement is a spiral
+seed 1 at a searched σ). Two things the plan cannot count are priced from a record (`--like`, default
+the committed one): the pilots run again in a wider box (the record's share of conditions that widened,
+applied to every part), and the σ the search's rule rejects (`--rejected`, each costing the four
+controllers' jobs of half the operating point's GA seeds, as the seeds are added one at a time until
+a run diverges). The measurement is a spiral
 job and a random-path job of the plan's population and generations; every path but the random one
 is as long as the spiral. The machine's load average is printed beside: the per-job time is what
 this machine gives now, not on an idle one.
@@ -17,8 +20,11 @@ this machine gives now, not on an idle one.
 from __future__ import annotations
 
 import argparse
+import gzip
+import json
 import os
 import time
+from pathlib import Path
 
 from report.study import Study
 from report.study.jobs import JobCache, ProcessTuning, spec_key, tune_specs
@@ -82,6 +88,12 @@ def jobs(study: Study, operating: float) -> dict[str, list[dict]]:
     return out
 
 
+def widened_share(record: Path) -> float:
+    """The share of a record's conditions whose pilot ran again in a wider box."""
+    data = json.loads(gzip.decompress(record.read_bytes()))
+    return sum(len(c["superseded"]) for c in data["conditions"]) / len(data["conditions"])
+
+
 def seconds(spec: dict) -> float:
     """[s] the simulated length of a job's path."""
     scenario = spec["scenario"]
@@ -114,9 +126,20 @@ def main() -> None:
     parser.add_argument("--processes", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--repeats", type=int, default=1, help="jobs per process and path in the measurement")
     parser.add_argument("--operating", type=float, default=0.05, help="[rad] the σ assumed for the operating point")
+    parser.add_argument("--like", type=Path, default=Path("docs/results/study.json.gz"), help="a study record")
+    parser.add_argument("--rejected", type=int, default=3, help="σ the search's rule rejects before it accepts one")
     args = parser.parse_args()
     study = Study()
     parts = jobs(study, args.operating)
+    share = widened_share(args.like)
+    print(f"{share:.2f} pilots run again per condition ({args.like}); {args.rejected} σ rejected")
+    spiral = study.spec(Condition(part="search", variant="pid", path="spiral", noise_std=args.operating), ga_seed=1)
+    for part, specs in list(parts.items()):
+        conditions = len({json.dumps(s["scenario"], sort_keys=True) + s["controller"] for s in specs})
+        parts[part] = specs + [specs[i % len(specs)] for i in range(round(share * conditions))]
+    parts["σ rejected by the search's rule"] = [spiral] * (
+        args.rejected * len(SEARCH_VARIANTS) * round(study.ga_seeds_operating / 2)
+    )
     load = os.getloadavg()
     print(f"load average before: {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} on {os.cpu_count()} cores")
     measured = measure(study, args.processes, args.repeats)

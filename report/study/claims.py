@@ -41,14 +41,21 @@ def claim_verdicts(result: StudyResult) -> dict:
 
 def _joint(comparisons) -> str:
     """All of a claim's comparisons hold: it holds; any contradicted: it is; else unresolved. With the
-    GA seeds it rests on and the largest adjusted p-value of its parts."""
+    GA seeds it rests on and the adjusted p-values of the parts that decide it: at most the largest of
+    those that hold (holds) or of those that contradict it (contradicted); unresolved: at least the
+    smallest of those left undecided."""
     verdicts = {_VERDICT[c.verdict] for c in comparisons}
     if verdicts == {"holds"}:
         joint = "holds"
     else:
         joint = "contradicted" if "contradicted" in verdicts else "unresolved"
-    worst = max(c.adjusted for c in comparisons)
-    p = f"Holm p ≤ {worst:.2g}" if math.isfinite(worst) else "not all tested"
+    deciding = [c.adjusted for c in comparisons if _VERDICT[c.verdict] == joint]
+    if joint == "unresolved":
+        undecided = min(c.adjusted for c in comparisons if c.verdict == "tie")
+        p = f"Holm p ≥ {undecided:.2g}" if math.isfinite(undecided) else "not all tested"
+    else:
+        worst = max(deciding)
+        p = f"Holm p ≤ {worst:.2g}" if math.isfinite(worst) else "not all tested"
     seeds = comparisons[0].ga_seeds
     return f"{joint} ({seeds[0]} vs {seeds[1]} GA seeds, {p})"
 

@@ -15,7 +15,7 @@ from .plan import FRICTIONLESS_FIC, PAPER_E_MS
 from .records import select
 from .run import StudyResult
 from .stats import finite_mean
-from .tables_plan2 import PAPER_SQUARE, RATIOS, ratio_rows, reach
+from .tables_plan2 import PAPER_SQUARE, RATIOS, confirming_runs, ratio_rows, reach
 from .wording import g, sigma_list, tuned
 
 __all__ = ["plan2_facts", "ENCODER_BITS"]
@@ -38,7 +38,7 @@ def _rule_unmet(result: StudyResult) -> str:
     lost = {k: n for k, n in (point.get("confirm_diverged") or {}).items() if n}
     if not lost:
         return ""
-    runs = len(result.study.search_seeds) * result.study.ga_seeds_operating * len(point["confirm_diverged"])
+    runs = confirming_runs(result, point)
     who = ", ".join(f"{result.study.variant(k).title} {n}" for k, n in lost.items())
     return (
         f" Its own rule is not met there: after {result.study.fallbacks} fallbacks the search stopped at it"

@@ -15,6 +15,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from sim.names import PATH_KINDS, PATH_LENGTH
 from workers.spec.jobspec import JobSpec
 from workers.spec.records import HistoryRow, TuningResult
 
@@ -75,6 +76,20 @@ def _tune_in_worker(spec: dict[str, Any]) -> Job:
     return Job.of(FinishedJob(job_id=None, spec=checked, history=tuple(history), result=result))
 
 
+def samples(spec: dict[str, Any]) -> float:
+    """What a job costs, roughly: the seconds of path it simulates per individual (its path's
+    length, or the spec's cut, times its noise seeds), the order in which `ProcessTuning` hands jobs over."""
+    scenario = spec.get("scenario", {})
+    kind = scenario.get("trajectory", "spiral")
+    name, factor = PATH_LENGTH.get(kind, ("duration", 1.0))
+    length = scenario.get("trajectory_params", {}).get(name, PATH_KINDS.get(kind, {}).get(name))
+    length = factor * length if isinstance(length, (int, float)) else 1.0
+    if scenario.get("duration") is not None:
+        length = min(length, scenario["duration"])
+    seeds = (spec.get("robust") or {}).get("noise_seeds") or [0]
+    return length * len(seeds)
+
+
 class ProcessTuning:
     """A `report.TuningBackend` that runs the jobs in `processes` worker processes of this machine
     (default: one per core), each exactly as a worker of the service would run it."""
@@ -107,7 +122,9 @@ class ProcessTuning:
         with concurrent.futures.ProcessPoolExecutor(
             workers, mp_context=context, initializer=_share_cores, initargs=(threads,)
         ) as pool:
-            futures = {pool.submit(_tune_in_worker, spec): i for i, spec in enumerate(specs)}
+            # longest first: a long job handed over last would leave the other processes idle at the end
+            order = sorted(range(len(specs)), key=lambda i: -samples(specs[i]))
+            futures = {pool.submit(_tune_in_worker, specs[i]): i for i in order}
             for future in concurrent.futures.as_completed(futures):
                 index = futures[future]
                 out[index] = future.result()

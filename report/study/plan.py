@@ -243,7 +243,7 @@ class Study:
     map_paths: tuple[str, ...] = ("spiral", "square")
     map_variants: tuple[str, ...] = PAPER_CONTROLLERS
     paths: tuple[str, ...] = ("spiral", "square", "sine", "random")
-    search_noise: tuple[float, ...] = (0.01, 0.03, 0.05, 0.1, 0.2)
+    search_noise: tuple[float, ...] = (0.01, 0.03, 0.05, 0.1)
     search_steps: int = 2
     duration: float | None = None
     tuning_duration: tuple[tuple[str, float], ...] = ()
@@ -256,7 +256,7 @@ class Study:
     random_noise: tuple[float, ...] = (1e-3, 1e-2)
     friction_noise: tuple[float, ...] = (1e-3, 1e-2)
     extra_variants: tuple[str, ...] = tuple(v.key for v in EXTRA_VARIANTS)
-    fallbacks: int = 2
+    fallbacks: int = 4
 
     def __post_init__(self):
         tuned = set(self.tuning_seeds).union(*(seeds for _, seeds in self.path_tuning_seeds))

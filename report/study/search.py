@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from .plan import FOUR, PAPER_E_MS, Condition
+from .records import Evaluation, Tuned
 
 __all__ = ["SEARCH_VARIANTS", "distance", "search", "signif"]
 
@@ -86,30 +87,77 @@ def search(run, first: dict) -> tuple[list[dict[str, Any]], float]:
         wanted = [
             (Condition(part="search", variant=v, path="spiral", noise_std=s), 1) for s in new for v in SEARCH_VARIANTS
         ]
-        measure(run.tune(wanted, f"operating-point search, step {step + 1}"))
+        measure(run.tune(wanted, f"operating-point search, step {step + 1}", starts=_nearest_boxes(run, wanted)))
     sigma = min(open_points(), key=lambda s: points[s]["distance"])
     if study.plan >= 2:
         sigma = _confirmed(run, points, sigma, seeds)
     return [points[s] for s in sorted(points)], sigma
 
 
+def _extended(run, entry: Evaluation | None, tuned: Tuned, seeds: list[int]) -> Evaluation:
+    """The condition's "search:confirm" evaluation with the GA seeds `tuned` added since `entry`
+    (None: all of them) evaluated and appended: one record per condition, each run simulated once."""
+    done = len(entry.jobs) if entry is not None else 0
+    new = run.evaluate_tuned(dataclasses.replace(tuned, jobs=tuned.jobs[done:]), what="search:confirm", seeds=seeds)
+    if entry is None:
+        return new
+    run.evaluations.pop()  # `new`, appended last
+    merged = dataclasses.replace(
+        entry,
+        jobs=entry.jobs + new.jobs,
+        e_ms=entry.e_ms + new.e_ms,
+        diverged_at=entry.diverged_at + new.diverged_at,
+        torque_rms=entry.torque_rms + new.torque_rms,
+    )
+    run.evaluations[next(i for i, e in enumerate(run.evaluations) if e is entry)] = merged
+    return merged
+
+
+def _nearest_boxes(run, wanted: list[tuple[Condition, int]]) -> dict[Condition, dict[str, list[float]]]:
+    """Each new search condition's start box: the box its controller ended in at the nearest σ
+    (in log σ) searched before, where that one left the default box. Gains that ended at a bound
+    there would at the neighbouring σ too, and a pilot run in the default box would only show it
+    again, on the search's critical path."""
+    searched = [(c, t) for c, t in run.tuned.items() if c.part == "search" and c.path == "spiral"]
+    out = {}
+    for c, _ in wanted:
+        mine = [(s, t) for s, t in searched if s.variant == c.variant]
+        near = [(abs(math.log(c.noise_std / s.noise_std)), s.noise_std, t) for s, t in mine]
+        if near:
+            _, _, tuned = min(near, key=lambda x: x[:2])
+            if tuned.boxes:
+                out[c] = tuned.boxes[-1]
+    return out
+
+
 def _confirmed(run, points: dict, sigma: float, seeds: list[int]) -> float:
     """The picked σ, or the next best one, whose four controllers tuned with every GA seed of the
-    operating point stay stable on every search seed."""
+    operating point stay stable on every search seed.
+
+    The GA seeds are added one at a time (the four controllers' jobs of one seed together), and a σ
+    is rejected at the first seed whose runs diverge: a σ the rule rejects costs the seeds it took
+    to show it, not all of them. The σ it accepts has been confirmed with all of them."""
     study = run.study
+    n = study.seeds_at(sigma, sigma)
     for attempt in range(study.fallbacks + 1):
-        wanted = [
-            (Condition(part="operating", variant=v, path="spiral", noise_std=sigma), study.seeds_at(sigma, sigma))
-            for v in SEARCH_VARIANTS
-        ]
         searched = {c.variant: t for c, t in run.tuned.items() if c.part == "search" and c.noise_std == sigma}
-        from_box = {c: searched[c.variant].boxes[-1] for c, _ in wanted if searched[c.variant].boxes}
-        tuned = run.tune(wanted, f"operating point's GA seeds at σ = {sigma:g} (the search's rule)", starts=from_box)
-        lost = {}
-        for c, t in tuned.items():
-            entry = run.evaluate_tuned(t, what="search:confirm", seeds=seeds)
-            lost[c.variant] = sum(v is None for i in range(len(entry.e_ms)) for v in entry.noisy(i))
-        points[sigma]["confirm_diverged"] = lost
+        conditions = [Condition(part="operating", variant=v, path="spiral", noise_std=sigma) for v in SEARCH_VARIANTS]
+        from_box = {c: searched[c.variant].boxes[-1] for c in conditions if searched[c.variant].boxes}
+        entries: dict[Condition, Evaluation] = {}
+        for upto in range(min(2, n), n + 1):
+            tuned = run.tune(
+                [(c, upto) for c in conditions],
+                f"operating point's GA seeds 1 to {upto} at σ = {sigma:g} (the search's rule)",
+                starts=from_box,
+            )
+            for c, t in tuned.items():
+                entries[c] = _extended(run, entries.get(c), t, seeds)
+            lost = {
+                c.variant: sum(v is None for i in range(len(e.e_ms)) for v in e.noisy(i)) for c, e in entries.items()
+            }
+            points[sigma].update(confirm_diverged=lost, confirm_ga_seeds=upto)
+            if any(lost.values()):
+                break
         if not any(lost.values()) or attempt == study.fallbacks:
             return sigma
         points[sigma]["rejected"] = "its GA seeds diverge on the search seeds"
@@ -125,5 +173,6 @@ def _confirmed(run, points: dict, sigma: float, seeds: list[int]) -> float:
         if not finite:
             return sigma
         sigma = min(finite, key=lambda s: points[s]["distance"])
+        n = study.seeds_at(sigma, sigma)
         run.log(f"operating point: σ rejected, falling back to σ = {sigma:g}")
     return sigma

@@ -18,7 +18,7 @@ from .robustness import e_ms_cells
 from .run import StudyResult
 from .stats import finite_mean, paired_difference
 
-__all__ = ["plan2_tables", "PAPER_SQUARE", "reach", "ratio_rows"]
+__all__ = ["plan2_tables", "PAPER_SQUARE", "confirming_runs", "reach", "ratio_rows"]
 
 PAPER_SQUARE = {"pid": 78.0, "observer_pd": 52.0}
 """[deg²] the paper's e_MS on the square (its text)."""
@@ -55,6 +55,19 @@ def ratio_rows(result: StudyResult) -> list[tuple[str, str, float, float]]:
     return out
 
 
+def confirming_runs(result: StudyResult, point: dict) -> int:
+    """How many runs confirmed a σ: search seeds × the GA seeds tuned there × the four (a record
+    from before the seeds were added one at a time tuned them all)."""
+    seeds = point.get("confirm_ga_seeds", result.study.ga_seeds_operating)
+    return len(result.study.search_seeds) * seeds * len(point["confirm_diverged"])
+
+
+def _confirming(result: StudyResult, point: dict) -> str:
+    lost = sum(point["confirm_diverged"].values())
+    seeds = point.get("confirm_ga_seeds", result.study.ga_seeds_operating)
+    return f"{lost} of {confirming_runs(result, point)} ({seeds} GA seeds)"
+
+
 def _search(result: StudyResult) -> Table:
     rows = []
     for p in _points(result):
@@ -68,7 +81,7 @@ def _search(result: StudyResult) -> Table:
                 *(p["e_ms"][k] for k in FOUR),
                 p["distance"],
                 sum(p.get("diverged", {}).values()),
-                sum(lost.values()) if lost else "",
+                _confirming(result, p) if lost else "",
                 p.get("plausible", p["noise_std"] <= result.study.plausible_noise),
                 role,
             )
@@ -90,8 +103,9 @@ def _search(result: StudyResult) -> Table:
         rows,
         note="distance: the mean squared log10 ratio to the paper's e_MS (PID 55, FIC 20, observer-PD 12, model-based "
         "4 or 7); diverged: the one GA seed's runs that diverged (a σ with any is not picked); its GA seeds "
-        "diverged: at the σ picked, the four tuned with every GA seed of the operating point, their runs on the "
-        "search seeds that diverged (a σ with any is rejected). plausible: σ within the bound of "
+        "diverged: at the σ picked, the four tuned with the operating point's GA seeds, added one at a time until "
+        "a run diverges, their runs on the search seeds that diverged, of those run (a σ with any is rejected). "
+        "plausible: σ within the bound of "
         f"{result.study.plausible_noise:g} rad. The search seeds are disjoint from the evaluation seeds of every "
         "other table.",
     )
