@@ -67,6 +67,7 @@ def _search(result: StudyResult) -> dict[str, str]:
         "search_grid": sigma_list(sorted(study.search_noise)),
         "focus_noise": sigma_list(study.focus_noise),
         "search_rejected": ("σ = " + sigma_list(rejected)) if rejected else "no σ",
+        "search_gap": f"{result.study.search_gap:g}",
         "search_lost": ("σ = " + sigma_list(lost)) if lost else "no σ",
         "search_unmet": unmet,
         "op_rule_note": "; its divergence rule is not met there, section 2" if unmet else "",

@@ -227,7 +227,9 @@ class Study:
     tuned whole beside the operating point's; friction_noise: [rad] σ of the friction part
     (`FRICTION_VARIANTS`, on the spiral); extra_variants: tuned in the map and at the operating point
     beside the four (`EXTRA_VARIANTS`); fallbacks: how often the search may fall back to its next
-    σ when the operating point's own GA seeds diverge at the one it picked.
+    σ when the operating point's own GA seeds diverge at the one it picked; search_gap: where that next
+    σ lies more than this factor below the rejected one, the σ halfway between them is searched first
+    (about the spacing the search's second refinement step leaves, 1.19).
     """
 
     plan: int = PLAN
@@ -256,7 +258,8 @@ class Study:
     random_noise: tuple[float, ...] = (1e-3, 1e-2)
     friction_noise: tuple[float, ...] = (1e-3, 1e-2)
     extra_variants: tuple[str, ...] = tuple(v.key for v in EXTRA_VARIANTS)
-    fallbacks: int = 4
+    fallbacks: int = 8
+    search_gap: float = 1.25
 
     def __post_init__(self):
         tuned = set(self.tuning_seeds).union(*(seeds for _, seeds in self.path_tuning_seeds))
@@ -270,6 +273,8 @@ class Study:
             )
         if self.ga_seeds < 1 or self.ga_seeds_operating < 1:
             raise ValueError("ga_seeds and ga_seeds_operating must be at least 1")
+        if not self.search_gap > 1:
+            raise ValueError(f"search_gap must be above 1, got {self.search_gap}")
         if not self.plausible_noise > 0:
             raise ValueError(f"plausible_noise must be above 0 rad, got {self.plausible_noise}")
 

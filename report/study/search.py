@@ -71,6 +71,14 @@ def search(run, first: dict) -> tuple[list[dict[str, Any]], float]:
     def open_points() -> list[float]:
         return sorted(s for s in points if points[s].get("rejected") is None)
 
+    def refine(sigmas: list[float], what: str) -> None:
+        wanted = [
+            (Condition(part="search", variant=v, path="spiral", noise_std=s), 1)
+            for s in sigmas
+            for v in SEARCH_VARIANTS
+        ]
+        measure(run.tune(wanted, what, starts=_nearest_boxes(run, wanted)))
+
     measure(first)
     for step in range(study.search_steps):
         ordered = open_points()
@@ -84,13 +92,10 @@ def search(run, first: dict) -> tuple[list[dict[str, Any]], float]:
                     new.append(candidate)
         if not new:
             break
-        wanted = [
-            (Condition(part="search", variant=v, path="spiral", noise_std=s), 1) for s in new for v in SEARCH_VARIANTS
-        ]
-        measure(run.tune(wanted, f"operating-point search, step {step + 1}", starts=_nearest_boxes(run, wanted)))
+        refine(new, f"operating-point search, step {step + 1}")
     sigma = min(open_points(), key=lambda s: points[s]["distance"])
     if study.plan >= 2:
-        sigma = _confirmed(run, points, sigma, seeds)
+        sigma = _confirmed(run, points, sigma, seeds, refine)
     return [points[s] for s in sorted(points)], sigma
 
 
@@ -130,13 +135,16 @@ def _nearest_boxes(run, wanted: list[tuple[Condition, int]]) -> dict[Condition, 
     return out
 
 
-def _confirmed(run, points: dict, sigma: float, seeds: list[int]) -> float:
+def _confirmed(run, points: dict, sigma: float, seeds: list[int], refine) -> float:
     """The picked σ, or the next best one, whose four controllers tuned with every GA seed of the
     operating point stay stable on every search seed.
 
     The GA seeds are added one at a time (the four controllers' jobs of one seed together), and a σ
     is rejected at the first seed whose runs diverge: a σ the rule rejects costs the seeds it took
-    to show it, not all of them. The σ it accepts has been confirmed with all of them."""
+    to show it, not all of them. The σ it accepts has been confirmed with all of them. Where the next
+    best σ lies more than `Study.search_gap` below a rejected one, the σ halfway between them (in
+    log σ) is searched first (`refine`, four jobs) and confirmed instead where it comes closer: the
+    rule's boundary is found to the search's resolution, not to the first grid's."""
     study = run.study
     n = study.seeds_at(sigma, sigma)
     for attempt in range(study.fallbacks + 1):
@@ -172,7 +180,12 @@ def _confirmed(run, points: dict, sigma: float, seeds: list[int]) -> float:
         finite = [s for s in points if points[s]["rejected"] is None and math.isfinite(points[s]["distance"])]
         if not finite:
             return sigma
-        sigma = min(finite, key=lambda s: points[s]["distance"])
+        rejected, sigma = sigma, min(finite, key=lambda s: points[s]["distance"])
+        middle = signif(math.sqrt(rejected * sigma))
+        if sigma * study.search_gap < rejected and middle not in points:
+            refine([middle], f"operating-point search between σ = {sigma:g} and the rejected {rejected:g}")
+            if points[middle]["distance"] < points[sigma]["distance"]:
+                sigma = middle
         n = study.seeds_at(sigma, sigma)
         run.log(f"operating point: σ rejected, falling back to σ = {sigma:g}")
     return sigma

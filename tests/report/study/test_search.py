@@ -63,6 +63,10 @@ def _searched(run: _Run, sigma: float, box=None) -> None:
         run.tuned[c] = Tuned(condition=c, jobs=[1], boxes=[box] if box else [])
 
 
+def _no_refinement(sigmas, what):
+    raise AssertionError(f"no σ between these: {sigmas}")
+
+
 def _points(*sigmas: float) -> dict:
     return {s: {"noise_std": s, "distance": d, "rejected": None} for d, s in enumerate(sigmas)}
 
@@ -74,7 +78,7 @@ def test_a_sigma_is_rejected_at_the_first_diverging_ga_seed_and_the_next_best_co
     for s in (0.06, 0.05):
         _searched(run, s)
     points = _points(0.06, 0.05)
-    sigma = _confirmed(run, points, 0.06, list(study.search_seeds))
+    sigma = _confirmed(run, points, 0.06, list(study.search_seeds), _no_refinement)
     assert sigma == 0.05
     # 0.06 cost GA seeds 1 to 3 (3 showed it), not 5
     assert run.tuned_seeds[0.06] == 3
@@ -98,9 +102,30 @@ def test_the_search_stops_where_its_fallbacks_end():
     for s in (0.06, 0.05, 0.04):
         _searched(run, s)
     points = _points(0.06, 0.05, 0.04)
-    assert _confirmed(run, points, 0.06, list(study.search_seeds)) == 0.05
+    assert _confirmed(run, points, 0.06, list(study.search_seeds), _no_refinement) == 0.05
     assert points[0.05]["rejected"] is None and points[0.05]["confirm_diverged"]["observer_pd"] > 0
     assert 0.04 not in run.tuned_seeds
+
+
+def test_a_gap_below_a_rejected_sigma_is_searched_before_falling_back_across_it():
+    study = Study()
+    assert study.search_gap == 1.25
+    run = _Run(study, diverging={(0.05, "pid", 2)})
+    for s in (0.05, 0.03):
+        _searched(run, s)
+    points = _points(0.05, 0.03)  # distance 0 and 1
+    searched = []
+
+    def refine(sigmas, what):
+        searched.extend(sigmas)
+        for s in sigmas:
+            _searched(run, s)
+            points[s] = {"noise_std": s, "distance": 0.5, "rejected": None}
+
+    # 0.03 is 1.67x below the rejected 0.05: 0.039 is searched, comes closer than 0.03, and is confirmed
+    assert _confirmed(run, points, 0.05, list(study.search_seeds), refine) == 0.039
+    assert searched == [0.039]
+    assert points[0.039]["confirm_ga_seeds"] == 5 and points[0.03].get("confirm_ga_seeds") is None
 
 
 def test_a_new_search_sigma_starts_from_its_nearest_neighbours_box():
