@@ -86,7 +86,7 @@ def gain_names(controller: str) -> tuple[str, ...]:
 # ------------------------------------------------------------------ what a job may set them to
 MAX_NOISE_STD = 0.5
 """[rad] largest sensor noise std: beyond it the measured angle is not a measurement (the study of
-docs/results.md searches σ up to 0.2 rad; its tuned errors come closest to the paper's below 0.1 rad)."""
+docs/results.md searches σ up to 0.1 rad; its tuned errors come closest to the paper's below it)."""
 
 MAX_ENCODER_RESOLUTION = 0.1
 """[rad] coarsest encoder accepted (about 6°, 63 levels a turn): beyond it the value is a typo."""

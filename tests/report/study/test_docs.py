@@ -50,10 +50,6 @@ def test_the_committed_study_ran_with_the_documented_command_and_the_page_says_h
     assert f"({record['wall_time_s']:,.0f} s) of wall time" in page
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 26 (open): the plan-2 record took 3,904 s from an empty cache, over the hour it is allowed",
-)
 def test_the_committed_study_ran_within_its_limit(committed):
     result, record = committed
     assert record["wall_time_s"] <= WALL_LIMIT_S[result.study.plan]

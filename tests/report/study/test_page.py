@@ -84,7 +84,7 @@ def test_model_md_says_the_sigma_the_record_gives(committed):
     text = " ".join((DOCS / "model.md").read_text().split())
     assert model_sigma_sentence(result) in text
     # what sim.names.MAX_NOISE_STD's docstring says of the study
-    assert max(result.study.search_noise) == 0.2 and result.operating_noise < 0.1
+    assert max(result.study.search_noise) == 0.1 and result.operating_noise < 0.1
 
 
 def test_the_corrected_statements_are_generated(committed):
