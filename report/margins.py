@@ -21,6 +21,7 @@ from types import SimpleNamespace
 import numpy as np
 
 import sim
+from sim.engines.rounding import fingerprint
 from sim.margins import loop_margins
 from sim.margins.boundary import (
     LONG_DURATION,
@@ -203,7 +204,20 @@ def _boundary_table(rows: list[dict]) -> str:
             f"| {r['delay_held'] if r['delay_held'] is not None else '—'} | {_long(r)} "
             f"| {r['delay_moving'] if r['delay_moving'] is not None else '—'} |"
         )
+    # the bisections decide stable or not near a threshold, where the engine's last bits can tip them
+    lines.append(f"{_ROUNDING_NOTE}{fingerprint()} -->")
     return "\n".join(lines)
+
+
+_ROUNDING_NOTE = "<!-- computed where sim.engines.rounding.fingerprint() is "
+
+
+def recorded_rounding(table: str) -> str | None:
+    """The engine's fingerprint where a boundary table of docs/model.md was computed (None: not said)."""
+    for line in table.splitlines():
+        if line.startswith(_ROUNDING_NOTE):
+            return line.removeprefix(_ROUNDING_NOTE).removesuffix(" -->")
+    return None
 
 
 def _margins_table(rows: list[dict]) -> str:

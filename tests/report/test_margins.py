@@ -9,6 +9,7 @@ import pytest
 
 import sim
 from report import margins
+from sim.engines.rounding import fingerprint
 from sim.margins import boundary
 from sim.margins.report import prepare
 from sim.margins.stability import spectral_radius
@@ -62,10 +63,20 @@ def test_why_three_seconds_cannot_tell_computed_torque_s_delay(jobs, rows):
     assert abs(spectral_radius(loop, 1.0, row["delay_margin"] + 1)[0, at] - radii[0]) < 1e-12
 
 
-def test_the_docs_tables_are_generated(rows):
+def test_the_docs_margin_table_is_generated():
     text = margins.MODEL.read_text()
-    assert margins.between(text, "boundary") == margins._boundary_table(list(rows.values()))
     assert margins.between(text, "margins") == margins._margins_table(margins.margin_rows())
+
+
+def test_the_docs_boundary_table_is_generated(rows):
+    table = margins.between(margins.MODEL.read_text(), "boundary")
+    recorded = margins.recorded_rounding(table)
+    assert recorded is not None
+    if recorded != fingerprint():
+        pytest.skip(
+            f"docs/model.md's boundary table was computed where the engine rounds as {recorded}, here {fingerprint()}"
+        )
+    assert table == margins._boundary_table(list(rows.values()))
 
 
 def test_the_docs_state_the_check_s_constants():
