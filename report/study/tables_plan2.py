@@ -153,11 +153,16 @@ def _magnitudes(result: StudyResult) -> Table:
 def _square(result: StudyResult) -> Table:
     rows = []
     for noise in sorted({e.noise_std for e in select(result.evaluations, what="paper", variant="pid")}):
-        cells = {}
+        cells, means = {}, {}
         for path in ("spiral", "square"):
             [entry] = select(result.evaluations, what="paper", variant="pid", path=path, noise_std=noise)
-            cells[path] = finite_mean(entry.e_ms[0])[0]
-        rows.append((noise, cells["spiral"], cells["square"], cells["square"] / cells["spiral"]))
+            means[path], diverged = finite_mean(entry.e_ms[0])
+            runs = len(entry.e_ms[0])
+            cells[path] = means[path] if math.isfinite(means[path]) else f"all {runs} diverged"
+            if diverged and math.isfinite(means[path]):
+                cells[path] = f"{means[path]:.4g} ({diverged} of {runs} diverged)"
+        ratio = means["square"] / means["spiral"] if all(map(math.isfinite, means.values())) else ""
+        rows.append((noise, cells["spiral"], cells["square"], ratio))
     paper = PAPER_SQUARE["pid"] / PAPER_E_MS["pid"][0]
     return Table(
         "square",
