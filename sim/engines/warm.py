@@ -2,8 +2,11 @@
 
 A worker calls `load_kernel` before it claims its first job, so that no job waits for the compiler
 and the worker's log says when it compiled (`workers.runtime.process`); `python -m sim.engines.warm`
-does the same and prints the line (the quickstart, CI and the Docker image run it). Importing this
-module loads numba and the kernel's module (not the compiled kernel itself).
+does the same and prints the line (the quickstart, CI and the Docker image run it). It also makes the
+margin bound's kernels ready (`load_margin_kernels`: `sim.margins.bound_kernels`,
+`sim.margins.bound_stability`), so that a job with a margin constraint finds them in the cache
+rather than compiling them (half a minute) inside its first generation. Importing this module
+loads numba and the kernel's module (not the compiled kernel itself, nor the margins' modules).
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from numba.core.registry import cpu_target
 from . import compiled
 from .compiled import _kernel
 
-__all__ = ["KernelLoad", "cached_build_exists", "prepare_loader", "load_kernel", "describe"]
+__all__ = ["KernelLoad", "cached_build_exists", "prepare_loader", "load_kernel", "load_margin_kernels", "describe"]
 
 
 class KernelLoad(NamedTuple):
@@ -65,6 +68,47 @@ def load_kernel() -> KernelLoad:
     )
 
 
+def _margin_kernels() -> list:
+    from sim.margins import bound_kernels, bound_stability
+
+    return [
+        bound_kernels.loop_factors,
+        bound_kernels.grid_extremes,
+        bound_kernels.point_alphas,
+        bound_kernels.undamped_alphas,
+        bound_stability._certificates,
+    ]
+
+
+def load_margin_kernels() -> KernelLoad:
+    """Compile the margin bound's kernels or load them from the cache, and say which (`compiled`: any of
+    them compiled; `cache_path`: their cache folder).
+
+    One small bound (`sim.margins.population.PopulationMargins.bound`, threshold 0, so that every stage
+    runs) on an undamped plant (its refinement in the plant's modes) and on a damped one (the
+    push-through form): the kernels get the argument types a job gives them, so the job's calls
+    find these builds instead of compiling others."""
+    import numpy as np
+
+    from sim import Robot, Scenario
+    from sim.controllers.registry import controller as declaration
+    from sim.margins.population import PopulationMargins
+
+    start = time.perf_counter()
+    box = declaration("model_based").boxes[""]
+    gains = np.array([10.0 ** (0.5 * (low + high)) for low, high in box.values()])
+    sets = np.broadcast_to(gains[None, :, None], (2, gains.size, 6))
+    for robot in (Robot(), Robot(b=20.0)):
+        scenario = Scenario(controller="model_based", duration=0.2, noise_std=0.0, robot=robot)
+        PopulationMargins(scenario, pose_step=0.1).bound(sets, 0.0)
+    kernels = _margin_kernels()
+    return KernelLoad(
+        compiled=any(sum(kernel.stats.cache_misses.values()) > 0 for kernel in kernels),
+        seconds=time.perf_counter() - start,
+        cache_path=Path(kernels[0].stats.cache_path),
+    )
+
+
 def describe(load: KernelLoad) -> str:
     """`compiled the simulation kernel in 61.8 s; cached in DIR` or `loaded the simulation kernel from DIR in 0.4 s`."""
     if load.compiled:
@@ -77,3 +121,6 @@ if __name__ == "__main__":
     if not cached:
         print(f"compiling the simulation kernel (once: about a minute) into {path}", flush=True)
     print(describe(load_kernel()))
+    margins = load_margin_kernels()
+    verb = "compiled" if margins.compiled else "loaded"
+    print(f"{verb} the margin bound's kernels in {margins.seconds:.1f} s; cached in {margins.cache_path}")

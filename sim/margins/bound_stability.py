@@ -17,6 +17,14 @@ from another mode's angles, needs it). The largest |Λ_i + F_ii| + radius is thu
 spectral radius; below 1 - `MARGIN` (by rows or columns, balanced or not) the loop is stable at that
 pose, with room to spare for the rounding of `loop_margins`' own eigenvalues. Six s × s eigenproblems and a few
 hundred products per gain set and pose cost less than the (12 + 6 (s - 2))-state one.
+
+The discs hold for any invertible X whose inverse is computed to rounding: X need not be LAPACK's
+eigenvectors, only near enough to them for F to be small. So one compiled kernel does it all
+(`_certificates`): each block's eigenvectors from its Schur form (`_schur`, `_eigenvectors`), then
+the discs. Each block's eigenvectors are unique to a phase, which leaves every |F_ik| as it is: the
+bound is numpy's eigenvectors' to rounding (2.7e-11 relative at most on the default job's
+populations), and the stage's answer (stable or not) is the eigenvalues' wherever the discs prove
+nothing. No `fastmath`: the same bits on every machine.
 """
 
 from __future__ import annotations
@@ -87,45 +95,248 @@ def mode_rows(a, b, c, d, lag: float, delay: int) -> tuple[np.ndarray, np.ndarra
 
 def certificates(Phi, Gamma, rows, torque) -> np.ndarray:
     """The discs' bound (n, P) of the spectral radius of each gain set's loop at each pose (inf where the
-    discs say nothing): `modal_plant`'s Φ̃, Γ̃ and `mode_rows`' rows, torque. The blocks' eigenvectors
-    come from one batched eigenproblem (numpy's: LAPACK per 4 × 4 block costs less there than one
-    call at a time), the discs from a kernel."""
-    n, s = rows.shape[:2]
-    P = Phi.shape[0]
-    blocks = np.broadcast_to(rows[:, None, None], (n, P, 6, s, s)).copy()
-    own_plant = np.einsum("pmamb->pmab", Phi)  # (P, 6, 2, 2): each mode's own plant
-    own_input = np.einsum("pmam->pma", Gamma)  # (P, 6, 2)
-    blocks[:, :, :, 0:2, :] = own_input[None, :, :, :, None] * torque[:, None, None, None, :]
-    blocks[:, :, :, 0:2, 0:2] += own_plant[None]
-    _, vectors = np.linalg.eig(blocks)
-    vectors = np.ascontiguousarray(vectors, dtype=np.complex128)
-    with np.errstate(all="ignore"):
-        try:
-            inverse = np.linalg.inv(vectors)
-        except np.linalg.LinAlgError:  # a defective block somewhere: each block on its own
-            inverse = np.stack([_inverse_or_nan(v) for v in vectors.reshape(-1, s, s)]).reshape(vectors.shape)
-    out = np.empty((n, P))
-    _discs(Phi, Gamma, np.ascontiguousarray(blocks), torque, vectors, np.ascontiguousarray(inverse), out)
+    discs say nothing): `modal_plant`'s Φ̃, Γ̃ and `mode_rows`' rows, torque. One compiled pass: each
+    block's eigenvectors from its Schur form (`_eigenvectors`), then the discs; numpy's batched
+    eigenproblems cost a LAPACK call with its workspace query and balancing per s × s block, several
+    times the arithmetic itself."""
+    n = rows.shape[0]
+    out = np.empty((n, Phi.shape[0]))
+    _certificates(
+        np.ascontiguousarray(Phi, dtype=float),
+        np.ascontiguousarray(Gamma, dtype=float),
+        np.ascontiguousarray(rows, dtype=float),
+        np.ascontiguousarray(torque, dtype=float),
+        out,
+    )
     return out
 
 
-def _inverse_or_nan(matrix: np.ndarray) -> np.ndarray:
-    try:
-        return np.linalg.inv(matrix)
-    except np.linalg.LinAlgError:
-        return np.full(matrix.shape, np.nan, dtype=np.complex128)
+@njit(cache=True)
+def _schur(H, Q, h, cs, sn, s):  # pragma: no cover - compiled
+    """H (s, s) complex <- its Schur form T = Qᴴ H Q (upper triangular), Q (s, s) <- the unitary Q: a
+    Householder reduction to Hessenberg form, then single-shift QR steps (Wilkinson's shift, an
+    exceptional one every tenth step). h (s,) complex, cs (s,), sn (s,) complex: scratch, passed in
+    because an allocation costs as much as a QR step at these sizes. False where it does not converge."""
+    eps = 2.220446049250313e-16
+    for u in range(s):
+        for v in range(s):
+            Q[u, v] = 0.0
+        Q[u, u] = 1.0
+    for k in range(s - 2):
+        size = 0.0
+        for u in range(k + 1, s):
+            size += H[u, k].real ** 2 + H[u, k].imag ** 2
+        size = np.sqrt(size)
+        if size == 0.0:
+            continue
+        head = H[k + 1, k]
+        phase = head / abs(head) if head != 0.0 else 1.0 + 0j
+        for u in range(s):
+            h[u] = 0.0
+        for u in range(k + 1, s):
+            h[u] = H[u, k]
+        h[k + 1] += phase * size
+        norm2 = 0.0
+        for u in range(k + 1, s):
+            norm2 += h[u].real ** 2 + h[u].imag ** 2
+        # H <- (I - 2 h hᴴ / hᴴh) H (I - 2 h hᴴ / hᴴh), Q <- Q (I - 2 h hᴴ / hᴴh)
+        for v in range(s):
+            total = 0j
+            for u in range(k + 1, s):
+                total += h[u].conjugate() * H[u, v]
+            total *= 2.0 / norm2
+            for u in range(k + 1, s):
+                H[u, v] -= h[u] * total
+        for u in range(s):
+            total = 0j
+            for v in range(k + 1, s):
+                total += H[u, v] * h[v]
+            total *= 2.0 / norm2
+            for v in range(k + 1, s):
+                H[u, v] -= total * h[v].conjugate()
+        for u in range(s):
+            total = 0j
+            for v in range(k + 1, s):
+                total += Q[u, v] * h[v]
+            total *= 2.0 / norm2
+            for v in range(k + 1, s):
+                Q[u, v] -= total * h[v].conjugate()
+        for u in range(k + 2, s):
+            H[u, k] = 0.0
+    hi, steps = s - 1, 0
+    while hi > 0:
+        low = hi
+        while low > 0:
+            if abs(H[low, low - 1]) <= eps * (abs(H[low - 1, low - 1]) + abs(H[low, low])):
+                H[low, low - 1] = 0.0
+                break
+            low -= 1
+        if low == hi:
+            hi -= 1
+            steps = 0
+            continue
+        if low == hi - 1:  # a 2 × 2 window: one rotation onto its eigenvector ends it, no QR steps
+            a, b, c, d = H[low, low], H[low, hi], H[hi, low], H[hi, hi]
+            root = np.sqrt(0.25 * (a - d) * (a - d) + b * c)
+            value = 0.5 * (a + d) + root
+            x, y = b, value - a  # (B - λ) v = 0 from the first row, or else from the second
+            if abs(x) + abs(y) < abs(value - d) + abs(c):
+                x, y = value - d, c
+            size = np.sqrt(x.real**2 + x.imag**2 + y.real**2 + y.imag**2)
+            if size == 0.0:  # the window is λ I already
+                H[hi, low] = 0.0
+                hi -= 2
+                steps = 0
+                continue
+            ax = abs(x)
+            if ax == 0.0:
+                c_, s_ = 0.0, y.conjugate() / abs(y)
+            else:
+                c_ = ax / size
+                s_ = (x / ax) * y.conjugate() / size
+            for v in range(low, s):
+                top, bottom = H[low, v], H[hi, v]
+                H[low, v] = c_ * top + s_ * bottom
+                H[hi, v] = -s_.conjugate() * top + c_ * bottom
+            for u in range(hi + 1):
+                left, right = H[u, low], H[u, hi]
+                H[u, low] = c_ * left + s_.conjugate() * right
+                H[u, hi] = -s_ * left + c_ * right
+            for u in range(s):
+                left, right = Q[u, low], Q[u, hi]
+                Q[u, low] = c_ * left + s_.conjugate() * right
+                Q[u, hi] = -s_ * left + c_ * right
+            H[hi, low] = 0.0
+            hi -= 2
+            steps = 0
+            continue
+        steps += 1
+        if steps > 60:
+            return False
+        if steps % 10 == 0:
+            shift = H[hi, hi] + abs(H[hi, hi - 1])
+        else:
+            a, b, c, d = H[hi - 1, hi - 1], H[hi - 1, hi], H[hi, hi - 1], H[hi, hi]
+            root = np.sqrt(0.25 * (a - d) * (a - d) + b * c)
+            mean = 0.5 * (a + d)
+            shift = mean + root
+            if abs(mean - root - d) < abs(shift - d):
+                shift = mean - root
+        for u in range(low, hi + 1):
+            H[u, u] -= shift
+        # H - shift = G R by Givens rotations on the rows, then R G + shift: the same similarity
+        for k in range(low, hi):
+            x, y = H[k, k], H[k + 1, k]
+            size = np.sqrt(x.real**2 + x.imag**2 + y.real**2 + y.imag**2)
+            if size == 0.0:
+                c_, s_ = 1.0, 0j
+            else:
+                ax = abs(x)
+                if ax == 0.0:
+                    c_, s_ = 0.0, y.conjugate() / abs(y)
+                else:
+                    c_ = ax / size
+                    s_ = (x / ax) * y.conjugate() / size
+            cs[k], sn[k] = c_, s_
+            for v in range(k, s):
+                top, bottom = H[k, v], H[k + 1, v]
+                H[k, v] = c_ * top + s_ * bottom
+                H[k + 1, v] = -s_.conjugate() * top + c_ * bottom
+        for k in range(low, hi):
+            c_, s_ = cs[k], sn[k]
+            for u in range(0, min(k + 2, hi) + 1):
+                left, right = H[u, k], H[u, k + 1]
+                H[u, k] = c_ * left + s_.conjugate() * right
+                H[u, k + 1] = -s_ * left + c_ * right
+            for u in range(s):
+                left, right = Q[u, k], Q[u, k + 1]
+                Q[u, k] = c_ * left + s_.conjugate() * right
+                Q[u, k + 1] = -s_ * left + c_ * right
+        for u in range(low, hi + 1):
+            H[u, u] += shift
+    return True
 
 
 @njit(cache=True)
-def _discs(Phi, Gamma, blocks, torque, vectors, inverses, out):  # pragma: no cover - compiled
-    n, P, s = blocks.shape[0], blocks.shape[1], blocks.shape[3]
+def _eigenvectors(H, Q, Y, Z, X, Xi, norms, h, cs, sn, s):  # pragma: no cover - compiled
+    """X (s, s) <- eigenvectors of the matrix in H (s, s) complex, each column of unit length, and Xi <- X⁻¹,
+    from its Schur form T = Qᴴ H Q: T's eigenvectors Y (unit upper triangular, by back substitution as
+    LAPACK's ztrevc, whose floor on a near-zero divisor it keeps), X = Q Y, X⁻¹ = Y⁻¹ Qᴴ (Y⁻¹ unit
+    upper triangular too: no pivoting, no general inverse). H and Q, Y, Z are overwritten; False
+    where the QR steps do not converge. A nearly defective block gets huge entries in Xi, which the
+    discs' `INVERSE_LIMIT` refuses."""
+    if not _schur(H, Q, h, cs, sn, s):
+        return False
+    eps = 2.220446049250313e-16
+    for k in range(s):
+        for j in range(s):
+            Y[j, k] = 0.0
+        Y[k, k] = 1.0
+        value = H[k, k]
+        floor = max(eps * abs(value), 1e-290)
+        for j in range(k - 1, -1, -1):
+            total = 0j
+            for w in range(j + 1, k + 1):
+                total += H[j, w] * Y[w, k]
+            divisor = H[j, j] - value
+            if abs(divisor) < floor:
+                divisor = floor + 0j
+            Y[j, k] = -total / divisor
+    for k in range(s):
+        for j in range(s):
+            Z[j, k] = 0.0
+        Z[k, k] = 1.0
+        for j in range(k - 1, -1, -1):
+            total = 0j
+            for w in range(j + 1, k + 1):
+                total += Y[j, w] * Z[w, k]
+            Z[j, k] = -total
+    for v in range(s):
+        length = 0.0
+        for u in range(s):
+            total = 0j
+            for w in range(v + 1):
+                total += Q[u, w] * Y[w, v]
+            X[u, v] = total
+            length += total.real**2 + total.imag**2
+        length = np.sqrt(length)
+        norms[v] = length
+        for u in range(s):
+            X[u, v] = X[u, v] / length
+    for u in range(s):
+        for v in range(s):
+            total = 0j
+            for w in range(u, s):
+                total += Z[u, w] * Q[v, w].conjugate()
+            Xi[u, v] = norms[u] * total
+    return True
+
+
+@njit(cache=True)
+def _certificates(Phi, Gamma, rows, torque, out):  # pragma: no cover - compiled
+    n, P, s = rows.shape[0], Phi.shape[0], rows.shape[1]
+    block = np.empty((6, s, s))
+    H = np.empty((s, s), dtype=np.complex128)
+    Qs = np.empty((s, s), dtype=np.complex128)
+    Y = np.empty((s, s), dtype=np.complex128)
+    Z = np.empty((s, s), dtype=np.complex128)
+    norms = np.empty(s)
+    h = np.empty(s, dtype=np.complex128)
+    cs = np.empty(s)
+    sn = np.empty(s, dtype=np.complex128)
     X = np.empty((6, s, s), dtype=np.complex128)
     Xi = np.empty((6, s, s), dtype=np.complex128)
     t = np.empty((6, s), dtype=np.complex128)
     centre = np.empty((6, s), dtype=np.complex128)
     row_sum = np.empty((6, s))
     column_sum = np.empty((6, s))
-    coupled = np.empty((2, s), dtype=np.complex128)
+    plant_re = np.empty((6, 3, s))  # X_m's plant rows (q, q') and t_m, mode m's torque
+    plant_im = np.empty((6, 3, s))
+    left_re = np.empty((6, 2, s))  # X_m⁻¹'s plant columns
+    left_im = np.empty((6, 2, s))
+    coupled_re = np.empty((2, s))
+    coupled_im = np.empty((2, s))
+    column = np.empty(s)
     product = np.empty((s, s), dtype=np.complex128)
     own = np.empty((s, s), dtype=np.complex128)
     across = np.empty((6, s, 6))  # Σ_v |F_mk[u, v]|: row (m, u)'s coupling from mode k
@@ -136,11 +347,23 @@ def _discs(Phi, Gamma, blocks, torque, vectors, inverses, out):  # pragma: no co
         for p in range(P):
             trusted = True
             for m in range(6):  # each mode's block in its eigenvectors: F_mm = X⁻¹ B X - Λ, rounding only
+                for u in range(s):
+                    for v in range(s):
+                        block[m, u, v] = rows[i, u, v]
+                for a in range(2):  # the mode's own plant rows: its input times the torque, its own plant
+                    for v in range(s):
+                        block[m, a, v] = Gamma[p, m, a, m] * torque[i, v]
+                    for b in range(2):
+                        block[m, a, b] += Phi[p, m, a, m, b]
+                for u in range(s):
+                    for v in range(s):
+                        H[u, v] = block[m, u, v]
+                if not _eigenvectors(H, Qs, Y, Z, X[m], Xi[m], norms, h, cs, sn, s):
+                    trusted = False
+                    break
                 largest = 0.0
                 for u in range(s):
                     for v in range(s):
-                        X[m, u, v] = vectors[i, p, m, u, v]
-                        Xi[m, u, v] = inverses[i, p, m, u, v]
                         size = abs(Xi[m, u, v])
                         if not size <= largest:
                             largest = size
@@ -151,7 +374,7 @@ def _discs(Phi, Gamma, blocks, torque, vectors, inverses, out):  # pragma: no co
                     for v in range(s):
                         total = 0j
                         for w in range(s):
-                            total += blocks[i, p, m, u, w] * X[m, w, v]
+                            total += block[m, u, w] * X[m, w, v]
                         product[u, v] = total
                 for u in range(s):
                     for v in range(s):
@@ -177,6 +400,19 @@ def _discs(Phi, Gamma, blocks, torque, vectors, inverses, out):  # pragma: no co
             if not trusted:
                 out[i, p] = np.inf
                 continue
+            # in real parts, each |.| a square root of a sum of squares (no hypot): the loop below is
+            # most of the kernel's work, 30 mode pairs × s² entries per gain set and pose
+            for m in range(6):
+                for v in range(s):
+                    for a in range(2):
+                        plant_re[m, a, v] = X[m, a, v].real
+                        plant_im[m, a, v] = X[m, a, v].imag
+                    plant_re[m, 2, v] = t[m, v].real
+                    plant_im[m, 2, v] = t[m, v].imag
+                for u in range(s):
+                    for a in range(2):
+                        left_re[m, a, u] = Xi[m, u, a].real
+                        left_im[m, a, u] = Xi[m, u, a].imag
             across[:] = 0.0
             down[:] = 0.0
             for m in range(6):
@@ -185,17 +421,35 @@ def _discs(Phi, Gamma, blocks, torque, vectors, inverses, out):  # pragma: no co
                         continue
                     # E_mk X_k: the plant's rows of mode m from mode k's states
                     for a in range(2):
+                        f0, f1, g = Phi[p, m, a, k, 0], Phi[p, m, a, k, 1], Gamma[p, m, a, k]
                         for v in range(s):
-                            coupled[a, v] = (
-                                Phi[p, m, a, k, 0] * X[k, 0, v]
-                                + Phi[p, m, a, k, 1] * X[k, 1, v]
-                                + Gamma[p, m, a, k] * t[k, v]
-                            )
+                            coupled_re[a, v] = f0 * plant_re[k, 0, v] + f1 * plant_re[k, 1, v] + g * plant_re[k, 2, v]
+                            coupled_im[a, v] = f0 * plant_im[k, 0, v] + f1 * plant_im[k, 1, v] + g * plant_im[k, 2, v]
+                    for v in range(s):
+                        column[v] = 0.0
                     for u in range(s):
+                        ar, ai = left_re[m, 0, u], left_im[m, 0, u]
+                        br, bi = left_re[m, 1, u], left_im[m, 1, u]
+                        total = 0.0
                         for v in range(s):
-                            size = abs(Xi[m, u, 0] * coupled[0, v] + Xi[m, u, 1] * coupled[1, v])
-                            across[m, u, k] += size
-                            down[k, v, m] += size
+                            re = (
+                                ar * coupled_re[0, v]
+                                - ai * coupled_im[0, v]
+                                + br * coupled_re[1, v]
+                                - bi * coupled_im[1, v]
+                            )
+                            im = (
+                                ar * coupled_im[0, v]
+                                + ai * coupled_re[0, v]
+                                + br * coupled_im[1, v]
+                                + bi * coupled_re[1, v]
+                            )
+                            size = np.sqrt(re * re + im * im)
+                            total += size
+                            column[v] += size
+                        across[m, u, k] = total
+                    for v in range(s):
+                        down[k, v, m] += column[v]
             # the discs of D (Λ + F) D⁻¹ too, D = d_m on mode m's states: Osborne's balancing of the
             # modes' couplings, which the discs of a weak one-way coupling need
             for m in range(6):

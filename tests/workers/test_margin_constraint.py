@@ -14,6 +14,7 @@ from sim.margins.disk import disk_gain_db, disk_phase_deg
 from tests.helpers.jobs import spec_dict
 from tests.helpers.plant import STABLE
 from workers.spec.jobspec import stored_json
+from workers.tuning import margin_bound
 from workers.tuning.margin_bound import MarginBound, least_alpha, margin_values
 from workers.tuning.margins import loop_margins
 from workers.tuning.metrics import Figures
@@ -99,6 +100,19 @@ def test_the_figures_check_the_bound_on_every_distinct_loop():
     G = computed.G  # the order of CONSTRAINTS: the torque's, then the margins'
     assert G.shape == (3, 3) and np.all(G[2] >= 1.0)  # a diverged individual misses every constraint
     assert np.all((G[:2, 1] <= 0) == (figures.margin_bound.alpha(gains[:2]) >= least_alpha(GM, 6.0)))
+
+
+def test_each_distinct_plant_is_linearised_once(monkeypatch):
+    """Scenarios on one path and one robot (the spec's own, its noise seeds) share one frozen plant: the
+    four scenarios of two payloads and the nominal one are two linearisations, as they are two loops."""
+    calls = []
+    real = margin_bound.frozen_plant
+    monkeypatch.setattr(
+        margin_bound, "frozen_plant", lambda scenario, step: calls.append(scenario) or real(scenario, step)
+    )
+    _, figures = _two_scenario_figures({GM: 6.0})
+    assert len(calls) == 2 and len(figures.margin_bound.loops) == 2
+    assert calls[0].robot != calls[1].robot
 
 
 def test_an_unstable_loop_misses_by_its_whole_limit():

@@ -60,6 +60,22 @@ def _loop_key(scenario: sim.Scenario, plant) -> bytes:
     return digest.digest()
 
 
+def _plant_of(scenario: sim.Scenario, plants: list) -> object | None:
+    """The frozen plant among `plants` ((scenario, plant) pairs) of a scenario with the same reference
+    path (one object: `sim.Scenario.reference` shares a path among the scenarios that ask for the
+    same), robot and sample time, which are all `frozen_plant` reads; None if there is none. A
+    nominal job's tuning scenario is its spec's own scenario again, whose plant then is not
+    linearised twice."""
+    for seen, plant in plants:
+        if (
+            seen.reference is scenario.reference
+            and seen.sample_time == scenario.sample_time
+            and seen.robot == scenario.robot
+        ):
+            return plant
+    return None
+
+
 class MarginBound:
     """The distinct linearised loops of a job's tuning scenarios and its nominal scenario, frozen at the
     spec's `margins.pose_step`, and α_req of its margin constraints."""
@@ -69,8 +85,12 @@ class MarginBound:
         self.required = min(least_alpha(name, limits[name]) for name in MARGIN_CONSTRAINTS if name in limits)
         step = spec.margins.pose_step
         loops: dict[bytes, PopulationMargins] = {}
+        plants: list[tuple[sim.Scenario, object]] = []
         for scenario in (build_scenario(spec), *scenarios):
-            plant = frozen_plant(scenario, step)
+            plant = _plant_of(scenario, plants)
+            if plant is None:
+                plant = frozen_plant(scenario, step)
+                plants.append((scenario, plant))
             key = _loop_key(scenario, plant)
             if key not in loops:
                 loops[key] = PopulationMargins(scenario, pose_step=step, plant=plant)

@@ -252,3 +252,54 @@ def test_the_modes_blocks_are_the_closed_loop_in_the_inertias_eigenvectors(lag, 
     closed = Loop(plant, forms, lag=loop.lag, delay=loop.delay).closed()
     order = np.argsort(np.arange(6 * s) % 6, kind="stable")
     np.testing.assert_allclose(built.reshape(n, P, 6 * s, 6 * s), closed[..., order][..., order, :], atol=1e-12)
+
+
+def _eigenvectors(B):
+    """`bound_stability._eigenvectors` of a real matrix B (s, s): (converged, X, X⁻¹)."""
+    s = B.shape[0]
+    H = np.array(B, dtype=complex)
+    Q, Y, Z, X, Xi = (np.empty((s, s), dtype=complex) for _ in range(5))
+    scratch = (np.empty(s), np.empty(s, dtype=complex), np.empty(s), np.empty(s, dtype=complex))
+    ok = bound_stability._eigenvectors(H, Q, Y, Z, X, Xi, *scratch, s)
+    return ok, X, Xi
+
+
+@pytest.mark.parametrize("s", [2, 3, 4, 5, 7])
+def test_the_blocks_eigenvectors_diagonalise_them(s):
+    """The discs' compiled eigenvectors (a Schur form's, `bound_stability._eigenvectors`): unit columns, an
+    inverse that is one, X⁻¹ B X diagonal with numpy's eigenvalues on it, for random real matrices (real
+    and complex eigenvalues) and for blocks of the default job's loop (eigenvalues clustered near 1)."""
+    rng = np.random.default_rng(s)
+    matrices = [rng.normal(size=(s, s)) for _ in range(40)]
+    if s == 4:
+        check = PopulationMargins(_scenario("model_based"))
+        sets = _gain_sets("model_based", 4, seed=3)
+        rows, torque = bound_stability.mode_rows(*shared.kernel_forms(check.forms(sets)[1], np.arange(4)), 0.0, 0)
+        Phi, Gamma = check._modal
+        for i, p, m in [(0, 0, 0), (1, 5, 2), (2, 3, 5), (3, 1, 4)]:
+            block = rows[i].copy()
+            block[0:2] = Gamma[p, m, :, m, None] * torque[i]
+            block[0:2, 0:2] += Phi[p, m, :, m, :]
+            matrices.append(block)
+    for B in matrices:
+        ok, X, Xi = _eigenvectors(B)
+        assert ok
+        np.testing.assert_allclose(np.linalg.norm(X, axis=0), 1.0, rtol=1e-12)
+        cond = np.linalg.cond(X)
+        np.testing.assert_allclose(Xi @ X, np.eye(s), atol=1e-13 * cond)
+        D = Xi @ B @ X
+        scale = np.linalg.norm(B) * cond
+        np.testing.assert_allclose(D - np.diag(np.diag(D)), 0.0, atol=1e-12 * scale)
+        gaps = np.abs(np.diag(D)[:, None] - np.linalg.eigvals(B)[None, :])  # found against numpy's
+        assert gaps.min(axis=0).max() <= 1e-10 * scale and gaps.min(axis=1).max() <= 1e-10 * scale
+
+
+def test_a_defective_block_gets_no_disc():
+    """A Jordan block has one eigenvector: its inverse's entries pass `INVERSE_LIMIT`, so that the discs
+    refuse it; λ I and 0 are already diagonal."""
+    ok, X, Xi = _eigenvectors(np.array([[0.9, 1.0], [0.0, 0.9]]))
+    assert ok and np.abs(Xi).max() > bound_stability.INVERSE_LIMIT
+    for B in (0.5 * np.eye(3), np.zeros((4, 4))):
+        ok, X, Xi = _eigenvectors(B)
+        assert ok
+        np.testing.assert_allclose(np.abs(X), np.eye(B.shape[0]), atol=1e-15)
