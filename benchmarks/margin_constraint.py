@@ -7,7 +7,8 @@ store) `--repeat` times each, alternately, so that a change of the machine's loa
 Printed: every wall time and CPU time (this process's, `time.process_time`), the medians and their
 ratio against the target (at most 1.3), the load average before and after, the time inside the
 margin bound (`workers.tuning.margin_bound.MarginBound.alpha`, wall and CPU, and the CPU time of
-its grid, refinement and stability stages) and how many individuals each of its stages decided.
+the gain sets' linear forms and of its grid, refinement and stability stages), the CPU time of its
+setup (`MarginBound.__init__`, once a job) and how many individuals each of its stages decided.
 Then what the two results say (J, e_MS, the worst joint's RMS torque, feasibility, the reported
 disk margin): with `--record FILE` written as JSON, which docs/api.md's table of the two
 jobs is made from (`python benchmarks/margin_constraint.py --record docs/margin_constraint.json
@@ -32,6 +33,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import workers  # noqa: E402
+from sim.engines import warm  # noqa: E402
 from sim.margins import population  # noqa: E402
 from workers.tuning import margin_bound  # noqa: E402
 
@@ -54,11 +56,13 @@ def specs(seed: int) -> dict[str, dict]:
 
 
 PARTS = {
+    "forms": (population.PopulationMargins, "forms"),
     "grid": (population.PopulationMargins, "_grid_alpha"),
     "refinement": (population.PopulationMargins, "_refined"),
     "stability": (population.PopulationMargins, "_radius"),
 }
-"""The bound's stages, timed (CPU) inside it: where its time goes."""
+"""The bound's stages, timed (CPU) inside it: where its time goes (the gain sets' linear forms, then
+the three stages)."""
 
 
 def _timed(owner, name, inside, key):
@@ -76,10 +80,12 @@ def _timed(owner, name, inside, key):
 
 
 def _one(spec: dict) -> tuple[dict, workers.TuningResult]:
-    inside = {"bound wall": 0.0, "bound cpu": 0.0, **{f"{part} cpu": 0.0 for part in PARTS}}
+    inside = {"bound wall": 0.0, "bound cpu": 0.0, **{f"{part} cpu": 0.0 for part in PARTS}, "setup cpu": 0.0}
     stages: Counter = Counter()
     real_alpha, real_bound = margin_bound.MarginBound.alpha, population.PopulationMargins.bound
     restore = [_timed(owner, name, inside, f"{part} cpu") for part, (owner, name) in PARTS.items()]
+    # the bound's setup, once a job: the frozen plants of its loops, their grid responses and modes
+    restore.append(_timed(margin_bound.MarginBound, "__init__", inside, "setup cpu"))
 
     def alpha(self, gains):
         wall, cpu = time.perf_counter(), time.process_time()
@@ -129,9 +135,11 @@ def main() -> None:
     parser.add_argument("--record", type=Path, help="write the two results' figures and the times as JSON")
     args = parser.parse_args()
     jobs = specs(args.seed)
-    # the engine's kernel loaded, and the bound's kernels (`sim.margins.bound_kernels`) compiled or loaded
+    # the engine's kernel loaded, and the bound's kernels compiled or loaded: all of them, whichever stage
+    # a small job reaches (`sim.engines.warm.load_margin_kernels`), so that no timed job compiles
     small = {"ga": {"seed": 1, "population": 4, "generations": 1}}
     workers.run(workers.validate_spec({**small, "constraints": {"disk_gain_margin_min_db": LIMIT_DB}}))
+    warm.load_margin_kernels()
     load = (os.getloadavg(),)
     runs: dict[str, list[dict]] = {name: [] for name in jobs}
     results = {}
@@ -151,6 +159,7 @@ def main() -> None:
         print(
             f"  {name:>13}: median wall {m['wall']:.2f} s, cpu {m['cpu']:.2f} s; in the bound {m['bound wall']:.2f} s"
             f" wall, {m['bound cpu']:.2f} s cpu (" + ", ".join(f"{part} {m[f'{part} cpu']:.2f}" for part in PARTS) + ")"
+            f"; its setup {m['setup cpu']:.2f} s cpu"
         )
     print(f"  ratio of the medians: wall {ratio:.3f}, cpu {cpu_ratio:.3f} (target at most {TARGET:g})")
     after = os.getloadavg()
