@@ -34,6 +34,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import workers  # noqa: E402
 from sim.engines import warm  # noqa: E402
+from sim.engines.rounding import fingerprint  # noqa: E402
 from sim.margins import population  # noqa: E402
 from workers.tuning import margin_bound  # noqa: E402
 
@@ -173,6 +174,7 @@ def main() -> None:
     if args.record is not None:
         record = {
             "made_by": "python benchmarks/margin_constraint.py --record",
+            "rounding": fingerprint(),  # whole GA runs reproduce only where the engine rounds alike
             "specs": jobs,
             "results": {name: outcome(result) for name, result in results.items()},
             "times": {

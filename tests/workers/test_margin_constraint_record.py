@@ -1,7 +1,8 @@
 """docs/api.md's "Margin constraints" against docs/margin_constraint.json, the record
 benchmarks/margin_constraint.py wrote: the table's numbers are the record's, the constants the
 code's; the record's constrained job says feasible with reported margins that meet its limit; and
-(slow) the constrained default job run again gives the record's figures bit for bit."""
+(slow) the constrained default job run again gives the record's figures bit for bit, on a machine
+whose engine rounds as the recording one did (`sim.engines.rounding`: a GA amplifies the last bits)."""
 
 import json
 import sys
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 
 import workers
+from sim.engines.rounding import fingerprint
 from sim.margins.population import TIE
 from workers.tuning.margin_bound import least_alpha
 
@@ -68,6 +70,8 @@ def test_the_record_is_of_the_benchmarks_jobs_and_says_what_the_issue_asks():
 
 @pytest.mark.slow
 def test_the_constrained_default_job_gives_the_record_again():
+    if RECORD.get("rounding") != fingerprint():
+        pytest.skip(f"the record was made where the engine rounds as {RECORD.get('rounding')}, here {fingerprint()}")
     _, result = workers.run(workers.validate_spec(RECORD["specs"]["constrained"]))
     found = margin_constraint.outcome(result)
     for key, value in RECORD["results"]["constrained"].items():
