@@ -94,7 +94,11 @@ def test_the_scenario_set_is_seeds_then_payloads_then_frictions_on_a_plant_the_f
 def test_a_pareto_job_gets_a_fixed_reference_point_at_submission():
     spec = workers.validate_spec({**SMALL, "objective": {"kind": "pareto"}})
     assert spec.algorithm.name == "nsga2"
-    assert spec.objective.reference_point == (hold_cost(build_scenario(spec)), 1.0)  # E of τ_max on every sample
+    # J of holding the first pose, rounded up to six digits (its last bits move between machines); E of τ_max
+    # on every sample
+    hold = hold_cost(build_scenario(spec))
+    assert spec.objective.reference_point == (float(f"{spec.objective.reference_point[0]:.6g}"), 1.0)
+    assert hold <= spec.objective.reference_point[0] <= hold * (1 + 1e-5)
     given = workers.validate_spec({**SMALL, "objective": {"kind": "pareto", "reference_point": [0.5, 0.25]}})
     assert given.objective.reference_point == (0.5, 0.25)
 

@@ -176,6 +176,12 @@ def _torque_ref(spec: JobSpec, nominal: sim.Scenario) -> float | None:
     return ref
 
 
+def _rounded_up(value: float, digits: int = 6) -> float:
+    """`value` > 0 rounded up to `digits` significant digits."""
+    step = 10.0 ** (math.floor(math.log10(value)) - digits + 1)
+    return float(f"{math.ceil(value / step) * step:.{digits}g}")
+
+
 def _completed_objective(spec: JobSpec, nominal: sim.Scenario):
     objective = spec.objective
     ref = _torque_ref(spec, nominal)
@@ -191,8 +197,9 @@ def _completed_objective(spec: JobSpec, nominal: sim.Scenario):
             [("objective.reference_point", "is required: with an infinite tau_max the effort has no upper bound")]
         )
     # the hypervolume's box: J of holding the first pose, and the effort of a torque clipped at
-    # τ_max on every sample and joint, the largest there is
-    point = (hold_cost(nominal), (tau_max / ref) ** 2)
+    # τ_max on every sample and joint, the largest there is. J is rounded up to six digits: a
+    # simulated J differs in its last bits between machines, and the stored spec (and its hash) must not
+    point = (_rounded_up(hold_cost(nominal)), (tau_max / ref) ** 2)
     return objective.model_copy(update={"reference_point": point})
 
 
