@@ -7,9 +7,11 @@ a `Result` (with a `Series` when the time series are asked for) in `sim.simulate
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
-from collections.abc import Mapping
+import threading
+from collections.abc import Callable, Hashable, Mapping
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -46,6 +48,35 @@ __all__ = [
     "MAX_ENCODER_RESOLUTION",
     "MAX_DELAY_SAMPLES",
 ]
+
+
+MAX_SHARED = 32
+"""Arrays of `Scenario.prepared` kept for equal scenarios, the most recently used: the joint reference
+and each controller's tracks (computed torque's on the default spiral: about 0.8 MB)."""
+
+_shared: collections.OrderedDict[Hashable, Any] = collections.OrderedDict()
+_shared_lock = threading.Lock()  # held for the dictionary's operations only, never while a value is built
+
+
+def _shared_value(key: Hashable | None, build: Callable[[], Any]) -> Any:
+    """The value of `key`, built by `build` unless one is kept. The joint reference and the tracks are pure
+    functions of the path's key and the robots and options that the key names, and their arrays are
+    read-only: the scenarios of one job (its seeds, its replicas, each `replace`) ask for the same ones,
+    and building them is most of `prepared` (computed torque's tracks: some 30 ms)."""
+    if key is None:
+        return build()
+    with _shared_lock:
+        value = _shared.get(key)
+        if value is not None:
+            _shared.move_to_end(key)
+            return value
+    value = build()
+    with _shared_lock:
+        _shared[key] = value
+        _shared.move_to_end(key)
+        while len(_shared) > MAX_SHARED:
+            _shared.popitem(last=False)
+    return value
 
 
 def _choice(field, value, allowed):
@@ -168,10 +199,7 @@ class Scenario:
     def reference(self) -> Trajectory:
         """The reference path as simulated (its first `duration` seconds), checked against the
         workspace; one path is shared by the scenarios that ask for the same (`sim._paths`)."""
-        robots = (self.robot,)
-        if self.model_robot is not None and controller_declaration(self.controller).tracks:
-            # the controller's tracks are computed along this path for the model robot: it must reach it too
-            robots = (self.robot, self.model_robot)
+        robots = self._reaching
 
         def build() -> Trajectory:
             if isinstance(self.trajectory, Trajectory):
@@ -184,10 +212,61 @@ class Scenario:
                 path.check_reach(robot)
             return path
 
+        return checked_path(self._path_key, build)
+
+    @lazy_property
+    def _path_key(self) -> Hashable | None:
+        """The key of the reference path (`sim._paths`), None for a ready `Trajectory` (not shared)."""
         if isinstance(self.trajectory, Trajectory):
-            return build()
-        key = path_key(self.trajectory, self.trajectory_params, self.sample_time, self.duration, robots)
-        return checked_path(key, build)
+            return None
+        return path_key(self.trajectory, self.trajectory_params, self.sample_time, self.duration, self._reaching)
+
+    @property
+    def _reaching(self) -> tuple[Robot, ...]:
+        """The robots the reference is checked against."""
+        if self.model_robot is not None and controller_declaration(self.controller).tracks:
+            # the controller's tracks are computed along this path for the model robot: it must reach it too
+            return (self.robot, self.model_robot)
+        return (self.robot,)
+
+    def _tracks_key(self) -> Hashable | None:
+        """The key of the controller's tracks along the whole path: what they are a function of."""
+        if self._path_key is None:
+            return None
+        definition = controller_declaration(self.controller)
+        return ("tracks", self._path_key, self.model_robot or self.robot, tuple(definition.tracks), self.feedforward)
+
+    def _tracks(self) -> dict[str, np.ndarray]:
+        """The controller's tracks along the whole reference (`sim.controllers.tracks`), shared by equal scenarios."""
+        model = self.model_robot or self.robot
+
+        def build():
+            return controller_tracks(
+                controller_declaration(self.controller), model, self.reference, feedforward=self.feedforward
+            )
+
+        return dict(_shared_value(self._tracks_key(), build))
+
+    def tracks_at(self, samples) -> dict[str, np.ndarray]:
+        """The controller's tracks at the reference's samples `samples` (P,) int: name -> (P, 6) or (P, 6, 6)
+        [SI], `prepared.tracks[name][samples]` bit for bit. Where neither this scenario nor an equal one
+        has computed the whole path's, only these samples are computed (the tracks are computed sample
+        by sample): the margins read computed torque's inertia at 20 frozen poses of 2,000 samples."""
+        samples = np.asarray(samples, dtype=np.int64)
+        key = self._tracks_key()
+        prepared = self.__dict__.get("prepared")  # where `lazy_property` keeps it, once computed
+        if prepared is not None:
+            return {name: values[samples] for name, values in prepared.tracks.items()}
+        if key is not None:
+            with _shared_lock:
+                whole = _shared.get(key)
+            if whole is not None:
+                return {name: values[samples] for name, values in whole.items()}
+        path = self.reference
+        rows = (path.t[samples], path.X[samples], path.Xd[samples], path.Xdd[samples])
+        part = Trajectory(path.name, path.params, path.sample_time, *rows)
+        model = self.model_robot or self.robot
+        return controller_tracks(controller_declaration(self.controller), model, part, feedforward=self.feedforward)
 
     @lazy_property
     def prepared(self) -> Prepared:
@@ -196,11 +275,11 @@ class Scenario:
         for the model robot. Computed once per scenario: they do not depend on the gains."""
         path = self.reference
         K = path.t.shape[0]
-        psi_ref = path.psi(self.robot)
-        model = self.model_robot or self.robot
-        tracks = controller_tracks(controller_declaration(self.controller), model, path, feedforward=self.feedforward)
+        psi_key = None if self._path_key is None else ("psi", self._path_key, self.robot)
+        psi_ref = _shared_value(psi_key, lambda: _readonly(path.psi(self.robot)))
+        tracks = self._tracks()
         noise = np.random.default_rng(self.seed).normal(0.0, self.noise_std, size=(K, 6))
-        for array in (path.X, path.Xd, psi_ref, noise):
+        for array in (path.X, path.Xd, noise):
             array.flags.writeable = False
         return Prepared(
             self.robot,
@@ -214,6 +293,11 @@ class Scenario:
             self.encoder_resolution or 0.0,
             self.delay_samples,
         )
+
+
+def _readonly(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
 
 
 class Prepared(NamedTuple):

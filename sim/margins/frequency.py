@@ -109,7 +109,7 @@ def sweep(loop: Loop, omega: np.ndarray, rows: np.ndarray) -> Sweep:
     A, B, C, D = loop.forms
     z = np.exp(1j * omega * loop.plant.sample_time)
     half = 0.5 * np.eye(6)
-    free = _GainFree(plant)
+    free = _GainFree(plant, rows.size)
     for start in range(0, rows.size, CHUNK):
         these = rows[start : start + CHUNK]
         if loop.factored is None:
@@ -140,20 +140,39 @@ def sweep(loop: Loop, omega: np.ndarray, rows: np.ndarray) -> Sweep:
     return Sweep(*(np.concatenate(parts[name]) for name in Sweep._fields))
 
 
+SAME_JOINTS = 1e-12
+"""Relative difference within which the six joints' responses of one gain set count as one k(z): the
+count of eigenvalues outside the unit circle then differs from L's own only for an eigenvalue within
+about that of the circle, where the loci's refinement finds the same crossing from either side."""
+
+
+FACTORED_FROM = 4
+"""Gain sets swept from which a factored law's counts come through M_q P's eigenvalues: they cost some
+40 ms at 20 poses, L's own discs and eigenvalues some 15 ms a gain set."""
+
+
 class _GainFree:
     """The count of L's eigenvalues outside the unit circle, through the gain-free part of L where the
     controller's response is a scalar k(z) times I (the same law on every joint, with the same gains):
     then L = s k Q with Q = P (or M_q P, a factored law's), and its eigenvalues are s k times Q's,
-    which are computed once, on first need, for every pose and frequency."""
+    which are computed once, on first need, for every pose and frequency. A factored law's k is the
+    first joint's: its six joints' responses agree to within `SAME_JOINTS` (rounding)."""
 
-    def __init__(self, plant: np.ndarray):
+    def __init__(self, plant: np.ndarray, count: int):
         self.plant, self.values = plant, None  # plant: (P, F, 6, 6)
+        self.count = count  # the gain sets swept
 
     def above(self, loop: Loop, omega, base: np.ndarray, L: np.ndarray, scalar: np.ndarray) -> np.ndarray:
         """(n, P, F) int8 for the gain sets of `base` (n, 1, F, 6, 6), the controller's response (its
         factored base for a factored law), and their loops L (n, P, F, 6, 6)."""
         k = base[..., 0, 0]
-        if not np.array_equal(base, k[..., None, None] * np.eye(6)):
+        diagonal = np.einsum("...ii->...i", base)
+        off = base[..., ~np.eye(6, dtype=bool)]
+        # the same law on every joint: no coupling at all, and each joint's response the first's up to its
+        # rounding (a factored law's six joints are solved together, so they differ in the last bits)
+        if np.any(off) or np.any(np.abs(diagonal - k[..., None]) > SAME_JOINTS * np.abs(k[..., None])):
+            return above_one(L)
+        if self.values is None and loop.factored is not None and self.count < FACTORED_FROM:
             return above_one(L)
         if self.values is None:
             Q = self.plant if loop.factored is None else loop.factored.left[:, None] @ self.plant

@@ -92,7 +92,7 @@ class ControllerForms(NamedTuple):
 
 def controller_forms(scenario, plant: FrozenPlant, sets: np.ndarray) -> ControllerForms:
     """The linear form of each gain set `sets` (N, p, 6) [SI] of the scenario's controller, at the frozen
-    poses' samples where its law multiplies by a matrix track (read from `scenario.prepared.tracks`)."""
+    poses' samples where its law multiplies by a matrix track (`scenario.tracks_at` the poses' samples)."""
     return _forms(scenario, plant, sets)[0]
 
 
@@ -110,11 +110,12 @@ def _forms(scenario, plant: FrozenPlant, sets: np.ndarray) -> tuple[ControllerFo
 
     if not matrices:
         return _stacked([[one(gains, {})] for gains in sets]), None
-    tracks = scenario.prepared.tracks
-    factored = _factored(one, sets, {name: tracks[name][plant.indices] for name in matrices})
+    # at the frozen poses only: the whole path's tracks cost computed torque some 30 ms, these 20 poses 0.5 ms
+    tracks = {name: values for name, values in scenario.tracks_at(plant.indices).items() if name in matrices}
+    factored = _factored(one, sets, tracks)
     if factored is not None:
         return factored.forms(), factored
-    at_poses = [{name: tracks[name][k] for name in matrices} for k in plant.indices]
+    at_poses = [{name: tracks[name][p] for name in matrices} for p in range(plant.indices.size)]
     return _stacked([[one(gains, t) for t in at_poses] for gains in sets]), None
 
 

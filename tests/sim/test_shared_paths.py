@@ -10,6 +10,8 @@ import pytest
 
 import sim
 from sim._lazy import lazy_property
+from sim.controllers.registry import REGISTRY
+from sim.controllers.tracks import controller_tracks
 
 
 def test_equal_paths_are_one_path():
@@ -81,3 +83,38 @@ def test_a_lazy_value_is_computed_once_and_holds_no_lock_across_instances():
     thread.join(timeout=10)
     assert result == [True]
     assert slow.value is True and slow.calls == 1
+
+
+def test_equal_scenarios_share_the_joint_reference_and_the_tracks():
+    a = sim.Scenario(controller="computed_torque", duration=0.2, seed=1)
+    b = sim.Scenario(controller="computed_torque", duration=0.2, seed=2, noise_std=0.0)
+    assert a.prepared.psi_ref is b.prepared.psi_ref
+    assert all(a.prepared.tracks[name] is b.prepared.tracks[name] for name in a.prepared.tracks)
+    assert a.prepared.tracks is not b.prepared.tracks  # each scenario its own dictionary of the shared arrays
+    assert not np.array_equal(a.prepared.noise, b.prepared.noise)  # the noise is the scenario's own
+    fresh = controller_tracks(REGISTRY["computed_torque"], a.robot, a.reference, feedforward=a.feedforward)
+    for name, values in fresh.items():
+        np.testing.assert_array_equal(b.prepared.tracks[name], values)
+        assert not b.prepared.tracks[name].flags.writeable
+
+
+@pytest.mark.parametrize("other", [{"feedforward": "full"}, {"model_robot": sim.Robot.default().replace(m_p=120.0)}])
+def test_another_model_or_option_is_other_tracks(other):
+    base = {"controller": "model_based", "duration": 0.2}
+    a, b = sim.Scenario(**base), sim.Scenario(**{**base, **other})
+    assert not np.array_equal(a.prepared.tracks["feedforward"], b.prepared.tracks["feedforward"])
+    model = b.model_robot or b.robot
+    fresh = controller_tracks(REGISTRY["model_based"], model, b.reference, feedforward=b.feedforward)
+    np.testing.assert_array_equal(b.prepared.tracks["feedforward"], fresh["feedforward"])
+
+
+@pytest.mark.parametrize("controller", ["computed_torque", "model_based"])
+def test_the_tracks_at_some_samples_are_the_whole_paths_there(controller):
+    samples = np.array([0, 7, 100, 249])
+    alone = sim.Scenario(controller=controller, duration=0.25, trajectory_params={"radius": 0.011})
+    at = alone.tracks_at(samples)  # no equal scenario has its tracks yet: these samples alone are computed
+    whole = sim.Scenario(controller=controller, duration=0.25, trajectory_params={"radius": 0.011}).prepared.tracks
+    assert sorted(at) == sorted(whole)
+    for name, values in whole.items():
+        np.testing.assert_array_equal(at[name], values[samples])  # bit for bit
+        np.testing.assert_array_equal(alone.tracks_at(samples)[name], values[samples])  # now from the shared ones

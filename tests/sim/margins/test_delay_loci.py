@@ -8,7 +8,7 @@ import pytest
 
 import sim
 from sim.controllers.linear import linear_form
-from sim.margins.frequency import LOCI_FROM, grid, sweep
+from sim.margins.frequency import FACTORED_FROM, LOCI_FROM, grid, sweep
 from sim.margins.loci import above_one, crossing_delays
 from sim.margins.loop import Loop, controller_response
 from sim.margins.report import prepare
@@ -97,3 +97,18 @@ def test_computed_torques_forms_once_per_gain_set_are_its_law_at_every_pose():
     direct = controller_response(loop.forms, z[None, None, :])
     factored = loop.factored.left[None, :, None] @ controller_response(loop.factored.base, z[None, None, :])
     np.testing.assert_allclose(factored, direct, rtol=1e-12, atol=1e-12 * np.abs(direct).max())
+
+
+def test_computed_torques_loci_counts_through_its_gain_free_part_are_its_loops():
+    # FACTORED_FROM gain sets and more: the counts come from M_q P's eigenvalues times k(z), the six
+    # joints' k equal only up to rounding; they must be the counts of each loop's own eigenvalues
+    base = np.array(list(STABLE["computed_torque"].values()))
+    sets = base * np.array([[1.0, 1.0, 1.0, 1.0], [0.4, 1.0, 1.0, 1.0], [1.0, 0.5, 1.0, 1.0], [0.6, 0.7, 1.0, 1.0]])
+    assert sets.shape[0] >= FACTORED_FROM
+    _, plant, loop, _ = prepare(None, sim.Scenario(controller="computed_torque"), "computed_torque", sets, 0.5)
+    omega = grid(plant.sample_time)
+    rows = np.arange(sets.shape[0])
+    swept = sweep(loop, omega, rows)
+    read = np.flatnonzero(swept.above[:, 0, 0] >= 0)
+    assert read.size >= 2  # the loci are read for most of these gain sets
+    np.testing.assert_array_equal(swept.above[read], above_one(loop.response(omega)[read]))
