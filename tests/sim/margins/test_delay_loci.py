@@ -112,3 +112,27 @@ def test_computed_torques_loci_counts_through_its_gain_free_part_are_its_loops()
     read = np.flatnonzero(swept.above[:, 0, 0] >= 0)
     assert read.size >= 2  # the loci are read for most of these gain sets
     np.testing.assert_array_equal(swept.above[read], above_one(loop.response(omega)[read]))
+
+
+@pytest.mark.parametrize("name", ["computed_torque", "pid"])
+def test_the_loci_pruned_keep_each_gain_sets_least_delay_bit_for_bit(name):
+    # crossings whose narrow brackets put them above another's are dropped; the least τ, its pose and
+    # every τ still read are the numbers of the loci refined one and all
+    rng = np.random.default_rng(3)
+    scale = 10.0 ** rng.uniform(-0.4, 0.2, (12, 1))
+    gains = np.array(list(STABLE[name].values())) * np.where(
+        [g in sim.controllers.REGISTRY[name].loop_gains for g in sim.names.GAINS[name]], scale, 1.0
+    )
+    _, plant, loop, _ = prepare(None, sim.Scenario(controller=name), name, gains, 0.2)
+    rows = np.flatnonzero(spectral_radius(loop).max(axis=1) < 1.0)
+    omega = grid(plant.sample_time)
+    swept = sweep(loop, omega, rows)
+    read = np.flatnonzero(swept.above[:, 0, 0] >= 0)
+    assert read.size >= 3
+    pruned = crossing_delays(loop, omega, rows[read], swept.above[read])
+    every = crossing_delays(loop, omega, rows[read], swept.above[read], prune=False)
+    assert np.array_equal(pruned.min(axis=1), every.min(axis=1))
+    assert np.array_equal(np.argmin(pruned, axis=1), np.argmin(every, axis=1))
+    kept = np.isfinite(pruned)
+    assert np.array_equal(pruned[kept], every[kept])
+    assert np.count_nonzero(np.isfinite(every) & ~kept) > 0  # some poses were pruned: the test tests something
