@@ -37,8 +37,23 @@ import functools
 from collections.abc import Sequence
 from datetime import datetime, timedelta
 
-from sqlalchemy import Integer, String, and_, bindparam, case, delete, func, insert, null, or_, select, update
-from sqlalchemy.orm import Session, aliased
+from sqlalchemy import (
+    Integer,
+    String,
+    and_,
+    bindparam,
+    case,
+    delete,
+    func,
+    insert,
+    literal_column,
+    null,
+    or_,
+    select,
+    update,
+)
+from sqlalchemy.dialects import postgresql, sqlite
+from sqlalchemy.orm import Session
 
 from ..errors import LeaseLost
 from ..spec.jobspec import JobSpec
@@ -66,10 +81,19 @@ __all__ = [
 
 _RUNNING = JobStatus.RUNNING.value
 
+# Core tables, not the ORM entities: a statement on an entity goes through the ORM's bulk
+# machinery at every execution, which costs more than the statement itself on a tiny job
+_JOBS = JobRow.__table__
+_GENERATIONS = GenerationRow.__table__
+_CHECKPOINTS = CheckpointRow.__table__
+_FRONTS = FrontRow.__table__
+
 # every change of a job's state the queue makes (`JobStatus` allows each; see `Transition`)
 _CLAIM = Transition(JobStatus.QUEUED, JobStatus.RUNNING)
 _RECLAIM = Transition(JobStatus.RUNNING, JobStatus.RUNNING)  # its worker died: its lease expired
 _RELEASE = Transition(JobStatus.RUNNING, JobStatus.QUEUED)
+# a claim's end, one per final state (`finish`)
+_FINISH = {status: Transition(JobStatus.RUNNING, status) for status in JobStatus if status.finished}
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -102,7 +126,8 @@ def _claimable(table, *, now, max_attempts, reclaim_expired: bool):
 @functools.cache
 def _claim_statement(reclaim_expired: bool):
     """The claim's UPDATE … RETURNING, built once, its values bind parameters (`claim_next`):
-    building it costs a few milliseconds of Python, more than running it."""
+    building it costs a few milliseconds of Python, more than running it. It returns the job's
+    checkpoint too (correlated subqueries: no second statement to read it)."""
     now = bindparam("claim_now", type_=UTCDateTime())
     claimable = functools.partial(
         _claimable,
@@ -110,29 +135,43 @@ def _claim_statement(reclaim_expired: bool):
         max_attempts=bindparam("claim_max_attempts", type_=Integer()),
         reclaim_expired=reclaim_expired,
     )
-    inner = aliased(JobRow)
+    inner = _JOBS.alias("candidate")
     candidate = (
-        select(inner.id)
-        .where(claimable(inner))
-        .order_by(inner.priority.desc(), inner.created_at, inner.id)
+        select(inner.c.id)
+        .where(claimable(inner.c))
+        .order_by(inner.c.priority.desc(), inner.c.created_at, inner.c.id)
         .limit(1)
         .with_for_update(skip_locked=True)
         .scalar_subquery()
     )
+    jobs = _JOBS.c
+
+    # the outer row named in full: SQLite's RETURNING renders columns unqualified, and an
+    # unqualified `id` would mean the checkpoints' own if that table ever had one
+    outer_id = literal_column(f"{_JOBS.name}.{jobs.id.name}", Integer())
+
+    def checkpoint(column):
+        return select(column).where(_CHECKPOINTS.c.job_id == outer_id).scalar_subquery()
+
     return (
-        update(JobRow)
-        .where(JobRow.id == candidate, claimable(JobRow))
+        update(_JOBS)
+        .where(jobs.id == candidate, claimable(jobs))
         .values(
             **_CLAIM.values,  # the same as _RECLAIM's
-            attempts=JobRow.attempts + 1,
+            attempts=jobs.attempts + 1,
             # SET sees the row as it was: a running job here is one whose lease expired
-            lost_leases=JobRow.lost_leases + case((_RECLAIM.where(JobRow), 1), else_=0),
+            lost_leases=jobs.lost_leases + case((_RECLAIM.where(jobs), 1), else_=0),
             lease_owner=bindparam("claim_owner", type_=String()),
             lease_expires_at=bindparam("claim_expires", type_=UTCDateTime()),
-            started_at=func.coalesce(JobRow.started_at, now),
+            started_at=func.coalesce(jobs.started_at, now),
         )
-        .returning(JobRow.id, JobRow.attempts, JobRow.spec)
-        .execution_options(synchronize_session=False)
+        .returning(
+            jobs.id,
+            jobs.attempts,
+            jobs.spec,
+            checkpoint(_CHECKPOINTS.c.generation).label("checkpoint_generation"),
+            checkpoint(_CHECKPOINTS.c.state).label("checkpoint_state"),
+        )
     )
 
 
@@ -163,33 +202,72 @@ def claim_next(
     ).first()
     if row is None:
         return None
+    # a checkpoint's state is never null: a null generation means the job has none
+    checkpoint = None if row.checkpoint_generation is None else (row.checkpoint_generation, bytes(row.checkpoint_state))
     return Claim(
         job_id=row.id,
         attempt=row.attempts,
         owner=owner,
         spec=JobSpec.model_validate(row.spec),
         lease_expires_at=expires,
-        checkpoint=load_checkpoint(session, row.id),
+        checkpoint=checkpoint,
     )
 
 
-def _fence(session: Session, claim: Claim, *, values: dict) -> bool:
-    """UPDATE the claimed job with `values` if the claim still holds; returns its cancel flag.
+@functools.cache
+def _fence_statement(names: tuple[str, ...], counted: tuple[str, ...], nulled: tuple[str, ...], warnings: bool):
+    """The fenced UPDATE of the claimed job (`_fence`), built once per shape: `names` set from
+    bind parameters `fence_<name>`, `counted` go up by one, `nulled` become SQL NULL; it returns
+    the cancel flag (and with `warnings`, the job's warnings)."""
+    jobs = _JOBS.c
+    values = {name: bindparam(f"fence_{name}", type_=jobs[name].type) for name in names}
+    values.update({name: jobs[name] + 1 for name in counted})
+    values.update({name: null() for name in nulled})  # SQL NULL, not JSON's null
+    returned = (jobs.cancel_requested, jobs.warnings) if warnings else (jobs.cancel_requested,)
+    return (
+        update(_JOBS)
+        .where(
+            jobs.id == bindparam("fence_job", type_=Integer()),
+            jobs.attempts == bindparam("fence_attempt", type_=Integer()),
+            jobs.status == _RUNNING,
+        )
+        .values(values)
+        .returning(*returned)
+    )
+
+
+def _fence_row(
+    session: Session,
+    claim: Claim,
+    *,
+    values: dict,
+    counted: tuple[str, ...] = (),
+    nulled: tuple[str, ...] = (),
+    warnings: bool = False,
+):
+    """UPDATE the claimed job if the claim still holds: `values` (column -> Python value), each of
+    `counted` up by one, each of `nulled` to SQL NULL; returns the row of its cancel flag (and
+    with `warnings`, its warnings).
 
     A claim holds only a running job: the `Transition`s whose values `finish` and `release` pass
     here start from running.
     Raises `LeaseLost` if another claim took the job or it is no longer running.
     """
-    row = session.execute(
-        update(JobRow)
-        .where(JobRow.id == claim.job_id, JobRow.attempts == claim.attempt, JobRow.status == _RUNNING)
-        .values(**values)
-        .returning(JobRow.cancel_requested)
-        .execution_options(synchronize_session=False)
-    ).first()
+    names = tuple(sorted(values))
+    statement = _fence_statement(names, counted, nulled, warnings)
+    params = {f"fence_{name}": values[name] for name in names}
+    params["fence_job"], params["fence_attempt"] = claim.job_id, claim.attempt
+    row = session.execute(statement, params).first()
     if row is None:
         raise LeaseLost(f"job {claim.job_id}: attempt {claim.attempt} no longer holds the lease")
-    return bool(row.cancel_requested)
+    return row
+
+
+def _fence(
+    session: Session, claim: Claim, *, values: dict, counted: tuple[str, ...] = (), nulled: tuple[str, ...] = ()
+) -> bool:
+    """`_fence_row`'s write; returns the job's cancel flag. Raises `LeaseLost`."""
+    return bool(_fence_row(session, claim, values=values, counted=counted, nulled=nulled).cancel_requested)
 
 
 def renew(session: Session, claim: Claim, *, lease_seconds: float, now: datetime | None = None) -> bool:
@@ -204,13 +282,15 @@ def record_provenance(session: Session, claim: Claim, *, provenance: dict) -> No
     _set_provenance(session, claim.job_id, provenance)
 
 
+_SET_PROVENANCE = (
+    update(_JOBS)
+    .where(_JOBS.c.id == bindparam("provenance_job", type_=Integer()), _JOBS.c.provenance.is_(None))
+    .values(provenance=bindparam("provenance_value", type_=_JOBS.c.provenance.type))
+)
+
+
 def _set_provenance(session: Session, job_id: int, provenance: dict) -> None:
-    session.execute(
-        update(JobRow)
-        .where(JobRow.id == job_id, JobRow.provenance.is_(None))
-        .values(provenance=provenance)
-        .execution_options(synchronize_session=False)
-    )
+    session.execute(_SET_PROVENANCE, {"provenance_job": job_id, "provenance_value": provenance})
 
 
 def record_generation(
@@ -234,23 +314,40 @@ def record_generation(
     cancel = _fence(session, claim, values={"lease_expires_at": now + timedelta(seconds=lease_seconds)})
     # Core statements, not the ORM unit of work: this runs once a generation, on the GA's clock
     session.execute(
-        insert(GenerationRow).values(job_id=claim.job_id, attempt=claim.attempt, created_at=now, **row.model_dump())
+        _INSERT_GENERATION, {"job_id": claim.job_id, "attempt": claim.attempt, "created_at": now, **row.model_dump()}
     )
     written = {"generation": row.generation, "attempt": claim.attempt, "created_at": now}
-    _replace(session, CheckpointRow, job_id=claim.job_id, values={**written, "state": state})
+    _replace(session, _CHECKPOINTS, job_id=claim.job_id, values={**written, "state": state})
     if front is not None:
         points = [point.model_dump(mode="json") for point in front]
-        _replace(session, FrontRow, job_id=claim.job_id, values={**written, "points": points})
+        _replace(session, _FRONTS, job_id=claim.job_id, values={**written, "points": points})
     if provenance is not None:
         _set_provenance(session, claim.job_id, provenance)
     return cancel
 
 
+_INSERT_GENERATION = insert(_GENERATIONS)  # its columns are the parameters it is executed with
+
+# the job's one row of a table keyed by job_id (its checkpoint, its front), per backend
+_UPSERTS = {"sqlite": sqlite.insert, "postgresql": postgresql.insert}
+
+
+@functools.cache
+def _upsert_statement(table, dialect: str, columns: tuple[str, ...]):
+    """INSERT … ON CONFLICT (job_id) DO UPDATE of `columns`: one statement for either case."""
+    statement = _UPSERTS[dialect](table)
+    return statement.on_conflict_do_update(
+        index_elements=[table.c.job_id], set_={name: statement.excluded[name] for name in columns}
+    )
+
+
 def _replace(session: Session, table, *, job_id: int, values: dict) -> None:
     """Set the job's one row of `table` (its checkpoint, its front) to `values`; insert it if there is none."""
-    replaced = session.execute(
-        update(table).where(table.job_id == job_id).values(**values).execution_options(synchronize_session=False)
-    )
+    dialect = session.get_bind().dialect.name
+    if dialect in _UPSERTS:
+        session.execute(_upsert_statement(table, dialect, tuple(sorted(values))), {"job_id": job_id, **values})
+        return
+    replaced = session.execute(update(table).where(table.c.job_id == job_id).values(**values))
     if replaced.rowcount == 0:
         session.execute(insert(table).values(job_id=job_id, **values))
 
@@ -260,7 +357,7 @@ def discard_progress(session: Session, claim: Claim) -> None:
     starts again from its first generation under this software (its checkpoint cannot be resumed
     bit for bit). Raises `LeaseLost` (nothing is deleted)."""
     # SQL NULL, not JSON's null: `record_provenance` then records this attempt's
-    _fence(session, claim, values={"lease_owner": claim.owner, "provenance": null()})
+    _fence(session, claim, values={"lease_owner": claim.owner}, nulled=("provenance",))
     for table in (GenerationRow, CheckpointRow, FrontRow):
         session.execute(delete(table).where(table.job_id == claim.job_id).execution_options(synchronize_session=False))
 
@@ -285,11 +382,12 @@ def finish(
     `warnings` (what the run found, such as saturation) to those of its submission. Raises `LeaseLost`."""
     if not status.finished:
         raise ValueError(f"finish needs a final state, got {status}")
-    move = Transition(JobStatus.RUNNING, status)
+    move = _FINISH[status]
     now = now or utcnow()
-    _fence(
+    fenced = _fence_row(
         session,
         claim,
+        warnings=bool(warnings),
         values={
             **move.values,
             "finished_at": now,
@@ -299,29 +397,30 @@ def finish(
             "error": error,
         },
     )
-    _append_warnings(session, claim.job_id, warnings)
+    if warnings:  # the fenced write returned the stored ones: no read of them
+        _store_warnings(session, claim.job_id, [*fenced.warnings, *(w.model_dump(mode="json") for w in warnings)])
 
 
 def append_warnings(session: Session, claim: Claim, *, warnings: Sequence[JobWarning]) -> None:
     """Append `warnings` to the running job's own, keeping those already there. Raises `LeaseLost`
     (nothing is written)."""
-    _fence(session, claim, values={"lease_owner": claim.owner})
-    _append_warnings(session, claim.job_id, warnings)
+    # the fenced write holds the row's lock (PostgreSQL) or the database's write lock (SQLite)
+    # until the warnings are written back: a read-modify-write nothing can slip into
+    fenced = _fence_row(session, claim, values={"lease_owner": claim.owner}, warnings=True)
+    if warnings:
+        _store_warnings(session, claim.job_id, [*fenced.warnings, *(w.model_dump(mode="json") for w in warnings)])
 
 
-def _append_warnings(session: Session, job_id: int, warnings: Sequence[JobWarning]) -> None:
-    """Read-modify-write of the job's warnings, safe after a fenced write in the same transaction:
-    that write holds the row's lock (PostgreSQL) or the database's write lock (SQLite)."""
-    if not warnings:
-        return
-    stored = session.execute(select(JobRow.warnings).where(JobRow.id == job_id)).scalar_one()
-    added = [warning.model_dump(mode="json") for warning in warnings]
-    session.execute(
-        update(JobRow)
-        .where(JobRow.id == job_id)
-        .values(warnings=[*stored, *added])
-        .execution_options(synchronize_session=False)
-    )
+_STORE_WARNINGS = (
+    update(_JOBS)
+    .where(_JOBS.c.id == bindparam("warnings_job", type_=Integer()))
+    .values(warnings=bindparam("warnings_value", type_=_JOBS.c.warnings.type))
+)
+
+
+def _store_warnings(session: Session, job_id: int, warnings: list[dict]) -> None:
+    """Set the job's warnings (JSON dicts) after a fenced write of the same transaction."""
+    session.execute(_STORE_WARNINGS, {"warnings_job": job_id, "warnings_value": warnings})
 
 
 def release(session: Session, claim: Claim, *, store_fault: bool = False) -> JobStatus:
@@ -330,12 +429,17 @@ def release(session: Session, claim: Claim, *, store_fault: bool = False) -> Job
     cancel was requested is cancelled instead. Returns the job's new state. Raises `LeaseLost`."""
     # the first fenced write locks the row (PostgreSQL) or holds the write lock (SQLite), so no
     # cancel request can slip in between reading the flag and handing the job back
-    fault = {"store_faults": JobRow.store_faults + 1} if store_fault else {}
-    if _fence(session, claim, values={"lease_owner": claim.owner, **fault}):
+    fault = ("store_faults",) if store_fault else ()
+    if _fence(session, claim, values={"lease_owner": claim.owner}, counted=fault):
         finish(session, claim, status=JobStatus.CANCELLED)
         return JobStatus.CANCELLED
-    handed_back = {} if store_fault else {"releases": JobRow.releases + 1}
-    _fence(session, claim, values={**_RELEASE.values, "lease_owner": None, "lease_expires_at": None, **handed_back})
+    handed_back = () if store_fault else ("releases",)
+    _fence(
+        session,
+        claim,
+        values={**_RELEASE.values, "lease_owner": None, "lease_expires_at": None},
+        counted=handed_back,
+    )
     return JobStatus.QUEUED
 
 
@@ -366,6 +470,9 @@ def count_store_fault(session: Session, claim: Claim) -> bool:
     return moved.rowcount > 0
 
 
+_HAS_QUEUED = select(_JOBS.c.id).where(_CLAIM.where(_JOBS.c)).limit(1)
+
+
 def has_queued(session: Session) -> bool:
     """Whether a job waits in the queue: one read an idle worker can afford every few milliseconds."""
-    return session.execute(select(JobRow.id).where(_CLAIM.where(JobRow)).limit(1)).first() is not None
+    return session.execute(_HAS_QUEUED).first() is not None

@@ -55,10 +55,13 @@ class GenerationWriter:
         self._thread = threading.Thread(target=self._work, name=f"writer-job-{claim.job_id}", daemon=True)
 
     def __enter__(self) -> GenerationWriter:
-        self._thread.start()
+        # the thread starts with the first generation handed over (`put`): a job of one
+        # generation writes it with its end on the calling thread, and never needs one
         return self
 
     def __exit__(self, *exc_info) -> None:
+        if self._thread.ident is None:  # never started
+            return
         # a generation handed over is still written (its write is fenced): then the thread ends
         with self._ready:
             self._closing = True
@@ -86,6 +89,8 @@ class GenerationWriter:
                 return False
             self._pending = (row, state, front, provenance)
             self._ready.notify_all()
+        if self._thread.ident is None:
+            self._thread.start()
         return True
 
     def finish_job(

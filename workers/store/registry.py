@@ -12,12 +12,12 @@ from __future__ import annotations
 
 from datetime import datetime, timedelta
 
-from sqlalchemy import delete, insert, select, update
+from sqlalchemy import Integer, String, bindparam, delete, insert, select, update
 from sqlalchemy.orm import Session
 
 from ..spec.records import WorkerSeen
 from .database import utcnow
-from .models import WorkerRow
+from .models import UTCDateTime, WorkerRow
 
 __all__ = ["STALE_AFTER", "touch_worker", "remove_worker", "load_workers"]
 
@@ -25,23 +25,28 @@ STALE_AFTER = timedelta(days=1)
 """A worker silent this long is forgotten (its row pruned) when another worker starts."""
 
 
+_WORKERS = WorkerRow.__table__  # Core statements: an ORM entity's cost more than they do, at every claim
+
+_TOUCH = (
+    update(_WORKERS)
+    .where(_WORKERS.c.name == bindparam("touch_name", type_=String()))
+    .values(
+        last_heartbeat_at=bindparam("touch_now", type_=_WORKERS.c.last_heartbeat_at.type),
+        job_id=bindparam("touch_job", type_=Integer()),
+    )
+)
+_PRUNE = delete(_WORKERS).where(_WORKERS.c.last_heartbeat_at < bindparam("prune_before", type_=UTCDateTime()))
+_INSERT = insert(_WORKERS)  # its columns are the parameters it is executed with
+
+
 def touch_worker(session: Session, *, name: str, job_id: int | None, now: datetime | None = None) -> None:
     """Record that worker `name` is alive now and holds `job_id` (None: idle)."""
     now = now or utcnow()
     # one writer per name (the worker itself), so update-then-insert cannot race with itself
-    touched = session.execute(
-        update(WorkerRow)
-        .where(WorkerRow.name == name)
-        .values(last_heartbeat_at=now, job_id=job_id)
-        .execution_options(synchronize_session=False)
-    )
+    touched = session.execute(_TOUCH, {"touch_name": name, "touch_now": now, "touch_job": job_id})
     if touched.rowcount == 0:  # a new worker: prune the long-dead ones first
-        session.execute(
-            delete(WorkerRow)
-            .where(WorkerRow.last_heartbeat_at < now - STALE_AFTER)
-            .execution_options(synchronize_session=False)
-        )
-        session.execute(insert(WorkerRow).values(name=name, started_at=now, last_heartbeat_at=now, job_id=job_id))
+        session.execute(_PRUNE, {"prune_before": now - STALE_AFTER})
+        session.execute(_INSERT, {"name": name, "started_at": now, "last_heartbeat_at": now, "job_id": job_id})
 
 
 def remove_worker(session: Session, *, name: str) -> None:
