@@ -215,12 +215,15 @@ def claim_next(
 
 
 @functools.cache
-def _fence_statement(names: tuple[str, ...], counted: tuple[str, ...], nulled: tuple[str, ...], warnings: bool):
+def _fence_statement(
+    names: tuple[str, ...], counted: tuple[str, ...], nulled: tuple[str, ...], warnings: bool, kept: tuple[str, ...]
+):
     """The fenced UPDATE of the claimed job (`_fence`), built once per shape: `names` set from
-    bind parameters `fence_<name>`, `counted` go up by one, `nulled` become SQL NULL; it returns
-    the cancel flag (and with `warnings`, the job's warnings)."""
+    bind parameters `fence_<name>`, `counted` go up by one, `nulled` become SQL NULL, `kept` set
+    from theirs only where SQL NULL; it returns the cancel flag (and with `warnings`, the job's warnings)."""
     jobs = _JOBS.c
     values = {name: bindparam(f"fence_{name}", type_=jobs[name].type) for name in names}
+    values.update({name: func.coalesce(jobs[name], bindparam(f"fence_{name}", type_=jobs[name].type)) for name in kept})
     values.update({name: jobs[name] + 1 for name in counted})
     values.update({name: null() for name in nulled})  # SQL NULL, not JSON's null
     returned = (jobs.cancel_requested, jobs.warnings) if warnings else (jobs.cancel_requested,)
@@ -244,18 +247,21 @@ def _fence_row(
     counted: tuple[str, ...] = (),
     nulled: tuple[str, ...] = (),
     warnings: bool = False,
+    kept: dict | None = None,
 ):
     """UPDATE the claimed job if the claim still holds: `values` (column -> Python value), each of
-    `counted` up by one, each of `nulled` to SQL NULL; returns the row of its cancel flag (and
-    with `warnings`, its warnings).
+    `counted` up by one, each of `nulled` to SQL NULL, each of `kept` (column -> Python value)
+    where it is SQL NULL; returns the row of its cancel flag (and with `warnings`, its warnings).
 
     A claim holds only a running job: the `Transition`s whose values `finish` and `release` pass
     here start from running.
     Raises `LeaseLost` if another claim took the job or it is no longer running.
     """
-    names = tuple(sorted(values))
-    statement = _fence_statement(names, counted, nulled, warnings)
+    kept = kept or {}
+    names, kept_names = tuple(sorted(values)), tuple(sorted(kept))
+    statement = _fence_statement(names, counted, nulled, warnings, kept_names)
     params = {f"fence_{name}": values[name] for name in names}
+    params.update({f"fence_{name}": kept[name] for name in kept_names})
     params["fence_job"], params["fence_attempt"] = claim.job_id, claim.attempt
     row = session.execute(statement, params).first()
     if row is None:
@@ -264,10 +270,16 @@ def _fence_row(
 
 
 def _fence(
-    session: Session, claim: Claim, *, values: dict, counted: tuple[str, ...] = (), nulled: tuple[str, ...] = ()
+    session: Session,
+    claim: Claim,
+    *,
+    values: dict,
+    counted: tuple[str, ...] = (),
+    nulled: tuple[str, ...] = (),
+    kept: dict | None = None,
 ) -> bool:
     """`_fence_row`'s write; returns the job's cancel flag. Raises `LeaseLost`."""
-    return bool(_fence_row(session, claim, values=values, counted=counted, nulled=nulled).cancel_requested)
+    return bool(_fence_row(session, claim, values=values, counted=counted, nulled=nulled, kept=kept).cancel_requested)
 
 
 def renew(session: Session, claim: Claim, *, lease_seconds: float, now: datetime | None = None) -> bool:
@@ -278,19 +290,7 @@ def renew(session: Session, claim: Claim, *, lease_seconds: float, now: datetime
 
 def record_provenance(session: Session, claim: Claim, *, provenance: dict) -> None:
     """Set the job's provenance if it has none yet (the first attempt's). Raises `LeaseLost`."""
-    _fence(session, claim, values={"lease_owner": claim.owner})
-    _set_provenance(session, claim.job_id, provenance)
-
-
-_SET_PROVENANCE = (
-    update(_JOBS)
-    .where(_JOBS.c.id == bindparam("provenance_job", type_=Integer()), _JOBS.c.provenance.is_(None))
-    .values(provenance=bindparam("provenance_value", type_=_JOBS.c.provenance.type))
-)
-
-
-def _set_provenance(session: Session, job_id: int, provenance: dict) -> None:
-    session.execute(_SET_PROVENANCE, {"provenance_job": job_id, "provenance_value": provenance})
+    _fence(session, claim, values={"lease_owner": claim.owner}, kept={"provenance": provenance})
 
 
 def record_generation(
@@ -311,7 +311,9 @@ def record_generation(
     The (job, generation) key makes a second write of the same generation an integrity error.
     """
     now = now or utcnow()
-    cancel = _fence(session, claim, values={"lease_expires_at": now + timedelta(seconds=lease_seconds)})
+    # the provenance, if given, in the fenced write itself: one statement fewer
+    kept = None if provenance is None else {"provenance": provenance}
+    cancel = _fence(session, claim, values={"lease_expires_at": now + timedelta(seconds=lease_seconds)}, kept=kept)
     # Core statements, not the ORM unit of work: this runs once a generation, on the GA's clock
     session.execute(
         _INSERT_GENERATION, {"job_id": claim.job_id, "attempt": claim.attempt, "created_at": now, **row.model_dump()}
@@ -321,8 +323,6 @@ def record_generation(
     if front is not None:
         points = [point.model_dump(mode="json") for point in front]
         _replace(session, _FRONTS, job_id=claim.job_id, values={**written, "points": points})
-    if provenance is not None:
-        _set_provenance(session, claim.job_id, provenance)
     return cancel
 
 
