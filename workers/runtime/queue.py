@@ -3,10 +3,16 @@
 Claim. One statement takes the oldest queued job of highest priority, or a running job whose
 lease expired (its worker died), marks it running, counts the attempt and sets the lease:
 `UPDATE jobs … WHERE id = (SELECT id … ORDER BY priority DESC, created_at, id LIMIT 1 FOR UPDATE
-SKIP LOCKED) AND <still claimable> RETURNING …`. On PostgreSQL the row lock with SKIP LOCKED lets
-concurrent workers take different jobs; SQLite ignores the locking clause, and the statement
-runs in the `BEGIN IMMEDIATE` transaction of `Store.write()`, which holds the database's write
-lock, so the compare-and-set cannot interleave with another claim.
+SKIP LOCKED) AND <still claimable> RETURNING …`, the job's checkpoint among what it returns. On
+PostgreSQL the row lock with SKIP LOCKED lets concurrent workers take different jobs; SQLite
+ignores the locking clause, and the statement runs in the `BEGIN IMMEDIATE` transaction of
+`Store.write()`, which holds the database's write lock, so the compare-and-set cannot interleave
+with another claim.
+
+Cost. A tiny job pays for its statements' Python more than for their work in the database, so the
+statements a job runs are Core statements built once, their values bind parameters, and a job
+reads and writes what it can in statements it runs anyway: its checkpoint read with the claim, its
+provenance set by its first fenced write, its stored warnings returned by the fenced write of its end.
 
 Fence. A claim's `attempt` is the job's attempt counter at claim time. Every later write of the
 job (lease renewal, a generation with its checkpoint, the final state, a release) is an UPDATE
