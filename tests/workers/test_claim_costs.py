@@ -1,6 +1,7 @@
 """What a job costs the store, kept small without changing what the queue promises.
 
-A claim reads the job's checkpoint in its own transaction; a busy worker reaps now and then, not
+A claim reads the job's checkpoint in its own statement, and a job's end writes its last
+generation, checkpoint, provenance, result and warnings in five; a busy worker reaps now and then, not
 at every claim, and no claim meanwhile takes a job the reap would finish; the last generation is
 written in one transaction with the job's end, so a fault there loses both and the job resumes to
 the same history. And the pool's fork server loads what its processes need without starting the
@@ -9,12 +10,14 @@ kernel's OpenMP threads, which a fork would break.
 
 from __future__ import annotations
 
+import contextlib
 import subprocess
 import sys
 import time
 from datetime import timedelta
 
 import pytest
+from sqlalchemy import event
 
 import workers
 from tests.helpers.jobs import ENGINE, FAST_QUEUE, REPO, TINY, loaded_by, without_elapsed
@@ -22,6 +25,7 @@ from workers.errors import StoreUnavailable
 from workers.runtime import queue, writer
 from workers.runtime.worker import Outcome, Worker
 from workers.settings import Settings
+from workers.spec.records import JobWarning
 from workers.spec.states import JobStatus
 from workers.store.database import utcnow
 from workers.store.models import JobRow
@@ -58,6 +62,49 @@ def test_a_claim_carries_the_checkpoint_it_resumes_from(store, reference_tiny):
     assert again.attempt == 2 and again.checkpoint == (1, b"after one")
     with store.read() as session:
         assert queue.load_checkpoint(session, job_id) == again.checkpoint
+
+
+@contextlib.contextmanager
+def _statements(store):
+    """The SQL statements the store's driver runs meanwhile (not the transactions' BEGIN and COMMIT)."""
+    seen: list[str] = []
+
+    def note(conn, cursor, statement, parameters, context, executemany):
+        if statement.split(None, 1)[0].upper() in {"SELECT", "INSERT", "UPDATE", "DELETE"}:
+            seen.append(statement)
+
+    event.listen(store.engine, "before_cursor_execute", note)
+    try:
+        yield seen
+    finally:
+        event.remove(store.engine, "before_cursor_execute", note)
+
+
+def test_a_claim_and_a_jobs_end_take_one_statement_each_of_what_they_write(store, reference_tiny):
+    job_id = workers.submit(TINY, store=store)
+    first = _claim(store, reap=False)
+    history = reference_tiny[0]
+    with store.write() as session:
+        queue.record_generation(session, first, row=history[0], state=b"one", lease_seconds=30.0)
+        queue.release(session, first)
+    with _statements(store) as claimed:
+        again = _claim(store, reap=False)
+    # the claim's UPDATE … RETURNING brings the checkpoint: no read of its own
+    assert len(claimed) == 1 and again.checkpoint == (1, b"one"), claimed
+    found = JobWarning(code="saturated", message="clipped")
+    with _statements(store) as ended, store.write() as session:
+        queue.record_generation(
+            session, again, row=history[1], state=b"two", lease_seconds=30.0, provenance={"by": "this test"}
+        )
+        queue.finish(session, again, status=JobStatus.SUCCEEDED, result=reference_tiny[1], warnings=[found])
+    # fenced write with the provenance, generation, checkpoint (one upsert), fenced end returning
+    # the stored warnings, the warnings written back
+    assert len(ended) == 5, ended
+    job = workers.get(job_id, store=store)
+    assert job.status is JobStatus.SUCCEEDED and job.generations == 2 and job.provenance == {"by": "this test"}
+    assert job.warnings[-1] == found and job.result == reference_tiny[1]
+    with store.read() as session:
+        assert queue.load_checkpoint(session, job_id) == (2, b"two")
 
 
 def test_a_claim_without_the_reap_never_takes_a_job_the_reap_would_finish(store):
