@@ -14,16 +14,49 @@ import collections
 import json
 import threading
 from collections.abc import Callable, Hashable
+from typing import Any
 
 from .trajectories import Trajectory
 
-__all__ = ["checked_path", "MAX_PATHS"]
+__all__ = ["checked_path", "Kept", "MAX_PATHS"]
 
 MAX_PATHS = 32
 """Paths kept, the most recently used (the default spiral is 2,000 samples: about 0.4 MB)."""
 
-_paths: collections.OrderedDict[Hashable, Trajectory] = collections.OrderedDict()
-_lock = threading.Lock()  # held for the dictionary's operations only, never while a path is built
+
+class Kept:
+    """Values built once per key and shared by whoever asks for the same key, the `size` most recently
+    used kept. The lock is held for the dictionary's operations only, never while a value is built; a
+    build that raises keeps nothing. A key of None is not kept (built each time)."""
+
+    def __init__(self, size: int):
+        self.size = size
+        self._values: collections.OrderedDict[Hashable, Any] = collections.OrderedDict()
+        self._lock = threading.Lock()
+
+    def peek(self, key: Hashable) -> Any | None:
+        """The value kept for `key`, or None: nothing is built."""
+        with self._lock:
+            return self._values.get(key)
+
+    def get(self, key: Hashable | None, build: Callable[[], Any]) -> Any:
+        if key is None:
+            return build()
+        with self._lock:
+            value = self._values.get(key)
+            if value is not None:
+                self._values.move_to_end(key)
+                return value
+        value = build()
+        with self._lock:
+            self._values[key] = value
+            self._values.move_to_end(key)
+            while len(self._values) > self.size:
+                self._values.popitem(last=False)
+        return value
+
+
+_paths = Kept(MAX_PATHS)
 
 
 def path_key(name: str, params: dict, sample_time: float, duration: float | None, robots: tuple) -> Hashable | None:
@@ -36,18 +69,6 @@ def path_key(name: str, params: dict, sample_time: float, duration: float | None
 
 
 def checked_path(key: Hashable | None, build: Callable[[], Trajectory]) -> Trajectory:
-    """The path of `key`, built (and checked) by `build` unless a checked one is kept."""
-    if key is None:
-        return build()
-    with _lock:
-        path = _paths.get(key)
-        if path is not None:
-            _paths.move_to_end(key)
-            return path
-    path = build()  # raises for a path out of reach: nothing is kept
-    with _lock:
-        _paths[key] = path
-        _paths.move_to_end(key)
-        while len(_paths) > MAX_PATHS:
-            _paths.popitem(last=False)
-    return path
+    """The path of `key`, built (and checked) by `build` unless a checked one is kept (a path out of
+    reach raises in `build`: nothing is kept)."""
+    return _paths.get(key, build)

@@ -7,10 +7,8 @@ a `Result` (with a `Series` when the time series are asked for) in `sim.simulate
 
 from __future__ import annotations
 
-import collections
 import dataclasses
 import math
-import threading
 from collections.abc import Callable, Hashable, Mapping
 from typing import Any, NamedTuple
 
@@ -18,7 +16,7 @@ import numpy as np
 
 from ._checks import checked_sample_time, number, positive, whole_samples
 from ._lazy import lazy_property
-from ._paths import checked_path, path_key
+from ._paths import Kept, checked_path, path_key
 from .actuator import check_coulomb_velocity
 from .controllers.registry import controller as controller_declaration
 from .controllers.tracks import controller_tracks
@@ -54,8 +52,7 @@ MAX_SHARED = 32
 """Arrays of `Scenario.prepared` kept for equal scenarios, the most recently used: the joint reference
 and each controller's tracks (computed torque's on the default spiral: about 0.8 MB)."""
 
-_shared: collections.OrderedDict[Hashable, Any] = collections.OrderedDict()
-_shared_lock = threading.Lock()  # held for the dictionary's operations only, never while a value is built
+_shared = Kept(MAX_SHARED)
 
 
 def _shared_value(key: Hashable | None, build: Callable[[], Any]) -> Any:
@@ -63,20 +60,7 @@ def _shared_value(key: Hashable | None, build: Callable[[], Any]) -> Any:
     functions of the path's key and the robots and options that the key names, and their arrays are
     read-only: the scenarios of one job (its seeds, its replicas, each `replace`) ask for the same ones,
     and building them is most of `prepared` (computed torque's tracks: some 30 ms)."""
-    if key is None:
-        return build()
-    with _shared_lock:
-        value = _shared.get(key)
-        if value is not None:
-            _shared.move_to_end(key)
-            return value
-    value = build()
-    with _shared_lock:
-        _shared[key] = value
-        _shared.move_to_end(key)
-        while len(_shared) > MAX_SHARED:
-            _shared.popitem(last=False)
-    return value
+    return _shared.get(key, build)
 
 
 def _choice(field, value, allowed):
@@ -258,8 +242,7 @@ class Scenario:
         if prepared is not None:
             return {name: values[samples] for name, values in prepared.tracks.items()}
         if key is not None:
-            with _shared_lock:
-                whole = _shared.get(key)
+            whole = _shared.peek(key)
             if whole is not None:
                 return {name: values[samples] for name, values in whole.items()}
         path = self.reference

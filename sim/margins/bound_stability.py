@@ -112,6 +112,18 @@ def certificates(Phi, Gamma, rows, torque) -> np.ndarray:
 
 
 @njit(cache=True)
+def _reflect_right(A, h, k, s, norm2):  # pragma: no cover - compiled
+    """A (s, s) complex <- A (I - 2 h hᴴ / norm2), the reflector's nonzero part h[k + 1:]."""
+    for u in range(s):
+        total = 0j
+        for v in range(k + 1, s):
+            total += A[u, v] * h[v]
+        total *= 2.0 / norm2
+        for v in range(k + 1, s):
+            A[u, v] -= total * h[v].conjugate()
+
+
+@njit(cache=True)
 def _schur(H, Q, h, cs, sn, s):  # pragma: no cover - compiled
     """H (s, s) complex <- its Schur form T = Qᴴ H Q (upper triangular), Q (s, s) <- the unitary Q: a
     Householder reduction to Hessenberg form, then single-shift QR steps (Wilkinson's shift, an
@@ -147,20 +159,8 @@ def _schur(H, Q, h, cs, sn, s):  # pragma: no cover - compiled
             total *= 2.0 / norm2
             for u in range(k + 1, s):
                 H[u, v] -= h[u] * total
-        for u in range(s):
-            total = 0j
-            for v in range(k + 1, s):
-                total += H[u, v] * h[v]
-            total *= 2.0 / norm2
-            for v in range(k + 1, s):
-                H[u, v] -= total * h[v].conjugate()
-        for u in range(s):
-            total = 0j
-            for v in range(k + 1, s):
-                total += Q[u, v] * h[v]
-            total *= 2.0 / norm2
-            for v in range(k + 1, s):
-                Q[u, v] -= total * h[v].conjugate()
+        _reflect_right(H, h, k, s, norm2)
+        _reflect_right(Q, h, k, s, norm2)
         for u in range(k + 2, s):
             H[u, k] = 0.0
     hi, steps = s - 1, 0
