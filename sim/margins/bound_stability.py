@@ -112,6 +112,15 @@ def certificates(Phi, Gamma, rows, torque) -> np.ndarray:
 
 
 @njit(cache=True)
+def _givens(x, y, size):  # pragma: no cover - compiled
+    """(c, s) of the rotation [[c, s], [-s̄, c]] taking (x, y) to (size, 0), size = |(x, y)| > 0."""
+    ax = abs(x)
+    if ax == 0.0:
+        return 0.0, y.conjugate() / abs(y)
+    return ax / size, (x / ax) * y.conjugate() / size
+
+
+@njit(cache=True)
 def _reflect_right(A, h, k, s, norm2):  # pragma: no cover - compiled
     """A (s, s) complex <- A (I - 2 h hᴴ / norm2), the reflector's nonzero part h[k + 1:]."""
     for u in range(s):
@@ -188,12 +197,7 @@ def _schur(H, Q, h, cs, sn, s):  # pragma: no cover - compiled
                 hi -= 2
                 steps = 0
                 continue
-            ax = abs(x)
-            if ax == 0.0:
-                c_, s_ = 0.0, y.conjugate() / abs(y)
-            else:
-                c_ = ax / size
-                s_ = (x / ax) * y.conjugate() / size
+            c_, s_ = _givens(x, y, size)
             for v in range(low, s):
                 top, bottom = H[low, v], H[hi, v]
                 H[low, v] = c_ * top + s_ * bottom
@@ -228,15 +232,7 @@ def _schur(H, Q, h, cs, sn, s):  # pragma: no cover - compiled
         for k in range(low, hi):
             x, y = H[k, k], H[k + 1, k]
             size = np.sqrt(x.real**2 + x.imag**2 + y.real**2 + y.imag**2)
-            if size == 0.0:
-                c_, s_ = 1.0, 0j
-            else:
-                ax = abs(x)
-                if ax == 0.0:
-                    c_, s_ = 0.0, y.conjugate() / abs(y)
-                else:
-                    c_ = ax / size
-                    s_ = (x / ax) * y.conjugate() / size
+            c_, s_ = (1.0, 0j) if size == 0.0 else _givens(x, y, size)
             cs[k], sn[k] = c_, s_
             for v in range(k, s):
                 top, bottom = H[k, v], H[k + 1, v]
