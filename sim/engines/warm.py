@@ -69,7 +69,7 @@ def load_kernel() -> KernelLoad:
 
 
 def _margin_kernels() -> list:
-    from sim.margins import bound_kernels, bound_stability
+    from sim.margins import bound_kernels, bound_stability, schur
 
     return [
         bound_kernels.loop_factors,
@@ -77,6 +77,8 @@ def _margin_kernels() -> list:
         bound_kernels.point_alphas,
         bound_kernels.undamped_alphas,
         bound_stability._certificates,
+        schur.schur,
+        schur.eigenvectors,
     ]
 
 

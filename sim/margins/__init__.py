@@ -12,7 +12,8 @@ disk margins against frequency and along the path, `disk_margin_curves`), `drift
 The population bound a margin constraint checks: `population` (`PopulationMargins`: the grid, the
 refinement, stability), `shared` (what it computes once for a law with the same gains on each
 joint), `bound_kernels` (its grid's and refinement's numba kernels), `bound_stability` (its
-stability stage: Gershgorin's discs in the plant's modes, compiled). docs/model.md, "Stability
+stability stage: Gershgorin's discs in the plant's modes, compiled), `schur` (the compiled Schur form
+and eigenvectors of its small blocks). docs/model.md, "Stability
 margins".
 """
 

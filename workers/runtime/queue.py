@@ -10,9 +10,10 @@ ignores the locking clause, and the statement runs in the `BEGIN IMMEDIATE` tran
 with another claim.
 
 Cost. A tiny job pays for its statements' Python more than for their work in the database, so the
-statements a job runs are Core statements built once, their values bind parameters, and a job
-reads and writes what it can in statements it runs anyway: its checkpoint read with the claim, its
-provenance set by its first fenced write, its stored warnings returned by the fenced write of its end.
+statements a job runs are Core statements built once (`workers.runtime.statements`), their values
+bind parameters, and a job reads and writes what it can in statements it runs anyway: its checkpoint
+read with the claim, its provenance set by its first fenced write, its stored warnings returned by the
+fenced write of its end.
 
 Fence. A claim's `attempt` is the job's attempt counter at claim time. Every later write of the
 job (lease renewal, a generation with its checkpoint, the final state, a release) is an UPDATE
@@ -39,26 +40,14 @@ aware UTC (tests pass their own clock).
 from __future__ import annotations
 
 import dataclasses
-import functools
 from collections.abc import Sequence
 from datetime import datetime, timedelta
 
 from sqlalchemy import (
-    Integer,
-    String,
-    and_,
-    bindparam,
-    case,
     delete,
-    func,
     insert,
-    literal_column,
-    null,
-    or_,
-    select,
     update,
 )
-from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Session
 
 from ..errors import LeaseLost
@@ -66,8 +55,21 @@ from ..spec.jobspec import JobSpec
 from ..spec.records import FrontPoint, HistoryRow, JobWarning, TuningResult
 from ..spec.states import JobStatus
 from ..store.database import utcnow
-from ..store.models import CheckpointRow, FrontRow, GenerationRow, JobRow, Transition, UTCDateTime
+from ..store.models import CheckpointRow, FrontRow, GenerationRow, JobRow
 from .reap import reap as reap_expired
+from .statements import (
+    CHECKPOINTS,
+    FINISH,
+    FRONTS,
+    HAS_QUEUED,
+    INSERT_GENERATION,
+    RELEASE,
+    STORE_WARNINGS,
+    UPSERTS,
+    claim_statement,
+    fence_statement,
+    upsert_statement,
+)
 
 __all__ = [
     "Claim",
@@ -85,22 +87,6 @@ __all__ = [
     "has_queued",
 ]
 
-_RUNNING = JobStatus.RUNNING.value
-
-# Core tables, not the ORM entities: a statement on an entity goes through the ORM's bulk
-# machinery at every execution, which costs more than the statement itself on a tiny job
-_JOBS = JobRow.__table__
-_GENERATIONS = GenerationRow.__table__
-_CHECKPOINTS = CheckpointRow.__table__
-_FRONTS = FrontRow.__table__
-
-# every change of a job's state the queue makes (`JobStatus` allows each; see `Transition`)
-_CLAIM = Transition(JobStatus.QUEUED, JobStatus.RUNNING)
-_RECLAIM = Transition(JobStatus.RUNNING, JobStatus.RUNNING)  # its worker died: its lease expired
-_RELEASE = Transition(JobStatus.RUNNING, JobStatus.QUEUED)
-# a claim's end, one per final state (`finish`)
-_FINISH = {status: Transition(JobStatus.RUNNING, status) for status in JobStatus if status.finished}
-
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Claim:
@@ -114,71 +100,6 @@ class Claim:
     spec: JobSpec
     lease_expires_at: datetime
     checkpoint: tuple[int, bytes] | None = None
-
-
-def _claimable(table, *, now, max_attempts, reclaim_expired: bool):
-    if not reclaim_expired:
-        return _CLAIM.where(table)
-    # never one the reap would finish (`reap`), so that a claim without the reap takes what it would after it
-    expired = and_(
-        _RECLAIM.where(table),
-        table.lease_expires_at < now,
-        table.cancel_requested.is_(False),
-        table.lost_leases + 1 < max_attempts,
-    )
-    return or_(_CLAIM.where(table), expired)
-
-
-@functools.cache
-def _claim_statement(reclaim_expired: bool):
-    """The claim's UPDATE … RETURNING, built once, its values bind parameters (`claim_next`):
-    building it costs a few milliseconds of Python, more than running it. It returns the job's
-    checkpoint too (correlated subqueries: no second statement to read it)."""
-    now = bindparam("claim_now", type_=UTCDateTime())
-    claimable = functools.partial(
-        _claimable,
-        now=now,
-        max_attempts=bindparam("claim_max_attempts", type_=Integer()),
-        reclaim_expired=reclaim_expired,
-    )
-    inner = _JOBS.alias("candidate")
-    candidate = (
-        select(inner.c.id)
-        .where(claimable(inner.c))
-        .order_by(inner.c.priority.desc(), inner.c.created_at, inner.c.id)
-        .limit(1)
-        .with_for_update(skip_locked=True)
-        .scalar_subquery()
-    )
-    jobs = _JOBS.c
-
-    # the outer row named in full: SQLite's RETURNING renders columns unqualified, and an
-    # unqualified `id` would mean the checkpoints' own if that table ever had one
-    outer_id = literal_column(f"{_JOBS.name}.{jobs.id.name}", Integer())
-
-    def checkpoint(column):
-        return select(column).where(_CHECKPOINTS.c.job_id == outer_id).scalar_subquery()
-
-    return (
-        update(_JOBS)
-        .where(jobs.id == candidate, claimable(jobs))
-        .values(
-            **_CLAIM.values,  # the same as _RECLAIM's
-            attempts=jobs.attempts + 1,
-            # SET sees the row as it was: a running job here is one whose lease expired
-            lost_leases=jobs.lost_leases + case((_RECLAIM.where(jobs), 1), else_=0),
-            lease_owner=bindparam("claim_owner", type_=String()),
-            lease_expires_at=bindparam("claim_expires", type_=UTCDateTime()),
-            started_at=func.coalesce(jobs.started_at, now),
-        )
-        .returning(
-            jobs.id,
-            jobs.attempts,
-            jobs.spec,
-            checkpoint(_CHECKPOINTS.c.generation).label("checkpoint_generation"),
-            checkpoint(_CHECKPOINTS.c.state).label("checkpoint_state"),
-        )
-    )
 
 
 def claim_next(
@@ -203,7 +124,7 @@ def claim_next(
         reap_expired(session, now=now, max_attempts=max_attempts)
     expires = now + timedelta(seconds=lease_seconds)
     row = session.execute(
-        _claim_statement(reclaim_expired),
+        claim_statement(reclaim_expired),
         {"claim_now": now, "claim_max_attempts": max_attempts, "claim_owner": owner, "claim_expires": expires},
     ).first()
     if row is None:
@@ -217,31 +138,6 @@ def claim_next(
         spec=JobSpec.model_validate(row.spec),
         lease_expires_at=expires,
         checkpoint=checkpoint,
-    )
-
-
-@functools.cache
-def _fence_statement(
-    names: tuple[str, ...], counted: tuple[str, ...], nulled: tuple[str, ...], warnings: bool, kept: tuple[str, ...]
-):
-    """The fenced UPDATE of the claimed job (`_fence`), built once per shape: `names` set from
-    bind parameters `fence_<name>`, `counted` go up by one, `nulled` become SQL NULL, `kept` set
-    from theirs only where SQL NULL; it returns the cancel flag (and with `warnings`, the job's warnings)."""
-    jobs = _JOBS.c
-    values = {name: bindparam(f"fence_{name}", type_=jobs[name].type) for name in names}
-    values.update({name: func.coalesce(jobs[name], bindparam(f"fence_{name}", type_=jobs[name].type)) for name in kept})
-    values.update({name: jobs[name] + 1 for name in counted})
-    values.update({name: null() for name in nulled})  # SQL NULL, not JSON's null
-    returned = (jobs.cancel_requested, jobs.warnings) if warnings else (jobs.cancel_requested,)
-    return (
-        update(_JOBS)
-        .where(
-            jobs.id == bindparam("fence_job", type_=Integer()),
-            jobs.attempts == bindparam("fence_attempt", type_=Integer()),
-            jobs.status == _RUNNING,
-        )
-        .values(values)
-        .returning(*returned)
     )
 
 
@@ -265,7 +161,7 @@ def _fence_row(
     """
     kept = kept or {}
     names, kept_names = tuple(sorted(values)), tuple(sorted(kept))
-    statement = _fence_statement(names, counted, nulled, warnings, kept_names)
+    statement = fence_statement(names, counted, nulled, warnings, kept_names)
     params = {f"fence_{name}": values[name] for name in names}
     params.update({f"fence_{name}": kept[name] for name in kept_names})
     params["fence_job"], params["fence_attempt"] = claim.job_id, claim.attempt
@@ -322,36 +218,21 @@ def record_generation(
     cancel = _fence(session, claim, values={"lease_expires_at": now + timedelta(seconds=lease_seconds)}, kept=kept)
     # Core statements, not the ORM unit of work: this runs once a generation, on the GA's clock
     session.execute(
-        _INSERT_GENERATION, {"job_id": claim.job_id, "attempt": claim.attempt, "created_at": now, **row.model_dump()}
+        INSERT_GENERATION, {"job_id": claim.job_id, "attempt": claim.attempt, "created_at": now, **row.model_dump()}
     )
     written = {"generation": row.generation, "attempt": claim.attempt, "created_at": now}
-    _replace(session, _CHECKPOINTS, job_id=claim.job_id, values={**written, "state": state})
+    _replace(session, CHECKPOINTS, job_id=claim.job_id, values={**written, "state": state})
     if front is not None:
         points = [point.model_dump(mode="json") for point in front]
-        _replace(session, _FRONTS, job_id=claim.job_id, values={**written, "points": points})
+        _replace(session, FRONTS, job_id=claim.job_id, values={**written, "points": points})
     return cancel
-
-
-_INSERT_GENERATION = insert(_GENERATIONS)  # its columns are the parameters it is executed with
-
-# the job's one row of a table keyed by job_id (its checkpoint, its front), per backend
-_UPSERTS = {"sqlite": sqlite.insert, "postgresql": postgresql.insert}
-
-
-@functools.cache
-def _upsert_statement(table, dialect: str, columns: tuple[str, ...]):
-    """INSERT … ON CONFLICT (job_id) DO UPDATE of `columns`: one statement for either case."""
-    statement = _UPSERTS[dialect](table)
-    return statement.on_conflict_do_update(
-        index_elements=[table.c.job_id], set_={name: statement.excluded[name] for name in columns}
-    )
 
 
 def _replace(session: Session, table, *, job_id: int, values: dict) -> None:
     """Set the job's one row of `table` (its checkpoint, its front) to `values`; insert it if there is none."""
     dialect = session.get_bind().dialect.name
-    if dialect in _UPSERTS:
-        session.execute(_upsert_statement(table, dialect, tuple(sorted(values))), {"job_id": job_id, **values})
+    if dialect in UPSERTS:
+        session.execute(upsert_statement(table, dialect, tuple(sorted(values))), {"job_id": job_id, **values})
         return
     replaced = session.execute(update(table).where(table.c.job_id == job_id).values(**values))
     if replaced.rowcount == 0:
@@ -388,7 +269,7 @@ def finish(
     `warnings` (what the run found, such as saturation) to those of its submission. Raises `LeaseLost`."""
     if not status.finished:
         raise ValueError(f"finish needs a final state, got {status}")
-    move = _FINISH[status]
+    move = FINISH[status]
     now = now or utcnow()
     fenced = _fence_row(
         session,
@@ -417,16 +298,9 @@ def append_warnings(session: Session, claim: Claim, *, warnings: Sequence[JobWar
         _store_warnings(session, claim.job_id, [*fenced.warnings, *(w.model_dump(mode="json") for w in warnings)])
 
 
-_STORE_WARNINGS = (
-    update(_JOBS)
-    .where(_JOBS.c.id == bindparam("warnings_job", type_=Integer()))
-    .values(warnings=bindparam("warnings_value", type_=_JOBS.c.warnings.type))
-)
-
-
 def _store_warnings(session: Session, job_id: int, warnings: list[dict]) -> None:
     """Set the job's warnings (JSON dicts) after a fenced write of the same transaction."""
-    session.execute(_STORE_WARNINGS, {"warnings_job": job_id, "warnings_value": warnings})
+    session.execute(STORE_WARNINGS, {"warnings_job": job_id, "warnings_value": warnings})
 
 
 def release(session: Session, claim: Claim, *, store_fault: bool = False) -> JobStatus:
@@ -443,7 +317,7 @@ def release(session: Session, claim: Claim, *, store_fault: bool = False) -> Job
     _fence(
         session,
         claim,
-        values={**_RELEASE.values, "lease_owner": None, "lease_expires_at": None},
+        values={**RELEASE.values, "lease_owner": None, "lease_expires_at": None},
         counted=handed_back,
     )
     return JobStatus.QUEUED
@@ -455,8 +329,8 @@ def release_orphans(session: Session, *, owner: str) -> list[int]:
     store fault. Call it only while `owner` holds no claim; returns the ids handed back."""
     rows = session.execute(
         update(JobRow)
-        .where(_RELEASE.where(JobRow), JobRow.lease_owner == owner)
-        .values(**_RELEASE.values, lease_owner=None, lease_expires_at=None, store_faults=JobRow.store_faults + 1)
+        .where(RELEASE.where(JobRow), JobRow.lease_owner == owner)
+        .values(**RELEASE.values, lease_owner=None, lease_expires_at=None, store_faults=JobRow.store_faults + 1)
         .returning(JobRow.id)
         .execution_options(synchronize_session=False)
     ).all()
@@ -476,9 +350,6 @@ def count_store_fault(session: Session, claim: Claim) -> bool:
     return moved.rowcount > 0
 
 
-_HAS_QUEUED = select(_JOBS.c.id).where(_CLAIM.where(_JOBS.c)).limit(1)
-
-
 def has_queued(session: Session) -> bool:
     """Whether a job waits in the queue: one read an idle worker can afford every few milliseconds."""
-    return session.execute(_HAS_QUEUED).first() is not None
+    return session.execute(HAS_QUEUED).first() is not None

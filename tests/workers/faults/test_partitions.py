@@ -54,6 +54,8 @@ IDLE_TIMEOUT = worker_session_options(LEASE)["idle_in_transaction_session_timeou
 # long enough (a few seconds) to be still running when its worker is cut off after two generations
 JOB = spec_dict(population=20, generations=100, duration=0.5)
 SEEDS = (11, 12)
+# still running after the tries it takes to stop a worker inside one of its (short) SQLite writes
+LONG_JOB = spec_dict(population=40, generations=200, duration=0.5)
 
 # the worker's fenced lease renewal, which opens each of its writes of a job (`workers.runtime.queue._fence`),
 # followed by the generation's row: the generation writer's transaction, not the heartbeat's
@@ -70,8 +72,8 @@ def references():
     return {seed: workers.run(workers.validate_spec(_job_spec(seed))) for seed in SEEDS}
 
 
-def _job_spec(seed: int) -> dict:
-    return {**JOB, "ga": {**JOB["ga"], "seed": seed}}
+def _job_spec(seed: int, job: dict = JOB) -> dict:
+    return {**job, "ga": {**job["ga"], "seed": seed}}
 
 
 class _Worker:
@@ -324,16 +326,15 @@ def _freeze_inside_a_write(process, database: str) -> bool:
     return False
 
 
-def test_a_worker_frozen_inside_a_write_on_sqlite_stalls_the_others_and_loses_no_job(
-    sqlite_url, start_workers, references
-):
+def test_a_worker_frozen_inside_a_write_on_sqlite_stalls_the_others_and_loses_no_job(sqlite_url, start_workers):
     """SQLite has one write lock, and the frozen worker holds it: nobody can take its job over, and
     every other writer waits (as store faults) until it resumes."""
+    references = {seed: workers.run(workers.validate_spec(_job_spec(seed, LONG_JOB))) for seed in SEEDS}
     store = Store(sqlite_url)
     migrate.upgrade(store)
     database = make_url(sqlite_url).database
     pool = start_workers(sqlite_url, 2, sqlite_busy_timeout_seconds=0.5)
-    jobs = {workers.submit(_job_spec(seed), store=store): seed for seed in SEEDS}
+    jobs = {workers.submit(_job_spec(seed, LONG_JOB), store=store): seed for seed in SEEDS}
     wait_until(
         lambda: all(generations_of(store, job_id) >= 2 for job_id in jobs), timeout=120, what="both jobs running"
     )
