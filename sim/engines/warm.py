@@ -69,16 +69,14 @@ def load_kernel() -> KernelLoad:
 
 
 def _margin_kernels() -> list:
-    from sim.margins import bound_kernels, bound_stability, schur
+    from sim.margins import bound_kernels, bound_stability
 
     return [
         bound_kernels.loop_factors,
         bound_kernels.grid_extremes,
         bound_kernels.point_alphas,
         bound_kernels.undamped_alphas,
-        bound_stability._certificates,
-        schur.schur,
-        schur.eigenvectors,
+        bound_stability._certificates,  # and the Schur form it calls (`sim.margins.schur`), compiled into it
     ]
 
 

@@ -153,7 +153,8 @@ def test_the_ga_runs_at_most_one_generation_ahead_of_its_writes(sqlite_url, monk
     and waits: one generation being written, one handed over next, never more."""
     store = Store(sqlite_url, busy_timeout_seconds=60.0)
     migrate.upgrade(store)
-    job_id = workers.submit(spec_dict(population=4, generations=30, duration=0.1), store=store)
+    # the most generations a spec allows: long enough to be running still when the lock is taken (30 had ended)
+    job_id = workers.submit(spec_dict(population=4, generations=200, duration=0.1), store=store)
     simulated = []
     real_step = Tuner.step
 
@@ -181,7 +182,7 @@ def test_the_ga_runs_at_most_one_generation_ahead_of_its_writes(sqlite_url, monk
     finally:
         thread.join()
     job = workers.get(job_id, store=store)
-    assert job.status is JobStatus.SUCCEEDED and job.store_faults == 0 and job.generations == 30
+    assert job.status is JobStatus.SUCCEEDED and job.store_faults == 0 and job.generations == 200
     store.dispose()
 
 
