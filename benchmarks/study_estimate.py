@@ -31,7 +31,7 @@ from report.study.jobs import JobCache, ProcessTuning, spec_key, tune_specs
 from report.study.parts import first_conditions
 from report.study.plan import VARIANTS, Condition
 from report.study.search import SEARCH_VARIANTS
-from sim.names import PATH_KINDS
+from sim.trajectories import path_length
 
 
 def jobs(study: Study, operating: float) -> dict[str, list[dict]]:
@@ -97,7 +97,7 @@ def widened_share(record: Path) -> float:
 def seconds(spec: dict) -> float:
     """[s] the simulated length of a job's path."""
     scenario = spec["scenario"]
-    return scenario.get("duration") or PATH_KINDS[scenario["trajectory"]].get("duration") or 2.0
+    return scenario.get("duration") or path_length(scenario["trajectory"], scenario.get("trajectory_params") or {})
 
 
 def measure(study: Study, processes: int, repeats: int) -> dict[str, tuple[float, float]]:

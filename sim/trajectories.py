@@ -28,7 +28,7 @@ from .names import PATH_KINDS, PATH_LENGTH, TRAJECTORIES
 from .robot import Robot
 from .waypoints import waypoint_spline
 
-__all__ = ["Trajectory", "TRAJECTORIES", "make_trajectory", "check_duration", "waypoint_spline"]
+__all__ = ["Trajectory", "TRAJECTORIES", "make_trajectory", "check_duration", "path_length", "waypoint_spline"]
 
 
 def _readonly(array, shape, name) -> np.ndarray:
@@ -343,16 +343,28 @@ def check_duration(kind: str, params: Mapping[str, Any], *, at_most: float) -> N
     from its length parameter (`duration`, or the square's `segment_time` × 4) or its default.
     Raises `InvalidParameter` naming that parameter; other bad parameters are left to `make_trajectory`.
     """
+    length, name = _length(kind, params)
+    if length is not None and length > at_most:
+        raise InvalidParameter(f"trajectory_params.{name}", f"makes a path of {length:g} s; at most {at_most:g} s")
+
+
+def path_length(kind: str, params: Mapping[str, Any]) -> float | None:
+    """[s] how long a path of `kind` with `params` lasts, from its length parameter (`duration`, or the
+    square's `segment_time` × 4) or its default, before it is sampled; None where the parameters do not
+    say (a bad value, left to `make_trajectory`). Raises `InvalidParameter` for an unknown kind."""
+    return _length(kind, params)[0]
+
+
+def _length(kind: str, params: Mapping[str, Any]) -> tuple[float | None, str]:
+    """(the path's length [s] or None, the parameter it comes from)."""
     spec = _kind(kind)
     name, factor = spec.length
     value = params.get(name, spec.parameters[name][0])
     if value is None and kind == "waypoints":
         value, name = waypoints.last_time(params.get("waypoints")), "waypoints"
     if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
-        if factor * value > at_most:
-            raise InvalidParameter(
-                f"trajectory_params.{name}", f"makes a path of {factor * value:g} s; at most {at_most:g} s"
-            )
+        return factor * value, name
+    return None, name
 
 
 def make_trajectory(kind: str, *, sample_time: float = 1e-3, **params) -> Trajectory:

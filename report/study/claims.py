@@ -49,12 +49,11 @@ def _joint(comparisons) -> str:
         joint = "holds"
     else:
         joint = "contradicted" if "contradicted" in verdicts else "unresolved"
-    deciding = [c.adjusted for c in comparisons if _VERDICT[c.verdict] == joint]
     if joint == "unresolved":
         undecided = min(c.adjusted for c in comparisons if c.verdict == "tie")
         p = f"Holm p ≥ {undecided:.2g}" if math.isfinite(undecided) else "not all tested"
     else:
-        worst = max(deciding)
+        worst = max(c.adjusted for c in comparisons if _VERDICT[c.verdict] == joint)
         p = f"Holm p ≤ {worst:.2g}" if math.isfinite(worst) else "not all tested"
     seeds = comparisons[0].ga_seeds
     return f"{joint} ({seeds[0]} vs {seeds[1]} GA seeds, {p})"

@@ -15,7 +15,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from sim.names import PATH_KINDS, PATH_LENGTH
+from sim.trajectories import path_length
 from workers.spec.jobspec import JobSpec
 from workers.spec.records import HistoryRow, TuningResult
 
@@ -80,10 +80,7 @@ def samples(spec: dict[str, Any]) -> float:
     """What a job costs, roughly: the seconds of path it simulates per individual (its path's
     length, or the spec's cut, times its noise seeds), the order in which `ProcessTuning` hands jobs over."""
     scenario = spec.get("scenario", {})
-    kind = scenario.get("trajectory", "spiral")
-    name, factor = PATH_LENGTH.get(kind, ("duration", 1.0))
-    length = scenario.get("trajectory_params", {}).get(name, PATH_KINDS.get(kind, {}).get(name))
-    length = factor * length if isinstance(length, (int, float)) else 1.0
+    length = path_length(scenario.get("trajectory", "spiral"), scenario.get("trajectory_params") or {}) or 1.0
     if scenario.get("duration") is not None:
         length = min(length, scenario["duration"])
     seeds = (spec.get("robust") or {}).get("noise_seeds") or [0]

@@ -158,9 +158,12 @@ def _square(result: StudyResult) -> Table:
             [entry] = select(result.evaluations, what="paper", variant="pid", path=path, noise_std=noise)
             means[path], diverged = finite_mean(entry.e_ms[0])
             runs = len(entry.e_ms[0])
-            cells[path] = means[path] if math.isfinite(means[path]) else f"all {runs} diverged"
-            if diverged and math.isfinite(means[path]):
+            if not math.isfinite(means[path]):
+                cells[path] = f"all {runs} diverged"
+            elif diverged:
                 cells[path] = f"{means[path]:.4g} ({diverged} of {runs} diverged)"
+            else:
+                cells[path] = means[path]
         ratio = means["square"] / means["spiral"] if all(map(math.isfinite, means.values())) else ""
         rows.append((noise, cells["spiral"], cells["square"], ratio))
     paper = PAPER_SQUARE["pid"] / PAPER_E_MS["pid"][0]

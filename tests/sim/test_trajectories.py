@@ -10,7 +10,7 @@ import pytest
 from sim.errors import InvalidParameter, OutOfReach
 from sim.kinematics import HOME, inverse_kinematics, jacobian
 from sim.robot import Robot
-from sim.trajectories import TRAJECTORIES, Trajectory, check_duration, make_trajectory
+from sim.trajectories import TRAJECTORIES, Trajectory, check_duration, make_trajectory, path_length
 from tests.helpers.plant import PATH_PARAMS
 
 
@@ -346,3 +346,10 @@ def test_a_path_too_long_is_refused_before_it_is_sampled(kind, params, field):
         check_duration(kind, params, at_most=60.0)
     assert error.value.field == field
     check_duration(kind, {}, at_most=60.0)  # the defaults last 2 s
+
+
+@pytest.mark.parametrize("kind", ["sine", "spiral", "square", "random"])
+def test_a_paths_length_is_known_before_it_is_sampled(kind):
+    path = make_trajectory(kind)
+    assert path_length(kind, {}) == pytest.approx(path.t[-1] + path.sample_time)
+    assert path_length("square", {"segment_time": 3.0}) == 12.0 and path_length("spiral", {"duration": "x"}) is None
