@@ -31,7 +31,7 @@ from report.study.jobs import JobCache, ProcessTuning, spec_key, tune_specs
 from report.study.parts import first_conditions
 from report.study.plan import VARIANTS, Condition
 from report.study.search import SEARCH_VARIANTS
-from sim.trajectories import path_length
+from sim.path_length import path_length
 
 
 def jobs(study: Study, operating: float) -> dict[str, list[dict]]:

@@ -15,7 +15,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from sim.trajectories import path_length
+from sim.path_length import path_length
 from workers.spec.jobspec import JobSpec
 from workers.spec.records import HistoryRow, TuningResult
 

@@ -9,8 +9,9 @@ import pytest
 
 from sim.errors import InvalidParameter, OutOfReach
 from sim.kinematics import HOME, inverse_kinematics, jacobian
+from sim.path_length import check_duration, path_length
 from sim.robot import Robot
-from sim.trajectories import TRAJECTORIES, Trajectory, check_duration, make_trajectory, path_length
+from sim.trajectories import TRAJECTORIES, Trajectory, make_trajectory
 from tests.helpers.plant import PATH_PARAMS
 
 

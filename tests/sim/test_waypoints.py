@@ -12,7 +12,8 @@ import pytest
 import sim
 from sim.errors import InvalidParameter, OutOfReach
 from sim.names import MAX_WAYPOINTS
-from sim.trajectories import check_duration, make_trajectory, waypoint_spline
+from sim.path_length import check_duration
+from sim.trajectories import make_trajectory, waypoint_spline
 from tests.helpers.plant import STABLE, WAYPOINTS, per_joint
 
 ROWS = np.array(WAYPOINTS)

@@ -19,7 +19,7 @@ from pydantic import BaseModel, ConfigDict
 
 import sim
 from sim.kinematics import euler_rate_matrix, jacobian
-from sim.trajectories import check_duration
+from sim.path_length import check_duration
 
 from ..errors import InvalidSpec
 from ..spec.jobspec import MAX_DURATION, JobSpec

@@ -23,7 +23,7 @@ import pydantic
 
 import sim
 from sim.names import MAX_MARGIN_DELAY_SAMPLES
-from sim.trajectories import check_duration
+from sim.path_length import check_duration
 
 from ..errors import InvalidSpec
 from ..spec.base import SEED_MAX
