@@ -2,7 +2,8 @@
 
 The default job (`workers.run` of `{"ga": {"seed": S}}`, no store) runs in this process `repeat`
 times with its result's margins and drift (`workers.tuning.margins.with_margins`, as the tuner
-calls it) and `repeat` times with them left out (the tuner's result as it was before them),
+calls it, and `start_margins`, which starts them beside the last generation's rest) and `repeat`
+times with them left out (the tuner's result as it was before them),
 alternately, so that a change of the machine's load touches both. Printed: every wall time and CPU
 time (this process's, `time.process_time`: what the job itself used, whatever else the machine
 runs), the medians, the differences of the medians, and the time of the margins and drift alone in
@@ -24,6 +25,10 @@ def _left_out(spec, scenario, result):
     return result
 
 
+def _not_started(spec, scenario, gains):
+    return None
+
+
 def _one(spec, *, margins: bool) -> dict[str, float]:
     real = tuner_module.with_margins
     inside = {"wall": 0.0, "cpu": 0.0}
@@ -37,12 +42,15 @@ def _one(spec, *, margins: bool) -> dict[str, float]:
             inside["cpu"] += time.process_time() - cpu
 
     tuner_module.with_margins = timed if margins else _left_out
+    real_start = tuner_module.start_margins  # the last generation's best starts its margins early
+    tuner_module.start_margins = real_start if margins else _not_started
     try:
         wall, cpu = time.perf_counter(), time.process_time()
         _, result = workers.run(spec)
         out = {"wall": time.perf_counter() - wall, "cpu": time.process_time() - cpu}
     finally:
         tuner_module.with_margins = real
+        tuner_module.start_margins = real_start
     assert (result.margins is not None) is margins
     return {**out, "margins wall": inside["wall"], "margins cpu": inside["cpu"]}
 

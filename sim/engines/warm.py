@@ -4,8 +4,9 @@ A worker calls `load_kernel` before it claims its first job, so that no job wait
 and the worker's log says when it compiled (`workers.runtime.process`); `python -m sim.engines.warm`
 does the same and prints the line (the quickstart, CI and the Docker image run it). It also makes the
 margin bound's kernels ready (`load_margin_kernels`: `sim.margins.bound_kernels`,
-`sim.margins.bound_stability`), so that a job with a margin constraint finds them in the cache
-rather than compiling them (half a minute) inside its first generation. Importing this module
+`sim.margins.bound_stability`, and the margins' eigenvalues, `sim.margins.eigen`), so that a job
+with a margin constraint finds them in the cache rather than compiling them (half a minute) inside
+its first generation. Importing this module
 loads numba and the kernel's module (not the compiled kernel itself, nor the margins' modules).
 """
 
@@ -69,9 +70,10 @@ def load_kernel() -> KernelLoad:
 
 
 def _margin_kernels() -> list:
-    from sim.margins import bound_kernels, bound_stability
+    from sim.margins import bound_kernels, bound_stability, eigen
 
     return [
+        eigen._dgeev,  # the reported margins' eigenvalues (`sim.margins.stability`), and the bound's
         bound_kernels.loop_factors,
         bound_kernels.grid_extremes,
         bound_kernels.point_alphas,
@@ -92,9 +94,11 @@ def load_margin_kernels() -> KernelLoad:
 
     from sim import Robot, Scenario
     from sim.controllers.registry import controller as declaration
+    from sim.margins.eigen import eigenvalues
     from sim.margins.population import PopulationMargins
 
     start = time.perf_counter()
+    eigenvalues(np.eye(3))
     box = declaration("model_based").boxes[""]
     gains = np.array([10.0 ** (0.5 * (low + high)) for low, high in box.values()])
     sets = np.broadcast_to(gains[None, :, None], (2, gains.size, 6))

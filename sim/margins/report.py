@@ -8,6 +8,8 @@ factor range and the delay margin (`sim.margins.stability`). docs/model.md, "Sta
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 from threadpoolctl import ThreadpoolController
 
@@ -37,6 +39,9 @@ _BLAS = ThreadpoolController()
 Their small matrices gain nothing from BLAS threads, and on two cores that are busy (a worker per
 core, or the stability module's own two threads) the threads' spinning made eigenvalues of 180-state
 matrices ten times slower."""
+
+_BESIDE = ThreadPoolExecutor(max_workers=1, thread_name_prefix="margins")
+"""The thread the factor range runs in beside the sweep (`_margins`)."""
 
 MULTI_ROUNDS = 3
 """Rounds of candidates at most: the screening bound is loose (up to √6), so proving the grid's
@@ -206,13 +211,16 @@ def _margins(scenario, plant, loop, sets) -> list[dict]:
         )
     if not rows.size:
         return out
+    # the factor range reads only the closed loop's eigenvalues: it runs beside the frequency sweep
+    # (LAPACK and numpy's batched kernels release the GIL), so a job's end waits for the longer of the two
+    factors = _BESIDE.submit(factor_range, loop, rows)
     omega = grid(plant.sample_time)
     swept = sweep(loop, omega, rows)
     alpha, pose = _refined_disk(loop, omega, rows, swept)
     gm = _refined_crossing(loop, omega, rows, swept.gm, "gm")
     pm = _refined_crossing(loop, omega, rows, swept.pm, "pm")
     multi = _multiloop(loop, omega, rows, swept.multi)
-    k_min, k_max = factor_range(loop, rows)
+    k_min, k_max = factors.result()
     tau = crossing_delays(loop, omega, rows, swept.above)
     delays = delay_margin(loop, rows, swept.delay / plant.sample_time, swept.delay_pose, tau)
     for i, n in enumerate(rows):

@@ -15,10 +15,9 @@ longer one.
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
-
 import numpy as np
 
+from .eigen import spectral_radii
 from .loop import Loop
 
 __all__ = ["spectral_radius", "factor_range", "delay_margin", "FACTOR_LIMITS", "MAX_EXTRA_DELAY"]
@@ -32,24 +31,11 @@ MAX_EXTRA_DELAY = 200
 TOLERANCE = 1e-9
 """Relative width in k at which the factor's root stops (|Δ log k| ≤ this)."""
 
-_POOL = ThreadPoolExecutor(max_workers=2)  # LAPACK releases the GIL: the two cores share the eigenvalues
-
-
-def _radius(matrices: np.ndarray) -> np.ndarray:
-    """max |eig| of (..., n, n) -> (...)."""
-    flat = matrices.reshape((-1,) + matrices.shape[-2:])
-    if flat.shape[0] < 8:
-        values = np.linalg.eigvals(flat)
-    else:
-        halves = np.array_split(flat, 2)
-        values = np.concatenate(list(_POOL.map(np.linalg.eigvals, halves)))
-    return np.abs(values).max(axis=-1).reshape(matrices.shape[:-2])
-
 
 def spectral_radius(loop: Loop, factor=1.0, extra_delay: int = 0, *, pairs=None) -> np.ndarray:
     """ρ of the closed loop (N, P) for loop-gain factor(s) `factor` ((N,) or a number) and `extra_delay`
     samples; with `pairs` (N,) pose indices, (N, 1) at each gain set's own pose."""
-    return _radius(loop.closed(factor, extra_delay, pairs=pairs))
+    return spectral_radii(loop.closed(factor, extra_delay, pairs=pairs))  # numpy's eigenvalues, on both cores
 
 
 def _subset(loop: Loop, rows: np.ndarray) -> Loop:

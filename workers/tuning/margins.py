@@ -13,16 +13,20 @@ drift is still measured, and the job's warnings say why (`workers.runtime.outcom
 
 They are computed once, when a job ends: the tuner's result has them (`with_margins`) and its
 last front each point's (`front_with_margins`), so the generations pay nothing for them and the
-fronts of the generations before have none. A pareto job's result is one of its front's points:
-the two share each gain set's margins, computed for whichever asks first (`_known`, held while the
-job's scenario lives), which are the same numbers either way, since a gain set's margins do not
-depend on the others computed beside it.
+fronts of the generations before have none. The last generation's best starts computing them as
+soon as it is known (`start_margins`, in a thread of its own), beside the main thread's last
+validation, history row and drift: they are numpy's and LAPACK's work, which leave the GIL, and the
+engine's calls leave it too, so the job's end waits for the longer of the two, not for both. A
+pareto job's result is one of its front's points: the two share each gain set's margins, computed
+for whichever asks first (`_known`, held while the job's scenario lives), which are the same
+numbers either way, since a gain set's margins do not depend on the others computed beside it.
 """
 
 from __future__ import annotations
 
 import weakref
 from collections.abc import Mapping, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import numpy as np
 
@@ -35,7 +39,7 @@ from ..spec.jsonable import finite_json
 from ..spec.margins import GainDrift, LoopMargins
 from ..spec.records import FrontPoint, TuningResult
 
-__all__ = ["loop_margins", "gain_drift", "with_margins", "front_with_margins", "margins_computed"]
+__all__ = ["loop_margins", "gain_drift", "with_margins", "front_with_margins", "margins_computed", "start_margins"]
 
 
 def margins_computed(scenario: sim.Scenario) -> bool:
@@ -79,10 +83,45 @@ KNOWN_MAX = 1024
 """Gain sets kept per scenario at most (a front is at most a population)."""
 
 
+_pending: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""scenario -> {key as in `_known`: the `Future` of that gain set's `LoopMargins`}, for `start_margins`."""
+
+_AHEAD = ThreadPoolExecutor(max_workers=1, thread_name_prefix="margins")
+
+
+def _key(spec: JobSpec, gains: np.ndarray) -> tuple:
+    """The key of one gain set (G, 6) in `_known` and `_pending`."""
+    return spec.margins.pose_step, tuple(spec.gain_names), np.ascontiguousarray(gains).tobytes()
+
+
+def start_margins(spec: JobSpec, scenario: sim.Scenario, gains: np.ndarray) -> None:
+    """Start computing the margins of one gain set `gains` (G, 6) [SI per joint] on `scenario` in a
+    thread of their own, for `with_margins` and `front_with_margins` to take when they ask for them
+    (the same numbers as computed there: a gain set's margins do not depend on when or beside what).
+    Nothing where the scenario has no margins or they are known or started already."""
+    if not margins_computed(scenario):
+        return
+    gains = np.array(gains, dtype=float)
+    key = _key(spec, gains)
+    pending = _pending.setdefault(scenario, {})
+    if key in pending or key in _known.get(scenario, {}):
+        return
+    pending[key] = _AHEAD.submit(lambda: loop_margins(spec, scenario, gains[None])[0])
+
+
+def _take_pending(scenario: sim.Scenario, known: dict) -> None:
+    """Move the margins started on `scenario` (`start_margins`) into `known`, waiting for any still running
+    (an error of theirs is raised here, as it would have been had they been computed here)."""
+    started: dict[tuple, Future] = _pending.pop(scenario, {})
+    for key, future in started.items():
+        known[key] = future.result()
+
+
 def _shared(spec: JobSpec, scenario: sim.Scenario, gains: np.ndarray) -> list[LoopMargins]:
     """`loop_margins` of `gains` (N, G, 6), computed only for the gain sets not yet computed on `scenario`."""
     known = _known.setdefault(scenario, {})
-    keys = [(spec.margins.pose_step, tuple(spec.gain_names), np.ascontiguousarray(one).tobytes()) for one in gains]
+    _take_pending(scenario, known)
+    keys = [_key(spec, one) for one in gains]
     missing = [i for i, key in enumerate(keys) if key not in known]
     if len(known) + len(missing) > KNOWN_MAX:
         known.clear()

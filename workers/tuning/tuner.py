@@ -45,7 +45,7 @@ from ..spec.records import FrontPoint, HistoryRow, TuningResult, ValidationResul
 from ..versions import PACKAGE, distribution_version
 from . import unpickle
 from .margin_bound import with_reported_shortfall
-from .margins import front_with_margins, with_margins
+from .margins import front_with_margins, start_margins, with_margins
 from .metrics import Figures
 from .optimisers.registry import make_optimiser
 from .problem import GainLayout, TuningProblem
@@ -161,6 +161,8 @@ class Tuner:
         self.generation += 1
         self._shown = self._showing()
         self._elapsed_shown = self.elapsed_s
+        if self.done:  # the result's gains are known: their margins compute beside what is left to do
+            start_margins(self.spec, self.scenario, self.figures.gains(self._best[0]))
         fields = self._row_fields(simulated)
         self._validate_best()
         return HistoryRow(**fields, validation_cost=self._validation_cost)

@@ -37,15 +37,17 @@ from .templates.layout import (
     N_GAINS,
     N_STATES,
     N_TRACKS,
+    NARROW_LANES,
     OFFSETS,
     PARAMETERS,
     ROWS,
     SLOTS,
     TRACKS,
     Source,
+    block_width,
 )
 from .templates.legs import emit_coulomb, emit_prepare, emit_trig
-from .templates.loop import HELPERS, emit_block, emit_sample
+from .templates.loop import HELPERS, emit_block, emit_entry, emit_pin, emit_sample
 from .templates.solve import emit_finish, emit_rk
 
 KERNEL_PATH = Path(__file__).with_name("_kernel.py")
@@ -61,7 +63,8 @@ def render() -> str:
     src(f"Blocks of LANES = {LANES} lanes, a lane one individual on one scenario; a block's state is one flat")
     src("float64 workspace, quantity q of lane j at ws[q * LANES + j] (offsets W_*), the lane's scenario")
     src("parameters included. Each pass is one loop over the lanes with straight-line code, vectorised")
-    src("across lanes; no value ever crosses lanes.")
+    src("across lanes; no value ever crosses lanes. Every pass is written out again for narrow blocks of")
+    src(f"NARROW_LANES = {NARROW_LANES} lanes (the functions named _4), the same operations on each lane.")
     src('"""')
     src()
     src("import math")
@@ -70,6 +73,7 @@ def render() -> str:
     src("from numba import njit, prange")
     src()
     src(f"LANES = {LANES}")
+    src(f"NARROW_LANES = {NARROW_LANES}")
     src("PI = math.pi")
     src("TWO_PI = 2.0 * math.pi")
     src("RAD_TO_DEG = 180.0 / math.pi")
@@ -120,13 +124,17 @@ def render() -> str:
     src("WS_SIZE = WS_ROWS * LANES")
     src(HELPERS.format(jit=JIT, inline_jit=INLINE_JIT))
     src()
-    emit_trig(src)
-    emit_prepare(src)
-    emit_coulomb(src)
-    emit_finish(src)
-    emit_rk(src)
-    emit_sample(src)
-    emit_block(src)
+    for width in (LANES, NARROW_LANES):  # the passes of full blocks, then of narrow ones
+        with block_width(width):
+            emit_pin(src)
+            emit_trig(src)
+            emit_prepare(src)
+            emit_coulomb(src)
+            emit_finish(src)
+            emit_rk(src)
+            emit_sample(src)
+            emit_block(src)
+    emit_entry(src)
     text = src.text()
     while text.endswith("\n\n"):
         text = text[:-1]

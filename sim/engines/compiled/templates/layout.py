@@ -15,12 +15,42 @@ controllers' laws) be called on symbols, so the kernel's code is that very defin
 
 from __future__ import annotations
 
+import contextlib
 import re
 
 from ....controllers.registry import REGISTRY
 
 LANES = 8
 """Individuals per block: one AVX-512 register or two AVX2 registers of float64."""
+
+NARROW_LANES = 4
+"""Individuals per narrow block: the few lanes past the last full block, and a full block's worth split
+in two where the threads' shares would otherwise differ by a block (`sim.engines.compiled.schedule`).
+The kernel's passes are written out for both widths; a lane's arithmetic is the same in either."""
+
+_widths = [LANES]
+
+
+@contextlib.contextmanager
+def block_width(lanes: int):
+    """Within it, the templates write the passes of blocks of `lanes` lanes (`lanes()`, `named`)."""
+    _widths.append(lanes)
+    try:
+        yield
+    finally:
+        _widths.pop()
+
+
+def lanes() -> int:
+    """The lanes of the blocks whose passes are being written (`LANES` unless inside `block_width`)."""
+    return _widths[-1]
+
+
+def named(function: str) -> str:
+    """The name of a lane-wide function for the width being written: `function` for full blocks,
+    `function_4` for blocks of 4 lanes."""
+    return function if lanes() == LANES else f"{function}_{lanes()}"
+
 
 # A scenario's constants as a flat parameter vector: name -> meaning. `sim.engines.compiled.robot_parameters`
 # fills it from the plant.
@@ -150,14 +180,14 @@ PARAM_INDEX = {name: i for i, (name, _) in enumerate(PARAMETERS)}
 
 def w(slot: str, row: int = 0) -> str:
     """Source text of lane j's element of row `row` of a workspace slot: a literal offset plus j."""
-    return f"ws[{(OFFSETS[slot] + row) * LANES} + j]"
+    return f"ws[{(OFFSETS[slot] + row) * lanes()} + j]"
 
 
 _LITERAL_ACCESS = re.compile(r"ws\[(\d+) \+ j\]")
 
 
 def _slot_name(offset: int) -> str:
-    row = offset // LANES
+    row = offset // lanes()
     for name, rows, _ in SLOTS:
         if OFFSETS[name] <= row < OFFSETS[name] + rows:
             return f"{name}[{row - OFFSETS[name]}]" if rows > 1 else name

@@ -9,7 +9,7 @@ libm call, kept out of the vectorised stage pass, and a block without Coulomb fr
 
 from __future__ import annotations
 
-from .layout import JIT, LANES, PARAMETERS, SAMPLE_PARAMETERS, Source, load_parameters, w
+from .layout import JIT, PARAMETERS, SAMPLE_PARAMETERS, Source, lanes, load_parameters, named, w
 from .solve import emit_bias, emit_cholesky, emit_mass_matrix
 
 ANGLES = ("roll", "pitch", "yaw")
@@ -18,10 +18,10 @@ TRIG_NAMES = ("cr", "sr", "cp", "sp", "cy", "sy")
 
 def emit_trig(src: Source):
     src(f"@{JIT}")
-    src("def _trig(ws):")
+    src(f"def {named('_trig')}(ws):")
     src.indent()
     src('"""cos and sin of roll, pitch, yaw of the stage pose XS into TRIG: the only libm calls of a stage."""')
-    src(f"for j in range({LANES}):")
+    src(f"for j in range({lanes()}):")
     src.indent()
     for a, angle in enumerate(ANGLES):
         src(f"{angle} = {w('XS', 3 + a)}")
@@ -35,7 +35,7 @@ def emit_trig(src: Source):
 
 def emit_prepare(src: Source):
     src(f"@{JIT}")
-    src("def _prepare(ws):")
+    src(f"def {named('_prepare')}(ws):")
     src.indent()
     src('"""Leg kinematics, mass matrix (Cholesky factor) and bias at the stage state (XS, VS).')
     src("")
@@ -43,7 +43,7 @@ def emit_prepare(src: Source):
     src("MARGIN, RHO2, JV, T0, RHS0, CHOL, CHOLINV, each lane with its own robot (rows P).")
     src("Out-of-reach legs give NaN, never an exception.")
     src('"""')
-    src(f"for j in range({LANES}):")
+    src(f"for j in range({lanes()}):")
     src.indent()
     names = [name for name, _ in PARAMETERS if name not in SAMPLE_PARAMETERS]
     load_parameters(src, names)
@@ -151,12 +151,12 @@ def emit_leg(src: Source, i: int):
 
 def emit_coulomb(src: Source):
     src(f"@{JIT}")
-    src("def _coulomb(ws):")
+    src(f"def {named('_coulomb')}(ws):")
     src.indent()
     src('"""Coulomb friction: T0 -= τ_c tanh(ψ\'/v) for each leg at the stage state (PSID), each lane with its')
     src("own τ_c and v (a lane without Coulomb friction subtracts 0, which changes no bit of T0).")
     src('"""')
-    src(f"for j in range({LANES}):")
+    src(f"for j in range({lanes()}):")
     src.indent()
     load_parameters(src, ("coulomb", "coulomb_velocity"))
     for i in range(6):

@@ -15,14 +15,14 @@ from __future__ import annotations
 
 from ....cost import sample_cost, squared_sum
 from .control import emit_control
-from .layout import JIT, LANES, N_GAINS, N_STATES, PARAM_INDEX, Source, Terms, track, w
+from .layout import JIT, LANES, N_GAINS, N_STATES, NARROW_LANES, PARAM_INDEX, Source, Terms, lanes, named, track, w
 
 
 def emit_sample(src: Source):
     src(f"@{JIT}")
     src(
-        "def _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, record, rec_X, rec_psi,"
-        " rec_tau, rec_measured):"
+        f"def {named('_sample')}(ws, k, start, n, scenarios, controller, dt, table, tracks, history, record, rec_X,"
+        " rec_psi, rec_tau, rec_measured):"
     )
     src.indent()
     src('"""Sample k of the closed loop for each lane (sim.engines.numpy.run, steps 1-3).')
@@ -31,19 +31,19 @@ def emit_sample(src: Source):
     src("ψ(k-1), the divergence test, the cost sums, the measurement (noise, encoder, delay: sim.sensor),")
     src("the controller, the actuator lag and the clipped torque TAU. A lane")
     src("that diverges records k in KDIV; from then on its state is pinned to the reference with zero")
-    src("torque so that it computes only finite, harmless numbers. Lanes start..start+LANES-1 are")
+    src(f"torque so that it computes only finite, harmless numbers. Lanes start..start+{lanes() - 1} are")
     src("lanes start… of the batch, of scenarios `scenarios`; those ≥ n are padding and record nothing.")
-    src("history: the block's delay line, measurement of slot q, joint i, lane j at (q * 6 + i) * LANES + j.")
+    src(f"history: the block's delay line, measurement of slot q, joint i, lane j at (q * 6 + i) * {lanes()} + j.")
     src("Returns (lanes alive, lanes that diverged at this sample).")
     src('"""')
     src("alive = 0")
     src("died = 0")
-    src(f"for j in range({LANES}):")
+    src(f"for j in range({lanes()}):")
     src.indent()
     src("s = scenarios[j]")
     src(f"if {w('ALIVE')} == 0.0:")
     src.indent()
-    src("_pin(ws, j, s, k, tracks)")
+    src(f"{named('_pin')}(ws, j, s, k, tracks)")
     src("continue")
     src.dedent()
     for i in range(6):
@@ -69,7 +69,7 @@ def emit_sample(src: Source):
     src(f"{w('ALIVE')} = 0.0")
     src(f"{w('KDIV')} = k")
     src("died += 1")
-    src("_pin(ws, j, s, k, tracks)")
+    src(f"{named('_pin')}(ws, j, s, k, tracks)")
     src("continue")
     src.dedent()
     src("alive += 1")
@@ -126,15 +126,30 @@ def emit_measurement(src: Source):
     src(f"delay = int({w('P', PARAM_INDEX['delay_samples'])})")
     src("if delay != 0:")
     src.indent()
-    src(f"slot = (k % (delay + 1)) * 6 * {LANES} + j")
-    src(f"back = (max(k - delay, 0) % (delay + 1)) * 6 * {LANES} + j")
+    src(f"slot = (k % (delay + 1)) * 6 * {lanes()} + j")
+    src(f"back = (max(k - delay, 0) % (delay + 1)) * 6 * {lanes()} + j")
     for i in range(6):
-        src(f"history[slot + {i * LANES}] = m{i}")
+        src(f"history[slot + {i * lanes()}] = m{i}")
     for i in range(6):
-        src(f"m{i} = history[back + {i * LANES}]")
+        src(f"m{i} = history[back + {i * lanes()}]")
     src.dedent()
     for i in range(6):
         src(f"e{i} = {track('PSI_REF', i)} - m{i}")
+
+
+def emit_pin(src: Source):
+    src(f"""@{JIT}
+def {named("_pin")}(ws, j, s, k, tracks):
+    \"\"\"Hold a diverged lane j (of scenario s) at the reference state of sample k with zero torque: its
+    numbers stay finite (no NaN, inf or subnormal slows the block down) and are never reported.\"\"\"
+    for a in range(6):
+        ws[(W_X + a) * {lanes()} + j] = tracks[s, k, X_REF, a]
+        ws[(W_XS + a) * {lanes()} + j] = tracks[s, k, X_REF, a]
+        ws[(W_V + a) * {lanes()} + j] = tracks[s, k, XD_REF, a]
+        ws[(W_VS + a) * {lanes()} + j] = tracks[s, k, XD_REF, a]
+        ws[(W_TAU + a) * {lanes()} + j] = 0.0
+""")
+    src()
 
 
 def emit_lag(src: Source):
@@ -152,18 +167,6 @@ def emit_lag(src: Source):
 
 
 HELPERS = '''
-@{jit}
-def _pin(ws, j, s, k, tracks):
-    """Hold a diverged lane j (of scenario s) at the reference state of sample k with zero torque: its
-    numbers stay finite (no NaN, inf or subnormal slows the block down) and are never reported."""
-    for a in range(6):
-        ws[(W_X + a) * LANES + j] = tracks[s, k, X_REF, a]
-        ws[(W_XS + a) * LANES + j] = tracks[s, k, X_REF, a]
-        ws[(W_V + a) * LANES + j] = tracks[s, k, XD_REF, a]
-        ws[(W_VS + a) * LANES + j] = tracks[s, k, XD_REF, a]
-        ws[(W_TAU + a) * LANES + j] = 0.0
-
-
 @{jit}
 def _clip(value, limit):
     """value clipped to [-limit, limit]; NaN stays NaN, as with numpy.clip."""
@@ -203,82 +206,90 @@ def _fuzzy(E, DE, table):
 
 def emit_block(src: Source):
     # a lane's controller state starts at 0 and its gains are rows of `gains`, as many as the registry needs
-    states = "".join(f"            ws[(W_C{r} + a) * LANES + j] = 0.0\n" for r in range(N_STATES))
-    gains = "".join(f"            ws[(W_G{r} + a) * LANES + j] = gains[{r}, g, a]\n" for r in range(N_GAINS))
+    width = lanes()
+    states = "".join(f"            ws[(W_C{r} + a) * {width} + j] = 0.0\n" for r in range(N_STATES))
+    gains = "".join(f"            ws[(W_G{r} + a) * {width} + j] = gains[{r}, g, a]\n" for r in range(N_GAINS))
+    trig, prepare, sample, coulomb, finish, rk = (
+        named(f) for f in ("_trig", "_prepare", "_sample", "_coulomb", "_finish", "_rk")
+    )
     src(f'''@{JIT}
-def _block(ws, scenarios, history, start, n, lane_scenario, p, table, controller, dt, gains, tracks, record, rec_X,
-           rec_psi, rec_tau, rec_measured, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated):
-    """The closed loop of lanes start…min(start + LANES, n) - 1 over all K samples.
+def {named("_block")}(ws, scenarios, history, start, n, lane_scenario, p, table, controller, dt, gains, tracks, record,
+           rec_X, rec_psi, rec_tau, rec_measured, cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq,
+           saturated):
+    """The closed loop of lanes start…min(start + {width}, n) - 1 over all K samples, a block of {width} lanes.
 
     The lanes past n are padding: copies of lane n - 1, computed and discarded, so that every
-    pass runs over full blocks and a lane's bits never depend on its neighbours. scenarios: (LANES,)
+    pass runs over full blocks and a lane's bits never depend on its neighbours. scenarios: ({width},)
     filled here with the block's lane -> scenario map; history: the block's delay line. The Coulomb
     pass runs only in a block with a lane that has Coulomb friction.
     """
     K = tracks.shape[1]
     friction = False
-    for j in range({LANES}):
+    for j in range({width}):
         g = min(start + j, n - 1)
         s = lane_scenario[g]
         scenarios[j] = s
         for q in range(N_PARAMETERS):
-            ws[(W_P + q) * LANES + j] = p[s, q]
+            ws[(W_P + q) * {width} + j] = p[s, q]
         if p[s, P_COULOMB] != 0.0:
             friction = True
         for a in range(6):
-            ws[(W_X + a) * LANES + j] = tracks[s, 0, X_REF, a]
-            ws[(W_V + a) * LANES + j] = tracks[s, 0, XD_REF, a]
-            ws[(W_XS + a) * LANES + j] = tracks[s, 0, X_REF, a]
-            ws[(W_VS + a) * LANES + j] = tracks[s, 0, XD_REF, a]
-            ws[(W_PSI + a) * LANES + j] = tracks[s, 0, PSI_REF, a]
-            ws[(W_TAU + a) * LANES + j] = 0.0
-            ws[(W_LAG + a) * LANES + j] = 0.0
-{states}            ws[(W_PEAK + a) * LANES + j] = 0.0
-            ws[(W_TSQ + a) * LANES + j] = 0.0
-{gains}        ws[W_COST * LANES + j] = 0.0
-        ws[W_JSQ * LANES + j] = 0.0
-        ws[W_ALIVE * LANES + j] = 1.0
-        ws[W_KDIV * LANES + j] = K
-        ws[W_SAT * LANES + j] = 0.0
+            ws[(W_X + a) * {width} + j] = tracks[s, 0, X_REF, a]
+            ws[(W_V + a) * {width} + j] = tracks[s, 0, XD_REF, a]
+            ws[(W_XS + a) * {width} + j] = tracks[s, 0, X_REF, a]
+            ws[(W_VS + a) * {width} + j] = tracks[s, 0, XD_REF, a]
+            ws[(W_PSI + a) * {width} + j] = tracks[s, 0, PSI_REF, a]
+            ws[(W_TAU + a) * {width} + j] = 0.0
+            ws[(W_LAG + a) * {width} + j] = 0.0
+{states}            ws[(W_PEAK + a) * {width} + j] = 0.0
+            ws[(W_TSQ + a) * {width} + j] = 0.0
+{gains}        ws[W_COST * {width} + j] = 0.0
+        ws[W_JSQ * {width} + j] = 0.0
+        ws[W_ALIVE * {width} + j] = 1.0
+        ws[W_KDIV * {width} + j] = K
+        ws[W_SAT * {width} + j] = 0.0
     for k in range(K):
-        _trig(ws)
-        _prepare(ws)
-        alive, died = _sample(ws, k, start, n, scenarios, controller, dt, table, tracks, history, record, rec_X,
+        {trig}(ws)
+        {prepare}(ws)
+        alive, died = {sample}(ws, k, start, n, scenarios, controller, dt, table, tracks, history, record, rec_X,
                               rec_psi, rec_tau, rec_measured)
         if alive == 0 or k + 1 == K:
             break
         if died:
             # the lanes just pinned to the reference need their stage-1 kinematics anew
-            _trig(ws)
-            _prepare(ws)
+            {trig}(ws)
+            {prepare}(ws)
         if friction:
-            _coulomb(ws)
-        _finish(ws)
-        _rk(ws, 1, dt)
+            {coulomb}(ws)
+        {finish}(ws)
+        {rk}(ws, 1, dt)
         for stage in range(2, 5):
-            _trig(ws)
-            _prepare(ws)
+            {trig}(ws)
+            {prepare}(ws)
             if friction:
-                _coulomb(ws)
-            _finish(ws)
-            _rk(ws, stage, dt)
-    for j in range(min({LANES}, n - start)):
+                {coulomb}(ws)
+            {finish}(ws)
+            {rk}(ws, stage, dt)
+    for j in range(min({width}, n - start)):
         g = start + j
-        cost_sum[g] = ws[W_COST * LANES + j]
-        joint_sq_deg[g] = ws[W_JSQ * LANES + j]
-        diverged_at[g] = int(ws[W_KDIV * LANES + j])
-        saturated[g] = int(ws[W_SAT * LANES + j])
+        cost_sum[g] = ws[W_COST * {width} + j]
+        joint_sq_deg[g] = ws[W_JSQ * {width} + j]
+        diverged_at[g] = int(ws[W_KDIV * {width} + j])
+        saturated[g] = int(ws[W_SAT * {width} + j])
         for a in range(6):
-            torque_peak[g, a] = ws[(W_PEAK + a) * LANES + j]
-            torque_sq[g, a] = ws[(W_TSQ + a) * LANES + j]
+            torque_peak[g, a] = ws[(W_PEAK + a) * {width} + j]
+            torque_sq[g, a] = ws[(W_TSQ + a) * {width} + j]
+''')
+    src()
 
 
-# nogil: a worker renews its lease from another thread while a generation runs
+def emit_entry(src: Source):
+    src(f'''# nogil: a worker renews its lease from another thread while a generation runs
 @njit(parallel=True, nogil=True, cache=True, error_model="numpy")
 def run_blocks(lane_scenario, p, table, controller, dt, gains, tracks, record, rec_X, rec_psi, rec_tau, rec_measured,
-               cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated):
-    """The closed loops of L lanes, each an individual on a scenario, blocks of LANES in parallel (one task
-    per block).
+               cost_sum, joint_sq_deg, diverged_at, torque_peak, torque_sq, saturated, blocks, first):
+    """The closed loops of L lanes, each an individual on a scenario, in blocks of {LANES} or {NARROW_LANES} lanes, one
+    thread's blocks after each other and the threads in parallel.
 
     lane_scenario: (L,) int64, the scenario s of each lane; p: (S, N_PARAMETERS) the scenarios'
     parameters (PARAMETERS); table: (49,) fuzzy rule outputs; controller: one of the controller
@@ -286,18 +297,28 @@ def run_blocks(lane_scenario, p, table, controller, dt, gains, tracks, record, r
     order (unused rows 0); tracks: (S, K, R, 6) the scenarios' per-sample inputs (TRACKS, then the
     controller's rows of CONTROLLER_TRACKS);
     record: whether to fill rec_X, rec_psi, rec_tau, rec_measured (K, L, 6) (NaN-filled by the caller)
-    or ignore them. Outputs (filled): cost_sum, joint_sq_deg (L,), diverged_at (L,) int64, torque_peak,
-    torque_sq (L, 6), saturated (L,) int64.
+    or ignore them; blocks: (B, 2) int64, each block's first lane and width ({LANES} or {NARROW_LANES}), thread t's
+    blocks at rows first[t]…first[t + 1] - 1 (`sim.engines.compiled.schedule`). Outputs (filled):
+    cost_sum, joint_sq_deg (L,), diverged_at (L,) int64, torque_peak, torque_sq (L, 6), saturated (L,)
+    int64.
     """
     n = gains.shape[1]
     depth = 1  # of the delay line: the longest delay of the scenarios, plus one
     for s in range(p.shape[0]):
         depth = max(depth, int(p[s, P_DELAY_SAMPLES]) + 1)
-    for block in prange((n + {LANES} - 1) // {LANES}):
-        ws = np.empty(WS_SIZE)
-        scenarios = np.empty({LANES}, dtype=np.int64)
-        history = np.empty(depth * 6 * {LANES})
-        _block(ws, scenarios, history, block * {LANES}, n, lane_scenario, p, table, controller, dt, gains, tracks,
-               record, rec_X, rec_psi, rec_tau, rec_measured, cost_sum, joint_sq_deg, diverged_at, torque_peak,
-               torque_sq, saturated)
+    for thread in prange(first.shape[0] - 1):
+        for b in range(first[thread], first[thread + 1]):
+            start, width = blocks[b, 0], blocks[b, 1]
+            end = min(start + width, n)
+            ws = np.empty(WS_ROWS * width)
+            scenarios = np.empty(width, dtype=np.int64)
+            history = np.empty(depth * 6 * width)
+            if width == {LANES}:
+                _block(ws, scenarios, history, start, end, lane_scenario, p, table, controller, dt, gains, tracks,
+                       record, rec_X, rec_psi, rec_tau, rec_measured, cost_sum, joint_sq_deg, diverged_at,
+                       torque_peak, torque_sq, saturated)
+            else:
+                _block_{NARROW_LANES}(ws, scenarios, history, start, end, lane_scenario, p, table, controller, dt,
+                         gains, tracks, record, rec_X, rec_psi, rec_tau, rec_measured, cost_sum, joint_sq_deg,
+                         diverged_at, torque_peak, torque_sq, saturated)
 ''')

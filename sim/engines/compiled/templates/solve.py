@@ -7,7 +7,7 @@ M_v (O'', α) = G - h + J_vᵀ (τ - b ψ') into `_prepare`; `_finish` adds the 
 
 from __future__ import annotations
 
-from .layout import JIT, LANES, Source, w
+from .layout import JIT, Source, lanes, named, w
 
 
 def _tri(a, b):
@@ -79,12 +79,12 @@ def emit_bias(src: Source):
 
 def emit_finish(src: Source):
     src(f"@{JIT}")
-    src("def _finish(ws):")
+    src(f"def {named('_finish')}(ws):")
     src.indent()
     src('"""Pose accelerations ACC of the stage under the held torque TAU: solve M_v (O\'\', α) = rhs')
     src("with the Cholesky factor, then θ'' = E⁻¹ (α - E' θ') (sim.kinematics.euler_rates_from_omega).")
     src('"""')
-    src(f"for j in range({LANES}):")
+    src(f"for j in range({lanes()}):")
     src.indent()
     for i in range(6):
         src(f"s{i} = {w('TAU', i)} + {w('T0', i)}")
@@ -128,7 +128,7 @@ def emit_finish(src: Source):
 
 def emit_rk(src: Source):
     src(f"@{JIT}")
-    src("def _rk(ws, stage, dt):")
+    src(f"def {named('_rk')}(ws, stage, dt):")
     src.indent()
     src('"""RK4 bookkeeping after stage 1…4, in the operation order of sim.engines.numpy.rk4_step: the sums')
     src("SX, SV of k1 + 2 k2 + 2 k3 + k4, the next stage's state XS, VS, and after stage 4 the new X, V.")
@@ -137,7 +137,7 @@ def emit_rk(src: Source):
     src("sixth = dt / 6.0")
     src("if stage == 1:")
     src.indent()
-    src(f"for j in range({LANES}):")
+    src(f"for j in range({lanes()}):")
     src.indent()
     for a in range(6):
         src(f"{w('SX', a)} = {w('VS', a)}")
@@ -149,7 +149,7 @@ def emit_rk(src: Source):
     src("elif stage == 2 or stage == 3:")
     src.indent()
     src("step = half if stage == 2 else dt")
-    src(f"for j in range({LANES}):")
+    src(f"for j in range({lanes()}):")
     src.indent()
     for a in range(6):
         src(f"{w('SX', a)} = {w('SX', a)} + 2.0 * {w('VS', a)}")
@@ -160,7 +160,7 @@ def emit_rk(src: Source):
     src.dedent()
     src("else:")
     src.indent()
-    src(f"for j in range({LANES}):")
+    src(f"for j in range({lanes()}):")
     src.indent()
     for a in range(6):
         src(f"x_new = {w('X', a)} + sixth * ({w('SX', a)} + {w('VS', a)})")

@@ -49,14 +49,19 @@ def test_expressions_keep_the_order_of_evaluation():
 
 
 def test_each_controller_code_is_a_branch_of_its_law():
-    """One `controller == CODE` branch per controller and form, no catch-all; each code's constant and key."""
+    """One `controller == CODE` branch per controller and form in each block width's sample pass, no
+    catch-all; each code's constant and key."""
     text = Path(_kernel.__file__).read_text()
+    widths = 2  # `_sample` for full blocks, `_sample_4` for narrow ones
     assert len(CONTROLLER_CODES) == len(_kernel.CONTROLLER_KEYS) == len(sim.names.DEFAULT_BOXES)
     for code, (name, controller, form) in enumerate(CONTROLLER_CODES):
         assert getattr(_kernel, name) == code and _kernel.CONTROLLER_KEYS[code] == (controller, form)
-        assert text.count(f"if controller == {name}:") == 1
-    sample = text[text.index("def _sample(") : text.index("def _block(")]
-    assert "else:" not in sample.split("if controller ==", 1)[1].split("tau_max =", 1)[0]
+        assert text.count(f"if controller == {name}:") == widths
+    for sample in (
+        text[text.index("def _sample(") : text.index("def _block(")],
+        text[text.index("def _sample_4(") : text.index("def _block_4(")],
+    ):
+        assert "else:" not in sample.split("if controller ==", 1)[1].split("tau_max =", 1)[0]
     # the gain and state rows are sized from the registry
     assert _kernel.N_GAINS == max(len(d.gains) for d in REGISTRY.values())
     assert _kernel.N_STATES == max(len(d.states) for d in REGISTRY.values())
