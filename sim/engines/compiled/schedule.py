@@ -25,7 +25,7 @@ __all__ = ["NARROW_COST", "schedule"]
 
 NARROW_COST = 0.73
 """A narrow block's time against a full one's: 4.0 ms against 5.5 ms for the default job's lanes on
-the spiral, measured on a Zen 5 core (`benchmarks/kernel_schedule.py`)."""
+the spiral, measured on a Zen 5 core (`benchmarks/kernel_schedule.py` prints it; 0.68–0.73 there)."""
 
 
 def _makespan(widths: list[int], threads: int) -> tuple[float, list[int]]:
