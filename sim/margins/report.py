@@ -94,23 +94,28 @@ def _refined_disk(loop: Loop, omega, rows, swept):
     return np.minimum(refined.reshape(n, J), grid_alpha), pose
 
 
-def _refined_crossing(loop: Loop, omega, rows, chosen, kind: str):
-    """The chosen crossover of each gain set and joint refined by bisection: GM [dB] or PM [deg], (n, 6)."""
-    n, J, _ = chosen.shape
+def _refined_crossings(loop: Loop, omega, rows, gm, pm):
+    """The chosen crossovers of each gain set and joint refined by bisection, the phase crossovers `gm` and
+    the gain crossovers `pm` ((n, 6, 3) each, `Sweep.gm`, `Sweep.pm`) in one loop over both: (GM [dB], PM
+    [deg]), (n, 6) each, inf where there is none. Each point's bisection is its own (a point whose ends
+    no longer move stays where it is while the others go on), so the two kinds share the calls alone."""
+    n, J, _ = gm.shape
+    chosen = np.concatenate([gm, pm])  # (2n, 6, 3): the phase crossovers, then the gain crossovers
     pose, index = chosen[..., 0].astype(int), chosen[..., 1].astype(int)
     found = pose >= 0
-    out = np.full((n, J), np.inf)
+    out = np.full((2 * n, J), np.inf)
     if not np.any(found):
-        return out
-    gains = np.repeat(rows, J).reshape(n, J)[found]
-    poses, joints, index = pose[found], np.broadcast_to(np.arange(J), (n, J))[found], index[found]
+        return out[:n], out[n:]
+    gains = np.tile(np.repeat(rows, J).reshape(n, J), (2, 1))[found]
+    phase = np.repeat(np.arange(2 * n) < n, J).reshape(2 * n, J)[found]  # the points refined for the GM
+    poses, joints, index = pose[found], np.broadcast_to(np.arange(J), (2 * n, J))[found], index[found]
 
     def loop_at(w):
         S = point_sensitivity(loop, w, gains, poses)
         return 1.0 / S[np.arange(S.shape[0]), joints, joints] - 1.0
 
     def measure(l):
-        return l.imag if kind == "gm" else np.abs(l) - 1.0
+        return np.where(phase, l.imag, np.abs(l) - 1.0)
 
     a, b = np.log(omega[index]), np.log(omega[index + 1])
     fa = measure(loop_at(np.exp(a)))
@@ -124,12 +129,11 @@ def _refined_crossing(loop: Loop, omega, rows, chosen, kind: str):
             break
         a, fa, b = moved_a, np.where(same, fc, fa), moved_b
     l = loop_at(np.exp(0.5 * (a + b)))
-    if kind == "gm":
-        value = -20.0 * np.log10(np.abs(l))
-    else:
-        value = np.remainder(np.degrees(np.angle(l)), 360.0) - 180.0
-    out[found] = value
-    return out
+    with np.errstate(divide="ignore"):
+        gain_margin = -20.0 * np.log10(np.abs(l))
+    phase_margin = np.remainder(np.degrees(np.angle(l)), 360.0) - 180.0
+    out[found] = np.where(phase, gain_margin, phase_margin)
+    return out[:n], out[n:]
 
 
 def _multiloop(loop: Loop, omega, rows, screen):
@@ -217,8 +221,7 @@ def _margins(scenario, plant, loop, sets) -> list[dict]:
     omega = grid(plant.sample_time)
     swept = sweep(loop, omega, rows)
     alpha, pose = _refined_disk(loop, omega, rows, swept)
-    gm = _refined_crossing(loop, omega, rows, swept.gm, "gm")
-    pm = _refined_crossing(loop, omega, rows, swept.pm, "pm")
+    gm, pm = _refined_crossings(loop, omega, rows, swept.gm, swept.pm)
     multi = _multiloop(loop, omega, rows, swept.multi)
     k_min, k_max = factors.result()
     tau = crossing_delays(loop, omega, rows, swept.above)

@@ -116,9 +116,6 @@ def test_a_pareto_jobs_last_front_has_margins():
 
 def test_a_pareto_jobs_result_and_front_compute_each_gain_sets_margins_once(monkeypatch):
     spec = workers.validate_spec(PARETO)
-    tuner = workers.Tuner(spec)
-    while not tuner.done:
-        tuner.step()
     computed = []
     real = tuning_margins.sim_margins.loop_margins
 
@@ -127,7 +124,11 @@ def test_a_pareto_jobs_result_and_front_compute_each_gain_sets_margins_once(monk
         computed.extend(np.stack([gains[name] for name in spec.gain_names], axis=1).tolist())
         return found
 
+    # counted from the first step: the last one starts the best's margins in a thread of their own
     monkeypatch.setattr(tuning_margins.sim_margins, "loop_margins", counted)
+    tuner = workers.Tuner(spec)
+    while not tuner.done:
+        tuner.step()
     result, front = tuner.result(), tuner.front()
     distinct = {tuple(map(tuple, (point.gains[name] for name in spec.gain_names))) for point in front}
     assert len(computed) == len(distinct)  # the result's gain set is the front's first point's

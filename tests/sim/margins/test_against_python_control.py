@@ -14,7 +14,7 @@ from sim.margins.disk import disk_gain_db, disk_phase_deg, mu_polished, mu_upper
 from sim.margins.frequency import grid, point_sensitivity, sweep
 from sim.margins.linearise import FrozenPlant, hold
 from sim.margins.loop import ControllerForms, Loop
-from sim.margins.report import _refined_crossing, _refined_disk, prepare
+from sim.margins.report import _refined_crossings, _refined_disk, prepare
 from sim.margins.stability import factor_range
 from tests.helpers.plant import STABLE
 
@@ -107,8 +107,7 @@ def test_disk_margins_with_a_lag_and_a_delay_match_python_control():
 def test_classical_margins_match_python_control(name, scale):
     loop = _one_pose(_loop(name, scale), 1)
     swept = sweep(loop, OMEGA, np.array([0]))
-    gm = _refined_crossing(loop, OMEGA, np.array([0]), swept.gm, "gm")[0]
-    pm = _refined_crossing(loop, OMEGA, np.array([0]), swept.pm, "pm")[0]
+    gm, pm = (refined[0] for refined in _refined_crossings(loop, OMEGA, np.array([0]), swept.gm, swept.pm))
     L = _reference_loop(loop)
     for j in (0, 2, 4):
         with warnings.catch_warnings():
@@ -141,7 +140,7 @@ def test_a_discrete_pd_on_a_double_integrator_has_its_analytic_gain_margin():
     real = -c * np.cos(x) / (2 * np.sin(x) ** 2) * (a * np.cos(x) - b * (4 * np.cos(x) ** 3 - 3 * np.cos(x)))
     analytic = 1.0 / abs(real)
     swept = sweep(loop, OMEGA, np.array([0]))
-    gm = _refined_crossing(loop, OMEGA, np.array([0]), swept.gm, "gm")[0]
+    gm = _refined_crossings(loop, OMEGA, np.array([0]), swept.gm, swept.pm)[0][0]
     np.testing.assert_allclose(10 ** (gm / 20), analytic, rtol=1e-9)
     _, k_max = factor_range(loop, np.array([0]))
     assert k_max[0] == pytest.approx(analytic, rel=1e-8)
