@@ -4,7 +4,8 @@ The margins' stability checks (`sim.margins.stability`) are eigenvalues of the c
 matrix at every frozen pose, some sixty batches of 20 matrices of 24 × 24 for one gain set's factor
 range. numpy computes them with LAPACK's dgeev while holding the GIL, so two threads take as long
 as one. Here the same routine (LAPACK's dgeev through numba's binding of SciPy's LAPACK, the
-library numpy's own wrapper calls) runs in a numba function that releases the GIL, and a batch of
+library numpy's own wrapper calls) runs in a numba function that releases the GIL, so that the factor
+range's eigenvalues compute beside the frequency sweep (`sim.margins.report`), and a batch of
 `SPLIT_FROM` matrices or more is split in two halves computed side by side. The input is copied to
 column-major order as numpy's wrapper copies it, so each matrix's eigenvalues are numpy's, bit for
 bit (tests/sim/margins/test_eigen.py); where numba's binding is missing (another numba release),
@@ -35,8 +36,10 @@ except (ImportError, AttributeError):  # pragma: no cover - another numba releas
 
 __all__ = ["eigenvalues", "spectral_radii", "SPLIT_FROM"]
 
-SPLIT_FROM = 8
-"""Matrices in a batch from which it is split between two threads (below, one call is quicker)."""
+SPLIT_FROM = 64
+"""Matrices in a batch from which it is split between two threads. One gain set's poses (20 at the default
+pose step) stay in one call: beside the sweep, the halves' hand-offs cost more than they save
+(`benchmarks/margins_threads.py`)."""
 
 _POOL = ThreadPoolExecutor(max_workers=2, thread_name_prefix="eigen")
 

@@ -29,7 +29,7 @@ def test_the_eigenvalues_are_numpys_bit_for_bit(closed_loops):
         np.testing.assert_array_equal(eigen.spectral_radii(matrices), np.abs(expected).max(axis=-1))
 
 
-@pytest.mark.parametrize("count", [1, eigen.SPLIT_FROM - 1, eigen.SPLIT_FROM, 33])
+@pytest.mark.parametrize("count", [1, eigen.SPLIT_FROM - 1, eigen.SPLIT_FROM, 2 * eigen.SPLIT_FROM + 1])
 def test_a_batch_split_between_threads_or_not_gives_the_same_numbers(count, rng):
     matrices = rng.standard_normal((count, 9, 9))
     np.testing.assert_array_equal(eigen.eigenvalues(matrices), np.linalg.eigvals(matrices).astype(complex))
