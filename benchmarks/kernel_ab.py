@@ -28,6 +28,7 @@ import os
 import subprocess
 import sys
 import time
+import types
 from pathlib import Path
 
 import numba
@@ -89,11 +90,19 @@ def load(text: str):
     return module
 
 
+def _one_task_per_block(kernel):
+    """A kernel from before the narrow blocks (no `NARROW_LANES`), called as today's: its `run_blocks`
+    takes no schedule and runs one task per block of LANES lanes."""
+    shim = types.SimpleNamespace(**{name: getattr(kernel, name) for name in dir(kernel) if not name.startswith("__")})
+    shim.run_blocks = lambda *arguments: kernel.run_blocks(*arguments[:-2])  # the schedule's blocks, first
+    return shim
+
+
 @contextlib.contextmanager
 def using(kernel):
     """`sim.engines.compiled.run_lanes` running `kernel` (a module of `_kernel`'s layout) meanwhile."""
     saved = compiled._kernel, compiled._CODES
-    compiled._kernel = kernel
+    compiled._kernel = kernel if hasattr(kernel, "NARROW_LANES") else _one_task_per_block(kernel)
     compiled._CODES = {key: code for code, key in enumerate(kernel.CONTROLLER_KEYS)}
     try:
         yield
