@@ -20,6 +20,7 @@ kernel is imported (`$XDG_CACHE_HOME/hexarot-tune/numba`), shared by every proce
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from collections.abc import Sequence
 
 import numba
@@ -115,6 +116,32 @@ def robot_parameters(
     return np.array([values[name] for name in _kernel.PARAMETERS], dtype=np.float64)
 
 
+_KEPT_INPUTS: OrderedDict = OrderedDict()
+"""(ids of a call's `Prepared`, controller) -> (those `Prepared`, their parameters, their tracks): a job's
+generations pass the same scenarios every time, so their inputs are laid out once (an entry holds the
+scenarios it was made from, so an id is never another's while the entry lives)."""
+
+KEPT_INPUTS = 4
+"""Calls' inputs kept at most (the least recently used first out)."""
+
+
+def _inputs(prepared: Sequence[Prepared], controller: str) -> tuple[np.ndarray, np.ndarray]:
+    """The scenarios' parameters (S, N_PARAMETERS) and tracks (`_tracks`) as the kernel takes them, kept
+    for the next call with the same scenarios (their arrays are read-only, so the layout stays theirs;
+    the kernel only reads it)."""
+    key = (*map(id, prepared), controller)
+    kept = _KEPT_INPUTS.get(key)
+    if kept is not None and all(a is b for a, b in zip(kept[0], prepared, strict=True)):
+        _KEPT_INPUTS.move_to_end(key)
+        return kept[1:]
+    parameters = np.stack([scenario_parameters(one) for one in prepared])
+    tracks = _tracks(prepared, controller)
+    _KEPT_INPUTS[key] = (tuple(prepared), parameters, tracks)
+    while len(_KEPT_INPUTS) > KEPT_INPUTS:
+        _KEPT_INPUTS.popitem(last=False)
+    return parameters, tracks
+
+
 def _tracks(prepared: Sequence[Prepared], controller: str) -> np.ndarray:
     """The scenarios' per-sample inputs as the kernel takes them: (S, K, R, 6) float64, laid out as
     `_kernel.TRACKS` (`Prepared` fields) then the controller's `_kernel.CONTROLLER_TRACKS` (from
@@ -197,14 +224,15 @@ def run_lanes(
         recorded = {name: np.empty((1, 1, 6)) for name in _RECORDED}
     sums = LoopSums.start(lanes, K)
     blocks, first = schedule(lanes, numba.get_num_threads())
+    parameters, tracks = _inputs(prepared, controller)
     _kernel.run_blocks(
         lane_scenario,
-        np.stack([scenario_parameters(one) for one in prepared]),
+        parameters,
         _FUZZY_TABLE,
         code,
         float(prepared[0].sample_time),
         gain_array,
-        _tracks(prepared, controller),
+        tracks,
         bool(series),
         *(recorded[name] for name in _RECORDED),  # the kernel's rec_X, rec_psi, rec_tau, rec_measured
         *sums,  # the kernel's outputs are the fields of LoopSums, in order
