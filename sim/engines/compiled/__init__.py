@@ -246,7 +246,8 @@ def warm_up() -> None:
     """Compile the kernel, or load it from the numba cache, by running two samples of a closed loop.
 
     The kernel has one signature for every controller and option, so one call warms them all.
-    A cold compile takes about ten seconds; loading from the cache a fraction of a second.
+    A cold compile takes about twenty seconds (both block widths); loading from the cache a fraction of a
+    second.
     """
     controller = next(iter(REGISTRY))  # any: the code is an argument, not a signature
     scenario = Scenario(controller=controller, duration=0.002, noise_std=0.0)  # K = 2 samples
