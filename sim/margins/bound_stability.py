@@ -35,8 +35,9 @@ from ..engines.cache import use_shared_cache
 
 use_shared_cache()  # before the kernel is defined: numba picks its cache then
 
-from numba import njit  # noqa: E402 - after the cache's place is set
+from numba import get_num_threads, njit, prange  # noqa: E402 - after the cache's place is set
 
+from .bound_kernels import parts_of, span  # noqa: E402 - after the cache's place is set
 from .schur import eigenvectors as _eigenvectors  # noqa: E402 - after the cache's place is set
 
 __all__ = ["MARGIN", "modal_plant", "mode_rows", "certificates"]
@@ -109,13 +110,26 @@ def certificates(Phi, Gamma, rows, torque) -> np.ndarray:
         np.ascontiguousarray(rows, dtype=float),
         np.ascontiguousarray(torque, dtype=float),
         out,
+        get_num_threads(),  # read here: inside the kernel it would keep numba from caching it
     )
     return out
 
 
+@njit(parallel=True, cache=True)
+def _certificates(Phi, Gamma, rows, torque, out, threads):  # pragma: no cover - compiled
+    """`certificates` in parallel over the (gain set, pose) pairs, in contiguous spans each with its own
+    scratch: a pair's discs are the same bits whichever thread computes them."""
+    pairs = rows.shape[0] * Phi.shape[0]
+    parts = parts_of(pairs, threads)
+    for part in prange(parts):
+        start, stop = span(pairs, parts, part)
+        _certificate_span(Phi, Gamma, rows, torque, out, start, stop)
+
+
 @njit(cache=True)
-def _certificates(Phi, Gamma, rows, torque, out):  # pragma: no cover - compiled
-    n, P, s = rows.shape[0], Phi.shape[0], rows.shape[1]
+def _certificate_span(Phi, Gamma, rows, torque, out, start, stop):  # pragma: no cover - compiled
+    """The discs' bound of the pairs start … stop - 1, pair q being gain set q // P at pose q % P."""
+    P, s = Phi.shape[0], rows.shape[1]
     block = np.empty((6, s, s))
     H = np.empty((s, s), dtype=np.complex128)
     Qs = np.empty((s, s), dtype=np.complex128)
@@ -144,143 +158,143 @@ def _certificates(Phi, Gamma, rows, torque, out):  # pragma: no cover - compiled
     down = np.empty((6, s, 6))  # Σ_u |F_mk[u, v]|: column (k, v)'s coupling from mode m
     modes = np.empty((6, 6))
     scale = np.empty(6)
-    for i in range(n):
-        for p in range(P):
-            trusted = True
-            for m in range(6):  # each mode's block in its eigenvectors: F_mm = X⁻¹ B X - Λ, rounding only
-                for u in range(s):
-                    for v in range(s):
-                        block[m, u, v] = rows[i, u, v]
-                for a in range(2):  # the mode's own plant rows: its input times the torque, its own plant
-                    for v in range(s):
-                        block[m, a, v] = Gamma[p, m, a, m] * torque[i, v]
-                    for b in range(2):
-                        block[m, a, b] += Phi[p, m, a, m, b]
-                for u in range(s):
-                    for v in range(s):
-                        H[u, v] = block[m, u, v]
-                if not _eigenvectors(H, Qs, Y, Z, X[m], Xi[m], norms, h, cs, sn, s):
-                    trusted = False
-                    break
-                largest = 0.0
-                for u in range(s):
-                    for v in range(s):
-                        size = abs(Xi[m, u, v])
-                        if not size <= largest:
-                            largest = size
-                if not largest <= INVERSE_LIMIT:
-                    trusted = False
-                    break
-                for u in range(s):
-                    for v in range(s):
-                        total = 0j
-                        for w in range(s):
-                            total += block[m, u, w] * X[m, w, v]
-                        product[u, v] = total
-                for u in range(s):
-                    for v in range(s):
-                        total = 0j
-                        for w in range(s):
-                            total += Xi[m, u, w] * product[w, v]
-                        own[u, v] = total
-                for u in range(s):
-                    centre[m, u] = own[u, u]
-                    row_sum[m, u] = 0.0
-                    column_sum[m, u] = 0.0
-                for u in range(s):
-                    for v in range(s):
-                        if u != v:
-                            size = abs(own[u, v])
-                            row_sum[m, u] += size
-                            column_sum[m, v] += size
+    for pair in range(start, stop):
+        i, p = divmod(pair, P)
+        trusted = True
+        for m in range(6):  # each mode's block in its eigenvectors: F_mm = X⁻¹ B X - Λ, rounding only
+            for u in range(s):
+                for v in range(s):
+                    block[m, u, v] = rows[i, u, v]
+            for a in range(2):  # the mode's own plant rows: its input times the torque, its own plant
+                for v in range(s):
+                    block[m, a, v] = Gamma[p, m, a, m] * torque[i, v]
+                for b in range(2):
+                    block[m, a, b] += Phi[p, m, a, m, b]
+            for u in range(s):
+                for v in range(s):
+                    H[u, v] = block[m, u, v]
+            if not _eigenvectors(H, Qs, Y, Z, X[m], Xi[m], norms, h, cs, sn, s):
+                trusted = False
+                break
+            largest = 0.0
+            for u in range(s):
+                for v in range(s):
+                    size = abs(Xi[m, u, v])
+                    if not size <= largest:
+                        largest = size
+            if not largest <= INVERSE_LIMIT:
+                trusted = False
+                break
+            for u in range(s):
                 for v in range(s):
                     total = 0j
-                    for u in range(s):
-                        total += torque[i, u] * X[m, u, v]
-                    t[m, v] = total
-            if not trusted:
-                out[i, p] = np.inf
-                continue
-            # in real parts, each |.| a square root of a sum of squares (no hypot): the loop below is
-            # most of the kernel's work, 30 mode pairs × s² entries per gain set and pose
-            for m in range(6):
+                    for w in range(s):
+                        total += block[m, u, w] * X[m, w, v]
+                    product[u, v] = total
+            for u in range(s):
                 for v in range(s):
-                    for a in range(2):
-                        plant_re[m, a, v] = X[m, a, v].real
-                        plant_im[m, a, v] = X[m, a, v].imag
-                    plant_re[m, 2, v] = t[m, v].real
-                    plant_im[m, 2, v] = t[m, v].imag
+                    total = 0j
+                    for w in range(s):
+                        total += Xi[m, u, w] * product[w, v]
+                    own[u, v] = total
+            for u in range(s):
+                centre[m, u] = own[u, u]
+                row_sum[m, u] = 0.0
+                column_sum[m, u] = 0.0
+            for u in range(s):
+                for v in range(s):
+                    if u != v:
+                        size = abs(own[u, v])
+                        row_sum[m, u] += size
+                        column_sum[m, v] += size
+            for v in range(s):
+                total = 0j
                 for u in range(s):
-                    for a in range(2):
-                        left_re[m, a, u] = Xi[m, u, a].real
-                        left_im[m, a, u] = Xi[m, u, a].imag
-            across[:] = 0.0
-            down[:] = 0.0
-            for m in range(6):
-                for k in range(6):
-                    if k == m:
-                        continue
-                    # E_mk X_k: the plant's rows of mode m from mode k's states
-                    for a in range(2):
-                        f0, f1, g = Phi[p, m, a, k, 0], Phi[p, m, a, k, 1], Gamma[p, m, a, k]
-                        for v in range(s):
-                            coupled_re[a, v] = f0 * plant_re[k, 0, v] + f1 * plant_re[k, 1, v] + g * plant_re[k, 2, v]
-                            coupled_im[a, v] = f0 * plant_im[k, 0, v] + f1 * plant_im[k, 1, v] + g * plant_im[k, 2, v]
+                    total += torque[i, u] * X[m, u, v]
+                t[m, v] = total
+        if not trusted:
+            out[i, p] = np.inf
+            continue
+        # in real parts, each |.| a square root of a sum of squares (no hypot): the loop below is
+        # most of the kernel's work, 30 mode pairs × s² entries per gain set and pose
+        for m in range(6):
+            for v in range(s):
+                for a in range(2):
+                    plant_re[m, a, v] = X[m, a, v].real
+                    plant_im[m, a, v] = X[m, a, v].imag
+                plant_re[m, 2, v] = t[m, v].real
+                plant_im[m, 2, v] = t[m, v].imag
+            for u in range(s):
+                for a in range(2):
+                    left_re[m, a, u] = Xi[m, u, a].real
+                    left_im[m, a, u] = Xi[m, u, a].imag
+        across[:] = 0.0
+        down[:] = 0.0
+        for m in range(6):
+            for k in range(6):
+                if k == m:
+                    continue
+                # E_mk X_k: the plant's rows of mode m from mode k's states
+                for a in range(2):
+                    f0, f1, g = Phi[p, m, a, k, 0], Phi[p, m, a, k, 1], Gamma[p, m, a, k]
                     for v in range(s):
-                        column[v] = 0.0
-                    for u in range(s):
-                        ar, ai = left_re[m, 0, u], left_im[m, 0, u]
-                        br, bi = left_re[m, 1, u], left_im[m, 1, u]
-                        total = 0.0
-                        for v in range(s):
-                            re = (
-                                ar * coupled_re[0, v]
-                                - ai * coupled_im[0, v]
-                                + br * coupled_re[1, v]
-                                - bi * coupled_im[1, v]
-                            )
-                            im = (
-                                ar * coupled_im[0, v]
-                                + ai * coupled_re[0, v]
-                                + br * coupled_im[1, v]
-                                + bi * coupled_re[1, v]
-                            )
-                            size = np.sqrt(re * re + im * im)
-                            total += size
-                            column[v] += size
-                        across[m, u, k] = total
+                        coupled_re[a, v] = f0 * plant_re[k, 0, v] + f1 * plant_re[k, 1, v] + g * plant_re[k, 2, v]
+                        coupled_im[a, v] = f0 * plant_im[k, 0, v] + f1 * plant_im[k, 1, v] + g * plant_im[k, 2, v]
+                for v in range(s):
+                    column[v] = 0.0
+                for u in range(s):
+                    ar, ai = left_re[m, 0, u], left_im[m, 0, u]
+                    br, bi = left_re[m, 1, u], left_im[m, 1, u]
+                    total = 0.0
                     for v in range(s):
-                        down[k, v, m] += column[v]
-            # the discs of D (Λ + F) D⁻¹ too, D = d_m on mode m's states: Osborne's balancing of the
-            # modes' couplings, which the discs of a weak one-way coupling need
+                        re = (
+                            ar * coupled_re[0, v]
+                            - ai * coupled_im[0, v]
+                            + br * coupled_re[1, v]
+                            - bi * coupled_im[1, v]
+                        )
+                        im = (
+                            ar * coupled_im[0, v]
+                            + ai * coupled_re[0, v]
+                            + br * coupled_im[1, v]
+                            + bi * coupled_re[1, v]
+                        )
+                        size = np.sqrt(re * re + im * im)
+                        total += size
+                        column[v] += size
+                    across[m, u, k] = total
+                for v in range(s):
+                    down[k, v, m] += column[v]
+        # the discs of D (Λ + F) D⁻¹ too, D = d_m on mode m's states: Osborne's balancing of the
+        # modes' couplings, which the discs of a weak one-way coupling need
+        for m in range(6):
+            scale[m] = 1.0
+            for k in range(6):
+                modes[m, k] = 0.0
+                for u in range(s):
+                    modes[m, k] = max(modes[m, k], across[m, u, k])
+        for _ in range(8):
             for m in range(6):
-                scale[m] = 1.0
+                out_m, in_m = 0.0, 0.0
                 for k in range(6):
-                    modes[m, k] = 0.0
-                    for u in range(s):
-                        modes[m, k] = max(modes[m, k], across[m, u, k])
-            for _ in range(8):
-                for m in range(6):
-                    out_m, in_m = 0.0, 0.0
+                    out_m += modes[m, k] / scale[k]
+                    in_m += modes[k, m] * scale[k]
+                if out_m > 0.0 and in_m > 0.0:
+                    scale[m] = np.sqrt(in_m / out_m)
+        best, finite = np.inf, True
+        for balanced in range(2):
+            by_rows, by_columns = 0.0, 0.0
+            for m in range(6):
+                for u in range(s):
+                    rows_m, columns_m = row_sum[m, u], column_sum[m, u]
                     for k in range(6):
-                        out_m += modes[m, k] / scale[k]
-                        in_m += modes[k, m] * scale[k]
-                    if out_m > 0.0 and in_m > 0.0:
-                        scale[m] = np.sqrt(in_m / out_m)
-            best, finite = np.inf, True
-            for balanced in range(2):
-                by_rows, by_columns = 0.0, 0.0
-                for m in range(6):
-                    for u in range(s):
-                        rows_m, columns_m = row_sum[m, u], column_sum[m, u]
-                        for k in range(6):
-                            ratio = scale[m] / scale[k] if balanced else 1.0
-                            rows_m += ratio * across[m, u, k]
-                            columns_m += down[m, u, k] / ratio
-                        radius = abs(centre[m, u])
-                        if not (rows_m < np.inf and columns_m < np.inf and radius < np.inf):
-                            finite = False  # NaN or inf: no disc at all
-                        by_rows = max(by_rows, radius + rows_m)
-                        by_columns = max(by_columns, radius + columns_m)
-                best = min(best, by_rows, by_columns)
-            out[i, p] = best if finite else np.inf
+                        ratio = scale[m] / scale[k] if balanced else 1.0
+                        rows_m += ratio * across[m, u, k]
+                        columns_m += down[m, u, k] / ratio
+                    radius = abs(centre[m, u])
+                    if not (rows_m < np.inf and columns_m < np.inf and radius < np.inf):
+                        finite = False  # NaN or inf: no disc at all
+                    by_rows = max(by_rows, radius + rows_m)
+                    by_columns = max(by_columns, radius + columns_m)
+            best = min(best, by_rows, by_columns)
+        out[i, p] = best if finite else np.inf

@@ -192,9 +192,9 @@ class PopulationMargins:
         forms = kernel_forms(joint, rows)
         n, F = rows.size, self.omega.size
         kr, ki = np.empty((F, n)), np.empty((F, n))
-        bound_kernels.loop_factors(*forms, self._z, self._scalar, kr, ki)
+        bound_kernels.loop_factors(*forms, self._z, self._scalar, kr, ki, bound_kernels.threads())
         first, second, where = np.empty((6, n)), np.empty((6, n)), np.empty((6, n), dtype=np.int64)
-        bound_kernels.grid_extremes(kr, ki, *self._parts, first, second, where)
+        bound_kernels.grid_extremes(kr, ki, *self._parts, first, second, where, bound_kernels.threads())
         with np.errstate(divide="ignore"):
             least = 1.0 / np.sqrt(first.T)  # (n, 6)
         if required is None:
@@ -251,15 +251,16 @@ class PopulationMargins:
         indices = [np.ascontiguousarray(x, dtype=np.int64) for x in (gains, pose, joints)]
 
         modes = self._modes
+        threads = bound_kernels.threads()
 
         def at(log_omega):
             out = np.empty(rows.size)
             omega = np.ascontiguousarray(np.exp(log_omega))
             T, lag, delay = plant.sample_time, loop.lag, loop.delay
             if modes is not None:
-                bound_kernels.undamped_alphas(*forms, *modes, *indices, omega, T, lag, delay, out)
+                bound_kernels.undamped_alphas(*forms, *modes, *indices, omega, T, lag, delay, out, threads)
             else:
-                bound_kernels.point_alphas(*forms, Phi, Gamma, *indices, omega, T, lag, delay, out)
+                bound_kernels.point_alphas(*forms, Phi, Gamma, *indices, omega, T, lag, delay, out, threads)
             return out
 
         return at
