@@ -105,7 +105,8 @@ def _controller(a, b, c, d, z, work, rhs):  # pragma: no cover - compiled
 @njit(parallel=True, cache=True)
 def loop_factors(a, b, c, d, z, scalar, kr, ki, threads):  # pragma: no cover - compiled
     """κ = k(z) · scalar per gain set and frequency: forms a (n, r, r), b (n, r), c (n, r), d (n,) [SI];
-    z (F,) e^{jωT_s}; scalar (F,) the lag's and the delay's factor. Writes kr, ki (F, n), κ's parts."""
+    z (F,) e^{jωT_s}; scalar (F,) the lag's and the delay's factor; threads: `threads()`. Writes kr, ki (F, n),
+    κ's parts."""
     n, r = a.shape[0], a.shape[1]
     parts = parts_of(n, threads)
     for part in prange(parts):
@@ -125,7 +126,8 @@ def grid_extremes(kr, ki, lr, li, wr, wi, first, second, where, threads):  # pra
 
     kr, ki (F, n): κ per frequency and gain set; lr, li (P, F, 6): the plant's eigenvalues λ_m; wr, wi
     (P, F, 6, 6): the weights w_mj = V_jm (V⁻¹)_mj. Writes first, second (6, n) and where (6, n), the
-    point p F + f of the largest (the first such). A NaN distance (1 + κ λ_m = 0) counts as infinite."""
+    point p F + f of the largest (the first such). A NaN distance (1 + κ λ_m = 0) counts as infinite.
+    threads: `threads()`."""
     n = kr.shape[1]
     parts = parts_of(n, threads)
     for part in prange(parts):
@@ -198,7 +200,7 @@ def point_alphas(a, b, c, d, Phi, Gamma, gains, poses, joints, omega, T, lag, de
 
     a (n, r, r), b (n, r), c (n, r), d (n,): one joint's form of each gain set [SI]; Phi (P, 12, 12),
     Gamma (P, 12, 6): the frozen plants; gains, poses, joints (M,) the points' indices; omega (M,)
-    [rad/s]; T [s]; lag a = exp(-T/T_lag) (0: none); delay [samples]. Writes out (M,)."""
+    [rad/s]; T [s]; lag a = exp(-T/T_lag) (0: none); delay [samples]; threads: `threads()`. Writes out (M,)."""
     r, n, M = a.shape[1], Phi.shape[1], omega.shape[0]
     parts = parts_of(M, threads)
     for part in prange(parts):
@@ -223,7 +225,9 @@ def point_alphas(a, b, c, d, Phi, Gamma, gains, poses, joints, omega, T, lag, de
 
 
 @njit(parallel=True, cache=True)
-def undamped_alphas(a, b, c, d, V, W, Q, u, beta, gains, poses, joints, omega, T, lag, delay, out, threads):  # pragma: no cover
+def undamped_alphas(  # pragma: no cover - compiled
+    a, b, c, d, V, W, Q, u, beta, gains, poses, joints, omega, T, lag, delay, out, threads
+):
     """`point_alphas` for an undamped plant (D = 0), from its modes: P(z) = V Π(z) V⁻¹ M⁻¹, Π = diag π_m,
     π_m(z) = β_m (z + 1) / ((z - 1)² + u_m z) the hold of 1/(s² + h_m), h_m the eigenvalues of M⁻¹ G.
     Then S = V (I + g Π Q)⁻¹ V⁻¹ with Q = V⁻¹ M⁻¹ V: S_jj from one 6 × 6 solve.
