@@ -56,7 +56,7 @@ from .disk import golden_minimum
 from .frequency import grid, point_sensitivity
 from .linearise import frozen_plant
 from .loop import ControllerForms, Loop, controller_forms, controller_response
-from .shared import COND_MAX, joint_forms, kernel_forms, undamped_modes
+from .shared import COND_MAX, diagonalised, joint_forms, kernel_forms, undamped_modes
 from .stability import spectral_radius
 
 __all__ = ["PopulationMargins", "Bound", "TIE", "COND_MAX", "GRID", "REFINED", "UNSTABLE", "MET"]
@@ -100,9 +100,7 @@ class PopulationMargins:
         self._empty = Loop.of(scenario, self.plant, empty)  # the lag and the delay of the scenario
         response = self._empty.plant_grid(self.omega)  # (P, F, 6, 6)
         self._response = response
-        values, vectors = np.linalg.eig(response)
-        inverse = np.linalg.inv(vectors)
-        self.diagonal = bool(np.all(np.linalg.cond(vectors) <= COND_MAX))
+        values, vectors, inverse, self.diagonal = diagonalised(response)
         self._eigenvalues = values  # (P, F, 6)
         # S_jj = Σ_m V_jm W_mj / (1 + κ λ_m): the weights as (P, F, m, j) for a product on the right
         self._weights = np.ascontiguousarray(vectors.transpose(0, 1, 3, 2) * inverse)

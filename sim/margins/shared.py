@@ -1,9 +1,12 @@
 """What the population bound (`sim.margins.population`) computes once for a shared layout, where the
 law acts on each joint alone with the same gains on all six: each gain set's one-joint form, from
-one `linear_form` call per six gain sets, and the frozen plant's undamped modes.
+one `linear_form` call per six gain sets, the frozen plant's undamped modes, and the diagonalisation
+of its grid response.
 """
 
 from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -11,10 +14,28 @@ from ..controllers.linear import linear_form
 from ..controllers.registry import controller as declaration
 from .loop import ControllerForms
 
-__all__ = ["COND_MAX", "split_joints", "joint_forms", "undamped_modes", "kernel_forms"]
+__all__ = ["COND_MAX", "split_joints", "joint_forms", "undamped_modes", "kernel_forms", "diagonalised"]
 
 COND_MAX = 1e3
 """Largest condition number of a diagonalisation the bound uses (the plant's response, its modes)."""
+
+_POOL = ThreadPoolExecutor(max_workers=2)  # LAPACK releases the GIL: the two cores share the poses
+
+
+def _diagonalise(response: np.ndarray) -> tuple[np.ndarray, ...]:
+    values, vectors = np.linalg.eig(response)
+    return values, vectors, np.linalg.inv(vectors), np.linalg.cond(vectors)
+
+
+def diagonalised(response: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """(λ (P, F, 6), V (P, F, 6, 6), V⁻¹, whether cond(V) ≤ `COND_MAX` at every point) of the plant's grid
+    response (P, F, 6, 6) [rad/(N·m)]: numpy's `eig`, `inv` and `cond`, the poses in two halves on two
+    threads (each matrix's numbers are LAPACK's whichever half it is in; the bound's setup, once a
+    job, waited 0.06 s for them on one core)."""
+    halves = np.array_split(response, 2) if response.shape[0] > 1 else [response]
+    parts = list(_POOL.map(_diagonalise, halves))
+    values, vectors, inverse, cond = (np.concatenate([part[k] for part in parts]) for k in range(4))
+    return values, vectors, inverse, bool(np.all(cond <= COND_MAX))
 
 
 def split_joints(law) -> tuple | None:
