@@ -8,10 +8,7 @@ numpy spent most of the bound's time on temporaries: the grid's (P, F, n, 6) com
 and read several times per chunk of gain sets, the refinement's batched 12 × 12 solves called
 point by point through LAPACK's wrappers. Here one pass reads each plant value once per gain set
 and keeps nothing but each joint's two largest distances. No `fastmath`: the kernels' results are
-the same bits on every machine, as the job's history must be. numpy's error model (IEEE's inf and NaN
-on a division by zero, as numpy gives them, where Python's would raise): the same bits wherever
-Python's would not have raised, and no branch per division, which kept the compiler from taking
-several gain sets at once in the grid and cost the refinement's solves a third of their time.
+the same bits on every machine, as the job's history must be.
 
 The four entry points run in parallel over their independent outer index (gain sets, or points),
 as many contiguous spans as numba has threads (`numba.set_num_threads`), each with its own scratch:
@@ -44,13 +41,13 @@ def threads() -> int:
     return get_num_threads()
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True)
 def parts_of(count, threads):  # pragma: no cover - compiled
     """How many spans to cut `count` independent iterations into: one per thread, none empty."""
     return max(1, min(count, threads))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True)
 def span(count, parts, part):  # pragma: no cover - compiled
     """(start, stop) of part `part` of `parts` contiguous spans of range(count), the first ones the longer."""
     k = np.int64(part)  # prange's index is unsigned: mixed with signed integers it would turn float
@@ -59,7 +56,7 @@ def span(count, parts, part):  # pragma: no cover - compiled
     return start, start + size + (1 if k < extra else 0)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True)
 def _solve(A, x, n):  # pragma: no cover - compiled
     """x <- A⁻¹ x in place for A (n, n) complex, by Gaussian elimination with partial pivoting on
     |re| + |im| (LAPACK's choice); A is overwritten."""
@@ -87,7 +84,7 @@ def _solve(A, x, n):  # pragma: no cover - compiled
         x[col] = total / A[col, col]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True)
 def _controller(a, b, c, d, z, work, rhs):  # pragma: no cover - compiled
     """k(z) = c (zI - a)⁻¹ b + d of one joint's r-state form: a (r, r), b (r,), c (r,), d a number."""
     r = a.shape[0]
@@ -105,7 +102,7 @@ def _controller(a, b, c, d, z, work, rhs):  # pragma: no cover - compiled
     return k + d
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
+@njit(parallel=True, cache=True)
 def loop_factors(a, b, c, d, z, scalar, kr, ki, threads):  # pragma: no cover - compiled
     """κ = k(z) · scalar per gain set and frequency: forms a (n, r, r), b (n, r), c (n, r), d (n,) [SI];
     z (F,) e^{jωT_s}; scalar (F,) the lag's and the delay's factor; threads: `threads()`. Writes kr, ki (F, n),
@@ -123,7 +120,7 @@ def loop_factors(a, b, c, d, z, scalar, kr, ki, threads):  # pragma: no cover - 
                 ki[f, i] = kappa.imag
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
+@njit(parallel=True, cache=True)
 def grid_extremes(kr, ki, lr, li, wr, wi, first, second, where, threads):  # pragma: no cover - compiled
     """Each joint's largest and second largest |S_jj - 1/2|² over the grid, S_jj = Σ_m w_mj / (1 + κ λ_m).
 
@@ -138,7 +135,7 @@ def grid_extremes(kr, ki, lr, li, wr, wi, first, second, where, threads):  # pra
         _grid_span(kr, ki, lr, li, wr, wi, first, second, where, start, stop)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True)
 def _grid_span(kr, ki, lr, li, wr, wi, first, second, where, start, stop):  # pragma: no cover - compiled
     """`grid_extremes` for the gain sets start … stop - 1, a span wide enough for the compiler to take
     several gain sets at once in its innermost loops."""
@@ -182,7 +179,7 @@ def _grid_span(kr, ki, lr, li, wr, wi, first, second, where, start, stop):  # pr
                         second[j, start + i] = distance
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True)
 def _hold_and_delay(omega, T, lag, delay):  # pragma: no cover - compiled
     """(z, the lag's and the delay's factor (1 - a) z/(z - a) · z⁻ᵈ) at omega [rad/s], as
     `sim.margins.loop.Loop.scalar` computes them."""
@@ -196,7 +193,7 @@ def _hold_and_delay(omega, T, lag, delay):  # pragma: no cover - compiled
     return z, scalar
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
+@njit(parallel=True, cache=True)
 def point_alphas(a, b, c, d, Phi, Gamma, gains, poses, joints, omega, T, lag, delay, out, threads):  # pragma: no cover
     """1/|S_jj - 1/2| at points, S_jj = 1 - g C_p,j (zI - Φ + g Γ C_p)⁻¹ Γ_j (the push-through form of
     (I + g P)⁻¹, g = k(z) · the lag's and delay's factor).
@@ -227,7 +224,7 @@ def point_alphas(a, b, c, d, Phi, Gamma, gains, poses, joints, omega, T, lag, de
             out[q] = 1.0 / abs(0.5 - g * x[j])
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
+@njit(parallel=True, cache=True)
 def undamped_alphas(  # pragma: no cover - compiled
     a, b, c, d, V, W, Q, u, beta, gains, poses, joints, omega, T, lag, delay, out, threads
 ):

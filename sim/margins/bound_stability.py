@@ -24,8 +24,7 @@ eigenvectors, only near enough to them for F to be small. So one compiled kernel
 the discs. Each block's eigenvectors are unique to a phase, which leaves every |F_ik| as it is: the
 bound is numpy's eigenvectors' to rounding (2.7e-11 relative at most on the default job's
 populations), and the stage's answer (stable or not) is the eigenvalues' wherever the discs prove
-nothing. No `fastmath`: the same bits on every machine; numpy's error model, as
-`sim.margins.bound_kernels`' (no branch per division, the same bits).
+nothing. No `fastmath`: the same bits on every machine.
 """
 
 from __future__ import annotations
@@ -116,7 +115,7 @@ def certificates(Phi, Gamma, rows, torque) -> np.ndarray:
     return out
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
+@njit(parallel=True, cache=True)
 def _certificates(Phi, Gamma, rows, torque, out, threads):  # pragma: no cover - compiled
     """`certificates` in parallel over the (gain set, pose) pairs, in contiguous spans each with its own
     scratch: a pair's discs are the same bits whichever thread computes them."""
@@ -127,7 +126,7 @@ def _certificates(Phi, Gamma, rows, torque, out, threads):  # pragma: no cover -
         _certificate_span(Phi, Gamma, rows, torque, out, start, stop)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True)
 def _certificate_span(Phi, Gamma, rows, torque, out, start, stop):  # pragma: no cover - compiled
     """The discs' bound of the pairs start … stop - 1, pair q being gain set q // P at pose q % P."""
     P, s = Phi.shape[0], rows.shape[1]
