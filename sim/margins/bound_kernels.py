@@ -10,11 +10,16 @@ point by point through LAPACK's wrappers. Here one pass reads each plant value o
 and keeps nothing but each joint's two largest distances. No `fastmath`: the kernels' results are
 the same bits on every machine, as the job's history must be.
 
-The four entry points run in parallel over their independent outer index (gain sets, or points),
-as many contiguous spans as numba has threads (`numba.set_num_threads`), each with its own scratch:
-which thread computes a gain set or a point changes no operation of it, so the bits are those of a
-serial run whatever the thread count. The bound runs between the simulation kernel's calls, never
-inside one, so their parallel regions do not nest.
+The grid's two kernels run in parallel over the gain sets, as many contiguous spans as numba has
+threads (`numba.set_num_threads`), each with its own scratch: which thread computes a gain set
+changes no operation of it, so the bits are those of a serial run whatever the thread count. The
+bound runs between the simulation kernel's calls, never inside one, so their parallel regions do
+not nest. The refinement's kernels stay serial: the golden section calls them 62 times a bound,
+on a few hundred points each, too little work per parallel region (on a loaded machine each one
+waited for its second thread's turn); and, called from a parallel loop, their solves ran 1.6 times
+slower when loaded from numba's cache than freshly compiled, serial ones as fast either way. The
+small solves are inlined into their callers (numba's `inline="always"`): the refinement's
+kernels' and the loop factors' loops then see the sizes, and the factors cost a third less.
 
 The kernels compile on first use and are cached where the compiled engine's kernel is
 (`sim.engines.cache`).
@@ -56,7 +61,7 @@ def span(count, parts, part):  # pragma: no cover - compiled
     return start, start + size + (1 if k < extra else 0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _solve(A, x, n):  # pragma: no cover - compiled
     """x <- A⁻¹ x in place for A (n, n) complex, by Gaussian elimination with partial pivoting on
     |re| + |im| (LAPACK's choice); A is overwritten."""
@@ -84,7 +89,7 @@ def _solve(A, x, n):  # pragma: no cover - compiled
         x[col] = total / A[col, col]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _controller(a, b, c, d, z, work, rhs):  # pragma: no cover - compiled
     """k(z) = c (zI - a)⁻¹ b + d of one joint's r-state form: a (r, r), b (r,), c (r,), d a number."""
     r = a.shape[0]
@@ -180,7 +185,7 @@ def _grid_span(kr, ki, lr, li, wr, wi, first, second, where, start, stop):  # pr
                         second[j, start + i] = distance
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _hold_and_delay(omega, T, lag, delay):  # pragma: no cover - compiled
     """(z, the lag's and the delay's factor (1 - a) z/(z - a) · z⁻ᵈ) at omega [rad/s], as
     `sim.margins.loop.Loop.scalar` computes them."""
@@ -194,40 +199,37 @@ def _hold_and_delay(omega, T, lag, delay):  # pragma: no cover - compiled
     return z, scalar
 
 
-@njit(parallel=True, cache=True)
-def point_alphas(a, b, c, d, Phi, Gamma, gains, poses, joints, omega, T, lag, delay, out, threads):  # pragma: no cover
+@njit(cache=True)
+def point_alphas(a, b, c, d, Phi, Gamma, gains, poses, joints, omega, T, lag, delay, out):  # pragma: no cover
     """1/|S_jj - 1/2| at points, S_jj = 1 - g C_p,j (zI - Φ + g Γ C_p)⁻¹ Γ_j (the push-through form of
     (I + g P)⁻¹, g = k(z) · the lag's and delay's factor).
 
     a (n, r, r), b (n, r), c (n, r), d (n,): one joint's form of each gain set [SI]; Phi (P, 12, 12),
     Gamma (P, 12, 6): the frozen plants; gains, poses, joints (M,) the points' indices; omega (M,)
-    [rad/s]; T [s]; lag a = exp(-T/T_lag) (0: none); delay [samples]; threads: `threads()`. Writes out (M,)."""
-    r, n, M = a.shape[1], Phi.shape[1], omega.shape[0]
-    parts = parts_of(M, threads)
-    for part in prange(parts):
-        start, stop = span(M, parts, part)
-        work = np.empty((r, r), dtype=np.complex128)
-        rhs = np.empty(r, dtype=np.complex128)
-        closed = np.empty((n, n), dtype=np.complex128)
-        x = np.empty(n, dtype=np.complex128)
-        for q in range(start, stop):
-            i, p, j = gains[q], poses[q], joints[q]
-            z, scalar = _hold_and_delay(omega[q], T, lag, delay)
-            g = _controller(a[i], b[i], c[i], d[i], z, work, rhs) * scalar
-            for u in range(n):
-                for v in range(n):
-                    closed[u, v] = -Phi[p, u, v]
-                closed[u, u] += z
-                for v in range(6):  # Γ C_p: C_p reads the first six states, ψ
-                    closed[u, v] += g * Gamma[p, u, v]
-                x[u] = Gamma[p, u, j]
-            _solve(closed, x, n)
-            out[q] = 1.0 / abs(0.5 - g * x[j])
+    [rad/s]; T [s]; lag a = exp(-T/T_lag) (0: none); delay [samples]. Writes out (M,)."""
+    r, n = a.shape[1], Phi.shape[1]
+    work = np.empty((r, r), dtype=np.complex128)
+    rhs = np.empty(r, dtype=np.complex128)
+    closed = np.empty((n, n), dtype=np.complex128)
+    x = np.empty(n, dtype=np.complex128)
+    for q in range(omega.shape[0]):
+        i, p, j = gains[q], poses[q], joints[q]
+        z, scalar = _hold_and_delay(omega[q], T, lag, delay)
+        g = _controller(a[i], b[i], c[i], d[i], z, work, rhs) * scalar
+        for u in range(n):
+            for v in range(n):
+                closed[u, v] = -Phi[p, u, v]
+            closed[u, u] += z
+            for v in range(6):  # Γ C_p: C_p reads the first six states, ψ
+                closed[u, v] += g * Gamma[p, u, v]
+            x[u] = Gamma[p, u, j]
+        _solve(closed, x, n)
+        out[q] = 1.0 / abs(0.5 - g * x[j])
 
 
-@njit(parallel=True, cache=True)
+@njit(cache=True)
 def undamped_alphas(  # pragma: no cover - compiled
-    a, b, c, d, V, W, Q, u, beta, gains, poses, joints, omega, T, lag, delay, out, threads
+    a, b, c, d, V, W, Q, u, beta, gains, poses, joints, omega, T, lag, delay, out
 ):
     """`point_alphas` for an undamped plant (D = 0), from its modes: P(z) = V Π(z) V⁻¹ M⁻¹, Π = diag π_m,
     π_m(z) = β_m (z + 1) / ((z - 1)² + u_m z) the hold of 1/(s² + h_m), h_m the eigenvalues of M⁻¹ G.
@@ -235,29 +237,26 @@ def undamped_alphas(  # pragma: no cover - compiled
 
     V, W = V⁻¹, Q: (P, 6, 6) per pose; u = 2 (1 - cos(√h_m T_s)), beta = (1 - cos(√h_m T_s)) / h_m: (P, 6)
     (their hyperbolic forms for h_m < 0); the rest as `point_alphas`. Writes out (M,)."""
-    r, M = a.shape[1], omega.shape[0]
-    parts = parts_of(M, threads)
-    for part in prange(parts):
-        start, stop = span(M, parts, part)
-        work = np.empty((r, r), dtype=np.complex128)
-        rhs = np.empty(r, dtype=np.complex128)
-        closed = np.empty((6, 6), dtype=np.complex128)
-        y = np.empty(6, dtype=np.complex128)
-        modes = np.empty(6, dtype=np.complex128)
-        for q in range(start, stop):
-            i, p, j = gains[q], poses[q], joints[q]
-            z, scalar = _hold_and_delay(omega[q], T, lag, delay)
-            g = _controller(a[i], b[i], c[i], d[i], z, work, rhs) * scalar
-            step = z - 1.0
-            for m in range(6):
-                modes[m] = g * beta[p, m] * (z + 1.0) / (step * step + u[p, m] * z)
-            for m in range(6):
-                for k in range(6):
-                    closed[m, k] = modes[m] * Q[p, m, k]
-                closed[m, m] += 1.0
-                y[m] = W[p, m, j]
-            _solve(closed, y, 6)
-            S = 0j
-            for m in range(6):
-                S += V[p, j, m] * y[m]
-            out[q] = 1.0 / abs(S - 0.5)
+    r = a.shape[1]
+    work = np.empty((r, r), dtype=np.complex128)
+    rhs = np.empty(r, dtype=np.complex128)
+    closed = np.empty((6, 6), dtype=np.complex128)
+    y = np.empty(6, dtype=np.complex128)
+    modes = np.empty(6, dtype=np.complex128)
+    for q in range(omega.shape[0]):
+        i, p, j = gains[q], poses[q], joints[q]
+        z, scalar = _hold_and_delay(omega[q], T, lag, delay)
+        g = _controller(a[i], b[i], c[i], d[i], z, work, rhs) * scalar
+        step = z - 1.0
+        for m in range(6):
+            modes[m] = g * beta[p, m] * (z + 1.0) / (step * step + u[p, m] * z)
+        for m in range(6):
+            for k in range(6):
+                closed[m, k] = modes[m] * Q[p, m, k]
+            closed[m, m] += 1.0
+            y[m] = W[p, m, j]
+        _solve(closed, y, 6)
+        S = 0j
+        for m in range(6):
+            S += V[p, j, m] * y[m]
+        out[q] = 1.0 / abs(S - 0.5)

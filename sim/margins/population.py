@@ -249,16 +249,15 @@ class PopulationMargins:
         indices = [np.ascontiguousarray(x, dtype=np.int64) for x in (gains, pose, joints)]
 
         modes = self._modes
-        threads = bound_kernels.threads()
 
         def at(log_omega):
             out = np.empty(rows.size)
             omega = np.ascontiguousarray(np.exp(log_omega))
             T, lag, delay = plant.sample_time, loop.lag, loop.delay
             if modes is not None:
-                bound_kernels.undamped_alphas(*forms, *modes, *indices, omega, T, lag, delay, out, threads)
+                bound_kernels.undamped_alphas(*forms, *modes, *indices, omega, T, lag, delay, out)
             else:
-                bound_kernels.point_alphas(*forms, Phi, Gamma, *indices, omega, T, lag, delay, out, threads)
+                bound_kernels.point_alphas(*forms, Phi, Gamma, *indices, omega, T, lag, delay, out)
             return out
 
         return at
