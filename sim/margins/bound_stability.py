@@ -20,8 +20,9 @@ hundred products per gain set and pose cost less than the (12 + 6 (s - 2))-state
 
 The discs hold for any invertible X whose inverse is computed to rounding: X need not be LAPACK's
 eigenvectors, only near enough to them for F to be small. So one compiled kernel does it all
-(`_certificates`): each block's eigenvectors from its Schur form (`sim.margins.schur`), then
-the discs. Each block's eigenvectors are unique to a phase, which leaves every |F_ik| as it is: the
+(`_certificates`): each block's eigenvectors from its Schur form (`sim.margins.schur`, inlined
+into it: numba's cache keys a kernel by its own file's text, so an edit there must touch this
+file too), then the discs. Each block's eigenvectors are unique to a phase, which leaves every |F_ik| as it is: the
 bound is numpy's eigenvectors' to rounding (2.7e-11 relative at most on the default job's
 populations), and the stage's answer (stable or not) is the eigenvalues' wherever the discs prove
 nothing. No `fastmath`: the same bits on every machine.

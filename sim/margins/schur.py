@@ -5,7 +5,8 @@ numpy's batched `eig` and `inv` cost more in their calls than in their arithmeti
 `schur` reduces to Hessenberg form by Householder reflections and then runs single-shift QR steps
 (Wilkinson's shift, an exceptional one every tenth step); `eigenvectors` back-substitutes in the
 triangular form and returns the eigenvector matrix and its inverse. Scratch arrays are passed in:
-at these sizes an allocation costs as much as a QR step. No `fastmath`.
+at these sizes an allocation costs as much as a QR step. No `fastmath`. Each function is inlined into
+its caller (numba's `inline="always"`): the discs' kernel ran 6 % faster so, with the same bits.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from numba import njit  # noqa: E402 - after the cache's place is set
 __all__ = ["schur", "eigenvectors"]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _givens(x, y, size):  # pragma: no cover - compiled
     """(c, s) of the rotation [[c, s], [-s̄, c]] taking (x, y) to (size, 0), size = |(x, y)| > 0."""
     ax = abs(x)
@@ -30,7 +31,7 @@ def _givens(x, y, size):  # pragma: no cover - compiled
     return ax / size, (x / ax) * y.conjugate() / size
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _reflect_right(A, h, k, s, norm2):  # pragma: no cover - compiled
     """A (s, s) complex <- A (I - 2 h hᴴ / norm2), the reflector's nonzero part h[k + 1:]."""
     for u in range(s):
@@ -42,7 +43,7 @@ def _reflect_right(A, h, k, s, norm2):  # pragma: no cover - compiled
             A[u, v] -= total * h[v].conjugate()
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def schur(H, Q, h, cs, sn, s):  # pragma: no cover - compiled
     """H (s, s) complex <- its Schur form T = Qᴴ H Q (upper triangular), Q (s, s) <- the unitary Q: a
     Householder reduction to Hessenberg form, then single-shift QR steps (Wilkinson's shift, an
@@ -163,7 +164,7 @@ def schur(H, Q, h, cs, sn, s):  # pragma: no cover - compiled
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def eigenvectors(H, Q, Y, Z, X, Xi, norms, h, cs, sn, s):  # pragma: no cover - compiled
     """X (s, s) <- eigenvectors of the matrix in H (s, s) complex, each column of unit length, and Xi <- X⁻¹,
     from its Schur form T = Qᴴ H Q: T's eigenvectors Y (unit upper triangular, by back substitution as
