@@ -3,6 +3,7 @@ loop_margins reports missed, over many random gain sets of every controller, wit
 per-joint gains, a lag and a delay, on an undamped and a damped plant; its grid is loop_margins'
 grid; its forms are loop_margins' forms; its kernels (sim.margins.bound_kernels) are its numpy forms."""
 
+import numba
 import numpy as np
 import pytest
 
@@ -303,3 +304,34 @@ def test_a_defective_block_gets_no_disc():
         ok, X, Xi = _eigenvectors(B)
         assert ok
         np.testing.assert_allclose(np.abs(X), np.eye(B.shape[0]), atol=1e-15)
+
+
+@pytest.mark.parametrize("robot", [{}, {"coulomb": 30.0}], ids=["undamped", "damped"])
+def test_the_bound_is_the_same_bits_on_one_thread_and_on_more(robot):
+    """The grid's and the discs' kernels cut the gain sets, or the (gain set, pose) pairs, into one span
+    per thread: which thread computes one changes none of its operations (threshold 0: every stage
+    runs for every gain set; 23 sets: spans of unequal length)."""
+    scenario = _scenario("model_based", robot=sim.Robot(**robot), delay_samples=1)
+    sets = _gain_sets("model_based", 23, seed=9)
+    check = PopulationMargins(scenario)
+    before = numba.get_num_threads()
+    found = []
+    try:
+        for threads in sorted({1, numba.config.NUMBA_NUM_THREADS}):
+            numba.set_num_threads(threads)
+            found.append(check.bound(sets, 0.0))
+    finally:
+        numba.set_num_threads(before)
+    for other in found[1:]:
+        assert all(a.tobytes() == b.tobytes() for a, b in zip(found[0], other, strict=True))
+
+
+def test_the_setups_diagonalisation_is_numpys_matrix_by_matrix():
+    """`shared.diagonalised` runs numpy's eig, inv and cond on two halves of the poses: the same numbers."""
+    check = PopulationMargins(_scenario("model_based"))
+    values, vectors = np.linalg.eig(check._response)
+    inverse = np.linalg.inv(vectors)
+    found = shared.diagonalised(check._response)
+    for a, b in zip(found[:3], (values, vectors, inverse), strict=True):
+        assert a.tobytes() == b.tobytes()
+    assert found[3] == bool(np.all(np.linalg.cond(vectors) <= shared.COND_MAX))
