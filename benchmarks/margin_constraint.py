@@ -24,6 +24,7 @@ import json
 import os
 import statistics
 import sys
+import threading
 import time
 from collections import Counter
 from pathlib import Path
@@ -60,21 +61,31 @@ PARTS = {
     "forms": (population.PopulationMargins, "forms"),
     "grid": (population.PopulationMargins, "_grid_alpha"),
     "refinement": (population.PopulationMargins, "_refined"),
+    "discs": (population._Discs, "run"),
     "stability": (population.PopulationMargins, "_radius"),
 }
 """The bound's stages, timed (CPU) inside it: where its time goes (the gain sets' linear forms, then
-the three stages)."""
+the three stages, the stability stage's discs apart). The discs run on their threads beside the
+refinement and after it, serially on each: their CPU is each thread's own (`time.thread_time`); the
+other parts' the process's (`time.process_time`, numba's threads included), the refinement's thus
+with the discs computed beside it, and every part's with numba's threads spinning idle a few
+milliseconds after a parallel loop."""
+
+THREAD_TIMED = {"discs"}
 
 
 def _timed(owner, name, inside, key):
     real = getattr(owner, name)
+    clock = time.thread_time if key.removesuffix(" cpu") in THREAD_TIMED else time.process_time
+    lock = threading.Lock()
 
     def timed(*args, **kwargs):
-        cpu = time.process_time()
+        cpu = clock()
         try:
             return real(*args, **kwargs)
         finally:
-            inside[key] += time.process_time() - cpu
+            with lock:
+                inside[key] += clock() - cpu
 
     setattr(owner, name, timed)
     return lambda: setattr(owner, name, real)

@@ -199,7 +199,7 @@ def _hold_and_delay(omega, T, lag, delay):  # pragma: no cover - compiled
     return z, scalar
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def point_alphas(a, b, c, d, Phi, Gamma, gains, poses, joints, omega, T, lag, delay, out):  # pragma: no cover
     """1/|S_jj - 1/2| at points, S_jj = 1 - g C_p,j (zI - Φ + g Γ C_p)⁻¹ Γ_j (the push-through form of
     (I + g P)⁻¹, g = k(z) · the lag's and delay's factor).
@@ -227,7 +227,7 @@ def point_alphas(a, b, c, d, Phi, Gamma, gains, poses, joints, omega, T, lag, de
         out[q] = 1.0 / abs(0.5 - g * x[j])
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def undamped_alphas(  # pragma: no cover - compiled
     a, b, c, d, V, W, Q, u, beta, gains, poses, joints, omega, T, lag, delay, out
 ):

@@ -97,12 +97,12 @@ def mode_rows(a, b, c, d, lag: float, delay: int) -> tuple[np.ndarray, np.ndarra
     return np.ascontiguousarray(rows), np.ascontiguousarray(torque)
 
 
-def certificates(Phi, Gamma, rows, torque) -> np.ndarray:
+def certificates(Phi, Gamma, rows, torque, threads: int | None = None) -> np.ndarray:
     """The discs' bound (n, P) of the spectral radius of each gain set's loop at each pose (inf where the
     discs say nothing): `modal_plant`'s Φ̃, Γ̃ and `mode_rows`' rows, torque. One compiled pass: each
     block's eigenvectors from its Schur form (`_eigenvectors`), then the discs; numpy's batched
     eigenproblems cost a LAPACK call with its workspace query and balancing per s × s block, several
-    times the arithmetic itself."""
+    times the arithmetic itself. threads: how many of numba's threads the pass uses (all by default)."""
     n = rows.shape[0]
     out = np.empty((n, Phi.shape[0]))
     _certificates(
@@ -111,12 +111,12 @@ def certificates(Phi, Gamma, rows, torque) -> np.ndarray:
         np.ascontiguousarray(rows, dtype=float),
         np.ascontiguousarray(torque, dtype=float),
         out,
-        get_num_threads(),  # read here: inside the kernel it would keep numba from caching it
+        get_num_threads() if threads is None else threads,  # read here: inside, numba would not cache it
     )
     return out
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=True, nogil=True)  # nogil: threads compute the discs beside the refinement
 def _certificates(Phi, Gamma, rows, torque, out, threads):  # pragma: no cover - compiled
     """`certificates` in parallel over the (gain set, pose) pairs, in contiguous spans each with its own
     scratch: a pair's discs are the same bits whichever thread computes them."""

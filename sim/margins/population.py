@@ -20,7 +20,9 @@ only for the gain sets still at or above α_req:
 3. stability: the closed loop's spectral radius at every pose (loop_margins' own computation on the
    same forms); an unstable loop's bound is 0. For a shared layout, Gershgorin's discs in the plant's
    modes prove most poses' loops stable without their eigenvalues (`sim.margins.bound_stability`);
-   the eigenvalues are computed at the poses they do not.
+   the eigenvalues are computed at the poses they do not. The discs are computed for every gain set
+   the grid passed, on numba's other threads beside the refinement and then on all (`_Discs`): the
+   refinement decides few, and its serial Python and kernel leave the second core idle otherwise.
 
 So a bound at or above α_req is a lower bound of the reported margin of a stable loop; a bound below
 it is the grid's value (an upper bound: stage 1), the refined one (stage 2) or 0 (unstable).
@@ -45,8 +47,11 @@ hold of one mode 1/(s² + h_m), so that S = V (I + g Π Q)⁻¹ V⁻¹ (Q = V⁻
 
 from __future__ import annotations
 
+import itertools
+from concurrent.futures import ThreadPoolExecutor
 from typing import NamedTuple
 
+import numba
 import numpy as np
 from threadpoolctl import ThreadpoolController
 
@@ -70,6 +75,37 @@ CHUNK = 32
 _BLAS = ThreadpoolController()
 """The BLAS the process has loaded, held to one thread while a bound computes (as `loop_margins` holds
 it): the bound's matrices are small, and BLAS threads spinning beside them cost CPU time for nothing."""
+
+_BESIDE = ThreadPoolExecutor(max_workers=max(1, numba.config.NUMBA_NUM_THREADS - 1))
+"""The threads that compute the stability stage's discs while the main thread refines."""
+
+DISC_CHUNK = 8
+"""Gain sets per chunk of the discs (a few milliseconds of work), which whichever thread is free takes."""
+
+
+class _Discs:
+    """`PopulationMargins._discs` of a shared layout's gain sets `rows`, computed chunk by chunk by every
+    thread that calls `run`: the helpers from the start, the main thread once it has refined. Each
+    chunk runs serially on its thread (`threads=1`) and without the GIL, so the two cores share the
+    refinement and the discs as the work comes, and each gain set's discs are the same numbers
+    whichever thread computes them with whichever others."""
+
+    def __init__(self, margins: PopulationMargins, loop: Loop, rows: np.ndarray, joint: ControllerForms):
+        a, b, c, d = kernel_forms(joint, rows)
+        self._modal = margins._modal
+        self._rows, self._torque = bound_stability.mode_rows(a, b, c, d, loop.lag, loop.delay)
+        self.out = np.empty((rows.size, margins.plant.Phi.shape[0]))
+        self._next = itertools.count()  # next() is atomic under the GIL: each chunk is taken once
+
+    def run(self) -> None:
+        n = self.out.shape[0]
+        for chunk in self._next:
+            start = chunk * DISC_CHUNK
+            if start >= n:
+                return
+            these = slice(start, start + DISC_CHUNK)
+            self.out[these] = bound_stability.certificates(*self._modal, self._rows[these], self._torque[these], 1)
+
 
 GRID, REFINED, UNSTABLE, MET = 1, 2, 3, 4
 """The stage that decided a gain set: below α_req on the grid, below it refined, unstable, at or above it."""
@@ -264,10 +300,19 @@ class PopulationMargins:
 
     # ------------------------------------------------------------------ the three stages
     # ------------------------------------------------------------------ stability
-    def _radius(self, loop: Loop, rows: np.ndarray, joint: ControllerForms | None) -> np.ndarray:
+    def _discs(self, loop: Loop, rows: np.ndarray, joint: ControllerForms) -> np.ndarray:
+        """Gershgorin's bound (len(rows), P) of the spectral radius of a shared layout's gain sets `rows` at
+        each pose, inf where the discs say nothing (`bound_stability.certificates`)."""
+        a, b, c, d = kernel_forms(joint, rows)
+        return bound_stability.certificates(*self._modal, *bound_stability.mode_rows(a, b, c, d, loop.lag, loop.delay))
+
+    def _radius(
+        self, loop: Loop, rows: np.ndarray, joint: ControllerForms | None, discs: np.ndarray | None = None
+    ) -> np.ndarray:
         """The largest spectral radius over the poses (len(rows),) of the gain sets `rows`, or, for a shared
         layout, a bound of it: Gershgorin's discs in the plant's modes where they prove it below 1
-        (`bound_stability`), the eigenvalues (`loop_margins`' own computation) at the other poses."""
+        (`bound_stability`; `discs`: `_discs` of these rows if computed already), the eigenvalues
+        (`loop_margins`' own computation) at the other poses."""
 
         def subset(which):
             return Loop(
@@ -276,10 +321,7 @@ class PopulationMargins:
 
         if joint is None:
             return spectral_radius(subset(rows)).max(axis=1)
-        a, b, c, d = kernel_forms(joint, rows)
-        radius = bound_stability.certificates(
-            *self._modal, *bound_stability.mode_rows(a, b, c, d, loop.lag, loop.delay)
-        )
+        radius = self._discs(loop, rows, joint) if discs is None else discs
         which, pose = np.nonzero(~(radius < 1.0 - bound_stability.MARGIN))
         if which.size:
             radius[which, pose] = spectral_radius(subset(rows[which]), pairs=pose)[:, 0]
@@ -300,12 +342,27 @@ class PopulationMargins:
         stage = np.full(N, GRID)
         rho = np.full(N, np.nan)
         rows = np.flatnonzero(alpha >= required)
+        # the discs of every gain set the grid passed, beside the refinement (its Python and its serial
+        # kernel hold one core): the refinement decides few of them (`_Discs`)
+        discs = _Discs(self, loop, rows, joint) if rows.size and joint is not None else None
+        helpers = [] if discs is None else [_BESIDE.submit(discs.run) for _ in range(numba.get_num_threads() - 1)]
+        kept = None
         if rows.size:
             alpha[rows] = (1.0 - TIE) * self._refined(loop, least, ties, rows, joint)
             stage[rows] = REFINED
-            rows = rows[alpha[rows] >= required]
+            kept = alpha[rows] >= required
+            rows = rows[kept]
+        radius = None
+        if discs is not None:
+            discs.run()
+            # a helper not started yet would find nothing left to take: cancelled, it is not waited for
+            # (nor, so, a pool whose threads a fork left behind)
+            for helper in helpers:
+                if not helper.cancel():
+                    helper.result()
+            radius = discs.out[kept]
         if rows.size:
-            rho[rows] = self._radius(loop, rows, joint)
+            rho[rows] = self._radius(loop, rows, joint, radius)
             unstable = rows[~(rho[rows] < 1.0)]
             alpha[unstable] = 0.0
             stage[rows] = MET
