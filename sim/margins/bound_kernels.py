@@ -10,6 +10,17 @@ point by point through LAPACK's wrappers. Here one pass reads each plant value o
 and keeps nothing but each joint's two largest distances. No `fastmath`: the kernels' results are
 the same bits on every machine, as the job's history must be.
 
+The grid's two kernels run in parallel over the gain sets, as many contiguous spans as numba has
+threads (`numba.set_num_threads`), each with its own scratch: which thread computes a gain set
+changes no operation of it, so the bits are those of a serial run whatever the thread count. The
+bound runs between the simulation kernel's calls, never inside one, so their parallel regions do
+not nest. The refinement's kernels stay serial: the golden section calls them 62 times a bound,
+on a few hundred points each, too little work per parallel region (on a loaded machine each one
+waited for its second thread's turn); and, called from a parallel loop, their solves ran 1.6 times
+slower when loaded from numba's cache than freshly compiled, serial ones as fast either way. The
+small solves are inlined into their callers (numba's `inline="always"`): the refinement's
+kernels' and the loop factors' loops then see the sizes, and the factors cost a third less.
+
 The kernels compile on first use and are cached where the compiled engine's kernel is
 (`sim.engines.cache`).
 """
@@ -24,12 +35,33 @@ from ..engines.cache import use_shared_cache
 
 use_shared_cache()  # before the kernels are defined: numba picks their cache then
 
-from numba import njit  # noqa: E402 - after the cache's place is set
+from numba import get_num_threads, njit, prange  # noqa: E402 - after the cache's place is set
 
-__all__ = ["loop_factors", "grid_extremes", "point_alphas", "undamped_alphas"]
+__all__ = ["threads", "loop_factors", "grid_extremes", "point_alphas", "undamped_alphas"]
+
+
+def threads() -> int:
+    """The threads a kernel's parallel loop may use now (`numba.set_num_threads`): its `threads` argument.
+    Read outside the kernels, where it would keep numba from caching them."""
+    return get_num_threads()
 
 
 @njit(cache=True)
+def parts_of(count, threads):  # pragma: no cover - compiled
+    """How many spans to cut `count` independent iterations into: one per thread, none empty."""
+    return max(1, min(count, threads))
+
+
+@njit(cache=True)
+def span(count, parts, part):  # pragma: no cover - compiled
+    """(start, stop) of part `part` of `parts` contiguous spans of range(count), the first ones the longer."""
+    k = np.int64(part)  # prange's index is unsigned: mixed with signed integers it would turn float
+    size, extra = count // parts, count % parts
+    start = k * size + min(k, extra)
+    return start, start + size + (1 if k < extra else 0)
+
+
+@njit(cache=True, inline="always")
 def _solve(A, x, n):  # pragma: no cover - compiled
     """x <- A⁻¹ x in place for A (n, n) complex, by Gaussian elimination with partial pivoting on
     |re| + |im| (LAPACK's choice); A is overwritten."""
@@ -57,7 +89,7 @@ def _solve(A, x, n):  # pragma: no cover - compiled
         x[col] = total / A[col, col]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _controller(a, b, c, d, z, work, rhs):  # pragma: no cover - compiled
     """k(z) = c (zI - a)⁻¹ b + d of one joint's r-state form: a (r, r), b (r,), c (r,), d a number."""
     r = a.shape[0]
@@ -75,33 +107,50 @@ def _controller(a, b, c, d, z, work, rhs):  # pragma: no cover - compiled
     return k + d
 
 
-@njit(cache=True)
-def loop_factors(a, b, c, d, z, scalar, kr, ki):  # pragma: no cover - compiled
+@njit(parallel=True, cache=True)
+def loop_factors(a, b, c, d, z, scalar, kr, ki, threads):  # pragma: no cover - compiled
     """κ = k(z) · scalar per gain set and frequency: forms a (n, r, r), b (n, r), c (n, r), d (n,) [SI];
-    z (F,) e^{jωT_s}; scalar (F,) the lag's and the delay's factor. Writes kr, ki (F, n), κ's parts."""
+    z (F,) e^{jωT_s}; scalar (F,) the lag's and the delay's factor; threads: `threads()`. Writes kr, ki (F, n),
+    κ's parts."""
     n, r = a.shape[0], a.shape[1]
-    work = np.empty((r, r), dtype=np.complex128)
-    rhs = np.empty(r, dtype=np.complex128)
-    for i in range(n):
-        for f in range(z.shape[0]):
-            kappa = _controller(a[i], b[i], c[i], d[i], z[f], work, rhs) * scalar[f]
-            kr[f, i] = kappa.real
-            ki[f, i] = kappa.imag
+    parts = parts_of(n, threads)
+    for part in prange(parts):
+        start, stop = span(n, parts, part)
+        work = np.empty((r, r), dtype=np.complex128)
+        rhs = np.empty(r, dtype=np.complex128)
+        for i in range(start, stop):
+            for f in range(z.shape[0]):
+                kappa = _controller(a[i], b[i], c[i], d[i], z[f], work, rhs) * scalar[f]
+                kr[f, i] = kappa.real
+                ki[f, i] = kappa.imag
 
 
-@njit(cache=True)
-def grid_extremes(kr, ki, lr, li, wr, wi, first, second, where):  # pragma: no cover - compiled
+@njit(parallel=True, cache=True, error_model="numpy")
+def grid_extremes(kr, ki, lr, li, wr, wi, first, second, where, threads):  # pragma: no cover - compiled
     """Each joint's largest and second largest |S_jj - 1/2|² over the grid, S_jj = Σ_m w_mj / (1 + κ λ_m).
 
     kr, ki (F, n): κ per frequency and gain set; lr, li (P, F, 6): the plant's eigenvalues λ_m; wr, wi
     (P, F, 6, 6): the weights w_mj = V_jm (V⁻¹)_mj. Writes first, second (6, n) and where (6, n), the
-    point p F + f of the largest (the first such). A NaN distance (1 + κ λ_m = 0) counts as infinite."""
-    P, F, n = lr.shape[0], lr.shape[1], kr.shape[1]
+    point p F + f of the largest (the first such). A NaN distance (1 + κ λ_m = 0) counts as infinite.
+    threads: `threads()`."""
+    n = kr.shape[1]
+    parts = parts_of(n, threads)
+    for part in prange(parts):
+        start, stop = span(n, parts, part)
+        _grid_span(kr, ki, lr, li, wr, wi, first, second, where, start, stop)
+
+
+@njit(cache=True, error_model="numpy")  # no branch per division: 18 % faster, the same bits
+def _grid_span(kr, ki, lr, li, wr, wi, first, second, where, start, stop):  # pragma: no cover - compiled
+    """`grid_extremes` for the gain sets start … stop - 1, a span wide enough for the compiler to take
+    several gain sets at once in its innermost loops. numpy's error model: 1 / 0 is inf, as the NaN
+    distance above needs (Python's would raise), and no branch per division."""
+    P, F, n = lr.shape[0], lr.shape[1], stop - start
     tr = np.empty((6, n))
     ti = np.empty((6, n))
     dist = np.empty(n)
     for j in range(6):
-        for i in range(n):
+        for i in range(start, stop):
             first[j, i] = -1.0
             second[j, i] = -1.0
             where[j, i] = 0
@@ -110,8 +159,8 @@ def grid_extremes(kr, ki, lr, li, wr, wi, first, second, where):  # pragma: no c
             for m in range(6):
                 a, b = lr[p, f, m], li[p, f, m]
                 for i in range(n):
-                    dr = 1.0 + (kr[f, i] * a - ki[f, i] * b)
-                    di = kr[f, i] * b + ki[f, i] * a
+                    dr = 1.0 + (kr[f, start + i] * a - ki[f, start + i] * b)
+                    di = kr[f, start + i] * b + ki[f, start + i] * a
                     scale = 1.0 / (dr * dr + di * di)
                     tr[m, i] = dr * scale
                     ti[m, i] = -di * scale
@@ -128,15 +177,15 @@ def grid_extremes(kr, ki, lr, li, wr, wi, first, second, where):  # pragma: no c
                     distance = dist[i]
                     if distance != distance:
                         distance = math.inf
-                    if distance > first[j, i]:
-                        second[j, i] = first[j, i]
-                        first[j, i] = distance
-                        where[j, i] = at
-                    elif distance > second[j, i]:
-                        second[j, i] = distance
+                    if distance > first[j, start + i]:
+                        second[j, start + i] = first[j, start + i]
+                        first[j, start + i] = distance
+                        where[j, start + i] = at
+                    elif distance > second[j, start + i]:
+                        second[j, start + i] = distance
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _hold_and_delay(omega, T, lag, delay):  # pragma: no cover - compiled
     """(z, the lag's and the delay's factor (1 - a) z/(z - a) · z⁻ᵈ) at omega [rad/s], as
     `sim.margins.loop.Loop.scalar` computes them."""
@@ -150,7 +199,7 @@ def _hold_and_delay(omega, T, lag, delay):  # pragma: no cover - compiled
     return z, scalar
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def point_alphas(a, b, c, d, Phi, Gamma, gains, poses, joints, omega, T, lag, delay, out):  # pragma: no cover
     """1/|S_jj - 1/2| at points, S_jj = 1 - g C_p,j (zI - Φ + g Γ C_p)⁻¹ Γ_j (the push-through form of
     (I + g P)⁻¹, g = k(z) · the lag's and delay's factor).
@@ -178,8 +227,10 @@ def point_alphas(a, b, c, d, Phi, Gamma, gains, poses, joints, omega, T, lag, de
         out[q] = 1.0 / abs(0.5 - g * x[j])
 
 
-@njit(cache=True)
-def undamped_alphas(a, b, c, d, V, W, Q, u, beta, gains, poses, joints, omega, T, lag, delay, out):  # pragma: no cover
+@njit(cache=True, nogil=True)
+def undamped_alphas(  # pragma: no cover - compiled
+    a, b, c, d, V, W, Q, u, beta, gains, poses, joints, omega, T, lag, delay, out
+):
     """`point_alphas` for an undamped plant (D = 0), from its modes: P(z) = V Π(z) V⁻¹ M⁻¹, Π = diag π_m,
     π_m(z) = β_m (z + 1) / ((z - 1)² + u_m z) the hold of 1/(s² + h_m), h_m the eigenvalues of M⁻¹ G.
     Then S = V (I + g Π Q)⁻¹ V⁻¹ with Q = V⁻¹ M⁻¹ V: S_jj from one 6 × 6 solve.
@@ -200,8 +251,8 @@ def undamped_alphas(a, b, c, d, V, W, Q, u, beta, gains, poses, joints, omega, T
         for m in range(6):
             modes[m] = g * beta[p, m] * (z + 1.0) / (step * step + u[p, m] * z)
         for m in range(6):
-            for n in range(6):
-                closed[m, n] = modes[m] * Q[p, m, n]
+            for k in range(6):
+                closed[m, k] = modes[m] * Q[p, m, k]
             closed[m, m] += 1.0
             y[m] = W[p, m, j]
         _solve(closed, y, 6)
