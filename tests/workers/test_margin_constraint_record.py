@@ -46,9 +46,12 @@ def test_the_table_is_the_records():
     loads = [times["load_average"]["before"][0], times["load_average"]["after"][0]]
     assert f"a load average of {min(loads):.1f} to {max(loads):.1f} on two cores" in SECTION
     m = times["medians"]["constrained"]
-    assert f"Of its {m['cpu']:.2f} s of CPU time the bound took {m['bound cpu']:.2f} s" in SECTION
+    bound = f"the bound took {m['bound cpu']:.2f} s ({m['bound wall']:.2f} s of wall time)"
+    assert f"Of its {m['cpu']:.2f} s of CPU time {bound}" in SECTION
     assert f"{m['grid cpu']:.2f} s its grid,\n{m['refinement cpu']:.2f} s its refinement" in SECTION
-    assert f"{m['stability cpu']:.2f} s its stability stage" in SECTION
+    assert f"({m['discs cpu']:.2f} s\nof CPU on the threads" in SECTION
+    assert f"{m['stability cpu']:.2f} s the eigenvalues where the discs do not decide" in SECTION
+    assert f"{m['forms cpu']:.2f} s its gain sets' linear forms" in SECTION
 
 
 def test_the_constants_are_the_codes():
