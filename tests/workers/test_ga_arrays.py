@@ -29,7 +29,7 @@ class _Toy(Problem):
         super().__init__(n_var=len(lower), n_obj=1, n_ieq_constr=constraints, xl=lower, xu=upper)
         self.constraints, self.rounding = constraints, rounding
 
-    def simulate(self, X):
+    def simulate(self, X, *, spare_infeasible=False):  # a bowl has nothing to spare
         F = np.sum((X - 0.3) ** 2, axis=1)
         if self.rounding is not None:
             F = np.round(F, self.rounding)  # many equal values: the tournaments' ties

@@ -9,6 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+import sim
 import workers
 from sim.margins.disk import disk_gain_db, disk_phase_deg
 from tests.helpers.jobs import spec_dict
@@ -19,7 +20,7 @@ from workers.tuning.margin_bound import MarginBound, least_alpha, margin_values
 from workers.tuning.margins import loop_margins
 from workers.tuning.metrics import Figures
 from workers.tuning.scenarios import build_scenarios
-from workers.tuning.tuner import run
+from workers.tuning.tuner import Tuner, run
 
 GM, PM = "disk_gain_margin_min_db", "disk_phase_margin_min_deg"
 
@@ -133,7 +134,7 @@ def test_no_margin_constraint_no_bound_and_the_same_width():
 
 @pytest.mark.parametrize(
     ("limits", "seed", "feasible"),
-    [({GM: 6.0}, 3, True), ({PM: 45.0}, 3, True), ({PM: 45.0}, 4, False), ({GM: 8.0, PM: 40.0}, 4, False)],
+    [({GM: 6.0}, 3, True), ({PM: 45.0}, 3, True), ({PM: 45.0}, 1, False), ({GM: 8.0, PM: 40.0}, 4, False)],
 )
 def test_a_job_that_says_feasible_has_reported_margins_that_meet_its_limits(limits, seed, feasible):
     spec = workers.validate_spec(spec_dict(population=20, generations=6, duration=0.5, seed=seed, constraints=limits))
@@ -162,3 +163,62 @@ def test_the_bound_is_below_the_reported_margin_of_every_individual_it_passes():
     passed = alpha >= bound.required
     assert np.any(passed) and np.any(~passed)
     assert np.all(reported[passed] >= alpha[passed])
+
+
+def _counting_simulations(monkeypatch):
+    """The individuals each engine call of the job's generations simulates (the population's lanes)."""
+    counts = []
+    for name in ("evaluate_scenarios", "evaluate_groups"):
+        real = getattr(sim, name)
+
+        def counted(*args, _real=real, _name=name, **keywords):
+            groups = args[0] if _name == "evaluate_groups" else [(args[0], args[1])]
+            counts.append(next(iter(groups[0][1].values())).shape[0])
+            return _real(*args, **keywords)
+
+        monkeypatch.setattr(sim, name, counted)
+    return counts
+
+
+def test_a_ga_spares_the_simulation_of_what_its_bound_proves_infeasible(monkeypatch):
+    """A GA with margin constraints alone simulates the individuals whose bound meets the limits and the
+    least infeasible one: the others keep NaN figures and +inf objectives, are ranked by their bound's
+    violation, and none is ever the best; the history counts the simulated individuals alone."""
+    spec = workers.validate_spec(spec_dict(population=20, generations=5, duration=0.5, seed=3, constraints={GM: 6.0}))
+    counts = _counting_simulations(monkeypatch)
+    tuner = Tuner(spec)
+    rows = [tuner.step() for _ in range(spec.ga.generations)]
+    figures, pop = tuner.figures, tuner.optimiser.pop
+    assert figures.screens
+    spared = ~figures.simulated(pop.figures)
+    assert sum(counts) < tuner.optimiser.evaluations  # fewer individuals simulated than evaluated
+    assert np.all(pop.cv[spared] > 0.0) and np.all(np.isinf(pop.F[spared]))
+    alpha = np.array([figures.margin_bound_alpha(vector) for vector in pop.figures])
+    assert np.all(alpha[spared] < least_alpha(GM, 6.0))  # the bound itself proves them infeasible
+    assert figures.simulated(tuner.optimiser.best()[0])
+    for row in rows:
+        assert np.isfinite(row.best_cost) and (row.mean_cost is None or np.isfinite(row.mean_cost))
+    # a simulated individual's figures are what it gets simulated alone
+    i = int(np.flatnonzero(~spared)[-1])
+    [alone] = workers.reevaluate(
+        spec, {n: g.tolist() for n, g in zip(spec.gain_names, figures.gains(pop.figures[i]), strict=True)}
+    )
+    assert alone.cost == figures.cost(pop.figures[i])
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {"constraints": {GM: 6.0, "torque_rms_max": 1500.0}},  # a torque limit needs every simulation
+        {"constraints": {GM: 6.0}, "algorithm": {"name": "cmaes"}},  # not a GA
+    ],
+)
+def test_otherwise_every_individual_is_simulated(changes):
+    spec = workers.validate_spec({**spec_dict(population=12, generations=2, duration=0.3, seed=3), **changes})
+    tuner = Tuner(spec)
+    tuner.step()
+    tuner.step()
+    vectors = tuner.optimiser.best()[0][None]
+    assert np.all(tuner.figures.simulated(vectors))
+    if "torque_rms_max" in spec.constraints.limits:
+        assert not tuner.figures.screens

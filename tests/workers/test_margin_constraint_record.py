@@ -52,6 +52,11 @@ def test_the_table_is_the_records():
     assert f"({m['discs cpu']:.2f} s\nof CPU on the threads" in SECTION
     assert f"{m['stability cpu']:.2f} s the eigenvalues where the discs do not decide" in SECTION
     assert f"{m['forms cpu']:.2f} s its gain sets' linear forms" in SECTION
+    individuals = sum(m[f"stage {stage}"] for stage in ("grid", "refined", "unstable", "met"))
+    proved = m["stage grid"] + m["stage unstable"]
+    assert f"The bound proved {proved} of the job's\n{individuals} individuals" in SECTION
+    within = "within" if times["wall_ratio"] <= 1.3 else "above"
+    assert f"on two cores), {within} the target of 1.3" in SECTION
 
 
 def test_the_constants_are_the_codes():

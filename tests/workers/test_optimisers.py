@@ -33,6 +33,8 @@ CASES = {
         "robust": {"viscous_friction": [0.0, 30.0], "aggregate": "max"},
     },
     "pso-constrained": {"algorithm": {"name": "pso", "adaptive": False}, "constraints": {"torque_rms_max": 800}},
+    "ga-margin-constrained": {"constraints": {"disk_gain_margin_min_db": 3.0}},
+    "cmaes-margin-constrained": {"algorithm": {"name": "cmaes"}, "constraints": {"disk_phase_margin_min_deg": 30.0}},
     "pareto-constrained-robust": {
         "objective": {"kind": "pareto"},
         "constraints": {"torque_rms_max": 1000},

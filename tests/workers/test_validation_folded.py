@@ -78,11 +78,11 @@ def test_a_kill_between_a_generation_and_its_validation_resumes_bit_for_bit(monk
     # the call that validates generation k's best is the one that folds the n-th new best in
     fatal = sum(new_best(generation) for generation in range(1, killed_in + 1))
 
-    def dying(problem, X):
+    def dying(problem, X, **keywords):
         calls.append(problem._fold is not None)
         if problem._fold is not None and sum(calls) == fatal:
             raise _Killed
-        return simulate(problem, X)
+        return simulate(problem, X, **keywords)
 
     tuner, stored, rows = Tuner(spec), None, []
     monkeypatch.setattr(TuningProblem, "simulate", dying)

@@ -46,8 +46,9 @@ class HistoryRow(_Record):
 
     The best so far is the individual the optimiser ranks first (feasible ones before infeasible
     ones, then by objective; for a pareto job the front's point of lowest J). evaluations:
-    individuals simulated so far; best_cost: the best's J (Eq. 12, aggregated over a robust job's
-    scenarios; for the paper's objective it never rises once the best is feasible, see `feasible`);
+    individuals evaluated so far (simulated, or proved infeasible by a GA's margin bound);
+    best_cost: the best's J (Eq. 12, aggregated over a robust job's scenarios; for the paper's
+    objective it never rises once the best is feasible, see `feasible`);
     mean_cost, median_cost: J over this generation's simulated individuals that did not diverge
     (null if all diverged); n_diverged: how many of them diverged; best_gains: the best's gains,
     name -> six per-joint SI values; elapsed_s [s]: compute time of the job so far, summed over its

@@ -108,22 +108,69 @@ class Figures:
     def _aggregate(self, values: np.ndarray) -> np.ndarray:
         return aggregate(values, self.robust.aggregate, self.robust.cvar_alpha)
 
-    def compute(self, gains: np.ndarray, results: Sequence[sim.Result]) -> Computed:
-        """F, G and the figure vectors of gains (N, G, 6) from the batch's per-scenario results."""
+    @property
+    def screens(self) -> bool:
+        """Whether the margin bound may spare the simulation of the individuals it proves infeasible
+        (`screen`): every constraint is a margin constraint, whose violation needs no simulation."""
+        return self.margin_bound is not None and all(name in MARGIN_CONSTRAINTS for name in self.limits)
+
+    def screen(self, gains: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(α (N,), the margin bound of each of gains (N, G, 6) [SI]; simulate (N,) bool): the
+        individuals to simulate, those whose bound meets every margin limit, and of the others the one
+        of least violation (the first of equals), so that the least infeasible individual of any
+        population of a feasibility-first optimiser has simulated figures. Needs `screens`."""
+        alpha = self.margin_bound.alpha(gains)
+        values = margin_values(alpha)
+        violation = sum(np.maximum((limit - values[name]) / limit, 0.0) for name, limit in self.limits.items())
+        simulate = violation <= 0.0
+        if not simulate.all():
+            spared = np.flatnonzero(~simulate)
+            simulate[spared[np.argmin(violation[spared])]] = True
+        return alpha, simulate
+
+    def compute(
+        self,
+        gains: np.ndarray,
+        results: Sequence[sim.Result],
+        *,
+        simulated: np.ndarray | None = None,
+        alpha: np.ndarray | None = None,
+    ) -> Computed:
+        """F, G and the figure vectors of gains (N, G, 6) from the batch's per-scenario results: of
+        every individual, or (`simulated` (N,) bool, with their margin bound `alpha` (N,) from
+        `screen`) of those simulated alone. An individual not simulated has NaN figures (its cost
+        NaN: `simulated`), no divergence, objectives +inf, and its margin constraints' values from
+        the bound alone."""
         n = gains.shape[0]
-        costs = np.stack([r.cost for r in results], axis=1)  # (N, S)
-        diverged = np.any(np.stack([r.diverged for r in results], axis=1), axis=1)
-        with np.errstate(invalid="ignore"):  # NaN efforts (τ_ref undefined) stay NaN
-            effort = self._aggregate(np.stack([r.effort for r in results], axis=1))
+        ran = np.ones(n, dtype=bool) if simulated is None else np.asarray(simulated, dtype=bool)
+        costs = np.full((n, self.n_scenarios), np.nan)
+        costs[ran] = np.stack([r.cost for r in results], axis=1)  # (N, S)
+        diverged = np.zeros(n, dtype=bool)
+        diverged[ran] = np.any(np.stack([r.diverged for r in results], axis=1), axis=1)
+
+        def per_individual(name: str, combine) -> np.ndarray:
+            values = np.full(n, np.nan)
+            with np.errstate(invalid="ignore"):  # NaN efforts (τ_ref undefined) stay NaN
+                values[ran] = combine(np.stack([getattr(r, name) for r in results], axis=1))
+            return values
+
+        def worst_joint(name: str) -> np.ndarray:
+            values = np.full((n, 6), np.nan)
+            values[ran] = np.max(np.stack([getattr(r, name) for r in results], axis=1), axis=1)
+            return values
+
+        effort = per_individual("effort", self._aggregate)
         out = np.empty((n, self.width))
         out[:, self._gains] = gains.reshape(n, -1)
         out[:, self._diverged] = diverged
-        out[:, self._e_ms] = self._aggregate(np.stack([r.e_ms for r in results], axis=1))
-        out[:, self._cost] = cost = self._aggregate(costs)
+        out[:, self._e_ms] = per_individual("e_ms", self._aggregate)
+        cost = np.full(n, np.nan)
+        cost[ran] = self._aggregate(costs[ran])
+        out[:, self._cost] = cost
         out[:, self._effort] = effort
-        out[:, self._saturation] = np.max(np.stack([r.saturation for r in results], axis=1), axis=1)
-        out[:, self._peak] = np.max(np.stack([r.torque_peak for r in results], axis=1), axis=1)
-        out[:, self._rms] = np.max(np.stack([r.torque_rms for r in results], axis=1), axis=1)
+        out[:, self._saturation] = per_individual("saturation", lambda v: np.max(v, axis=1))
+        out[:, self._peak] = worst_joint("torque_peak")
+        out[:, self._rms] = worst_joint("torque_rms")
         out[:, self._scenario_costs] = costs
         effort_objective = np.where(diverged, self._effort_penalty, effort)
         if self.objective.kind == "weighted":
@@ -132,6 +179,7 @@ class Figures:
             objective = cost
         out[:, self._objective] = objective
         F = np.stack([cost, effort_objective], axis=1) if self.n_obj == 2 else objective[:, None]
+        F = np.where(ran[:, None], F, np.inf)  # ranked after every simulated one of the same violation
         G = None
         if self.limits:
             values = {
@@ -140,7 +188,7 @@ class Figures:
                 "saturation_max": out[:, self._saturation],
             }
             if self.margin_bound is not None:
-                out[:, self._bound] = alpha = self.margin_bound.alpha(gains)
+                out[:, self._bound] = alpha = self.margin_bound.alpha(gains) if alpha is None else alpha
                 values.update(margin_values(alpha))
             amounts, G = [], []
             for name, limit in self.limits.items():
@@ -169,6 +217,11 @@ class Figures:
     def cost(self, vectors: np.ndarray) -> np.ndarray:
         """J of (…, width) vectors"""
         return vectors[..., self._cost]
+
+    def simulated(self, vectors: np.ndarray) -> np.ndarray:
+        """bool of (…, width) vectors: whether the individual was simulated (`screen`: a GA with margin
+        constraints alone spares those the bound proves infeasible; their cost is NaN)."""
+        return ~np.isnan(vectors[..., self._cost])
 
     def effort(self, vectors: np.ndarray) -> np.ndarray:
         return vectors[..., self._effort]

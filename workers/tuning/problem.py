@@ -24,6 +24,7 @@ import sim
 
 from ..spec.jobspec import JOINT_SLOTS, JobSpec
 from .metrics import Computed, Figures
+from .optimisers import ranking
 
 __all__ = ["JOINT_SLOTS", "GainLayout", "TuningProblem"]
 
@@ -126,16 +127,36 @@ class TuningProblem(Problem):
         folded, self._fold, self._folded = self._folded, None, None
         return folded
 
-    def simulate(self, X: np.ndarray) -> Computed:
-        """F, G and the figure vectors of decision vectors X (N, n_var) [log10 SI]."""
+    def simulate(self, X: np.ndarray, *, spare_infeasible: bool = False) -> Computed:
+        """F, G and the figure vectors of decision vectors X (N, n_var) [log10 SI].
+
+        With `spare_infeasible` (a feasibility-first optimiser, which reads an infeasible individual's
+        objective only to break a tie of violations) and margin constraints alone, the individuals
+        their bound proves infeasible are not simulated (`Figures.screen`), but for the least
+        infeasible one: until the individual of least violation (the first of equals) is a simulated
+        one, that one is simulated too (a simulated loop that diverges has a larger violation than its
+        bound's), so that an optimiser's best always has simulated figures."""
         gains = self.layout.gains(X)
-        population = self.layout.as_dict(gains)
+        alpha = simulated = None
+        if spare_infeasible and self.figures.screens:
+            alpha, simulated = self.figures.screen(gains)
+        population = self.layout.as_dict(gains if simulated is None else gains[simulated])
         if self._fold is None:
             results = sim.evaluate_scenarios(self.scenarios, population)
         else:  # the population's lanes and the folded ones in one call; each lane's bits as alone
             results, self._folded = sim.evaluate_groups([(self.scenarios, population), self._fold])
             self._fold = None
-        return self.figures.compute(gains, results)
+        computed = self.figures.compute(gains, results, simulated=simulated, alpha=alpha)
+        while simulated is not None:
+            least = int(np.argmin(ranking.violation(computed.G, len(X))))
+            if simulated[least]:
+                break
+            more = sim.evaluate_scenarios(self.scenarios, self.layout.as_dict(gains[least : least + 1]))
+            rows = np.append(np.flatnonzero(simulated), least)
+            results = _joined(results, more, np.argsort(rows, kind="stable"))
+            simulated[least] = True
+            computed = self.figures.compute(gains, results, simulated=simulated, alpha=alpha)
+        return computed
 
     def _evaluate(self, X, out, *args, **kwargs):
         computed = self.simulate(X)
@@ -143,3 +164,18 @@ class TuningProblem(Problem):
         if computed.G is not None:
             out["G"] = computed.G
         out["figures"] = computed.vectors
+
+
+_PER_INDIVIDUAL = ("cost", "e_ms", "diverged", "diverged_at", "torque_peak", "torque_rms", "effort", "saturation")
+
+
+def _joined(first: Sequence[sim.Result], more: Sequence[sim.Result], order: np.ndarray) -> tuple[sim.Result, ...]:
+    """Per scenario, the individuals of `first` and then of `more` as one `sim.Result`, rows taken in
+    `order` (indices into that concatenation): what one call of them all would have given, since an
+    individual's figures do not depend on the others'."""
+    return tuple(
+        dataclasses.replace(
+            a, **{name: np.concatenate([getattr(a, name), getattr(b, name)])[order] for name in _PER_INDIVIDUAL}
+        )
+        for a, b in zip(first, more, strict=True)
+    )

@@ -228,8 +228,9 @@ class Tuner:
         figures = self.figures
         if simulated is None:
             costs, diverged = np.empty(0), np.empty(0, dtype=bool)
-        else:  # in the order they were simulated
-            costs, diverged = figures.cost(simulated), figures.diverged(simulated)
+        else:  # in the order they were simulated; those the margin bound spared count nowhere
+            ran = figures.simulated(simulated)
+            costs, diverged = figures.cost(simulated[ran]), figures.diverged(simulated[ran])
         stable = costs[~diverged]
         best = self._best[0]
         front_size, hypervolume, best_effort = self._front_figures()

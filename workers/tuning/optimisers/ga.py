@@ -78,7 +78,9 @@ class GAOptimiser(Optimiser):
         return None if offspring is None else offspring.figures
 
     def _evaluated(self, X: np.ndarray) -> ga_arrays.Population:
-        computed = self.problem.simulate(X)
+        # feasibility first: an individual the margin bound proves infeasible is ranked by its violation
+        # alone (its objective only breaks ties, after the simulated ones'), so it need not be simulated
+        computed = self.problem.simulate(X, spare_infeasible=True)
         n = len(X)
         G = np.empty((n, 0)) if computed.G is None else np.asarray(computed.G, dtype=np.float64).reshape(n, -1)
         generation = np.full(n, self.n_iter, dtype=np.int64)
