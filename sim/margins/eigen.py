@@ -17,11 +17,10 @@ The kernel compiles on first use and is cached where the compiled engine's kerne
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
-
 import numpy as np
 
 from ..engines.cache import use_shared_cache
+from ..threads import ThreadPool
 
 use_shared_cache()  # before the kernel is defined: numba picks its cache then
 
@@ -41,7 +40,7 @@ SPLIT_FROM = 64
 pose step) stay in one call: beside the sweep, the halves' hand-offs cost more than they save
 (`benchmarks/margins_threads.py`)."""
 
-_POOL = ThreadPoolExecutor(max_workers=2, thread_name_prefix="eigen")
+_POOL = ThreadPool(2, "eigen")
 
 _DOUBLE, _NO_VECTORS = ord("d"), ord("N")
 

@@ -48,7 +48,6 @@ hold of one mode 1/(s² + h_m), so that S = V (I + g Π Q)⁻¹ V⁻¹ (Q = V⁻
 from __future__ import annotations
 
 import itertools
-from concurrent.futures import ThreadPoolExecutor
 from typing import NamedTuple
 
 import numba
@@ -56,6 +55,7 @@ import numpy as np
 from threadpoolctl import ThreadpoolController
 
 from ..controllers.registry import controller as declaration
+from ..threads import ThreadPool
 from . import bound_kernels, bound_stability
 from .disk import golden_minimum
 from .frequency import grid, point_sensitivity
@@ -76,7 +76,7 @@ _BLAS = ThreadpoolController()
 """The BLAS the process has loaded, held to one thread while a bound computes (as `loop_margins` holds
 it): the bound's matrices are small, and BLAS threads spinning beside them cost CPU time for nothing."""
 
-_BESIDE = ThreadPoolExecutor(max_workers=max(1, numba.config.NUMBA_NUM_THREADS - 1))
+_BESIDE = ThreadPool(max(1, numba.config.NUMBA_NUM_THREADS - 1), "discs")
 """The threads that compute the stability stage's discs while the main thread refines."""
 
 DISC_CHUNK = 8

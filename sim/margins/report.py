@@ -8,14 +8,13 @@ factor range and the delay margin (`sim.margins.stability`). docs/model.md, "Sta
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
-
 import numpy as np
 from threadpoolctl import ThreadpoolController
 
 from ..controllers.registry import controller as declaration
 from ..errors import InvalidParameter
 from ..names import MAX_MARGIN_DELAY_SAMPLES
+from ..threads import ThreadPool
 from .disk import disk_gain_db, disk_phase_deg, golden_minimum, mu_descended, mu_polished
 from .frequency import grid, point_sensitivity, sweep
 from .linearise import frozen_plant
@@ -40,7 +39,7 @@ Their small matrices gain nothing from BLAS threads, and on two cores that are b
 core, or the stability module's own two threads) the threads' spinning made eigenvalues of 180-state
 matrices ten times slower."""
 
-_BESIDE = ThreadPoolExecutor(max_workers=1, thread_name_prefix="margins")
+_BESIDE = ThreadPool(1, "margins")
 """The thread the factor range runs in beside the sweep (`_margins`)."""
 
 MULTI_ROUNDS = 3

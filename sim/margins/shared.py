@@ -6,12 +6,11 @@ of its grid response.
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
-
 import numpy as np
 
 from ..controllers.linear import linear_form
 from ..controllers.registry import controller as declaration
+from ..threads import ThreadPool
 from .loop import ControllerForms
 
 __all__ = ["COND_MAX", "split_joints", "joint_forms", "undamped_modes", "kernel_forms", "diagonalised"]
@@ -19,7 +18,7 @@ __all__ = ["COND_MAX", "split_joints", "joint_forms", "undamped_modes", "kernel_
 COND_MAX = 1e3
 """Largest condition number of a diagonalisation the bound uses (the plant's response, its modes)."""
 
-_POOL = ThreadPoolExecutor(max_workers=2)  # LAPACK releases the GIL: the two cores share the poses
+_POOL = ThreadPool(2, "diagonalise")  # LAPACK releases the GIL: the two cores share the poses
 
 
 def _diagonalise(response: np.ndarray) -> tuple[np.ndarray, ...]:

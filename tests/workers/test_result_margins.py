@@ -6,6 +6,7 @@ result stored before them reads as null."""
 from __future__ import annotations
 
 import math
+import multiprocessing
 
 import numpy as np
 import pytest
@@ -150,3 +151,29 @@ def test_a_result_stored_before_margins_reads_as_null(store):
     stored = workers.get(job_id, store=store).result
     assert stored.margins is None and stored.drift is None
     assert stored.cost == result.cost
+
+
+# the numpy engine in both processes, as in the fork server: a process that has run the compiled kernel
+# started OpenMP's threads, and numba ends a child forked from it
+FORKED = {**TINY, "scenario": {**TINY.get("scenario", {}), "engine": "numpy"}}
+
+
+def _job_in_child(queue):
+    _, result = workers.run(workers.validate_spec(FORKED))
+    queue.put(result.margins is not None)
+
+
+def test_a_process_forked_after_a_job_ended_computes_its_own_jobs_margins():
+    """A worker pool's fork server runs one generation of a job before it forks (`workers.runtime.preload`):
+    the margins that generation started, in a thread of the fork server, must not leave a forked
+    worker waiting for a thread it does not have."""
+    tuner = workers.Tuner(workers.validate_spec(FORKED))
+    while not tuner.done:
+        tuner.step()  # the last step starts its best's margins beside it
+    context = multiprocessing.get_context("fork")
+    queue = context.Queue()
+    child = context.Process(target=_job_in_child, args=(queue,))
+    child.start()
+    child.join(timeout=120)
+    assert child.exitcode == 0 and queue.get(timeout=5) is True
+    assert tuner.result().margins is not None

@@ -24,15 +24,17 @@ numbers either way, since a gain set's margins do not depend on the others compu
 
 from __future__ import annotations
 
+import os
 import weakref
 from collections.abc import Mapping, Sequence
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Future, wait
 
 import numpy as np
 
 import sim
 from sim import margins as sim_margins
 from sim.names import MAX_MARGIN_DELAY_SAMPLES
+from sim.threads import ThreadPool
 
 from ..spec.jobspec import JobSpec
 from ..spec.jsonable import finite_json
@@ -86,7 +88,18 @@ KNOWN_MAX = 1024
 _pending: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 """scenario -> {key as in `_known`: the `Future` of that gain set's `LoopMargins`}, for `start_margins`."""
 
-_AHEAD = ThreadPoolExecutor(max_workers=1, thread_name_prefix="margins")
+_AHEAD = ThreadPool(1, "margins-ahead")
+
+
+def _finish_pending() -> None:
+    """Before a fork: the margins started and still computing are finished first, so that no thread is
+    inside them (importing a module, holding a lock) when the process is copied. A worker pool's fork
+    server has just run a generation (`workers.runtime.preload`); its children get the results."""
+    futures = [future for started in list(_pending.values()) for future in list(started.values())]
+    wait(futures)
+
+
+os.register_at_fork(before=_finish_pending)
 
 
 def _key(spec: JobSpec, gains: np.ndarray) -> tuple:
