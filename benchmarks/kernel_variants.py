@@ -55,16 +55,19 @@ def _sincos_poly(x):
 
 
 def lanes_text(lanes: int) -> str:
-    """The kernel this checkout's generator writes with blocks of `lanes` lanes."""
-    modules = (layout, legs, loop, solve, generate)
-    saved = [module.LANES for module in modules]
+    """The kernel this checkout's generator writes with full blocks of `lanes` lanes (its narrow blocks
+    as they are)."""
+    modules = [module for module in (layout, legs, loop, solve, generate) if hasattr(module, "LANES")]
+    saved = [module.LANES for module in modules], layout._widths[0]
     try:
         for module in modules:
             module.LANES = lanes
+        layout._widths[0] = lanes  # the width the templates write when no narrower one is asked for
         return generate.render()
     finally:
-        for module, value in zip(modules, saved, strict=True):
+        for module, value in zip(modules, saved[0], strict=True):
             module.LANES = value
+        layout._widths[0] = saved[1]
 
 
 def _function_span(text: str, name: str) -> tuple[int, int]:

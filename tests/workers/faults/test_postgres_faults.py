@@ -120,9 +120,15 @@ def test_a_worker_backend_terminated_mid_write_does_not_fail_the_job(
     store.dispose()
 
 
-def test_three_outages_in_one_job_with_the_default_settings(pg_server, own_pg_url, worker_thread, reference_long):
+# long enough that the third outage still finds it running: the job gets through its generations
+# between two outages faster than the test notices the progress it waits for
+THREE_OUTAGES = {**LONG, "ga": {**LONG["ga"], "generations": 200}}
+
+
+def test_three_outages_in_one_job_with_the_default_settings(pg_server, own_pg_url, worker_thread):
+    reference_long = workers.run(workers.validate_spec(THREE_OUTAGES))
     store = Store(own_pg_url)
-    job_id = workers.submit(LONG, store=store)
+    job_id = workers.submit(THREE_OUTAGES, store=store)
     worker_thread(own_pg_url, **DEFAULT_QUEUE)
     written = 0
     for outage in range(3):
