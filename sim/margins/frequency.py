@@ -186,4 +186,11 @@ def point_sensitivity(loop: Loop, omega, gains, poses) -> np.ndarray:
     return sensitivity(loop.response(omega, gains, poses))
 
 
-__all__ += ["point_sensitivity", "plant_response"]
+def point_sensitivities(loop: Loop, gains, poses):
+    """`point_sensitivity` of fixed points, gains (M,) and poses (M,) indices, as a function of omega
+    (M,) [rad/s] -> S (M, 6, 6), for a refinement's many frequencies (`Loop.at_points`)."""
+    response = loop.at_points(gains, poses)
+    return lambda omega: sensitivity(response(omega))
+
+
+__all__ += ["point_sensitivity", "point_sensitivities", "plant_response"]

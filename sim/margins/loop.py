@@ -258,11 +258,26 @@ class Loop:
             plant = self.plant_grid(omega)  # (P, F, 6, 6)
             K = controller_response(self.forms, z[None, None, :])  # (N, Pc, F, 6, 6)
             return scalar[:, None, None] * (K @ plant[None])
-        plant = plant_response(self.plant.Phi[poses], self.plant.Gamma[poses], z)
+        return self.at_points(gains, poses)(omega, z, scalar)
+
+    def at_points(self, gains, poses):
+        """L(e^{jωT_s}) at points of fixed gain sets `gains` (M,) and poses `poses` (M,) indices, as a
+        function of omega (M,) [rad/s] -> (M, 6, 6): the points' plant and forms taken out once, for a
+        refinement that evaluates the same points at many frequencies (the same operations as
+        `response`, so the same bits)."""
+        Phi, Gamma = self.plant.Phi[poses], self.plant.Gamma[poses] + 0j
         A, B, C, D = self.forms
         pc = poses if A.shape[1] > 1 else np.zeros_like(poses)
-        K = controller_response(ControllerForms(A[gains, pc], B[gains, pc], C[gains, pc], D[gains, pc]), z)
-        return scalar[:, None, None] * (K @ plant)
+        forms = ControllerForms(A[gains, pc], B[gains, pc], C[gains, pc], D[gains, pc])
+
+        def at(omega, z=None, scalar=None):
+            if z is None:
+                z = np.exp(1j * np.asarray(omega, dtype=float) * self.plant.sample_time)
+                scalar = self.scalar(omega)
+            plant = plant_response(Phi, Gamma, z)
+            return scalar[:, None, None] * (controller_response(forms, z) @ plant)
+
+        return at
 
 
 def plant_response(Phi, Gamma, z) -> np.ndarray:

@@ -16,7 +16,7 @@ from ..errors import InvalidParameter
 from ..names import MAX_MARGIN_DELAY_SAMPLES
 from ..threads import ThreadPool
 from .disk import disk_gain_db, disk_phase_deg, golden_minimum, mu_descended, mu_polished
-from .frequency import grid, point_sensitivity, sweep
+from .frequency import grid, point_sensitivities, point_sensitivity, sweep
 from .linearise import frozen_plant
 from .loci import crossing_delays
 from .loop import Loop, gain_sets
@@ -85,8 +85,10 @@ def _refined_disk(loop: Loop, omega, rows, swept):
     gains = np.repeat(rows, J)
     poses, joints = pose.ravel(), np.tile(np.arange(J), n)
 
+    at = point_sensitivities(loop, gains, poses)
+
     def alpha(log_omega):
-        S = point_sensitivity(loop, np.exp(log_omega), gains, poses)
+        S = at(np.exp(log_omega))
         return 1.0 / np.abs(S[np.arange(S.shape[0]), joints, joints] - 0.5)
 
     _, refined = golden_minimum(alpha, lo, hi)
@@ -109,8 +111,10 @@ def _refined_crossings(loop: Loop, omega, rows, gm, pm):
     phase = np.repeat(np.arange(2 * n) < n, J).reshape(2 * n, J)[found]  # the points refined for the GM
     poses, joints, index = pose[found], np.broadcast_to(np.arange(J), (2 * n, J))[found], index[found]
 
+    at = point_sensitivities(loop, gains, poses)
+
     def loop_at(w):
-        S = point_sensitivity(loop, w, gains, poses)
+        S = at(w)
         return 1.0 / S[np.arange(S.shape[0]), joints, joints] - 1.0
 
     def measure(l):
