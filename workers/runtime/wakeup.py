@@ -47,13 +47,19 @@ class Wakeup:
             try:
                 return self._notified(deadline, stop)
             except Exception:  # noqa: BLE001 - the connection broke (a restart): read until it is back
-                self.close()
+                self.close(broken=True)
         return self._polled(deadline, stop)
 
-    def close(self) -> None:
-        """Close the listening connection, if any."""
+    def close(self, *, broken: bool = False) -> None:
+        """Close the listening connection, if any; a `broken` one is invalidated first, so that the pool
+        never hands it out again. Its driver broke inside `notifies`, beneath SQLAlchemy, which thus
+        never saw the fault: returned to the pool as it is, the connection stayed in the middle of a
+        statement, and the next write to check it out failed ("can't change 'autocommit' now:
+        connection in transaction status ACTIVE"), which no retry cures."""
         if self._listening is not None:
             with contextlib.suppress(Exception):  # a broken connection may fail to close: it is gone anyway
+                if broken:
+                    self._listening.invalidate()
                 self._listening.close()
             self._listening = None
 
