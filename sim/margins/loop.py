@@ -252,13 +252,12 @@ class Loop:
     def response(self, omega, gains=None, poses=None) -> np.ndarray:
         """L(e^{jωT_s}) (M, 6, 6) at points: omega (M,) [rad/s] with `gains` (M,) and `poses` (M,) indices,
         or, with both None, (N, P, F, 6, 6) on the grid omega (F,)."""
+        if gains is not None:
+            return self.at_points(gains, poses)(omega)
         z = np.exp(1j * np.asarray(omega, dtype=float) * self.plant.sample_time)
-        scalar = self.scalar(omega)
-        if gains is None:
-            plant = self.plant_grid(omega)  # (P, F, 6, 6)
-            K = controller_response(self.forms, z[None, None, :])  # (N, Pc, F, 6, 6)
-            return scalar[:, None, None] * (K @ plant[None])
-        return self.at_points(gains, poses)(omega, z, scalar)
+        plant = self.plant_grid(omega)  # (P, F, 6, 6)
+        K = controller_response(self.forms, z[None, None, :])  # (N, Pc, F, 6, 6)
+        return self.scalar(omega)[:, None, None] * (K @ plant[None])
 
     def at_points(self, gains, poses):
         """L(e^{jωT_s}) at points of fixed gain sets `gains` (M,) and poses `poses` (M,) indices, as a
@@ -270,12 +269,10 @@ class Loop:
         pc = poses if A.shape[1] > 1 else np.zeros_like(poses)
         forms = ControllerForms(A[gains, pc], B[gains, pc], C[gains, pc], D[gains, pc])
 
-        def at(omega, z=None, scalar=None):
-            if z is None:
-                z = np.exp(1j * np.asarray(omega, dtype=float) * self.plant.sample_time)
-                scalar = self.scalar(omega)
+        def at(omega):
+            z = np.exp(1j * np.asarray(omega, dtype=float) * self.plant.sample_time)
             plant = plant_response(Phi, Gamma, z)
-            return scalar[:, None, None] * (controller_response(forms, z) @ plant)
+            return self.scalar(omega)[:, None, None] * (controller_response(forms, z) @ plant)
 
         return at
 

@@ -35,7 +35,7 @@ TOLERANCE = 1e-9
 def spectral_radius(loop: Loop, factor=1.0, extra_delay: int = 0, *, pairs=None) -> np.ndarray:
     """ρ of the closed loop (N, P) for loop-gain factor(s) `factor` ((N,) or a number) and `extra_delay`
     samples; with `pairs` (N,) pose indices, (N, 1) at each gain set's own pose."""
-    return spectral_radii(loop.closed(factor, extra_delay, pairs=pairs))  # numpy's eigenvalues, on both cores
+    return spectral_radii(loop.closed(factor, extra_delay, pairs=pairs))  # numpy's eigenvalues, without the GIL
 
 
 def _subset(loop: Loop, rows: np.ndarray) -> Loop:

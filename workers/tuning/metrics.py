@@ -121,7 +121,7 @@ class Figures:
         population of a feasibility-first optimiser has simulated figures. Needs `screens`."""
         alpha = self.margin_bound.alpha(gains)
         values = margin_values(alpha)
-        violation = sum(np.maximum((limit - values[name]) / limit, 0.0) for name, limit in self.limits.items())
+        violation = sum(np.maximum(_margin_g(values[name], limit), 0.0) for name, limit in self.limits.items())
         simulate = violation <= 0.0
         if not simulate.all():
             spared = np.flatnonzero(~simulate)
@@ -143,34 +143,32 @@ class Figures:
         the bound alone."""
         n = gains.shape[0]
         ran = np.ones(n, dtype=bool) if simulated is None else np.asarray(simulated, dtype=bool)
-        costs = np.full((n, self.n_scenarios), np.nan)
-        costs[ran] = np.stack([r.cost for r in results], axis=1)  # (N, S)
-        diverged = np.zeros(n, dtype=bool)
-        diverged[ran] = np.any(np.stack([r.diverged for r in results], axis=1), axis=1)
 
-        def per_individual(name: str, combine) -> np.ndarray:
-            values = np.full(n, np.nan)
-            with np.errstate(invalid="ignore"):  # NaN efforts (τ_ref undefined) stay NaN
-                values[ran] = combine(np.stack([getattr(r, name) for r in results], axis=1))
-            return values
+        def scattered(values: np.ndarray, fill=np.nan) -> np.ndarray:
+            """(N, …) of the simulated individuals' (M, …) `values`, `fill` for the others."""
+            out = np.full((n, *values.shape[1:]), fill, dtype=values.dtype)
+            out[ran] = values
+            return out
 
-        def worst_joint(name: str) -> np.ndarray:
-            values = np.full((n, 6), np.nan)
-            values[ran] = np.max(np.stack([getattr(r, name) for r in results], axis=1), axis=1)
-            return values
+        def stacked(name: str) -> np.ndarray:
+            """(M, S, …) a field of the results, per simulated individual and scenario."""
+            return np.stack([getattr(r, name) for r in results], axis=1)
 
-        effort = per_individual("effort", self._aggregate)
+        simulated_costs = stacked("cost")
+        costs = scattered(simulated_costs)  # (N, S)
+        diverged = scattered(np.any(stacked("diverged"), axis=1), fill=False)
+        with np.errstate(invalid="ignore"):  # NaN efforts (τ_ref undefined) stay NaN
+            effort = scattered(self._aggregate(stacked("effort")))
+        cost = scattered(self._aggregate(simulated_costs))
         out = np.empty((n, self.width))
         out[:, self._gains] = gains.reshape(n, -1)
         out[:, self._diverged] = diverged
-        out[:, self._e_ms] = per_individual("e_ms", self._aggregate)
-        cost = np.full(n, np.nan)
-        cost[ran] = self._aggregate(costs[ran])
+        out[:, self._e_ms] = scattered(self._aggregate(stacked("e_ms")))
         out[:, self._cost] = cost
         out[:, self._effort] = effort
-        out[:, self._saturation] = per_individual("saturation", lambda v: np.max(v, axis=1))
-        out[:, self._peak] = worst_joint("torque_peak")
-        out[:, self._rms] = worst_joint("torque_rms")
+        out[:, self._saturation] = scattered(np.max(stacked("saturation"), axis=1))
+        out[:, self._peak] = scattered(np.max(stacked("torque_peak"), axis=1))
+        out[:, self._rms] = scattered(np.max(stacked("torque_rms"), axis=1))
         out[:, self._scenario_costs] = costs
         effort_objective = np.where(diverged, self._effort_penalty, effort)
         if self.objective.kind == "weighted":
@@ -193,9 +191,8 @@ class Figures:
             amounts, G = [], []
             for name, limit in self.limits.items():
                 if name in MARGIN_CONSTRAINTS:
-                    short = limit - values[name]
-                    amounts.append(np.maximum(short, 0.0))
-                    g = np.maximum(short / limit, -1.0)
+                    amounts.append(np.maximum(limit - values[name], 0.0))
+                    g = _margin_g(values[name], limit)
                 else:
                     excess = values[name] - limit
                     amounts.append(np.maximum(np.nan_to_num(excess, nan=np.inf), 0.0))
@@ -275,6 +272,12 @@ class Figures:
         if not self.limits:
             return True
         return not self.diverged(vector) and all(v == 0.0 for v in vector[self._violations])
+
+
+def _margin_g(value: np.ndarray, limit: float) -> np.ndarray:
+    """A margin constraint's g (N,) of its values (N,) against its lower limit: (limit − value)/limit,
+    at least -1 (module docstring)."""
+    return np.maximum((limit - value) / limit, -1.0)
 
 
 def _finite(value) -> float | None:
