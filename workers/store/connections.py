@@ -11,7 +11,8 @@ tries to give the log's space back (`give_back_wal_space`).
 PostgreSQL (`postgresql+psycopg://…`) gets a connect timeout and TCP keepalives unless the URL
 sets them (`?connect_timeout=…`), so that an unreachable server or a silently dropped connection
 is an error within seconds, not a hang, and pre-pings pooled connections (a server restart
-leaves the pool's connections dead).
+leaves the pool's connections dead). A ping that fails in any way counts as a dead connection
+(`_count_failed_pings_as_dead`), which the pool replaces.
 
 A worker's PostgreSQL sessions are bounded on both ends by its lease (`make_engine(…,
 worker_lease_seconds=L)`, the rule in `worker_session_options`): the server ends a worker's
@@ -156,6 +157,23 @@ def _configure_sqlite(engine: Engine, busy_timeout_seconds: float) -> None:
         connection.exec_driver_sql("BEGIN IMMEDIATE" if immediate else "BEGIN")
 
 
+def _count_failed_pings_as_dead(engine: Engine) -> None:
+    """A pre-ping that fails for any reason marks its connection dead, so the pool replaces it.
+
+    SQLAlchemy's ping on psycopg turns `autocommit` on before its `SELECT 1` and back off after.
+    On a connection whose last exchange broke beneath the pool (a partition: the driver gave up
+    while libpq still counts a command in progress), either step raises "can't change 'autocommit'
+    now: connection in transaction status ACTIVE", a `ProgrammingError` that SQLAlchemy does not
+    count as a disconnect: the checkout failed with it, a permanent error to the job that met it.
+    The ping runs nothing of the caller's, so no failure of it can be the caller's fault.
+    """
+
+    @event.listens_for(engine, "handle_error")
+    def _on_error(context):
+        if context.is_pre_ping:
+            context.is_disconnect = True
+
+
 POOL_SIZE = 40
 """Connections an engine keeps open once it has opened them: as many as the threads of the
 service's threadpool (anyio's default, 40), so that a burst of requests reuses connections rather
@@ -188,7 +206,7 @@ def make_engine(url: str, *, busy_timeout_seconds: float = 30.0, worker_lease_se
         return engine
     postgres = parsed.get_backend_name() == "postgresql"
     connect_args = _postgres_connect_args(parsed, worker_lease_seconds) if postgres else {}
-    return create_engine(
+    engine = create_engine(
         parsed,
         json_serializer=serializer,
         pool_pre_ping=True,
@@ -196,6 +214,8 @@ def make_engine(url: str, *, busy_timeout_seconds: float = 30.0, worker_lease_se
         pool_size=POOL_SIZE,
         max_overflow=POOL_SIZE,
     )
+    _count_failed_pings_as_dead(engine)
+    return engine
 
 
 def give_back_wal_space(engine: Engine) -> None:
