@@ -87,9 +87,18 @@ def test_dropped_packets_are_noticed_by_both_ends_within_the_lease(link, server_
     with admin.connect() as connection:
         connection.execute(text(f'CREATE DATABASE "{database}"'))
     store = Store(server_across.url(database))
-    migrate.upgrade(store)
-    cut = spawn_worker(server_across.address_url(database), prefix=tuple(link.run_in(link.worker)), **QUEUE)
     on_server = server_across.admin(database)
+    try:  # disposed on a failure too: a connection left to the garbage collector fails a later test
+        _partition_and_heal(link, store, on_server, spawn_worker, server_across.address_url(database), reference)
+    finally:
+        for engine in (on_server, admin):
+            engine.dispose()
+        store.dispose()
+
+
+def _partition_and_heal(link, store, on_server, spawn_worker, worker_url, reference):
+    migrate.upgrade(store)
+    cut = spawn_worker(worker_url, prefix=tuple(link.run_in(link.worker)), **QUEUE)
     # an idle worker listens on a connection of its own, opened at its first wait: submitted only
     # then, the job runs beside an idle session, which the server must end too
     wait_until(lambda: _worker_sessions(on_server, listening=True) == 1, timeout=120, what="the worker to listen")
@@ -119,6 +128,3 @@ def test_dropped_packets_are_noticed_by_both_ends_within_the_lease(link, server_
     assert counts["lost_leases"] == 0
     assert counts["attempts"] == 1 + counts["store_faults"], counts
     assert "the job store answers again" in log_text(cut)
-    for engine in (on_server, admin):
-        engine.dispose()
-    store.dispose()
