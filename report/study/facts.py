@@ -72,6 +72,7 @@ def _header(result: StudyResult, record: dict) -> dict[str, str]:
         "paper_generations": str(PAPER_GA["generations"]),
         "confidence": f"{100 * (1 - ALPHA):g}",
         "reproduces_to": f"{REPRODUCES_TO:.0e}".replace("e-0", "e-"),
+        "rounding": record.get("rounding", "not recorded"),
         "generations": str(result.study.generations),
         "tuning_seeds": ", ".join(map(str, result.study.tuning_seeds)),
         "tuning_seed_count": str(len(result.study.tuning_seeds)),

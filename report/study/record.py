@@ -11,6 +11,7 @@ import gzip
 import json
 from pathlib import Path
 
+from sim.engines.rounding import fingerprint
 from workers.spec.jsonable import finite_json
 
 from ..evaluation import Evaluator
@@ -29,7 +30,9 @@ RECORD = "study.json.gz"
 
 
 def record(result: StudyResult, *, command: str = "") -> dict:
-    """The study as JSON fields. Jobs are listed once (by spec hash); conditions name theirs."""
+    """The study as JSON fields. Jobs are listed once (by spec hash); conditions name theirs.
+    `rounding` is `sim.engines.rounding.fingerprint()` where the study ran: its jobs and its
+    saturated or noisy evaluations come out otherwise where the engine rounds otherwise."""
     jobs: dict[str, Job] = {}
     conditions = []
     for tuned in result.tuned.values():
@@ -46,6 +49,7 @@ def record(result: StudyResult, *, command: str = "") -> dict:
         )
     return {
         "command": command,
+        "rounding": fingerprint(),
         "study": dataclasses.asdict(result.study),
         "wall_time_s": result.wall_time_s,
         "operating_noise": result.operating_noise,

@@ -19,12 +19,14 @@ from report.study.records import EndEffector, Evaluation, Job
 from report.study.run import distance
 from report.study.tables import study_tables
 from report.tuning import LocalTuning
+from sim.engines.rounding import fingerprint
 
 
 @pytest.mark.slow
 def test_every_evaluation_is_recomputed_from_the_stored_gains(tiny_run):
     _, directory = tiny_run
     loaded, record = load_study(directory / RECORD)
+    assert record["rounding"] == fingerprint()  # where it ran: its evaluations compare bit for bit here
     jobs = {job["result"]["spec_hash"]: Job.from_json(job) for job in record["jobs"]}
     kinds = set()
     for entry in loaded.evaluations:
