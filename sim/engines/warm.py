@@ -120,11 +120,25 @@ def describe(load: KernelLoad) -> str:
     return f"loaded the simulation kernel from {load.cache_path} in {load.seconds:.1f} s"
 
 
-if __name__ == "__main__":
+def main() -> None:
+    """Make the simulation kernel and the margin bound's kernels ready, and print how each became so.
+
+    numba compiles on one thread of its process, so the margin bound's kernels compile in a process
+    of their own (spawned: none of this one's numba state copied), beside the simulation kernel:
+    a cold cache is ready in the longer of the two compiles instead of their sum."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
     cached, path = cached_build_exists()
     if not cached:
         print(f"compiling the simulation kernel (once: about a minute) into {path}", flush=True)
-    print(describe(load_kernel()))
-    margins = load_margin_kernels()
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as beside:
+        pending = beside.submit(load_margin_kernels)
+        print(describe(load_kernel()), flush=True)
+        margins = pending.result()
     verb = "compiled" if margins.compiled else "loaded"
     print(f"{verb} the margin bound's kernels in {margins.seconds:.1f} s; cached in {margins.cache_path}")
+
+
+if __name__ == "__main__":
+    main()
