@@ -58,16 +58,16 @@ def lanes_text(lanes: int) -> str:
     """The kernel this checkout's generator writes with full blocks of `lanes` lanes (its narrow blocks
     as they are)."""
     modules = [module for module in (layout, legs, loop, solve, generate) if hasattr(module, "LANES")]
-    saved = [module.LANES for module in modules], layout._widths[0]
+    saved_lanes, saved_width = [module.LANES for module in modules], layout._widths[0]
     try:
         for module in modules:
             module.LANES = lanes
         layout._widths[0] = lanes  # the width the templates write when no narrower one is asked for
         return generate.render()
     finally:
-        for module, value in zip(modules, saved[0], strict=True):
+        for module, value in zip(modules, saved_lanes, strict=True):
             module.LANES = value
-        layout._widths[0] = saved[1]
+        layout._widths[0] = saved_width
 
 
 def _function_span(text: str, name: str) -> tuple[int, int]:

@@ -53,9 +53,8 @@ class Wakeup:
     def close(self, *, broken: bool = False) -> None:
         """Close the listening connection, if any; a `broken` one is invalidated first, so that the pool
         never hands it out again. Its driver broke inside `notifies`, beneath SQLAlchemy, which thus
-        never saw the fault: returned to the pool as it is, the connection stayed in the middle of a
-        statement, and the next write to check it out failed ("can't change 'autocommit' now:
-        connection in transaction status ACTIVE"), which no retry cures."""
+        never saw the fault: returned to the pool as it is, the dead connection would wait there for
+        the next checkout's ping to find it out (`workers.store.connections`)."""
         if self._listening is not None:
             with contextlib.suppress(Exception):  # a broken connection may fail to close: it is gone anyway
                 if broken:

@@ -166,16 +166,19 @@ class TuningProblem(Problem):
         out["figures"] = computed.vectors
 
 
-_PER_INDIVIDUAL = ("cost", "e_ms", "diverged", "diverged_at", "torque_peak", "torque_rms", "effort", "saturation")
-
-
 def _joined(first: Sequence[sim.Result], more: Sequence[sim.Result], order: np.ndarray) -> tuple[sim.Result, ...]:
-    """Per scenario, the individuals of `first` and then of `more` as one `sim.Result`, rows taken in
-    `order` (indices into that concatenation): what one call of them all would have given, since an
-    individual's figures do not depend on the others'."""
+    """Per scenario, the individuals of `first` and then of `more` as one `sim.Result` (its arrays, the
+    per-individual fields; no series), rows taken in `order` (indices into that concatenation): what
+    one call of them all would have given, since an individual's figures do not depend on the others'."""
     return tuple(
-        dataclasses.replace(
-            a, **{name: np.concatenate([getattr(a, name), getattr(b, name)])[order] for name in _PER_INDIVIDUAL}
-        )
+        dataclasses.replace(a, **{name: np.concatenate([values, getattr(b, name)])[order] for name, values in _rows(a)})
         for a, b in zip(first, more, strict=True)
     )
+
+
+def _rows(result: sim.Result):
+    """(name, (N, …) values) of `result`'s per-individual fields: those that are arrays."""
+    for field in dataclasses.fields(result):
+        values = getattr(result, field.name)
+        if isinstance(values, np.ndarray):
+            yield field.name, values
